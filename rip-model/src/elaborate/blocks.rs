@@ -1,0 +1,502 @@
+//! `[blocks]`: reading each block, resolving its inputs, typing its signals, and building the IR.
+
+use super::reader::{self, Fields, Parsed, SignalRef};
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::{
+    AntiWindup, BlockId, BlockKind, BridgeMode, DerivativeOn, HBridgeParams, OnDisable, PidForm, PidParams, Rearm,
+    SignalType, Term,
+};
+use crate::span::Span;
+use crate::spec::{self, KindSpec, ParamType};
+use crate::suggest::did_you_mean;
+use crate::syntax::{Value, ValueKind};
+use crate::target::TargetDesc;
+use crate::units::Dim;
+use std::collections::HashMap;
+
+/// A block as read, before its inputs are resolved.
+pub struct RawBlock<'v> {
+    /// Its id.
+    pub id: String,
+    /// Span of the id.
+    pub span: Span,
+    /// Its kind.
+    pub kind: &'static KindSpec,
+    /// Its parameters.
+    pub fields: Fields<'v>,
+    /// Its description.
+    pub description: Option<String>,
+    /// Resolved inputs: (port, reference, source).
+    pub inputs: Vec<(&'static str, SignalRef, BlockId)>,
+}
+
+/// Reads every entry of `[blocks]`.
+pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> Vec<RawBlock<'v>> {
+    let Some(table) = reader::expect_table(blocks, "`[blocks]`", diags) else { return Vec::new() };
+    if table.entries.is_empty() {
+        diags.push(
+            Diagnostic::error("no-blocks", blocks.span.sub(0, 1), "`[blocks]` is empty")
+                .with_help("add blocks such as `pot = { kind = \"adc\", channel = \"ADCINA0\" }`"),
+        );
+    }
+    let mut out: Vec<RawBlock<'v>> = Vec::new();
+    for entry in &table.entries {
+        if let Some((msg, help)) = reader::identifier_problem(&entry.key) {
+            diags.push(Diagnostic::error("bad-identifier", entry.key_span, format!("block id {msg}")).with_help(help));
+            continue;
+        }
+        if out.iter().any(|b| b.id == entry.key) {
+            diags.push(Diagnostic::error("duplicate-id", entry.key_span, format!("block `{}` is defined twice", entry.key)));
+            continue;
+        }
+        let what = format!("block `{}`", entry.key);
+        let Some(table) = reader::expect_table(&entry.value, &what, diags) else { continue };
+        let Some(kind_entry) = table.get("kind") else {
+            diags.push(
+                Diagnostic::error("missing-kind", entry.key_span, format!("{what} has no `kind`"))
+                    .with_label("every block needs a kind")
+                    .with_help(format!("add `kind = \"…\"`, one of: {}", spec::kind_names().join(", "))),
+            );
+            continue;
+        };
+        let ValueKind::String(kind_name) = &kind_entry.value.kind else {
+            diags.push(reader::wrong_type(kind_entry.value.span, "`kind`", "a string", &kind_entry.value.kind));
+            continue;
+        };
+        let Some(kind) = spec::kind(kind_name) else {
+            diags.push(
+                Diagnostic::error("unknown-kind", kind_entry.value.span, format!("unknown block kind `{kind_name}`"))
+                    .with_label("not a block kind")
+                    .with_help_opt(did_you_mean(kind_name, "block kind", &spec::kind_names())),
+            );
+            continue;
+        };
+        let Some(fields) = reader::read(&entry.value, &kind.section, &what, &["kind", "description"], diags) else {
+            continue;
+        };
+        let description = match table.get("description").map(|e| &e.value) {
+            Some(Value { kind: ValueKind::String(s), .. }) => Some(s.clone()),
+            Some(v) => {
+                diags.push(reader::wrong_type(v.span, "`description`", "a string", &v.kind));
+                None
+            }
+            None => None,
+        };
+        out.push(RawBlock { id: entry.key.clone(), span: entry.key_span, kind, fields, description, inputs: Vec::new() });
+    }
+    out
+}
+
+/// Resolves every input reference to a block index.
+pub fn resolve(blocks: &mut [RawBlock<'_>], diags: &mut Diagnostics) {
+    let index: HashMap<String, BlockId> = blocks.iter().enumerate().map(|(i, b)| (b.id.clone(), i)).collect();
+    let ids: Vec<&str> = {
+        let mut v: Vec<&str> = index.keys().map(String::as_str).collect();
+        v.sort_unstable();
+        v
+    };
+    let mut resolved = Vec::with_capacity(blocks.len());
+    for b in blocks.iter() {
+        let mut inputs = Vec::new();
+        for ps in b.kind.section.params {
+            let refs: Vec<&SignalRef> = match b.fields.get(ps.name).map(|f| &f.value) {
+                Some(Parsed::Signal(r)) => vec![r],
+                Some(Parsed::Signals(rs)) => rs.iter().collect(),
+                _ => continue,
+            };
+            for r in refs {
+                if ps.ty == ParamType::Signals && r.signed && b.kind.section.name != "sum" {
+                    diags.push(
+                        Diagnostic::error("unexpected-sign", r.span, format!("`{}` takes block ids without a sign", ps.name))
+                            .with_help("signs are for `sum` inputs"),
+                    );
+                    continue;
+                }
+                match index.get(&r.id) {
+                    Some(&src) => inputs.push((ps.name, r.clone(), src)),
+                    None => diags.push(
+                        Diagnostic::error("unknown-id", r.span, format!("no block named `{}`", r.id))
+                            .with_label("not defined in `[blocks]`")
+                            .with_help_opt(did_you_mean(&r.id, "block", &ids)),
+                    ),
+                }
+            }
+        }
+        resolved.push(inputs);
+    }
+    for (b, inputs) in blocks.iter_mut().zip(resolved) {
+        b.inputs = inputs;
+    }
+}
+
+/// The output type of `b`, given what is known of its inputs' types.
+pub fn output_type(b: &RawBlock<'_>, types: &[Option<SignalType>]) -> Option<SignalType> {
+    let input = |port: &str| b.inputs.iter().find(|(p, _, _)| *p == port).and_then(|(_, _, s)| types[*s]);
+    let unit = || match b.fields.get("unit").map(|f| &f.value) {
+        Some(Parsed::Unit(_, d)) => Some(*d),
+        _ => None,
+    };
+    match b.kind.section.name {
+        "adc" | "encoder" => Some(SignalType::Real(Dim::COUNT)),
+        "constant" => match b.fields.get("value").map(|f| &f.value) {
+            Some(Parsed::Quantity { dim, .. }) => Some(SignalType::Real(dim.unwrap_or(Dim::NONE))),
+            _ => Some(SignalType::Real(Dim::NONE)),
+        },
+        "sum" => b.inputs.iter().find_map(|(_, _, s)| types[*s].filter(|t| matches!(t, SignalType::Real(_)))),
+        "gain" => unit().map(SignalType::Real).or_else(|| input("input")),
+        "saturation" | "deadzone" | "lowpass" | "unit_delay" => input("input"),
+        "tolerance_gate" => Some(SignalType::Logic),
+        "pid" | "state_feedback" => Some(SignalType::Real(unit().unwrap_or(Dim::NONE))),
+        "hbridge" => Some(SignalType::Actuator),
+        other => unreachable!("kind `{other}` has no typing rule"),
+    }
+}
+
+/// Context for building blocks.
+pub struct BuildCx<'a> {
+    /// Every block's output type.
+    pub types: &'a [SignalType],
+    /// The ids, by index.
+    pub ids: &'a [String],
+    /// The model's period.
+    pub period: f64,
+    /// The target, if named.
+    pub target: Option<&'static TargetDesc>,
+}
+
+/// Builds the IR of `b`, checking its inputs' types and its dimension-dependent parameters.
+pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Option<BlockKind> {
+    let before = diags.error_count();
+    let f = &b.fields;
+    let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name);
+    // Type-check each input against what its port accepts.
+    for (p, r, src) in &b.inputs {
+        let t = cx.types[*src];
+        let wants_logic = *p == "enable";
+        let ok = match t {
+            SignalType::Logic => wants_logic,
+            SignalType::Real(_) => !wants_logic,
+            SignalType::Actuator => false,
+        };
+        if !ok {
+            let (found, help) = match t {
+                SignalType::Actuator => ("an actuator, which has no output", None),
+                SignalType::Logic => ("a logic signal", Some("only `enable` inputs take a logic signal".to_string())),
+                SignalType::Real(_) => ("a number", Some("`enable` takes a `tolerance_gate`".to_string())),
+            };
+            diags.push(
+                Diagnostic::error("wrong-signal", r.span, format!("`{}` is {found}", r.id))
+                    .with_label(format!("`{p}` of a `{}` needs {}", b.kind.section.name, if wants_logic { "a logic signal" } else { "a number" }))
+                    .with_help_opt(help),
+            );
+        }
+    }
+    let dim_of = |src: BlockId| match cx.types[src] {
+        SignalType::Real(d) => Some(d),
+        _ => None,
+    };
+    let input_dim = port("input").and_then(|(_, _, s)| dim_of(*s));
+    let out_unit = match f.get("unit").map(|x| &x.value) {
+        Some(Parsed::Unit(scale, dim)) => Some((*scale, *dim)),
+        _ => None,
+    };
+    // Quantities in the input's or output's dimension.
+    let mut q = |name: &str, diags: &mut Diagnostics| -> Option<f64> {
+        let field = f.get(name)?;
+        let Parsed::Quantity { si, dim } = field.value else { return None };
+        let (want, bare_scale, relative_to) = match field.spec.ty {
+            ParamType::InputQuantity => (input_dim?, 1.0, port("input").map(|(_, r, _)| r.id.clone())),
+            ParamType::OutputQuantity => {
+                let (s, d) = out_unit.unwrap_or((1.0, Dim::NONE));
+                (d, s, None)
+            }
+            _ => return Some(si),
+        };
+        match dim {
+            None if want == Dim::NONE || want == Dim::COUNT || field.defaulted => Some(si * bare_scale),
+            None => {
+                diags.push(reader::bare_number(field.span, name, si, want).with_note(match &relative_to {
+                    Some(id) => format!("`{name}` is in the unit of `{id}`, which is {}", want.describe()),
+                    None => format!("`{name}` is in the block's output unit, {}", want.describe()),
+                }));
+                None
+            }
+            Some(d) if d == want => Some(si),
+            Some(d) => {
+                let mut diag = reader::dimension_mismatch(field.span, name, want, d);
+                if let Some(id) = &relative_to {
+                    diag = diag.with_note(format!("`{name}` is compared with `{id}`, which is {}", want.describe()));
+                }
+                diags.push(diag);
+                None
+            }
+        }
+    };
+    let src = |name: &str| port(name).map(|(_, _, s)| *s);
+    let choice = |name: &str| f.str(name).unwrap_or_default().to_string();
+    let kind = match b.kind.section.name {
+        "adc" => {
+            let channel = f.str("channel")?.to_string();
+            let bits = f.int("bits")? as u32;
+            check_channel(cx.target, &channel, f.span_of("channel"), "adc", diags);
+            if let Some(adc) = cx.target.and_then(|t| t.adc.as_ref()) {
+                if bits > adc.bits {
+                    diags.push(
+                        Diagnostic::error("out-of-range", f.span_of("bits"), format!("the {} ADC has {} bits, not {bits}", cx.target.map_or("", |t| t.name.as_str()), adc.bits))
+                            .with_help(format!("use `bits = {}`", adc.bits)),
+                    );
+                }
+            }
+            BlockKind::Adc { channel, bits }
+        }
+        "encoder" => {
+            let channel = f.str("channel")?.to_string();
+            check_channel(cx.target, &channel, f.span_of("channel"), "encoder", diags);
+            BlockKind::Encoder { channel, counts_per_rev: f.int("counts_per_rev")? as u32 }
+        }
+        "constant" => BlockKind::Constant { value: f.f64("value")? },
+        "sum" => {
+            let first = b.inputs.iter().find_map(|(_, r, s)| dim_of(*s).map(|d| (r, d)));
+            if let Some((first_ref, want)) = first {
+                for (_, r, s) in &b.inputs {
+                    if let Some(d) = dim_of(*s).filter(|d| *d != want) {
+                        let verb = if r.negate { "subtract" } else { "add" };
+                        diags.push(
+                            Diagnostic::error("unit-mismatch", r.span, format!("cannot {verb} `{}` ({}) and `{}` ({})", r.id, d.describe(), first_ref.id, want.describe()))
+                                .with_label(format!("this is {}", d.describe()))
+                                .with_help(sum_help(&first_ref.id, want, &r.id, d)),
+                        );
+                    }
+                }
+            }
+            BlockKind::Sum { terms: b.inputs.iter().map(|(_, r, s)| Term { source: *s, negate: r.negate }).collect() }
+        }
+        "gain" => BlockKind::Gain { input: src("input")?, k: f.f64("k")? * out_unit.map_or(1.0, |u| u.0) },
+        "saturation" => {
+            let (min, max) = (q("min", diags), q("max", diags));
+            let (min, max) = (min?, max?);
+            ordered(min, max, "min", "max", f.span_of("max"), diags);
+            BlockKind::Saturation { input: src("input")?, min, max }
+        }
+        "deadzone" => {
+            let (start, end) = (q("start", diags), q("end", diags));
+            let (start, end) = (start?, end?);
+            ordered(start, end, "start", "end", f.span_of("end"), diags);
+            BlockKind::Deadzone { input: src("input")?, start, end }
+        }
+        "tolerance_gate" => {
+            let (limit, center, hysteresis) = (q("limit", diags), q("center", diags), q("hysteresis", diags));
+            let (limit, center, hysteresis) = (limit?, center?, hysteresis?);
+            if limit <= 0.0 {
+                diags.push(Diagnostic::error("out-of-range", f.span_of("limit"), "`limit` must be positive").with_label("the half-width of the band"));
+            }
+            if hysteresis < 0.0 || hysteresis >= limit.max(0.0) && hysteresis > 0.0 {
+                diags.push(Diagnostic::error("out-of-range", f.span_of("hysteresis"), "`hysteresis` must lie in [0, limit)"));
+            }
+            let rearm = if choice("rearm") == "latch" { Rearm::Latch } else { Rearm::Auto };
+            BlockKind::ToleranceGate { input: src("input")?, limit, center, rearm, hysteresis }
+        }
+        "pid" => build_pid(b, cx, out_unit, &mut q, diags)?,
+        "lowpass" => {
+            let tau = match (f.get("cutoff"), f.get("time_constant")) {
+                (Some(_), Some(t)) => {
+                    diags.push(Diagnostic::error("conflicting-keys", t.key_span.unwrap_or(t.span), "give `cutoff` or `time_constant`, not both"));
+                    None
+                }
+                (Some(_), None) => f.f64("cutoff").map(|fc| 1.0 / (2.0 * std::f64::consts::PI * fc)),
+                (None, Some(_)) => f.f64("time_constant"),
+                (None, None) => {
+                    diags.push(
+                        Diagnostic::error("missing-key", b.span, format!("block `{}` needs `cutoff` or `time_constant`", b.id))
+                            .with_help("add `cutoff = \"10 Hz\"`"),
+                    );
+                    None
+                }
+            };
+            if let Some(t) = tau.filter(|t| *t <= 0.0) {
+                diags.push(Diagnostic::error("out-of-range", f.span_of(if f.given("cutoff") { "cutoff" } else { "time_constant" }), format!("the filter's time constant must be positive, not {t}")));
+            }
+            let initial = q("initial", diags);
+            BlockKind::Lowpass { input: src("input")?, time_constant: tau?, initial: initial? }
+        }
+        "unit_delay" => {
+            let initial = q("initial", diags);
+            BlockKind::UnitDelay { input: src("input")?, initial: initial? }
+        }
+        "state_feedback" => {
+            let Some(Parsed::Numbers(gains)) = f.get("gains").map(|x| &x.value) else { return None };
+            let inputs: Vec<BlockId> = b.inputs.iter().map(|(_, _, s)| *s).collect();
+            if gains.len() != inputs.len() {
+                diags.push(
+                    Diagnostic::error("length-mismatch", f.span_of("gains"), format!("{} gains for {} inputs", gains.len(), inputs.len()))
+                        .with_label("expected one gain per input"),
+                );
+                return None;
+            }
+            let scale = out_unit.map_or(1.0, |u| u.0);
+            BlockKind::StateFeedback { inputs, gains: gains.iter().map(|g| g * scale).collect() }
+        }
+        "hbridge" => build_hbridge(b, cx, input_dim, diags)?,
+        other => unreachable!("kind `{other}` has no builder"),
+    };
+    (diags.error_count() == before).then_some(kind)
+}
+
+fn sum_help(first: &str, want: Dim, other: &str, got: Dim) -> String {
+    if got == Dim::NONE && want != Dim::NONE {
+        format!("give `{other}` a unit, such as `value = \"… {}\"`", want.example_unit())
+    } else if want == Dim::NONE && got != Dim::NONE {
+        format!("give `{first}` a unit, such as `value = \"… {}\"`", got.example_unit())
+    } else {
+        "convert one of them with a `gain` that has a `unit`".to_string()
+    }
+}
+
+fn ordered(lo: f64, hi: f64, lo_name: &str, hi_name: &str, span: Span, diags: &mut Diagnostics) {
+    if lo > hi {
+        diags.push(
+            Diagnostic::error("inverted-limits", span, format!("`{hi_name}` is below `{lo_name}`"))
+                .with_label(format!("must be at least `{lo_name}`"))
+                .with_help(format!("swap the values of `{lo_name}` and `{hi_name}`")),
+        );
+    }
+}
+
+fn check_channel(target: Option<&TargetDesc>, channel: &str, span: Span, what: &str, diags: &mut Diagnostics) {
+    let Some(t) = target.filter(|t| t.has_hardware()) else { return };
+    let list: Vec<&str> = match what {
+        "adc" => t.adc.iter().flat_map(|a| a.channels.iter().map(String::as_str)).collect(),
+        _ => t.encoder.iter().flat_map(|e| e.channels.iter().map(String::as_str)).collect(),
+    };
+    if !list.contains(&channel) {
+        let help = did_you_mean(channel, "channel", &list)
+            .or_else(|| (!list.is_empty()).then(|| format!("the {} has {} … {}", t.name, list[0], list[list.len() - 1])));
+        diags.push(
+            Diagnostic::error("unknown-channel", span, format!("the {} target has no {what} channel `{channel}`", t.name))
+                .with_label(format!("not an {what} input of the {}", t.name))
+                .with_help_opt(help),
+        );
+    }
+}
+
+fn build_pid(
+    b: &RawBlock<'_>,
+    cx: &BuildCx<'_>,
+    out_unit: Option<(f64, Dim)>,
+    q: &mut impl FnMut(&str, &mut Diagnostics) -> Option<f64>,
+    diags: &mut Diagnostics,
+) -> Option<BlockKind> {
+    let f = &b.fields;
+    let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
+    let scale = out_unit.map_or(1.0, |u| u.0);
+    let (kp, ki, kd) = (f.f64("kp")?, f.f64("ki")?, f.f64("kd")?);
+    let sample_time = f.f64("sample_time").unwrap_or(cx.period);
+    if (sample_time - cx.period).abs() > 1e-12 * cx.period {
+        diags.push(
+            Diagnostic::error("sample-time", f.span_of("sample_time"), "the PID's sample time differs from the model's period")
+                .with_label(format!("the step runs every {} s", cx.period))
+                .with_help("remove `sample_time`, or set it equal to `[model] period`"),
+        );
+    }
+    let (out_min, out_max) = (q("out_min", diags), q("out_max", diags));
+    if let (Some(lo), Some(hi)) = (out_min, out_max) {
+        ordered(lo, hi, "out_min", "out_max", f.span_of("out_max"), diags);
+    }
+    let limited = out_min.is_some() || out_max.is_some();
+    let anti_windup = match f.str("anti_windup").unwrap_or(if limited { "clamp" } else { "none" }) {
+        "clamp" => AntiWindup::Clamp,
+        "back_calculation" => {
+            let kb = f.f64("kb").unwrap_or(if kp != 0.0 { ki / kp } else { 1.0 });
+            AntiWindup::BackCalculation { kb }
+        }
+        _ => AntiWindup::None,
+    };
+    if f.given("anti_windup") && anti_windup != AntiWindup::None && !limited {
+        diags.push(
+            Diagnostic::warning("no-effect", f.span_of("anti_windup"), "anti-windup has no effect without output limits")
+                .with_help("add `out_min` and `out_max`"),
+        );
+    }
+    if let Some(tf) = f.f64("derivative_filter").filter(|t| *t <= 0.0) {
+        diags.push(Diagnostic::error("out-of-range", f.span_of("derivative_filter"), format!("`derivative_filter` must be positive, not {tf} s")));
+    }
+    let derivative_on = if f.str("derivative_on") == Some("measurement") { DerivativeOn::Measurement } else { DerivativeOn::Error };
+    let measurement = port("measurement");
+    if derivative_on == DerivativeOn::Measurement && measurement.is_none() {
+        diags.push(
+            Diagnostic::error("missing-key", f.span_of("derivative_on"), "derivative on measurement needs `measurement`")
+                .with_help("add `measurement = \"<the sensor block>\"`"),
+        );
+    }
+    let form = if f.str("form") == Some("velocity") { PidForm::Velocity } else { PidForm::Positional };
+    let params = PidParams {
+        form,
+        kp: kp * scale,
+        ki: ki * scale,
+        kd: kd * scale,
+        sample_time,
+        out_min,
+        out_max,
+        anti_windup,
+        derivative_filter: f.f64("derivative_filter"),
+        derivative_on,
+        on_disable: if f.str("on_disable") == Some("hold") { OnDisable::Hold } else { OnDisable::Reset },
+        bumpless: f.bool("bumpless").unwrap_or(true),
+    };
+    Some(BlockKind::Pid { input: port("input")?, measurement, enable: port("enable"), params })
+}
+
+fn build_hbridge(b: &RawBlock<'_>, cx: &BuildCx<'_>, input_dim: Option<Dim>, diags: &mut Diagnostics) -> Option<BlockKind> {
+    let f = &b.fields;
+    if let Some(d) = input_dim.filter(|d| *d != Dim::NONE) {
+        let r = &b.inputs.iter().find(|(p, _, _)| *p == "input")?.1;
+        diags.push(
+            Diagnostic::error("unit-mismatch", r.span, format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()))
+                .with_label("+1 (100 %) is full forward")
+                .with_help(format!("give `{}` a `unit = \"%\"`, or scale it with a `gain` that has one", r.id)),
+        );
+    }
+    let pwm = cx.target.and_then(|t| t.pwm.as_ref());
+    let mut pin = |name: &str, idx: usize| -> String {
+        let given = f.str(name).map(str::to_string);
+        let pin = given.clone().or_else(|| pwm.map(|p| p.bridge_pins[idx].clone())).unwrap_or_else(|| ["PWM1", "PWM2", "PWM4"][idx].to_string());
+        if let (Some(p), Some(_)) = (pwm, &given) {
+            if !p.pins.contains(&pin) {
+                let pins: Vec<&str> = p.pins.iter().map(String::as_str).collect();
+                diags.push(
+                    Diagnostic::error("unknown-pin", f.span_of(name), format!("the {} target has no PWM pin `{pin}`", cx.target.map_or("", |t| t.name.as_str())))
+                        .with_help_opt(did_you_mean(&pin, "pin", &pins)),
+                );
+            }
+        }
+        pin
+    };
+    let (pin_a, pin_b, pin_enable) = (pin("pin_a", 0), pin("pin_b", 1), pin("pin_enable", 2));
+    for (x, y, nx, ny) in [(&pin_a, &pin_b, "pin_a", "pin_b"), (&pin_a, &pin_enable, "pin_a", "pin_enable"), (&pin_b, &pin_enable, "pin_b", "pin_enable")] {
+        if x == y {
+            diags.push(Diagnostic::error("pin-conflict", f.span_of(ny), format!("`{ny}` and `{nx}` are both `{x}`")).with_label("each bridge signal needs its own pin"));
+        }
+    }
+    let duty = |name: &str, diags: &mut Diagnostics| {
+        let x = f.f64(name)?;
+        if !(0.0..=1.0).contains(&x) {
+            diags.push(Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must lie in 0 … 100 %")));
+        }
+        Some(x)
+    };
+    let (min_duty, max_duty, deadband) = (duty("min_duty", diags)?, duty("max_duty", diags)?, duty("deadband", diags)?);
+    ordered(min_duty, max_duty, "min_duty", "max_duty", f.span_of("max_duty"), diags);
+    let pwm_frequency = f.f64("pwm_frequency")?;
+    if pwm_frequency <= 0.0 {
+        diags.push(Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "`pwm_frequency` must be positive"));
+    } else if pwm_frequency * cx.period < 1.0 {
+        diags.push(
+            Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "the PWM period is longer than the control period")
+                .with_help("raise `pwm_frequency`; bridges usually run at 1–20 kHz"),
+        );
+    }
+    let mode = if f.str("mode") == Some("locked_antiphase") { BridgeMode::LockedAntiphase } else { BridgeMode::SignMagnitude };
+    let params = HBridgeParams { mode, pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband };
+    let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
+    Some(BlockKind::HBridge { input: port("input")?, enable: port("enable"), params })
+}

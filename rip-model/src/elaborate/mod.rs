@@ -1,0 +1,185 @@
+//! Elaboration: syntax tree → checked, scheduled [`Model`].
+//!
+//! The stages, each reporting every problem it finds before the next runs:
+//! 1. read each section against the catalogue ([`reader`]);
+//! 2. read the blocks and resolve their references by id ([`blocks`]);
+//! 3. find algebraic loops and schedule the step ([`graph`]);
+//! 4. type every signal, check dimensions and build the IR blocks;
+//! 5. read the plant and the scenarios ([`plant`], [`scenario`]).
+
+pub mod blocks;
+pub mod graph;
+pub mod plant;
+pub mod reader;
+pub mod scenario;
+
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::{Block, BlockKind, Model, SignalType, TargetConfig, Watchdog};
+use crate::span::Span;
+use crate::spec::sections;
+use crate::syntax::Value;
+use crate::target::{self, TargetDesc};
+use crate::units::Dim;
+
+/// Elaborates a parsed model. `file` names it in traceability comments; `line_of` maps a span to
+/// its 1-based line. Returns the model if there were no errors; `diags` also holds warnings.
+pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diags: &mut Diagnostics) -> Option<Model> {
+    let f = reader::read(root, &sections::ROOT, "the model file", &[], diags)?;
+
+    let model_section = f.section("model").and_then(|v| reader::read(v, &sections::MODEL, "`[model]`", &[], diags));
+    let period = model_section.as_ref().and_then(|m| m.f64("period"));
+    if let (Some(m), Some(p)) = (&model_section, period) {
+        if p <= 0.0 {
+            diags.push(
+                Diagnostic::error("out-of-range", m.span_of("period"), format!("the period must be positive, not {p} s"))
+                    .with_label("the control period")
+                    .with_help("write a positive duration, such as `period = \"10 ms\"`"),
+            );
+        }
+    }
+    let (target_config, target) = match f.section("target") {
+        Some(v) => read_target(v, diags),
+        None => (None, None),
+    };
+
+    let mut raw = f.section("blocks").map(|v| blocks::read(v, diags)).unwrap_or_default();
+    blocks::resolve(&mut raw, diags);
+    let graph = graph::Graph {
+        reads: raw.iter().map(|b| b.inputs.iter().map(|(_, _, s)| *s).collect()).collect(),
+        feedthrough: raw.iter().map(|b| b.kind.direct_feedthrough).collect(),
+    };
+    let schedule = match graph.schedule() {
+        Ok(s) => Some(s),
+        Err(cycles) => {
+            for cycle in cycles {
+                report_loop(&raw, &cycle, diags);
+            }
+            None
+        }
+    };
+
+    // Type every signal. Types only go from unknown to known, so this settles in a few passes;
+    // a loop of delays that nothing anchors is left dimensionless.
+    let mut types: Vec<Option<SignalType>> = vec![None; raw.len()];
+    let order: Vec<usize> = schedule.clone().unwrap_or_else(|| (0..raw.len()).collect());
+    for _ in 0..4 {
+        let mut changed = false;
+        for &b in &order {
+            if types[b].is_none() {
+                types[b] = blocks::output_type(&raw[b], &types);
+                changed |= types[b].is_some();
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let types: Vec<SignalType> = types.into_iter().map(|t| t.unwrap_or(SignalType::Real(Dim::NONE))).collect();
+
+    let ids: Vec<String> = raw.iter().map(|b| b.id.clone()).collect();
+    let cx = blocks::BuildCx { types: &types, ids: &ids, period: period.unwrap_or(1.0).max(f64::MIN_POSITIVE), target };
+    let built: Vec<Option<BlockKind>> = raw.iter().map(|b| blocks::build(b, &cx, diags)).collect();
+
+    let sinks: Vec<usize> = (0..raw.len()).filter(|&b| types[b] == SignalType::Actuator).collect();
+    if sinks.is_empty() && !raw.is_empty() {
+        diags.push(
+            Diagnostic::error("no-actuator", f.section("blocks").map_or(root.span, |v| v.span).sub(0, 1), "the controller drives no actuator")
+                .with_help("add an `hbridge` block fed by the controller's output"),
+        );
+    }
+    let live = graph.live(sinks.iter().copied());
+    for (b, is_live) in raw.iter().zip(&live) {
+        if !is_live && !sinks.is_empty() {
+            diags.push(
+                Diagnostic::warning("unused-block", b.span, format!("block `{}` does not affect any actuator", b.id))
+                    .with_label("its output is never used")
+                    .with_help("connect it, or remove it; generated code leaves it out"),
+            );
+        }
+    }
+
+    let model_section = model_section?;
+    let name = model_section.str("name").map(str::to_string);
+    if diags.has_errors() {
+        return None;
+    }
+    let blocks: Vec<Block> = raw
+        .iter()
+        .zip(built)
+        .enumerate()
+        .map(|(i, (b, kind))| Block {
+            id: b.id.clone(),
+            description: b.description.clone(),
+            line: line_of(b.span),
+            span: b.span,
+            kind: kind.expect("no errors means every block built"),
+            output: types[i],
+            live: live[i],
+        })
+        .collect();
+    let mut model = Model {
+        name: name?,
+        description: model_section.str("description").map(str::to_string),
+        period: period?,
+        file: file.to_string(),
+        blocks,
+        schedule: schedule?,
+        target: target_config,
+        plant: None,
+        scenarios: Vec::new(),
+    };
+    if let Some(v) = f.section("plant") {
+        model.plant = plant::read(v, &model, target, diags);
+    }
+    let channels: Vec<&str> = model
+        .blocks
+        .iter()
+        .filter_map(|b| match &b.kind {
+            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => Some(channel.as_str()),
+            _ => None,
+        })
+        .collect();
+    let scenario_values = f.sections("scenario");
+    if !scenario_values.is_empty() && f.section("plant").is_none() {
+        diags.push(
+            Diagnostic::error("missing-key", scenario_values[0].span.sub(0, 1), "scenarios need a `[plant]` to run against")
+                .with_help("add a `[plant]` section, or remove the scenarios"),
+        );
+    }
+    let scenarios = scenario::read(&scenario_values, model.period, &channels, line_of, diags);
+    model.scenarios = scenarios;
+    (!diags.has_errors()).then_some(model)
+}
+
+fn read_target(v: &Value, diags: &mut Diagnostics) -> (Option<TargetConfig>, Option<&'static TargetDesc>) {
+    let Some(t) = reader::read(v, &sections::TARGET, "`[target]`", &[], diags) else { return (None, None) };
+    let Some(name) = t.str("name") else { return (None, None) };
+    let desc = target::find(name);
+    if let Some(rate) = t.f64("telemetry").filter(|r| *r <= 0.0) {
+        diags.push(Diagnostic::error("out-of-range", t.span_of("telemetry"), format!("the telemetry rate must be positive, not {rate} Hz")));
+    }
+    let config = TargetConfig {
+        name: name.to_string(),
+        watchdog: if t.str("watchdog") == Some("serviced") { Watchdog::Serviced } else { Watchdog::Off },
+        telemetry: t.f64("telemetry"),
+        baud: t.int("baud").unwrap_or(115_200) as u32,
+    };
+    (Some(config), desc)
+}
+
+fn report_loop(raw: &[blocks::RawBlock<'_>], cycle: &[usize], diags: &mut Diagnostics) {
+    // Report at the block declared first, so the message is stable whatever the DFS order.
+    let start = cycle.iter().enumerate().min_by_key(|&(_, &b)| raw[b].span.start).map_or(0, |(i, _)| i);
+    let ordered: Vec<usize> = cycle[start..].iter().chain(&cycle[..start]).copied().collect();
+    let first = &raw[ordered[0]];
+    // The DFS stack runs from reader to source; print it in signal-flow order.
+    let mut path: Vec<&str> = ordered.iter().rev().map(|&b| raw[b].id.as_str()).collect();
+    path.rotate_right(1);
+    path.push(path[0]);
+    diags.push(
+        Diagnostic::error("algebraic-loop", first.span, format!("algebraic loop through `{}`", first.id))
+            .with_label("this block's output feeds back to its own input within one step")
+            .with_note(format!("the loop: {}", path.join(" → ")))
+            .with_help("insert a `unit_delay` somewhere in the loop to use the previous step's value"),
+    );
+}

@@ -1,0 +1,207 @@
+//! `[plant]`: the physical parameters, checked and converted into [`PlantParams`].
+
+use super::reader::{self, Fields};
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::{BlockKind, Model};
+use crate::plant::{Bridge, Link, Measured, Motor, PlantParams, Sensor, SensorKind};
+use crate::spec::sections;
+use crate::syntax::Value;
+use crate::target::TargetDesc;
+
+/// Reads `[plant]` for the controller in `model` (whose blocks are already built).
+pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &mut Diagnostics) -> Option<PlantParams> {
+    let before = diags.error_count();
+    let f = reader::read(value, &sections::PLANT, "`[plant]`", &[], diags)?;
+    let sub = |name: &str, spec, diags: &mut Diagnostics| {
+        f.section(name).and_then(|v| reader::read(v, spec, &format!("`[plant.{name}]`"), &[], diags))
+    };
+    let arm = sub("arm", &sections::LINK_ARM, diags).and_then(|s| link(&s, diags));
+    let pendulum = sub("pendulum", &sections::LINK_PENDULUM, diags).and_then(|s| link(&s, diags));
+    let motor = sub("motor", &sections::MOTOR, diags).and_then(|s| motor(&s, diags));
+    let pwm_frequency = model.blocks.iter().find_map(|b| match &b.kind {
+        BlockKind::HBridge { params, .. } => Some(params.pwm_frequency),
+        _ => None,
+    });
+    let bridge = sub("bridge", &sections::BRIDGE, diags).and_then(|s| {
+        positive(&s, "supply", diags);
+        positive(&s, "current_limit", diags);
+        non_negative(&s, "dead_time", diags);
+        Some(Bridge {
+            supply_voltage: s.f64("supply")?,
+            current_limit: s.f64("current_limit").unwrap_or(f64::INFINITY),
+            pwm_frequency: pwm_frequency.unwrap_or(20e3),
+            dead_time: s.f64("dead_time")?,
+        })
+    });
+    let stops = match sub("stops", &sections::STOPS, diags) {
+        Some(s) => {
+            let (lo, hi) = (s.f64("arm_min"), s.f64("arm_max"));
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                if lo >= hi {
+                    diags.push(
+                        Diagnostic::error("inverted-limits", s.span_of("arm_max"), "`arm_max` must be above `arm_min`")
+                            .with_help("swap the two values"),
+                    );
+                }
+            }
+            lo.zip(hi)
+        }
+        None => None,
+    };
+    let sensors = sensors(&f, model, target, diags);
+    positive(&f, "gravity", diags);
+    let plant = PlantParams {
+        arm: arm?,
+        pendulum: pendulum?,
+        motor: motor?,
+        bridge: bridge?,
+        sensors,
+        arm_stops: stops,
+        gravity: f.f64("gravity")?,
+    };
+    (diags.error_count() == before).then_some(plant)
+}
+
+fn positive(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
+    if let Some(x) = f.f64(name).filter(|x| *x <= 0.0) {
+        diags.push(
+            Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must be positive, not {x}"))
+                .with_label("expected a value above zero"),
+        );
+    }
+}
+
+fn non_negative(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
+    if let Some(x) = f.f64(name).filter(|x| *x < 0.0) {
+        diags.push(Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must not be negative, not {x}")));
+    }
+}
+
+fn link(f: &Fields<'_>, diags: &mut Diagnostics) -> Option<Link> {
+    positive(f, "length", diags);
+    positive(f, "mass", diags);
+    for name in ["com", "jxx", "jyy", "jzz", "damping"] {
+        non_negative(f, name, diags);
+    }
+    let (length, mass) = (f.f64("length")?, f.f64("mass")?);
+    let rod = mass * length * length / 12.0;
+    Some(Link {
+        length,
+        mass,
+        com: f.f64("com").unwrap_or(length / 2.0),
+        inertia: [f.f64("jxx").unwrap_or(0.0), f.f64("jyy").unwrap_or(rod), f.f64("jzz").unwrap_or(rod)],
+        damping: f.f64("damping")?,
+    })
+}
+
+fn motor(f: &Fields<'_>, diags: &mut Diagnostics) -> Option<Motor> {
+    for name in ["resistance", "torque_constant", "back_emf_constant", "inductance", "gear_ratio"] {
+        positive(f, name, diags);
+    }
+    for name in ["coulomb_friction", "breakaway_torque", "rotor_inertia"] {
+        non_negative(f, name, diags);
+    }
+    let kt = f.f64("torque_constant")?;
+    let coulomb = f.f64("coulomb_friction")?;
+    let breakaway = f.f64("breakaway_torque").unwrap_or(coulomb);
+    if breakaway < coulomb {
+        diags.push(
+            Diagnostic::error("inverted-limits", f.span_of("breakaway_torque"), "`breakaway_torque` is below `coulomb_friction`")
+                .with_help("static friction is at least the kinetic friction"),
+        );
+    }
+    Some(Motor {
+        resistance: f.f64("resistance")?,
+        inductance: f.f64("inductance"),
+        torque_constant: kt,
+        back_emf_constant: f.f64("back_emf_constant").unwrap_or(kt),
+        gear_ratio: f.f64("gear_ratio")?,
+        coulomb_friction: coulomb,
+        breakaway_torque: breakaway,
+        rotor_inertia: f.f64("rotor_inertia")?,
+    })
+}
+
+fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &mut Diagnostics) -> Vec<Sensor> {
+    let inputs: Vec<(&str, &BlockKind, usize)> = model
+        .blocks
+        .iter()
+        .filter_map(|b| match &b.kind {
+            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => Some((channel.as_str(), &b.kind, b.line)),
+            _ => None,
+        })
+        .collect();
+    let mut out: Vec<Sensor> = Vec::new();
+    for (i, v) in f.sections("sensor").into_iter().enumerate() {
+        let what = format!("sensor {} in `[plant]`", i + 1);
+        let Some(s) = reader::read(v, &sections::SENSOR, &what, &[], diags) else { continue };
+        let Some(channel) = s.str("channel").map(str::to_string) else { continue };
+        if out.iter().any(|o| o.channel == channel) {
+            diags.push(Diagnostic::error("duplicate-id", s.span_of("channel"), format!("two sensors are wired to `{channel}`")));
+            continue;
+        }
+        let Some(&(_, block, _)) = inputs.iter().find(|(c, _, _)| *c == channel) else {
+            let chans: Vec<&str> = inputs.iter().map(|(c, _, _)| *c).collect();
+            diags.push(
+                Diagnostic::error("unknown-channel", s.span_of("channel"), format!("no `adc` or `encoder` block reads `{channel}`"))
+                    .with_help_opt(crate::suggest::did_you_mean(&channel, "channel", &chans)),
+            );
+            continue;
+        };
+        let measures = if s.str("measures") == Some("arm") { Measured::Arm } else { Measured::Pendulum };
+        let kind = match (s.str("kind"), block) {
+            (Some("potentiometer"), BlockKind::Adc { bits, .. }) => {
+                let need = |name: &str, diags: &mut Diagnostics| {
+                    let x = s.f64(name);
+                    if x.is_none() {
+                        diags.push(
+                            Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the potentiometer on `{channel}` needs `{name}`"))
+                                .with_help_opt(s.spec.param(name).map(|p| p.doc.to_string())),
+                        );
+                    }
+                    x
+                };
+                let sensitivity = need("sensitivity", diags);
+                let zero = need("zero_voltage", diags);
+                let range = s.f64("adc_range").or_else(|| target.and_then(|t| t.adc.as_ref()).map(|a| a.range_volts));
+                if range.is_none() {
+                    diags.push(
+                        Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the potentiometer on `{channel}` needs `adc_range`"))
+                            .with_help("name a `[target]`, or add `adc_range = \"3.3 V\"`"),
+                    );
+                }
+                positive(&s, "adc_range", diags);
+                non_negative(&s, "noise", diags);
+                SensorKind::Potentiometer {
+                    volts_per_rad: sensitivity.unwrap_or(0.0),
+                    zero_voltage: zero.unwrap_or(0.0),
+                    adc_range: range.unwrap_or(1.0),
+                    bits: *bits,
+                    noise_std: s.f64("noise").unwrap_or(0.0),
+                }
+            }
+            (Some("encoder"), BlockKind::Encoder { counts_per_rev, .. }) => {
+                SensorKind::Encoder { counts_per_rev: s.int("counts_per_rev").map_or(*counts_per_rev, |c| c as u32) }
+            }
+            (Some(k), _) => {
+                let block_kind = block.name();
+                diags.push(
+                    Diagnostic::error("sensor-mismatch", s.span_of("kind"), format!("a {k} cannot feed the `{block_kind}` block on `{channel}`"))
+                        .with_help(if block_kind == "adc" { "an `adc` reads a `potentiometer`" } else { "an `encoder` block reads an `encoder`" }),
+                );
+                continue;
+            }
+            (None, _) => continue,
+        };
+        out.push(Sensor { channel, measures, kind });
+    }
+    for (channel, block, _) in &inputs {
+        if !out.iter().any(|s| s.channel == *channel) && !diags.iter().any(|d| d.code == "unknown-channel") {
+            diags.push(
+                Diagnostic::error("unwired-channel", f.span.sub(0, 1), format!("the plant has no sensor on `{channel}`, which the `{}` block reads", block.name()))
+                    .with_help(format!("add a `[[plant.sensor]]` with `channel = \"{channel}\"`")),
+            );
+        }
+    }
+    out
+}

@@ -1,0 +1,573 @@
+//! Reading one table of the syntax tree against its [`SectionSpec`].
+//!
+//! Each parameter is type-checked and unit-converted as far as it can be without the block graph;
+//! quantities whose dimension depends on a connected signal are kept with their written unit, and
+//! checked later by [`super::graph`]. Every problem becomes a diagnostic; reading goes on.
+
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::spec::{Default, ParamSpec, ParamType, SectionSpec};
+use crate::span::Span;
+use crate::suggest::did_you_mean;
+use crate::syntax::{Table, Value, ValueKind};
+use crate::units::{self, Dim, UnitError};
+
+/// A reference to a block's output, as written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalRef {
+    /// The id referred to.
+    pub id: String,
+    /// Written with a leading `-`.
+    pub negate: bool,
+    /// Written with a leading `+` or `-`.
+    pub signed: bool,
+    /// Span of the id within the string, or of the whole string.
+    pub span: Span,
+}
+
+/// A parameter's value after reading.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Parsed<'v> {
+    /// A plain number.
+    Number(f64),
+    /// An integer.
+    Integer(i64),
+    /// A boolean.
+    Bool(bool),
+    /// A string: text, identifier, choice, channel or pin.
+    Str(String),
+    /// A quantity: its SI value and dimension, or, for a bare number, the number and `None`.
+    Quantity {
+        /// SI value (the bare number itself if `dim` is `None`).
+        si: f64,
+        /// Dimension, or `None` for a bare number.
+        dim: Option<Dim>,
+    },
+    /// A unit: its SI scale and dimension.
+    Unit(f64, Dim),
+    /// One signal reference.
+    Signal(SignalRef),
+    /// Several.
+    Signals(Vec<SignalRef>),
+    /// Several numbers.
+    Numbers(Vec<f64>),
+    /// A sub-table.
+    Section(&'v Value),
+    /// An array of sub-tables.
+    Sections(Vec<&'v Value>),
+}
+
+/// One parameter, read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field<'v> {
+    /// Its spec.
+    pub spec: &'static ParamSpec,
+    /// The value.
+    pub value: Parsed<'v>,
+    /// Where it was written; for defaults, the table's span.
+    pub span: Span,
+    /// Span of its key, if written.
+    pub key_span: Option<Span>,
+    /// True if the default was taken.
+    pub defaulted: bool,
+}
+
+/// The parameters of one table, read against its spec.
+#[derive(Debug, Clone)]
+pub struct Fields<'v> {
+    /// The spec read against.
+    pub spec: &'static SectionSpec,
+    /// Span of the table.
+    pub span: Span,
+    fields: Vec<Field<'v>>,
+}
+
+impl<'v> Fields<'v> {
+    /// The field named `name`, if present or defaulted.
+    pub fn get(&self, name: &str) -> Option<&Field<'v>> {
+        self.fields.iter().find(|f| f.spec.name == name)
+    }
+
+    /// Was `name` written by the user?
+    pub fn given(&self, name: &str) -> bool {
+        self.get(name).is_some_and(|f| !f.defaulted)
+    }
+
+    /// A number, integer or dimensionless quantity as f64.
+    pub fn f64(&self, name: &str) -> Option<f64> {
+        match &self.get(name)?.value {
+            Parsed::Number(x) | Parsed::Quantity { si: x, .. } => Some(*x),
+            Parsed::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    /// An integer.
+    pub fn int(&self, name: &str) -> Option<i64> {
+        match self.get(name)?.value {
+            Parsed::Integer(i) => Some(i),
+            _ => None,
+        }
+    }
+
+    /// A boolean.
+    pub fn bool(&self, name: &str) -> Option<bool> {
+        match self.get(name)?.value {
+            Parsed::Bool(b) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// A string-valued parameter.
+    pub fn str(&self, name: &str) -> Option<&str> {
+        match &self.get(name)?.value {
+            Parsed::Str(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    /// The span of `name`'s value, or of the table if it was not written.
+    pub fn span_of(&self, name: &str) -> Span {
+        self.get(name).map_or(self.span, |f| f.span)
+    }
+
+    /// A sub-table.
+    pub fn section(&self, name: &str) -> Option<&'v Value> {
+        match self.get(name)?.value {
+            Parsed::Section(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// An array of sub-tables (empty if absent).
+    pub fn sections(&self, name: &str) -> Vec<&'v Value> {
+        match self.get(name).map(|f| &f.value) {
+            Some(Parsed::Sections(v)) => v.clone(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// Reads `value` as a table of kind `spec`. `extra` lists keys handled by the caller (`kind`).
+/// Returns `None` (with a diagnostic) if `value` is not a table.
+pub fn read<'v>(
+    value: &'v Value,
+    spec: &'static SectionSpec,
+    what: &str,
+    extra: &[&str],
+    diags: &mut Diagnostics,
+) -> Option<Fields<'v>> {
+    let table = expect_table(value, what, diags)?;
+    let mut fields = Vec::new();
+    let mut seen: Vec<&str> = Vec::new();
+    for entry in &table.entries {
+        if seen.contains(&entry.key.as_str()) {
+            diags.push(Diagnostic::error(
+                "duplicate-key",
+                entry.key_span,
+                format!("`{}` is given twice in {what}", entry.key),
+            ));
+            continue;
+        }
+        seen.push(&entry.key);
+        if extra.contains(&entry.key.as_str()) {
+            continue;
+        }
+        let Some(ps) = spec.param(&entry.key) else {
+            let mut names = spec.param_names();
+            names.extend_from_slice(extra);
+            diags.push(
+                Diagnostic::error("unknown-key", entry.key_span, format!("unknown key `{}` in {what}", entry.key))
+                    .with_label("not a parameter here")
+                    .with_help_opt(did_you_mean(&entry.key, "key", &names)),
+            );
+            continue;
+        };
+        if let Some(v) = parse_value(&entry.value, ps, what, diags) {
+            fields.push(Field { spec: ps, value: v, span: entry.value.span, key_span: Some(entry.key_span), defaulted: false });
+        }
+    }
+    for ps in spec.params {
+        if seen.contains(&ps.name) {
+            continue;
+        }
+        match ps.default {
+            Default::Required => diags.push(
+                Diagnostic::error("missing-key", header_span(value), format!("{what} is missing `{}`", ps.name))
+                    .with_label(format!("`{}` is required here", ps.name))
+                    .with_help(format!("add `{} = {}`: {}", ps.name, example(ps), ps.doc)),
+            ),
+            Default::Value(text) => {
+                let v = default_value(text, ps);
+                fields.push(Field { spec: ps, value: v, span: value.span, key_span: None, defaulted: true });
+            }
+            Default::Optional | Default::Derived(_) => {}
+        }
+    }
+    Some(Fields { spec, span: value.span, fields })
+}
+
+/// `value` as a table, or a diagnostic.
+pub fn expect_table<'v>(value: &'v Value, what: &str, diags: &mut Diagnostics) -> Option<&'v Table> {
+    match &value.kind {
+        ValueKind::Table(t) => Some(t),
+        other => {
+            diags.push(wrong_type(value.span, what, "a table", other));
+            None
+        }
+    }
+}
+
+/// A "wrong type" diagnostic.
+pub fn wrong_type(span: Span, what: &str, expected: &str, found: &ValueKind) -> Diagnostic {
+    Diagnostic::error("wrong-type", span, format!("{what} must be {expected}, not {}", found.type_name()))
+        .with_label(format!("expected {expected}"))
+}
+
+/// The span to point at for a whole table: its first line, not its whole body.
+fn header_span(value: &Value) -> Span {
+    value.span.sub(0, 1)
+}
+
+fn example(ps: &ParamSpec) -> String {
+    match ps.ty {
+        ParamType::Quantity(d) => format!("\"… {}\"", d.example_unit()),
+        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity => "\"…\"".into(),
+        ParamType::Number | ParamType::Numbers => "…".into(),
+        ParamType::Integer { min, .. } => min.to_string(),
+        ParamType::Bool => "true".into(),
+        ParamType::Choice(c) => format!("\"{}\"", c[0]),
+        ParamType::Signal => "\"<block id>\"".into(),
+        ParamType::Signals => "[\"<block id>\", …]".into(),
+        ParamType::Section(_) | ParamType::BlockTable => "{ … }".into(),
+        ParamType::Sections(_) => "[{ … }]".into(),
+        _ => "\"…\"".into(),
+    }
+}
+
+/// Parses a catalogue default exactly as if the user had written it.
+fn default_value(text: &str, ps: &'static ParamSpec) -> Parsed<'static> {
+    let mut sink = Diagnostics::default();
+    let kind = match ps.ty {
+        ParamType::Number => ValueKind::Float(text.parse().expect("catalogue default is a number")),
+        ParamType::Integer { .. } => ValueKind::Integer(text.parse().expect("catalogue default is an integer")),
+        ParamType::Bool => ValueKind::Bool(text == "true"),
+        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity if text.parse::<f64>().is_ok() => {
+            ValueKind::Float(text.parse().unwrap_or_default())
+        }
+        _ => ValueKind::String(text.to_string()),
+    };
+    // The value is owned by the spec's static text; leak-free because `Parsed` copies it.
+    let v = Value { kind, span: Span::default() };
+    let parsed = parse_value(&v, ps, "default", &mut sink).expect("catalogue default parses");
+    assert!(!sink.has_errors(), "catalogue default `{text}` of `{}` is invalid", ps.name);
+    match parsed {
+        Parsed::Section(_) | Parsed::Sections(_) => unreachable!("sections have no defaults"),
+        Parsed::Number(x) => Parsed::Number(x),
+        Parsed::Integer(x) => Parsed::Integer(x),
+        Parsed::Bool(x) => Parsed::Bool(x),
+        Parsed::Str(x) => Parsed::Str(x),
+        Parsed::Quantity { si, dim } => Parsed::Quantity { si, dim },
+        Parsed::Unit(s, d) => Parsed::Unit(s, d),
+        Parsed::Signal(x) => Parsed::Signal(x),
+        Parsed::Signals(x) => Parsed::Signals(x),
+        Parsed::Numbers(x) => Parsed::Numbers(x),
+    }
+}
+
+/// Reads one value against its parameter spec.
+fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut Diagnostics) -> Option<Parsed<'v>> {
+    let name = ps.name;
+    let err = |diags: &mut Diagnostics, d: Diagnostic| {
+        diags.push(d);
+        None
+    };
+    match ps.ty {
+        ParamType::Number => match number(v) {
+            Some(x) if x.is_finite() => Some(Parsed::Number(x)),
+            Some(_) => err(diags, not_finite(v.span, name)),
+            None => err(diags, wrong_type(v.span, &format!("`{name}`"), "a number", &v.kind)),
+        },
+        ParamType::Integer { min, max } => match &v.kind {
+            ValueKind::Integer(i) if (min..=max).contains(i) => Some(Parsed::Integer(*i)),
+            ValueKind::Integer(i) => err(
+                diags,
+                Diagnostic::error("out-of-range", v.span, format!("`{name}` = {i} is out of range"))
+                    .with_label(format!("expected {min} to {max}")),
+            ),
+            ValueKind::Float(f) if f.fract() == 0.0 && f.is_finite() => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind).with_help(format!("write `{}`", *f as i64)),
+            ),
+            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind)),
+        },
+        ParamType::Bool => match v.kind {
+            ValueKind::Bool(b) => Some(Parsed::Bool(b)),
+            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "`true` or `false`", &v.kind)),
+        },
+        ParamType::Choice(options) => {
+            let s = string(v, name, diags)?;
+            if options.contains(&s) {
+                Some(Parsed::Str(s.to_string()))
+            } else {
+                err(
+                    diags,
+                    Diagnostic::error("unknown-choice", v.span, format!("`{s}` is not a valid `{name}`"))
+                        .with_label(format!("expected {}", options.iter().map(|o| format!("`{o}`")).collect::<Vec<_>>().join(", ")))
+                        .with_help_opt(did_you_mean(s, "option", options)),
+                )
+            }
+        }
+        ParamType::Text | ParamType::Channel | ParamType::Pin => Some(Parsed::Str(string(v, name, diags)?.to_string())),
+        ParamType::Identifier => {
+            let s = string(v, name, diags)?;
+            match identifier_problem(s) {
+                None => Some(Parsed::Str(s.to_string())),
+                Some((msg, help)) => err(
+                    diags,
+                    Diagnostic::error("bad-identifier", v.span, format!("`{name}` {msg}")).with_help(help),
+                ),
+            }
+        }
+        ParamType::Unit => {
+            let s = string(v, name, diags)?;
+            match units::parse_unit(s) {
+                Ok((scale, dim)) => Some(Parsed::Unit(scale, dim)),
+                Err(e) => err(diags, unit_error(v, name, &e)),
+            }
+        }
+        ParamType::Quantity(dim) => {
+            let (si, got) = quantity(v, name, diags)?;
+            match got {
+                None if dim == Dim::NONE || dim == Dim::COUNT => Some(Parsed::Quantity { si, dim: Some(dim) }),
+                None => err(diags, bare_number(v.span, name, si, dim)),
+                Some(d) if d == dim => Some(Parsed::Quantity { si, dim: Some(d) }),
+                Some(d) => err(diags, dimension_mismatch(v.span, name, dim, d)),
+            }
+        }
+        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity => {
+            let (si, dim) = quantity(v, name, diags)?;
+            Some(Parsed::Quantity { si, dim })
+        }
+        ParamType::Signal => Some(Parsed::Signal(signal_ref(v, name, false, diags)?)),
+        ParamType::Signals => match &v.kind {
+            ValueKind::Array(items) if !items.is_empty() => {
+                let refs: Vec<_> = items.iter().filter_map(|i| signal_ref(i, name, true, diags)).collect();
+                (refs.len() == items.len()).then_some(Parsed::Signals(refs))
+            }
+            ValueKind::Array(_) => err(
+                diags,
+                Diagnostic::error("empty-list", v.span, format!("`{name}` is empty")).with_label("expected at least one block id"),
+            ),
+            ValueKind::String(_) => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}`"), "an array of block ids", &v.kind)
+                    .with_help("put the ids in brackets: `inputs = [\"a\", \"-b\"]`"),
+            ),
+            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an array of block ids", &v.kind)),
+        },
+        ParamType::Numbers => match &v.kind {
+            ValueKind::Array(items) if !items.is_empty() => {
+                let mut out = Vec::new();
+                for i in items {
+                    match number(i) {
+                        Some(x) if x.is_finite() => out.push(x),
+                        Some(_) => diags.push(not_finite(i.span, name)),
+                        None => diags.push(wrong_type(i.span, &format!("each of `{name}`"), "a number", &i.kind)),
+                    }
+                }
+                (out.len() == items.len()).then_some(Parsed::Numbers(out))
+            }
+            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "a non-empty array of numbers", &v.kind)),
+        },
+        ParamType::Section(_) | ParamType::BlockTable => match v.kind {
+            ValueKind::Table(_) => Some(Parsed::Section(v)),
+            _ => err(diags, wrong_type(v.span, &format!("`{name}` in {what}"), "a table", &v.kind)),
+        },
+        ParamType::Sections(_) => match &v.kind {
+            ValueKind::Array(items) => Some(Parsed::Sections(items.iter().collect())),
+            ValueKind::Table(_) => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}`"), "an array of tables", &v.kind)
+                    .with_help(format!("write each one under its own `[[…{name}]]` header")),
+            ),
+            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an array of tables", &v.kind)),
+        },
+    }
+}
+
+fn number(v: &Value) -> Option<f64> {
+    match v.kind {
+        ValueKind::Integer(i) => Some(i as f64),
+        ValueKind::Float(f) => Some(f),
+        _ => None,
+    }
+}
+
+fn string<'v>(v: &'v Value, name: &str, diags: &mut Diagnostics) -> Option<&'v str> {
+    match &v.kind {
+        ValueKind::String(s) => Some(s),
+        _ => {
+            diags.push(wrong_type(v.span, &format!("`{name}`"), "a string", &v.kind));
+            None
+        }
+    }
+}
+
+/// Reads a quantity: a string with a unit, or a bare number (returned with `None`).
+fn quantity(v: &Value, name: &str, diags: &mut Diagnostics) -> Option<(f64, Option<Dim>)> {
+    match &v.kind {
+        ValueKind::Integer(_) | ValueKind::Float(_) => {
+            let x = number(v)?;
+            if x.is_finite() {
+                Some((x, None))
+            } else {
+                diags.push(not_finite(v.span, name));
+                None
+            }
+        }
+        ValueKind::String(s) => match units::parse_quantity(s) {
+            Ok(q) => Some((q.si, Some(q.dim))),
+            Err(UnitError::NoUnit) => {
+                // `"10"`: a number in quotes; treat it like the bare number it is.
+                let x: f64 = s.trim().parse().ok()?;
+                Some((x, None))
+            }
+            Err(e) => {
+                diags.push(unit_error(v, name, &e));
+                None
+            }
+        },
+        other => {
+            diags.push(wrong_type(v.span, &format!("`{name}`"), "a quantity such as `\"10 ms\"`", other));
+            None
+        }
+    }
+}
+
+fn unit_error(v: &Value, name: &str, e: &UnitError) -> Diagnostic {
+    let (span, help) = match e {
+        UnitError::UnknownUnit { symbol, offset, suggestion } => {
+            (inner_span(v, *offset, symbol.len()), suggestion.as_ref().map(|s| format!("did you mean `{s}`?")))
+        }
+        _ => (v.span, None),
+    };
+    let d = Diagnostic::error("bad-unit", span, format!("`{name}`: {e}"));
+    match e {
+        UnitError::NotFinite => not_finite(v.span, name),
+        UnitError::NoNumber => d.with_label("expected a number and a unit, such as `\"10 ms\"`"),
+        _ => d.with_help_opt(help),
+    }
+}
+
+fn not_finite(span: Span, name: &str) -> Diagnostic {
+    Diagnostic::error("not-finite", span, format!("`{name}` must be a finite number"))
+        .with_label("NaN and infinity are not allowed")
+}
+
+/// A bare number where a unit is required.
+pub fn bare_number(span: Span, name: &str, x: f64, dim: Dim) -> Diagnostic {
+    Diagnostic::error("missing-unit", span, format!("`{name}` needs a unit"))
+        .with_label(format!("expected {}", dim.describe()))
+        .with_help(format!("write the unit in a string: `{name} = \"{x} {}\"`", dim.example_unit()))
+}
+
+/// A quantity of the wrong dimension.
+pub fn dimension_mismatch(span: Span, name: &str, expected: Dim, found: Dim) -> Diagnostic {
+    Diagnostic::error("unit-mismatch", span, format!("`{name}` must be {}, not {}", expected.describe(), found.describe()))
+        .with_label(format!("expected {}", expected.describe()))
+        .with_help(format!("use a unit of {}, such as `{}`", expected.describe(), expected.example_unit()))
+}
+
+/// The span of bytes `offset..offset+len` of a string value's contents, when the string was written
+/// without escapes (so contents and source bytes line up); otherwise the whole value.
+pub fn inner_span(v: &Value, offset: usize, len: usize) -> Span {
+    match &v.kind {
+        ValueKind::String(s) if (v.span.end - v.span.start) as usize == s.len() + 2 => v.span.sub(1 + offset, len),
+        _ => v.span,
+    }
+}
+
+fn signal_ref(v: &Value, name: &str, allow_sign: bool, diags: &mut Diagnostics) -> Option<SignalRef> {
+    let s = match &v.kind {
+        ValueKind::String(s) => s.as_str(),
+        other => {
+            diags.push(
+                wrong_type(v.span, &format!("`{name}`"), "a block id in quotes", other)
+                    .with_help("refer to another block by its id, such as `input = \"error\"`"),
+            );
+            return None;
+        }
+    };
+    let trimmed = s.trim_start();
+    let lead = s.len() - trimmed.len();
+    let (negate, signed, rest) = match trimmed.as_bytes().first() {
+        Some(b'-') => (true, true, &trimmed[1..]),
+        Some(b'+') => (false, true, &trimmed[1..]),
+        _ => (false, false, trimmed),
+    };
+    let id = rest.trim();
+    let offset = lead + usize::from(signed) + (rest.len() - rest.trim_start().len());
+    let span = inner_span(v, offset, id.len());
+    if signed && !allow_sign {
+        diags.push(
+            Diagnostic::error("unexpected-sign", v.span, format!("`{name}` takes a block id without a sign"))
+                .with_help("signs are for `sum` inputs; negate with a `gain` of -1 or a `sum`"),
+        );
+        return None;
+    }
+    if id.is_empty() {
+        diags.push(Diagnostic::error("empty-id", v.span, format!("`{name}` names no block")).with_label("expected a block id"));
+        return None;
+    }
+    Some(SignalRef { id: id.to_string(), negate, signed, span })
+}
+
+/// Keywords of C99 and Rust, and names the generated code reserves.
+const RESERVED: &[&str] = &[
+    // C99
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern",
+    "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed",
+    "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "_bool",
+    "_complex", "_imaginary",
+    // Rust
+    "as", "async", "await", "crate", "dyn", "false", "fn", "impl", "in", "let", "loop", "match", "mod", "move",
+    "mut", "pub", "ref", "self", "super", "trait", "true", "type", "unsafe", "use", "where", "abstract", "become",
+    "box", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield", "gen",
+    // generated code
+    "state", "inputs", "outputs", "controller", "main", "init", "step", "reset", "new",
+];
+
+/// Why `s` cannot name a model or block, with a fix; `None` if it can.
+pub fn identifier_problem(s: &str) -> Option<(String, String)> {
+    let fixed: String = {
+        let mut f: String = s
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' })
+            .collect();
+        if !f.starts_with(|c: char| c.is_ascii_lowercase()) {
+            f.insert_str(0, "b_");
+        }
+        f
+    };
+    if s.is_empty() {
+        return Some(("is empty".into(), "use a name such as `pid`".into()));
+    }
+    if s.len() > 48 {
+        return Some(("is longer than 48 characters".into(), "use a shorter name".into()));
+    }
+    let valid = s.starts_with(|c: char| c.is_ascii_lowercase())
+        && s.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+    if !valid {
+        return Some((
+            format!("`{}` is not a valid name", s.escape_debug()),
+            format!("names are lowercase ASCII letters, digits and `_`, starting with a letter, such as `{fixed}`"),
+        ));
+    }
+    if RESERVED.contains(&s) {
+        return Some((
+            format!("`{s}` is a reserved word in C, Rust or the generated code"),
+            format!("rename it, for example `{s}_block`"),
+        ));
+    }
+    None
+}

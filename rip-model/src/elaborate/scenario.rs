@@ -1,0 +1,168 @@
+//! `[[scenario]]`: start states, disturbances, faults and requirements.
+
+use super::reader::{self, Fields, Parsed};
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind, Joint, Requirement, Scenario};
+use crate::spec::sections;
+use crate::syntax::Value;
+use crate::units::Dim;
+
+/// Longest simulated time accepted without `force = true`, s.
+pub const MAX_DURATION: f64 = 24.0 * 3600.0;
+/// Most plant steps accepted without `force = true`.
+pub const MAX_STEPS: f64 = 1e9;
+
+/// Reads every scenario. `channels` lists the model's sensor channels; `line_of` maps spans to lines.
+pub fn read(
+    values: &[&Value],
+    period: f64,
+    channels: &[&str],
+    line_of: &dyn Fn(crate::span::Span) -> usize,
+    diags: &mut Diagnostics,
+) -> Vec<Scenario> {
+    let mut out: Vec<Scenario> = Vec::new();
+    for (i, v) in values.iter().enumerate() {
+        let what = format!("scenario {}", i + 1);
+        let Some(f) = reader::read(v, &sections::SCENARIO, &what, &[], diags) else { continue };
+        let before = diags.error_count();
+        let name = f.str("name").unwrap_or_default().to_string();
+        if out.iter().any(|s| s.name == name) {
+            diags.push(Diagnostic::error("duplicate-id", f.span_of("name"), format!("two scenarios are named `{name}`")));
+        }
+        let duration = f.f64("duration").unwrap_or(0.0);
+        let substeps = f.int("substeps").unwrap_or(10) as f64;
+        let force = f.bool("force").unwrap_or(false);
+        if f.given("duration") && duration <= 0.0 {
+            diags.push(Diagnostic::error("out-of-range", f.span_of("duration"), "`duration` must be positive"));
+        } else if !force && duration > MAX_DURATION {
+            diags.push(
+                Diagnostic::error("too-long", f.span_of("duration"), format!("{:.0} h of simulated time is more than the 24 h limit", duration / 3600.0))
+                    .with_help("add `force = true` to the scenario if you mean it"),
+            );
+        } else if !force && duration / period * substeps > MAX_STEPS {
+            diags.push(
+                Diagnostic::error("too-long", f.span_of("duration"), format!("{:.2e} plant steps is more than the 1e9 limit", duration / period * substeps))
+                    .with_help("shorten the scenario, lower `substeps`, or add `force = true`"),
+            );
+        }
+        let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, diags)).collect();
+        let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, diags)).collect();
+        let requirements = f.sections("require").into_iter().filter_map(|d| requirement(d, line_of, diags)).collect();
+        if diags.error_count() != before || !f.given("name") || !f.given("duration") {
+            continue;
+        }
+        out.push(Scenario {
+            name,
+            description: f.str("description").map(str::to_string),
+            line: line_of(v.span),
+            duration,
+            initial_tilt: f.f64("initial_tilt").unwrap_or(0.0),
+            initial_arm: f.f64("initial_arm").unwrap_or(0.0),
+            initial_rate: f.f64("initial_rate").unwrap_or(0.0),
+            noise: f.bool("noise").unwrap_or(true),
+            seed: f.int("seed").unwrap_or(1) as u64,
+            substeps: substeps as u32,
+            delay: f.bool("delay").unwrap_or(false),
+            disturbances,
+            faults,
+            requirements,
+        });
+    }
+    out
+}
+
+fn need(f: &Fields<'_>, v: &Value, name: &str, why: &str, diags: &mut Diagnostics) -> Option<f64> {
+    let x = f.f64(name);
+    if x.is_none() {
+        diags.push(
+            Diagnostic::error("missing-key", v.span.sub(0, 1), format!("{why} needs `{name}`"))
+                .with_help_opt(f.spec.param(name).map(|p| p.doc.to_string())),
+        );
+    }
+    x
+}
+
+fn disturbance(v: &Value, diags: &mut Diagnostics) -> Option<Disturbance> {
+    let f = reader::read(v, &sections::DISTURBANCE, "a disturbance", &[], diags)?;
+    let joint = if f.str("joint") == Some("arm") { Joint::Arm } else { Joint::Pendulum };
+    let at = f.f64("at")?;
+    let kind = match f.str("kind")? {
+        "impulse" => DisturbanceKind::Impulse { impulse: need(&f, v, "impulse", "an impulse", diags)? },
+        _ => DisturbanceKind::Step { torque: need(&f, v, "torque", "a step", diags)?, duration: f.f64("duration") },
+    };
+    Some(Disturbance { joint, at, kind })
+}
+
+fn fault(v: &Value, channels: &[&str], diags: &mut Diagnostics) -> Option<Fault> {
+    let f = reader::read(v, &sections::FAULT, "a fault", &[], diags)?;
+    let kind_name = f.str("kind")?.to_string();
+    let channel = |diags: &mut Diagnostics| -> Option<String> {
+        let Some(c) = f.str("channel") else {
+            diags.push(Diagnostic::error("missing-key", v.span.sub(0, 1), format!("an `{kind_name}` fault needs `channel`")));
+            return None;
+        };
+        if !channels.contains(&c) {
+            diags.push(
+                Diagnostic::error("unknown-channel", f.span_of("channel"), format!("no sensor block reads `{c}`"))
+                    .with_help_opt(crate::suggest::did_you_mean(c, "channel", channels)),
+            );
+            return None;
+        }
+        Some(c.to_string())
+    };
+    let counts = |diags: &mut Diagnostics| {
+        let c = f.int("counts");
+        if c.is_none() {
+            diags.push(Diagnostic::error("missing-key", v.span.sub(0, 1), format!("an `{kind_name}` fault needs `counts`")));
+        }
+        c
+    };
+    let kind = match kind_name.as_str() {
+        "adc_stuck" => FaultKind::AdcStuck { channel: channel(diags)?, counts: counts(diags)? },
+        "adc_jump" => FaultKind::AdcJump { channel: channel(diags)?, counts: counts(diags)? },
+        "noise_burst" => FaultKind::NoiseBurst { channel: channel(diags)?, noise: need(&f, v, "noise", "a noise burst", diags)? },
+        "motor_stall" => FaultKind::MotorStall,
+        _ => {
+            let s = need(&f, v, "supply", "a supply sag", diags)?;
+            if !(0.0..=1.0).contains(&s) {
+                diags.push(Diagnostic::error("out-of-range", f.span_of("supply"), "`supply` must lie in 0 … 100 %"));
+            }
+            FaultKind::SupplySag { supply: s }
+        }
+    };
+    Some(Fault { at: f.f64("at")?, duration: f.f64("duration"), kind })
+}
+
+fn requirement(v: &Value, line_of: &dyn Fn(crate::span::Span) -> usize, diags: &mut Diagnostics) -> Option<Requirement> {
+    let f = reader::read(v, &sections::REQUIRE, "a requirement", &[], diags)?;
+    let metric = f.str("metric")?.to_string();
+    let want = sections::METRICS.iter().find(|(m, _, _)| *m == metric).map_or(Dim::NONE, |m| m.1);
+    let mut bound = |name: &str| -> Option<f64> {
+        let field = f.get(name)?;
+        let Parsed::Quantity { si, dim } = field.value else { return None };
+        match dim {
+            Some(d) if d == want => Some(si),
+            None if want == Dim::NONE => Some(si),
+            None => {
+                diags.push(reader::bare_number(field.span, name, si, want));
+                None
+            }
+            Some(d) => {
+                diags.push(reader::dimension_mismatch(field.span, name, want, d).with_note(format!("`{metric}` is {}", want.describe())));
+                None
+            }
+        }
+    };
+    let (max, min) = (bound("max"), bound("min"));
+    if !f.given("max") && !f.given("min") {
+        diags.push(
+            Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the requirement on `{metric}` has no bound"))
+                .with_help("add `max = \"…\"` or `min = \"…\"`"),
+        );
+        return None;
+    }
+    if (f.given("max") && max.is_none()) || (f.given("min") && min.is_none()) {
+        return None;
+    }
+    Some(Requirement { metric, max, min, line: line_of(v.span) })
+}

@@ -1,0 +1,497 @@
+//! The Model IR: a checked, scheduled model in SI units.
+//!
+//! Every reference is resolved to a [`BlockId`], every quantity is in SI (radians, seconds, volts,
+//! counts), every parameter has its default applied, and [`Model::schedule`] orders the blocks so
+//! that each is computed after the blocks it reads within the same step. The reference interpreter
+//! and the lowering to a step program both start here.
+
+use crate::plant::PlantParams;
+use crate::span::Span;
+use crate::units::Dim;
+
+/// Index of a block in [`Model::blocks`].
+pub type BlockId = usize;
+
+/// A checked model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// Controller name, a valid C and Rust identifier.
+    pub name: String,
+    /// Free-text description.
+    pub description: Option<String>,
+    /// Control period T, s.
+    pub period: f64,
+    /// The model file's name as given, for traceability comments.
+    pub file: String,
+    /// Blocks in declaration order.
+    pub blocks: Vec<Block>,
+    /// Evaluation order within one step: every block after the blocks it reads directly.
+    pub schedule: Vec<BlockId>,
+    /// The chosen default target.
+    pub target: Option<TargetConfig>,
+    /// The plant, if the model describes one.
+    pub plant: Option<PlantParams>,
+    /// Scenarios, in model order.
+    pub scenarios: Vec<Scenario>,
+}
+
+/// One block of the diagram.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Block {
+    /// The id it was declared under.
+    pub id: String,
+    /// Its description, if any.
+    pub description: Option<String>,
+    /// Line of its declaration in the model file (1-based), for traceability.
+    pub line: usize,
+    /// Span of its id.
+    pub span: Span,
+    /// What it does.
+    pub kind: BlockKind,
+    /// The type of its output.
+    pub output: SignalType,
+    /// False when its output reaches no actuator: code generation leaves it out.
+    pub live: bool,
+}
+
+/// The type of a signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SignalType {
+    /// A real number of this dimension, in SI units.
+    Real(Dim),
+    /// A logic value (a gate's armed state).
+    Logic,
+    /// No output: the block drives hardware.
+    Actuator,
+}
+
+/// One term of a `sum`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Term {
+    /// The block read.
+    pub source: BlockId,
+    /// Subtract instead of add.
+    pub negate: bool,
+}
+
+/// What a block computes, with its inputs resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BlockKind {
+    /// Raw ADC counts from `channel`.
+    Adc {
+        /// Input pin.
+        channel: String,
+        /// Resolution.
+        bits: u32,
+    },
+    /// Signed encoder count.
+    Encoder {
+        /// Input.
+        channel: String,
+        /// Counts per revolution.
+        counts_per_rev: u32,
+    },
+    /// A constant, SI.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// Σ ± terms.
+    Sum {
+        /// Terms in the order written.
+        terms: Vec<Term>,
+    },
+    /// k · u, with the output unit's scale folded into `k`.
+    Gain {
+        /// Input.
+        input: BlockId,
+        /// SI gain.
+        k: f64,
+    },
+    /// clamp(u, min, max).
+    Saturation {
+        /// Input.
+        input: BlockId,
+        /// Lower limit.
+        min: f64,
+        /// Upper limit.
+        max: f64,
+    },
+    /// Dead zone.
+    Deadzone {
+        /// Input.
+        input: BlockId,
+        /// Lower edge.
+        start: f64,
+        /// Upper edge.
+        end: f64,
+    },
+    /// Tolerance gate.
+    ToleranceGate {
+        /// Watched signal.
+        input: BlockId,
+        /// Half-width.
+        limit: f64,
+        /// Centre.
+        center: f64,
+        /// Re-arm policy.
+        rearm: Rearm,
+        /// Re-arm hysteresis.
+        hysteresis: f64,
+    },
+    /// PID controller.
+    Pid {
+        /// Error input.
+        input: BlockId,
+        /// Measurement, for derivative on measurement.
+        measurement: Option<BlockId>,
+        /// Enable (logic).
+        enable: Option<BlockId>,
+        /// Parameters, SI.
+        params: PidParams,
+    },
+    /// First-order low-pass.
+    Lowpass {
+        /// Input.
+        input: BlockId,
+        /// τ, s.
+        time_constant: f64,
+        /// Initial output.
+        initial: f64,
+    },
+    /// One-period delay.
+    UnitDelay {
+        /// Input.
+        input: BlockId,
+        /// Initial output.
+        initial: f64,
+    },
+    /// u = −Σ gains[i]·inputs[i].
+    StateFeedback {
+        /// State inputs.
+        inputs: Vec<BlockId>,
+        /// SI gains.
+        gains: Vec<f64>,
+    },
+    /// H-bridge driver.
+    HBridge {
+        /// Command, dimensionless.
+        input: BlockId,
+        /// Enable (logic).
+        enable: Option<BlockId>,
+        /// Parameters.
+        params: HBridgeParams,
+    },
+}
+
+/// Tolerance-gate re-arm policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rearm {
+    /// Re-arm as soon as the signal is back inside.
+    Auto,
+    /// Stay tripped until reset.
+    Latch,
+}
+
+/// PID form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PidForm {
+    /// u = P + I + D.
+    Positional,
+    /// u_k = u_{k−1} + Δu.
+    Velocity,
+}
+
+/// Anti-windup scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AntiWindup {
+    /// None.
+    None,
+    /// Conditional integration.
+    Clamp,
+    /// Back-calculation with gain kb, 1/s.
+    BackCalculation {
+        /// Gain.
+        kb: f64,
+    },
+}
+
+/// What the derivative acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DerivativeOn {
+    /// The error.
+    Error,
+    /// Minus the measurement.
+    Measurement,
+}
+
+/// Integrator behaviour while disabled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnDisable {
+    /// Reset to zero.
+    Reset,
+    /// Keep the value.
+    Hold,
+}
+
+/// PID parameters, SI, gains already scaled to the output unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidParams {
+    /// Form.
+    pub form: PidForm,
+    /// Proportional gain.
+    pub kp: f64,
+    /// Integral gain, 1/s.
+    pub ki: f64,
+    /// Derivative gain, s.
+    pub kd: f64,
+    /// Sample time T, s (equals the model period).
+    pub sample_time: f64,
+    /// Lower output limit.
+    pub out_min: Option<f64>,
+    /// Upper output limit.
+    pub out_max: Option<f64>,
+    /// Anti-windup.
+    pub anti_windup: AntiWindup,
+    /// Derivative filter time constant, s.
+    pub derivative_filter: Option<f64>,
+    /// Derivative on error or measurement.
+    pub derivative_on: DerivativeOn,
+    /// Integrator while disabled.
+    pub on_disable: OnDisable,
+    /// Bumpless re-enable.
+    pub bumpless: bool,
+}
+
+/// H-bridge drive mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BridgeMode {
+    /// Direction pins plus duty on enable.
+    SignMagnitude,
+    /// One PWM, 50 % = stop.
+    LockedAntiphase,
+}
+
+/// H-bridge parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HBridgeParams {
+    /// Drive mode.
+    pub mode: BridgeMode,
+    /// Forward pin.
+    pub pin_a: String,
+    /// Reverse pin.
+    pub pin_b: String,
+    /// Enable/duty pin.
+    pub pin_enable: String,
+    /// PWM frequency, Hz.
+    pub pwm_frequency: f64,
+    /// Dead-zone compensation, fraction.
+    pub min_duty: f64,
+    /// Largest duty, fraction.
+    pub max_duty: f64,
+    /// Zero band, fraction.
+    pub deadband: f64,
+}
+
+/// `[target]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetConfig {
+    /// Target name.
+    pub name: String,
+    /// Watchdog handling.
+    pub watchdog: Watchdog,
+    /// Telemetry rate, Hz.
+    pub telemetry: Option<f64>,
+    /// Serial baud rate.
+    pub baud: u32,
+}
+
+/// Watchdog handling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Watchdog {
+    /// Disabled at start-up.
+    Off,
+    /// Serviced every step.
+    Serviced,
+}
+
+/// A scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Unique name.
+    pub name: String,
+    /// Description.
+    pub description: Option<String>,
+    /// Line of its `[[scenario]]` header.
+    pub line: usize,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Tilt from upright at t = 0, rad.
+    pub initial_tilt: f64,
+    /// Arm angle at t = 0, rad.
+    pub initial_arm: f64,
+    /// Tilt rate at t = 0, rad/s.
+    pub initial_rate: f64,
+    /// Apply sensor noise.
+    pub noise: bool,
+    /// Noise seed.
+    pub seed: u64,
+    /// RK4 substeps per period.
+    pub substeps: u32,
+    /// One-period computation delay.
+    pub delay: bool,
+    /// Disturbances.
+    pub disturbances: Vec<Disturbance>,
+    /// Faults.
+    pub faults: Vec<Fault>,
+    /// Requirements.
+    pub requirements: Vec<Requirement>,
+}
+
+/// Which joint a torque acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Joint {
+    /// The pendulum's pivot.
+    Pendulum,
+    /// The arm's axis.
+    Arm,
+}
+
+/// A disturbance torque.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    /// Joint.
+    pub joint: Joint,
+    /// Start, s.
+    pub at: f64,
+    /// Shape.
+    pub kind: DisturbanceKind,
+}
+
+/// Shape of a disturbance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DisturbanceKind {
+    /// An angular impulse, N·m·s.
+    Impulse {
+        /// Impulse.
+        impulse: f64,
+    },
+    /// A torque step, N·m, for a duration or to the end.
+    Step {
+        /// Torque.
+        torque: f64,
+        /// Duration, s.
+        duration: Option<f64>,
+    },
+}
+
+/// An injected fault.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// Start, s.
+    pub at: f64,
+    /// Duration, s (to the end if absent).
+    pub duration: Option<f64>,
+    /// What fails.
+    pub kind: FaultKind,
+}
+
+/// Kinds of fault.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaultKind {
+    /// The channel reads a fixed count.
+    AdcStuck {
+        /// Channel.
+        channel: String,
+        /// Reading.
+        counts: i64,
+    },
+    /// The channel's reading jumps by an offset.
+    AdcJump {
+        /// Channel.
+        channel: String,
+        /// Offset.
+        counts: i64,
+    },
+    /// Extra noise on a channel, V standard deviation.
+    NoiseBurst {
+        /// Channel.
+        channel: String,
+        /// Noise, V.
+        noise: f64,
+    },
+    /// The arm is locked.
+    MotorStall,
+    /// The supply drops to a fraction.
+    SupplySag {
+        /// Remaining fraction.
+        supply: f64,
+    },
+}
+
+/// A bound on a metric.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Requirement {
+    /// Metric name, from [`crate::spec::sections::METRICS`].
+    pub metric: String,
+    /// Upper bound, SI.
+    pub max: Option<f64>,
+    /// Lower bound, SI.
+    pub min: Option<f64>,
+    /// Line, for reports.
+    pub line: usize,
+}
+
+impl BlockKind {
+    /// The blocks this one reads, in a fixed order.
+    pub fn sources(&self) -> Vec<BlockId> {
+        use BlockKind::*;
+        match self {
+            Adc { .. } | Encoder { .. } | Constant { .. } => vec![],
+            Sum { terms } => terms.iter().map(|t| t.source).collect(),
+            Gain { input, .. }
+            | Saturation { input, .. }
+            | Deadzone { input, .. }
+            | ToleranceGate { input, .. }
+            | Lowpass { input, .. }
+            | UnitDelay { input, .. } => vec![*input],
+            Pid { input, measurement, enable, .. } => {
+                std::iter::once(*input).chain(*measurement).chain(*enable).collect()
+            }
+            StateFeedback { inputs, .. } => inputs.clone(),
+            HBridge { input, enable, .. } => std::iter::once(*input).chain(*enable).collect(),
+        }
+    }
+
+    /// The kind's name as written in models.
+    pub fn name(&self) -> &'static str {
+        use BlockKind::*;
+        match self {
+            Adc { .. } => "adc",
+            Encoder { .. } => "encoder",
+            Constant { .. } => "constant",
+            Sum { .. } => "sum",
+            Gain { .. } => "gain",
+            Saturation { .. } => "saturation",
+            Deadzone { .. } => "deadzone",
+            ToleranceGate { .. } => "tolerance_gate",
+            Pid { .. } => "pid",
+            Lowpass { .. } => "lowpass",
+            UnitDelay { .. } => "unit_delay",
+            StateFeedback { .. } => "state_feedback",
+            HBridge { .. } => "hbridge",
+        }
+    }
+}
+
+impl Model {
+    /// The block with id `id`.
+    pub fn block(&self, id: &str) -> Option<&Block> {
+        self.blocks.iter().find(|b| b.id == id)
+    }
+
+    /// The scenario named `name`.
+    pub fn scenario(&self, name: &str) -> Option<&Scenario> {
+        self.scenarios.iter().find(|s| s.name == name)
+    }
+}

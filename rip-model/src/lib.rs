@@ -1,0 +1,23 @@
+//! `rip-model`: what a rip model *is* and *does*.
+//!
+//! The pipeline starts here: [`syntax`] (a spanned tree, from TOML or the macro) →
+//! [`elaborate`] (checks, units, schedule) → [`ir::Model`]. The same crate holds the plant physics
+//! that simulation runs against. Code generation lives in `rip-codegen`.
+
+pub mod diagnostic;
+pub mod elaborate;
+pub mod ir;
+pub mod load;
+pub mod plant;
+pub mod render;
+pub mod source;
+pub mod span;
+pub mod spec;
+pub mod suggest;
+pub mod syntax;
+pub mod target;
+pub mod units;
+
+pub use diagnostic::{Diagnostic, Diagnostics, Severity};
+pub use load::{Checked, check_file, check_source};
+pub use source::SourceFile;

@@ -1,0 +1,104 @@
+//! Reading a model file and running the front half of the pipeline on it.
+
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::Model;
+use crate::source::SourceFile;
+use crate::{elaborate, syntax};
+use std::fmt;
+use std::path::Path;
+
+/// Largest model file accepted. A controller model is a few kilobytes; a file this big is almost
+/// certainly not a model (a log, a binary, a generated dump).
+pub const MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
+
+/// The result of checking a model.
+#[derive(Debug)]
+pub struct Checked {
+    /// The text checked.
+    pub source: SourceFile,
+    /// The model, if there were no errors.
+    pub model: Option<Model>,
+    /// Errors and warnings, in file order.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    /// Number of errors.
+    pub fn error_count(&self) -> usize {
+        self.diagnostics.iter().filter(|d| d.severity == crate::Severity::Error).count()
+    }
+}
+
+/// Why a model file could not be read at all.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadError {
+    /// No such file.
+    NotFound(String),
+    /// The path is a directory.
+    IsDirectory(String),
+    /// Any other I/O failure.
+    Io(String, String),
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LoadError::NotFound(p) => write!(f, "{p}: no such file"),
+            LoadError::IsDirectory(p) => write!(f, "{p}: is a directory, not a model file"),
+            LoadError::Io(p, e) => write!(f, "{p}: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// Reads and checks the model at `path`.
+pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
+    let name = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => LoadError::NotFound(name.clone()),
+        _ => LoadError::Io(name.clone(), e.to_string()),
+    })?;
+    if meta.is_dir() {
+        return Err(LoadError::IsDirectory(name));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        let d = Diagnostic::file_error(
+            "file-too-large",
+            format!("{name} is {:.1} MB; model files are limited to {} MB", meta.len() as f64 / 1e6, MAX_FILE_BYTES / (1024 * 1024)),
+        )
+        .with_help("is this really a model file? rip models are usually a few kilobytes");
+        return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
+    }
+    let bytes = std::fs::read(path).map_err(|e| LoadError::Io(name.clone(), e.to_string()))?;
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(check_source(SourceFile::new(name, text))),
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+            let d = Diagnostic::error("not-utf8", crate::span::Span::new(at..at + 1), "the model file is not valid UTF-8")
+                .with_label(format!("byte {at} is not UTF-8"))
+                .with_help("save the file as UTF-8");
+            Ok(Checked { source: SourceFile::new(name, text), model: None, diagnostics: vec![d] })
+        }
+    }
+}
+
+/// Checks model text.
+pub fn check_source(source: SourceFile) -> Checked {
+    let mut diags = Diagnostics::default();
+    if source.text.trim().is_empty() {
+        diags.push(
+            Diagnostic::file_error("empty-file", format!("{} is empty", source.name))
+                .with_help("a model needs at least `[model]` (name, period) and `[blocks]`; see examples/paper-rip.toml"),
+        );
+        return Checked { source, model: None, diagnostics: diags.into_sorted() };
+    }
+    let root = syntax::toml::parse(&source.text, &mut diags);
+    let model = if diags.has_errors() {
+        None
+    } else {
+        elaborate::elaborate(&root, &source.name, &|s| source.line_of(s), &mut diags)
+    };
+    Checked { source, model, diagnostics: diags.into_sorted() }
+}

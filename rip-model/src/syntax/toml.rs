@@ -1,0 +1,117 @@
+//! TOML front end: model text → [`Value`] tree with byte spans.
+//!
+//! Parsing uses the `toml` crate's spanned document tree with error recovery, so several syntax
+//! errors can be reported at once.
+
+use super::{Entry, Table, Value, ValueKind};
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::span::Span;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+/// Parses `text`. On syntax errors the tree holds what could be recovered, and the errors are in
+/// `diags`.
+pub fn parse(text: &str, diags: &mut Diagnostics) -> Value {
+    let (doc, errors) = DeTable::parse_recoverable(text);
+    for err in errors {
+        let span = err.span().map_or(Span::new(0..0), Span::new);
+        diags.push(
+            Diagnostic::error("toml-syntax", span, "invalid TOML")
+                .with_label(first_line(err.message()))
+                .with_help_opt(syntax_help(text, span)),
+        );
+    }
+    let span = Span::new(0..text.len());
+    Value { kind: ValueKind::Table(table(doc.get_ref(), text)), span }
+}
+
+fn table(t: &DeTable<'_>, text: &str) -> Table {
+    Table {
+        entries: t
+            .iter()
+            .map(|(k, v)| Entry {
+                key: k.get_ref().to_string(),
+                key_span: Span::new(k.span()),
+                value: value(v, text),
+            })
+            .collect(),
+    }
+}
+
+fn value(v: &Spanned<DeValue<'_>>, text: &str) -> Value {
+    let span = Span::new(v.span());
+    let kind = match v.get_ref() {
+        DeValue::String(s) => ValueKind::String(s.to_string()),
+        DeValue::Integer(i) => match i64::from_str_radix(i.as_str(), i.radix()) {
+            Ok(n) => ValueKind::Integer(n),
+            // Out of i64 range: keep it as a float so that range checks report it.
+            Err(_) => ValueKind::Float(f64::INFINITY),
+        },
+        DeValue::Float(f) => ValueKind::Float(parse_float(f.as_str())),
+        DeValue::Boolean(b) => ValueKind::Bool(*b),
+        DeValue::Datetime(_) => ValueKind::Datetime,
+        DeValue::Array(a) => ValueKind::Array(a.iter().map(|e| value(e, text)).collect()),
+        DeValue::Table(t) => ValueKind::Table(table(t, text)),
+    };
+    Value { kind, span }
+}
+
+fn parse_float(s: &str) -> f64 {
+    match s.trim_start_matches(['+', '-']) {
+        "nan" => f64::NAN,
+        "inf" if s.starts_with('-') => f64::NEG_INFINITY,
+        "inf" => f64::INFINITY,
+        _ => s.parse().unwrap_or(f64::NAN),
+    }
+}
+
+fn first_line(msg: &str) -> String {
+    msg.lines().next().unwrap_or(msg).trim().to_string()
+}
+
+/// A hint for the syntax mistakes people make most when they come from other formats.
+fn syntax_help(text: &str, span: Span) -> Option<String> {
+    let line_start = text[..(span.start as usize).min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    if let Some((_, rhs)) = line.split_once('=') {
+        let rhs = rhs.trim();
+        let bare_quantity = rhs.split_whitespace().count() >= 2
+            && rhs.starts_with(|c: char| c.is_ascii_digit() || c == '-')
+            && !rhs.starts_with('"');
+        if bare_quantity {
+            return Some(format!("quantities with units are strings: write `\"{rhs}\"`"));
+        }
+        if rhs.starts_with(|c: char| c.is_ascii_alphabetic()) && !matches!(rhs, "true" | "false") {
+            return Some(format!("strings are quoted in TOML: write `\"{rhs}\"`"));
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_spans_and_order() {
+        let text = "[blocks]\nz = { kind = \"gain\" }\na = 1\n";
+        let mut d = Diagnostics::default();
+        let root = parse(text, &mut d);
+        assert!(!d.has_errors());
+        let ValueKind::Table(t) = &root.kind else { panic!() };
+        let ValueKind::Table(blocks) = &t.get("blocks").unwrap().value.kind else { panic!() };
+        let keys: Vec<_> = blocks.entries.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["z", "a"]);
+        assert_eq!(&text[blocks.entries[0].key_span.range()], "z");
+        assert_eq!(&text[blocks.entries[1].value.span.range()], "1");
+    }
+
+    #[test]
+    fn reports_syntax_errors_with_help() {
+        let mut d = Diagnostics::default();
+        parse("[model]\nperiod = 10 ms\n", &mut d);
+        let all = d.into_sorted();
+        assert_eq!(all[0].code, "toml-syntax");
+        assert!(all[0].help.as_deref().unwrap().contains("\"10 ms\""));
+    }
+}

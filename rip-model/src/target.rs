@@ -1,0 +1,139 @@
+//! Target descriptions (`targets/*.toml`), embedded at build time.
+//!
+//! Elaboration uses them to check channels and pins; code generation uses them for word sizes,
+//! clocks and template sets.
+
+use serde::Deserialize;
+use std::sync::OnceLock;
+
+/// One code-generation target.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetDesc {
+    /// Short name used by `--target` and `[target] name`.
+    pub name: String,
+    /// One line for `--help` and reports.
+    pub summary: String,
+    /// Arithmetic of generated code: `float32` today.
+    pub numeric: String,
+    /// Template sets that make up the output.
+    pub templates: Vec<String>,
+    /// CPU facts.
+    pub cpu: Cpu,
+    /// The ADC, if the target has glue for one.
+    pub adc: Option<Adc>,
+    /// Encoder inputs, if any.
+    pub encoder: Option<Encoder>,
+    /// PWM outputs, if any.
+    pub pwm: Option<Pwm>,
+    /// The periodic timer that runs the step.
+    pub timer: Option<Timer>,
+}
+
+/// CPU word sizes and clock.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cpu {
+    /// Core clock, Hz; 0 when the target is not a chip.
+    pub clock_hz: u64,
+    /// Bits in a `char` (16 on the C28x).
+    pub char_bits: u32,
+    /// Bits in an `int`.
+    pub int_bits: u32,
+    /// Bits in a `double`.
+    pub double_bits: u32,
+    /// Single-precision FPU present.
+    pub fpu: bool,
+}
+
+/// The analog-to-digital converter.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Adc {
+    /// Resolution.
+    pub bits: u32,
+    /// Full-scale input, V.
+    pub range_volts: f64,
+    /// `left` (result in the top bits, as the F2812) or `right`.
+    pub justification: String,
+    /// Input pin names.
+    pub channels: Vec<String>,
+}
+
+/// Quadrature encoder inputs.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Encoder {
+    /// Input names.
+    pub channels: Vec<String>,
+}
+
+/// PWM outputs.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pwm {
+    /// Clock of the PWM timer, Hz.
+    pub timer_clock_hz: u64,
+    /// Output pin names.
+    pub pins: Vec<String>,
+    /// Default `hbridge` pins: a, b, enable.
+    pub bridge_pins: [String; 3],
+}
+
+/// The periodic timer.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timer {
+    /// Peripheral name.
+    pub name: String,
+    /// Input clock, Hz.
+    pub clock_hz: u64,
+}
+
+const SOURCES: &[(&str, &str)] = &[
+    ("f2812", include_str!("../../targets/f2812.toml")),
+    ("cortex-m4", include_str!("../../targets/cortex-m4.toml")),
+    ("atmega328p", include_str!("../../targets/atmega328p.toml")),
+    ("c", include_str!("../../targets/c.toml")),
+    ("rust", include_str!("../../targets/rust.toml")),
+];
+
+/// All built-in targets, in the order `--help` lists them.
+pub fn all() -> &'static [TargetDesc] {
+    static ALL: OnceLock<Vec<TargetDesc>> = OnceLock::new();
+    ALL.get_or_init(|| {
+        SOURCES
+            .iter()
+            .map(|(name, text)| {
+                let t: TargetDesc = toml::from_str(text)
+                    .unwrap_or_else(|e| panic!("built-in target `{name}` is invalid: {e}"));
+                assert_eq!(t.name, *name, "targets/{name}.toml names itself `{}`", t.name);
+                t
+            })
+            .collect()
+    })
+}
+
+/// The built-in target named `name`.
+pub fn find(name: &str) -> Option<&'static TargetDesc> {
+    all().iter().find(|t| t.name == name)
+}
+
+impl TargetDesc {
+    /// True for targets with hardware glue; the portable ones accept any channel name.
+    pub fn has_hardware(&self) -> bool {
+        self.adc.is_some() || self.pwm.is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_builtin_target_loads_and_matches_the_catalogue() {
+        let names: Vec<_> = super::all().iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, crate::spec::sections::TARGETS);
+        let f2812 = super::find("f2812").unwrap();
+        assert_eq!(f2812.cpu.char_bits, 16);
+        assert!(f2812.adc.as_ref().unwrap().channels.iter().any(|c| c == "ADCINA0"));
+    }
+}
