@@ -1,1 +1,17 @@
-fn main(){}
+//! `rip`: the command line. It parses arguments and dispatches; the work is in the libraries.
+
+mod cli;
+mod commands;
+mod exit;
+
+use clap::Parser;
+
+fn main() {
+    let cli = cli::Cli::parse();
+    let code = match cli.command {
+        cli::Command::Check(a) => commands::check::run(&a),
+        cli::Command::Schema => commands::schema::run(),
+        cli::Command::Build(a) => commands::build::run(&a),
+    };
+    std::process::exit(code as i32);
+}

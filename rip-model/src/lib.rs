@@ -14,6 +14,7 @@ pub mod source;
 pub mod span;
 pub mod spec;
 pub mod suggest;
+pub mod summary;
 pub mod syntax;
 pub mod target;
 pub mod units;

@@ -1,0 +1,60 @@
+//! Argument definitions.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// rip — an open, textual toolchain for embedded feedback controllers.
+///
+/// Write the controller, its plant and its scenarios in one TOML model file; rip checks it,
+/// simulates it, generates firmware and verifies the generated code against the model.
+///
+/// Exit codes: 0 success, 1 a requirement or verification failed, 2 invalid model or arguments,
+/// 3 a needed external tool is missing.
+#[derive(Debug, Parser)]
+#[command(name = "rip", version, about, long_about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check a model: syntax, names, units, wiring, algebraic loops, plant and scenarios.
+    ///
+    /// Reports every problem in the file at once, with file:line:column, the offending text and
+    /// a suggested fix. Exits 0 when the model is valid (warnings allowed) and 2 when it is not.
+    Check(CheckArgs),
+    /// Print the JSON Schema of the model format, for editor completion.
+    ///
+    /// Save it and point your editor's TOML support at it, for example with Even Better TOML:
+    /// `#:schema ./rip-model.schema.json` as the model's first line.
+    Schema,
+    /// Run the whole flow on a model: check it and summarise it into the output folder.
+    ///
+    /// This is the README's main command; it grows into check, generate, simulate, verify and
+    /// report as those stages land.
+    Build(BuildArgs),
+}
+
+/// `rip check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Print one JSON object on stdout instead of rendered diagnostics:
+    /// {"ok", "file", "errors", "warnings", "diagnostics": [{"severity", "code", "message", "line", "column", "help", …}]}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `rip build`.
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Output folder [default: out/<model name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}

@@ -1,0 +1,46 @@
+//! `rip check MODEL [--json]`.
+
+use crate::cli::CheckArgs;
+use crate::exit::Exit;
+use rip_model::{Severity, summary};
+use serde_json::json;
+
+/// Runs the command.
+pub fn run(args: &CheckArgs) -> Exit {
+    if !args.json {
+        let Ok(c) = super::load(&args.model) else { return Exit::Invalid };
+        return match &c.model {
+            Some(m) => {
+                eprintln!("ok: `{}` is valid: {} blocks, period {} s", m.name, m.blocks.len(), m.period);
+                Exit::Ok
+            }
+            None => Exit::Invalid,
+        };
+    }
+    let checked = match rip_model::check_file(&args.model) {
+        Ok(c) => c,
+        Err(e) => {
+            let out = json!({
+                "ok": false,
+                "file": args.model.display().to_string(),
+                "errors": 1,
+                "warnings": 0,
+                "diagnostics": [{ "severity": "error", "code": "unreadable", "message": e.to_string(),
+                                  "line": null, "column": null, "help": null }],
+            });
+            println!("{out}");
+            return Exit::Invalid;
+        }
+    };
+    let errors = checked.error_count();
+    let out = json!({
+        "ok": checked.model.is_some(),
+        "file": checked.source.name,
+        "errors": errors,
+        "warnings": checked.diagnostics.iter().filter(|d| d.severity == Severity::Warning).count(),
+        "diagnostics": checked.diagnostics.iter().map(|d| d.to_json(&checked.source)).collect::<Vec<_>>(),
+        "model": checked.model.as_ref().map(summary::json),
+    });
+    println!("{out}");
+    if checked.model.is_some() { Exit::Ok } else { Exit::Invalid }
+}
