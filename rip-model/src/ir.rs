@@ -263,20 +263,9 @@ pub struct PidParams {
     pub bumpless: bool,
 }
 
-/// H-bridge drive mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BridgeMode {
-    /// Direction pins plus duty on enable.
-    SignMagnitude,
-    /// One PWM, 50 % = stop.
-    LockedAntiphase,
-}
-
-/// H-bridge parameters.
+/// H-bridge parameters (sign-magnitude drive: direction on pins a/b, duty on the enable pin).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HBridgeParams {
-    /// Drive mode.
-    pub mode: BridgeMode,
     /// Forward pin.
     pub pin_a: String,
     /// Reverse pin.

@@ -6,6 +6,7 @@
 
 pub mod diagnostic;
 pub mod elaborate;
+pub mod interp;
 pub mod ir;
 pub mod load;
 pub mod plant;

@@ -53,7 +53,7 @@ impl Dim {
     pub const VOLTS_PER_ANGLE: Dim = Dim([2, 1, -3, -1, -1, 0]);
 
     /// Product of two dimensions.
-    pub fn mul(self, other: Dim) -> Dim {
+    pub fn times(self, other: Dim) -> Dim {
         let mut e = self.0;
         for (a, b) in e.iter_mut().zip(other.0) {
             *a += b;
@@ -324,7 +324,7 @@ fn parse_unit_expr(expr: &str, base_offset: usize) -> Result<(f64, Dim), UnitErr
         })?;
         let power = if denominator { -power } else { power };
         scale *= s.powi(power as i32);
-        dim = dim.mul(d.pow(power));
+        dim = dim.times(d.pow(power));
     }
     Ok((scale, dim))
 }

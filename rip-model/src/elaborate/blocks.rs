@@ -3,8 +3,7 @@
 use super::reader::{self, Fields, Parsed, SignalRef};
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::ir::{
-    AntiWindup, BlockId, BlockKind, BridgeMode, DerivativeOn, HBridgeParams, OnDisable, PidForm, PidParams, Rearm,
-    SignalType, Term,
+    AntiWindup, BlockId, BlockKind, DerivativeOn, HBridgeParams, OnDisable, PidForm, PidParams, Rearm, SignalType, Term,
 };
 use crate::span::Span;
 use crate::spec::{self, KindSpec, ParamType};
@@ -511,6 +510,24 @@ fn build_pid(
         );
     }
     let form = if f.str("form") == Some("velocity") { PidForm::Velocity } else { PidForm::Positional };
+    if form == PidForm::Velocity {
+        if f.given("derivative_filter") {
+            diags.push(
+                Diagnostic::error(
+                    "unsupported",
+                    f.span_of("derivative_filter"),
+                    "`derivative_filter` needs the positional form",
+                )
+                .with_help("remove it, or use `form = \"positional\"`"),
+            );
+        }
+        if f.given("anti_windup") {
+            diags.push(
+                Diagnostic::warning("no-effect", f.span_of("anti_windup"), "the velocity form needs no anti-windup")
+                    .with_label("its clamped output already stops wind-up"),
+            );
+        }
+    }
     let params = PidParams {
         form,
         kp: kp * scale,
@@ -604,9 +621,7 @@ fn build_hbridge(
             .with_help("raise `pwm_frequency`; bridges usually run at 1–20 kHz"),
         );
     }
-    let mode =
-        if f.str("mode") == Some("locked_antiphase") { BridgeMode::LockedAntiphase } else { BridgeMode::SignMagnitude };
-    let params = HBridgeParams { mode, pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband };
+    let params = HBridgeParams { pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband };
     let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
     Some(BlockKind::HBridge { input: port("input")?, enable: port("enable"), params })
 }

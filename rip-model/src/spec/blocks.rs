@@ -203,7 +203,7 @@ pub const KINDS: &[KindSpec] = &[
             ),
         ],
         true,
-        "Positional: I_k = I_{k−1} + ki·T·e_k (backward rectangle, eq. 34); D_k = kd·(e_k − e_{k−1})/T, filtered by a = T/(Tf + T) when `derivative_filter` is set; u_k = kp·e_k + I_k + D_k, clamped to [out_min, out_max]. Velocity: u_k = u_{k−1} + kp·(e_k − e_{k−1}) + ki·T·e_k + kd/T·(e_k − 2e_{k−1} + e_{k−2}), clamped. With `derivative_on = \"measurement\"` the derivative uses −y in place of e.",
+        "Positional: I_k = I_{k−1} + ki·T·e_k (backward rectangle, eq. 34); D_k = kd·(e_k − e_{k−1})/T, filtered by a = T/(Tf + T) when `derivative_filter` is set; u_k = kp·e_k + I_k + D_k, clamped to [out_min, out_max]; `clamp` anti-windup integrates only up to the limit, `back_calculation` adds kb·T·(u_k − unclamped). While disabled the output is 0. Velocity: u_k = u_{k−1} + kp·(e_k − e_{k−1}) + ki·T·e_k + kd/T·(e_k − 2e_{k−1} + e_{k−2}), clamped; the clamp is its anti-windup, and it takes no derivative filter. A PID starts, and with `bumpless` re-enables, with its histories equal to the current signal. With `derivative_on = \"measurement\"` the derivative uses −y in place of e.",
     ),
     kind(
         "lowpass",
@@ -245,12 +245,6 @@ pub const KINDS: &[KindSpec] = &[
             p("input", Signal, Required, "The command, dimensionless: +1 (100 %) is full forward, −1 full reverse."),
             p("enable", Signal, Optional, "A logic signal; while false neither direction is driven and the duty is 0."),
             p(
-                "mode",
-                Choice(&["sign_magnitude", "locked_antiphase"]),
-                Value("sign_magnitude"),
-                "`sign_magnitude`: direction on pins a/b, |command| as duty on the enable pin. `locked_antiphase`: one PWM whose duty is 50 % + command/2 on pin a, its complement on pin b, enable held on.",
-            ),
-            p(
                 "pin_a",
                 Pin,
                 Derived("the target's first bridge pin (`PWM1` on the F2812)"),
@@ -284,6 +278,6 @@ pub const KINDS: &[KindSpec] = &[
             ),
         ],
         true,
-        "Sign-magnitude: m = |u|; off if not enabled or m ≤ deadband; otherwise duty = min_duty + (max_duty − min_duty)·min(m, 1), a = (u > 0), b = (u < 0). Never a ∧ b.",
+        "Sign-magnitude drive (locked-antiphase is planned). m = |u|; off if not enabled or m ≤ deadband; otherwise duty = min_duty + (max_duty − min_duty)·min(m, 1), a = (u > 0), b = (u < 0). Never a ∧ b.",
     ),
 ];
