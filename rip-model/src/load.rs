@@ -65,7 +65,11 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
     if meta.len() > MAX_FILE_BYTES {
         let d = Diagnostic::file_error(
             "file-too-large",
-            format!("{name} is {:.1} MB; model files are limited to {} MB", meta.len() as f64 / 1e6, MAX_FILE_BYTES / (1024 * 1024)),
+            format!(
+                "{name} is {:.1} MB; model files are limited to {} MB",
+                meta.len() as f64 / 1e6,
+                MAX_FILE_BYTES / (1024 * 1024)
+            ),
         )
         .with_help("is this really a model file? rip models are usually a few kilobytes");
         return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
@@ -76,9 +80,10 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
         Err(e) => {
             let at = e.utf8_error().valid_up_to();
             let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
-            let d = Diagnostic::error("not-utf8", crate::span::Span::new(at..at + 1), "the model file is not valid UTF-8")
-                .with_label(format!("byte {at} is not UTF-8"))
-                .with_help("save the file as UTF-8");
+            let d =
+                Diagnostic::error("not-utf8", crate::span::Span::new(at..at + 1), "the model file is not valid UTF-8")
+                    .with_label(format!("byte {at} is not UTF-8"))
+                    .with_help("save the file as UTF-8");
             Ok(Checked { source: SourceFile::new(name, text), model: None, diagnostics: vec![d] })
         }
     }
@@ -89,8 +94,9 @@ pub fn check_source(source: SourceFile) -> Checked {
     let mut diags = Diagnostics::default();
     if source.text.trim().is_empty() {
         diags.push(
-            Diagnostic::file_error("empty-file", format!("{} is empty", source.name))
-                .with_help("a model needs at least `[model]` (name, period) and `[blocks]`; see examples/paper-rip.toml"),
+            Diagnostic::file_error("empty-file", format!("{} is empty", source.name)).with_help(
+                "a model needs at least `[model]` (name, period) and `[blocks]`; see examples/paper-rip.toml",
+            ),
         );
         return Checked { source, model: None, diagnostics: diags.into_sorted() };
     }

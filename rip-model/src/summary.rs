@@ -9,7 +9,14 @@ use std::fmt::Write;
 /// Plain-text summary: period, blocks in schedule order with their signal units, plant, scenarios.
 pub fn text(m: &Model) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "model `{}`: period {} ({:.1} Hz), {} blocks", m.name, fmt_time(m.period), 1.0 / m.period, m.blocks.len());
+    let _ = writeln!(
+        s,
+        "model `{}`: period {} ({:.1} Hz), {} blocks",
+        m.name,
+        fmt_time(m.period),
+        1.0 / m.period,
+        m.blocks.len()
+    );
     if let Some(t) = &m.target {
         let _ = writeln!(s, "target: {}", t.name);
     }
@@ -32,8 +39,18 @@ pub fn text(m: &Model) -> String {
     if let Some(p) = &m.plant {
         let _ = writeln!(s, "\nplant:");
         let _ = writeln!(s, "  arm       {:.1} cm, {:.0} g", p.arm.length * 100.0, p.arm.mass * 1000.0);
-        let _ = writeln!(s, "  pendulum  {:.1} cm, {:.0} g, centre of mass at {:.1} cm", p.pendulum.length * 100.0, p.pendulum.mass * 1000.0, p.pendulum.com * 100.0);
-        let _ = writeln!(s, "  motor     Ra = {} Ω, Kt = {} N·m/A, gear {}:1", p.motor.resistance, p.motor.torque_constant, p.motor.gear_ratio);
+        let _ = writeln!(
+            s,
+            "  pendulum  {:.1} cm, {:.0} g, centre of mass at {:.1} cm",
+            p.pendulum.length * 100.0,
+            p.pendulum.mass * 1000.0,
+            p.pendulum.com * 100.0
+        );
+        let _ = writeln!(
+            s,
+            "  motor     Ra = {} Ω, Kt = {} N·m/A, gear {}:1",
+            p.motor.resistance, p.motor.torque_constant, p.motor.gear_ratio
+        );
         let _ = writeln!(s, "  bridge    {} V supply, limit {} A", p.bridge.supply_voltage, p.bridge.current_limit);
         for sensor in &p.sensors {
             let what = match sensor.kind {
@@ -92,4 +109,3 @@ fn signal(t: SignalType) -> String {
 fn fmt_time(t: f64) -> String {
     if t >= 1.0 { format!("{t} s") } else { format!("{} ms", (t * 1e6).round() / 1e3) }
 }
-

@@ -105,8 +105,8 @@ pub fn all() -> &'static [TargetDesc] {
         SOURCES
             .iter()
             .map(|(name, text)| {
-                let t: TargetDesc = toml::from_str(text)
-                    .unwrap_or_else(|e| panic!("built-in target `{name}` is invalid: {e}"));
+                let t: TargetDesc =
+                    toml::from_str(text).unwrap_or_else(|e| panic!("built-in target `{name}` is invalid: {e}"));
                 assert_eq!(t.name, *name, "targets/{name}.toml names itself `{}`", t.name);
                 t
             })

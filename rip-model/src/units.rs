@@ -308,9 +308,8 @@ fn parse_unit_expr(expr: &str, base_offset: usize) -> Result<(f64, Dim), UnitErr
             while i < expr.len() && bytes[i].is_ascii_digit() {
                 i += 1;
             }
-            power = expr[e_start..i]
-                .parse()
-                .map_err(|_| UnitError::Malformed(format!("bad exponent after `{sym}`")))?;
+            power =
+                expr[e_start..i].parse().map_err(|_| UnitError::Malformed(format!("bad exponent after `{sym}`")))?;
         } else if expr[i..].starts_with('²') {
             power = 2;
             i += '²'.len_utf8();
@@ -343,8 +342,8 @@ fn lookup(sym: &str) -> Option<(f64, Dim)> {
 
 fn suggest_unit(sym: &str) -> Option<String> {
     const COMMON: &[&str] = &[
-        "m", "cm", "mm", "g", "kg", "s", "ms", "us", "A", "mA", "V", "ohm", "mH", "N", "Hz",
-        "kHz", "rad", "deg", "rev", "rpm", "%", "counts",
+        "m", "cm", "mm", "g", "kg", "s", "ms", "us", "A", "mA", "V", "ohm", "mH", "N", "Hz", "kHz", "rad", "deg",
+        "rev", "rpm", "%", "counts",
     ];
     match sym {
         "degree" | "degrees" | "degs" => Some("deg".into()),

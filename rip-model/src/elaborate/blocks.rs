@@ -46,7 +46,11 @@ pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> Vec<RawBlock<'v>>
             continue;
         }
         if out.iter().any(|b| b.id == entry.key) {
-            diags.push(Diagnostic::error("duplicate-id", entry.key_span, format!("block `{}` is defined twice", entry.key)));
+            diags.push(Diagnostic::error(
+                "duplicate-id",
+                entry.key_span,
+                format!("block `{}` is defined twice", entry.key),
+            ));
             continue;
         }
         let what = format!("block `{}`", entry.key);
@@ -82,7 +86,14 @@ pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> Vec<RawBlock<'v>>
             }
             None => None,
         };
-        out.push(RawBlock { id: entry.key.clone(), span: entry.key_span, kind, fields, description, inputs: Vec::new() });
+        out.push(RawBlock {
+            id: entry.key.clone(),
+            span: entry.key_span,
+            kind,
+            fields,
+            description,
+            inputs: Vec::new(),
+        });
     }
     out
 }
@@ -107,8 +118,12 @@ pub fn resolve(blocks: &mut [RawBlock<'_>], diags: &mut Diagnostics) {
             for r in refs {
                 if ps.ty == ParamType::Signals && r.signed && b.kind.section.name != "sum" {
                     diags.push(
-                        Diagnostic::error("unexpected-sign", r.span, format!("`{}` takes block ids without a sign", ps.name))
-                            .with_help("signs are for `sum` inputs"),
+                        Diagnostic::error(
+                            "unexpected-sign",
+                            r.span,
+                            format!("`{}` takes block ids without a sign", ps.name),
+                        )
+                        .with_help("signs are for `sum` inputs"),
                     );
                     continue;
                 }
@@ -186,7 +201,11 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             };
             diags.push(
                 Diagnostic::error("wrong-signal", r.span, format!("`{}` is {found}", r.id))
-                    .with_label(format!("`{p}` of a `{}` needs {}", b.kind.section.name, if wants_logic { "a logic signal" } else { "a number" }))
+                    .with_label(format!(
+                        "`{p}` of a `{}` needs {}",
+                        b.kind.section.name,
+                        if wants_logic { "a logic signal" } else { "a number" }
+                    ))
                     .with_help_opt(help),
             );
         }
@@ -242,8 +261,16 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             if let Some(adc) = cx.target.and_then(|t| t.adc.as_ref()) {
                 if bits > adc.bits {
                     diags.push(
-                        Diagnostic::error("out-of-range", f.span_of("bits"), format!("the {} ADC has {} bits, not {bits}", cx.target.map_or("", |t| t.name.as_str()), adc.bits))
-                            .with_help(format!("use `bits = {}`", adc.bits)),
+                        Diagnostic::error(
+                            "out-of-range",
+                            f.span_of("bits"),
+                            format!(
+                                "the {} ADC has {} bits, not {bits}",
+                                cx.target.map_or("", |t| t.name.as_str()),
+                                adc.bits
+                            ),
+                        )
+                        .with_help(format!("use `bits = {}`", adc.bits)),
                     );
                 }
             }
@@ -262,9 +289,19 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
                     if let Some(d) = dim_of(*s).filter(|d| *d != want) {
                         let verb = if r.negate { "subtract" } else { "add" };
                         diags.push(
-                            Diagnostic::error("unit-mismatch", r.span, format!("cannot {verb} `{}` ({}) and `{}` ({})", r.id, d.describe(), first_ref.id, want.describe()))
-                                .with_label(format!("this is {}", d.describe()))
-                                .with_help(sum_help(&first_ref.id, want, &r.id, d)),
+                            Diagnostic::error(
+                                "unit-mismatch",
+                                r.span,
+                                format!(
+                                    "cannot {verb} `{}` ({}) and `{}` ({})",
+                                    r.id,
+                                    d.describe(),
+                                    first_ref.id,
+                                    want.describe()
+                                ),
+                            )
+                            .with_label(format!("this is {}", d.describe()))
+                            .with_help(sum_help(&first_ref.id, want, &r.id, d)),
                         );
                     }
                 }
@@ -288,10 +325,17 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             let (limit, center, hysteresis) = (q("limit", diags), q("center", diags), q("hysteresis", diags));
             let (limit, center, hysteresis) = (limit?, center?, hysteresis?);
             if limit <= 0.0 {
-                diags.push(Diagnostic::error("out-of-range", f.span_of("limit"), "`limit` must be positive").with_label("the half-width of the band"));
+                diags.push(
+                    Diagnostic::error("out-of-range", f.span_of("limit"), "`limit` must be positive")
+                        .with_label("the half-width of the band"),
+                );
             }
             if hysteresis < 0.0 || hysteresis >= limit.max(0.0) && hysteresis > 0.0 {
-                diags.push(Diagnostic::error("out-of-range", f.span_of("hysteresis"), "`hysteresis` must lie in [0, limit)"));
+                diags.push(Diagnostic::error(
+                    "out-of-range",
+                    f.span_of("hysteresis"),
+                    "`hysteresis` must lie in [0, limit)",
+                ));
             }
             let rearm = if choice("rearm") == "latch" { Rearm::Latch } else { Rearm::Auto };
             BlockKind::ToleranceGate { input: src("input")?, limit, center, rearm, hysteresis }
@@ -300,21 +344,33 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
         "lowpass" => {
             let tau = match (f.get("cutoff"), f.get("time_constant")) {
                 (Some(_), Some(t)) => {
-                    diags.push(Diagnostic::error("conflicting-keys", t.key_span.unwrap_or(t.span), "give `cutoff` or `time_constant`, not both"));
+                    diags.push(Diagnostic::error(
+                        "conflicting-keys",
+                        t.key_span.unwrap_or(t.span),
+                        "give `cutoff` or `time_constant`, not both",
+                    ));
                     None
                 }
                 (Some(_), None) => f.f64("cutoff").map(|fc| 1.0 / (2.0 * std::f64::consts::PI * fc)),
                 (None, Some(_)) => f.f64("time_constant"),
                 (None, None) => {
                     diags.push(
-                        Diagnostic::error("missing-key", b.span, format!("block `{}` needs `cutoff` or `time_constant`", b.id))
-                            .with_help("add `cutoff = \"10 Hz\"`"),
+                        Diagnostic::error(
+                            "missing-key",
+                            b.span,
+                            format!("block `{}` needs `cutoff` or `time_constant`", b.id),
+                        )
+                        .with_help("add `cutoff = \"10 Hz\"`"),
                     );
                     None
                 }
             };
             if let Some(t) = tau.filter(|t| *t <= 0.0) {
-                diags.push(Diagnostic::error("out-of-range", f.span_of(if f.given("cutoff") { "cutoff" } else { "time_constant" }), format!("the filter's time constant must be positive, not {t}")));
+                diags.push(Diagnostic::error(
+                    "out-of-range",
+                    f.span_of(if f.given("cutoff") { "cutoff" } else { "time_constant" }),
+                    format!("the filter's time constant must be positive, not {t}"),
+                ));
             }
             let initial = q("initial", diags);
             BlockKind::Lowpass { input: src("input")?, time_constant: tau?, initial: initial? }
@@ -328,8 +384,12 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             let inputs: Vec<BlockId> = b.inputs.iter().map(|(_, _, s)| *s).collect();
             if gains.len() != inputs.len() {
                 diags.push(
-                    Diagnostic::error("length-mismatch", f.span_of("gains"), format!("{} gains for {} inputs", gains.len(), inputs.len()))
-                        .with_label("expected one gain per input"),
+                    Diagnostic::error(
+                        "length-mismatch",
+                        f.span_of("gains"),
+                        format!("{} gains for {} inputs", gains.len(), inputs.len()),
+                    )
+                    .with_label("expected one gain per input"),
                 );
                 return None;
             }
@@ -369,12 +429,17 @@ fn check_channel(target: Option<&TargetDesc>, channel: &str, span: Span, what: &
         _ => t.encoder.iter().flat_map(|e| e.channels.iter().map(String::as_str)).collect(),
     };
     if !list.contains(&channel) {
-        let help = did_you_mean(channel, "channel", &list)
-            .or_else(|| (!list.is_empty()).then(|| format!("the {} has {} … {}", t.name, list[0], list[list.len() - 1])));
+        let help = did_you_mean(channel, "channel", &list).or_else(|| {
+            (!list.is_empty()).then(|| format!("the {} has {} … {}", t.name, list[0], list[list.len() - 1]))
+        });
         diags.push(
-            Diagnostic::error("unknown-channel", span, format!("the {} target has no {what} channel `{channel}`", t.name))
-                .with_label(format!("not an {what} input of the {}", t.name))
-                .with_help_opt(help),
+            Diagnostic::error(
+                "unknown-channel",
+                span,
+                format!("the {} target has no {what} channel `{channel}`", t.name),
+            )
+            .with_label(format!("not an {what} input of the {}", t.name))
+            .with_help_opt(help),
         );
     }
 }
@@ -393,9 +458,13 @@ fn build_pid(
     let sample_time = f.f64("sample_time").unwrap_or(cx.period);
     if (sample_time - cx.period).abs() > 1e-12 * cx.period {
         diags.push(
-            Diagnostic::error("sample-time", f.span_of("sample_time"), "the PID's sample time differs from the model's period")
-                .with_label(format!("the step runs every {} s", cx.period))
-                .with_help("remove `sample_time`, or set it equal to `[model] period`"),
+            Diagnostic::error(
+                "sample-time",
+                f.span_of("sample_time"),
+                "the PID's sample time differs from the model's period",
+            )
+            .with_label(format!("the step runs every {} s", cx.period))
+            .with_help("remove `sample_time`, or set it equal to `[model] period`"),
         );
     }
     let (out_min, out_max) = (q("out_min", diags), q("out_max", diags));
@@ -413,19 +482,32 @@ fn build_pid(
     };
     if f.given("anti_windup") && anti_windup != AntiWindup::None && !limited {
         diags.push(
-            Diagnostic::warning("no-effect", f.span_of("anti_windup"), "anti-windup has no effect without output limits")
-                .with_help("add `out_min` and `out_max`"),
+            Diagnostic::warning(
+                "no-effect",
+                f.span_of("anti_windup"),
+                "anti-windup has no effect without output limits",
+            )
+            .with_help("add `out_min` and `out_max`"),
         );
     }
     if let Some(tf) = f.f64("derivative_filter").filter(|t| *t <= 0.0) {
-        diags.push(Diagnostic::error("out-of-range", f.span_of("derivative_filter"), format!("`derivative_filter` must be positive, not {tf} s")));
+        diags.push(Diagnostic::error(
+            "out-of-range",
+            f.span_of("derivative_filter"),
+            format!("`derivative_filter` must be positive, not {tf} s"),
+        ));
     }
-    let derivative_on = if f.str("derivative_on") == Some("measurement") { DerivativeOn::Measurement } else { DerivativeOn::Error };
+    let derivative_on =
+        if f.str("derivative_on") == Some("measurement") { DerivativeOn::Measurement } else { DerivativeOn::Error };
     let measurement = port("measurement");
     if derivative_on == DerivativeOn::Measurement && measurement.is_none() {
         diags.push(
-            Diagnostic::error("missing-key", f.span_of("derivative_on"), "derivative on measurement needs `measurement`")
-                .with_help("add `measurement = \"<the sensor block>\"`"),
+            Diagnostic::error(
+                "missing-key",
+                f.span_of("derivative_on"),
+                "derivative on measurement needs `measurement`",
+            )
+            .with_help("add `measurement = \"<the sensor block>\"`"),
         );
     }
     let form = if f.str("form") == Some("velocity") { PidForm::Velocity } else { PidForm::Positional };
@@ -446,35 +528,58 @@ fn build_pid(
     Some(BlockKind::Pid { input: port("input")?, measurement, enable: port("enable"), params })
 }
 
-fn build_hbridge(b: &RawBlock<'_>, cx: &BuildCx<'_>, input_dim: Option<Dim>, diags: &mut Diagnostics) -> Option<BlockKind> {
+fn build_hbridge(
+    b: &RawBlock<'_>,
+    cx: &BuildCx<'_>,
+    input_dim: Option<Dim>,
+    diags: &mut Diagnostics,
+) -> Option<BlockKind> {
     let f = &b.fields;
     if let Some(d) = input_dim.filter(|d| *d != Dim::NONE) {
         let r = &b.inputs.iter().find(|(p, _, _)| *p == "input")?.1;
         diags.push(
-            Diagnostic::error("unit-mismatch", r.span, format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()))
-                .with_label("+1 (100 %) is full forward")
-                .with_help(format!("give `{}` a `unit = \"%\"`, or scale it with a `gain` that has one", r.id)),
+            Diagnostic::error(
+                "unit-mismatch",
+                r.span,
+                format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()),
+            )
+            .with_label("+1 (100 %) is full forward")
+            .with_help(format!("give `{}` a `unit = \"%\"`, or scale it with a `gain` that has one", r.id)),
         );
     }
     let pwm = cx.target.and_then(|t| t.pwm.as_ref());
     let mut pin = |name: &str, idx: usize| -> String {
         let given = f.str(name).map(str::to_string);
-        let pin = given.clone().or_else(|| pwm.map(|p| p.bridge_pins[idx].clone())).unwrap_or_else(|| ["PWM1", "PWM2", "PWM4"][idx].to_string());
+        let pin = given
+            .clone()
+            .or_else(|| pwm.map(|p| p.bridge_pins[idx].clone()))
+            .unwrap_or_else(|| ["PWM1", "PWM2", "PWM4"][idx].to_string());
         if let (Some(p), Some(_)) = (pwm, &given) {
             if !p.pins.contains(&pin) {
                 let pins: Vec<&str> = p.pins.iter().map(String::as_str).collect();
                 diags.push(
-                    Diagnostic::error("unknown-pin", f.span_of(name), format!("the {} target has no PWM pin `{pin}`", cx.target.map_or("", |t| t.name.as_str())))
-                        .with_help_opt(did_you_mean(&pin, "pin", &pins)),
+                    Diagnostic::error(
+                        "unknown-pin",
+                        f.span_of(name),
+                        format!("the {} target has no PWM pin `{pin}`", cx.target.map_or("", |t| t.name.as_str())),
+                    )
+                    .with_help_opt(did_you_mean(&pin, "pin", &pins)),
                 );
             }
         }
         pin
     };
     let (pin_a, pin_b, pin_enable) = (pin("pin_a", 0), pin("pin_b", 1), pin("pin_enable", 2));
-    for (x, y, nx, ny) in [(&pin_a, &pin_b, "pin_a", "pin_b"), (&pin_a, &pin_enable, "pin_a", "pin_enable"), (&pin_b, &pin_enable, "pin_b", "pin_enable")] {
+    for (x, y, nx, ny) in [
+        (&pin_a, &pin_b, "pin_a", "pin_b"),
+        (&pin_a, &pin_enable, "pin_a", "pin_enable"),
+        (&pin_b, &pin_enable, "pin_b", "pin_enable"),
+    ] {
         if x == y {
-            diags.push(Diagnostic::error("pin-conflict", f.span_of(ny), format!("`{ny}` and `{nx}` are both `{x}`")).with_label("each bridge signal needs its own pin"));
+            diags.push(
+                Diagnostic::error("pin-conflict", f.span_of(ny), format!("`{ny}` and `{nx}` are both `{x}`"))
+                    .with_label("each bridge signal needs its own pin"),
+            );
         }
     }
     let duty = |name: &str, diags: &mut Diagnostics| {
@@ -491,11 +596,16 @@ fn build_hbridge(b: &RawBlock<'_>, cx: &BuildCx<'_>, input_dim: Option<Dim>, dia
         diags.push(Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "`pwm_frequency` must be positive"));
     } else if pwm_frequency * cx.period < 1.0 {
         diags.push(
-            Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "the PWM period is longer than the control period")
-                .with_help("raise `pwm_frequency`; bridges usually run at 1–20 kHz"),
+            Diagnostic::error(
+                "out-of-range",
+                f.span_of("pwm_frequency"),
+                "the PWM period is longer than the control period",
+            )
+            .with_help("raise `pwm_frequency`; bridges usually run at 1–20 kHz"),
         );
     }
-    let mode = if f.str("mode") == Some("locked_antiphase") { BridgeMode::LockedAntiphase } else { BridgeMode::SignMagnitude };
+    let mode =
+        if f.str("mode") == Some("locked_antiphase") { BridgeMode::LockedAntiphase } else { BridgeMode::SignMagnitude };
     let params = HBridgeParams { mode, pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband };
     let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
     Some(BlockKind::HBridge { input: port("input")?, enable: port("enable"), params })

@@ -31,9 +31,13 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     if let (Some(m), Some(p)) = (&model_section, period) {
         if p <= 0.0 {
             diags.push(
-                Diagnostic::error("out-of-range", m.span_of("period"), format!("the period must be positive, not {p} s"))
-                    .with_label("the control period")
-                    .with_help("write a positive duration, such as `period = \"10 ms\"`"),
+                Diagnostic::error(
+                    "out-of-range",
+                    m.span_of("period"),
+                    format!("the period must be positive, not {p} s"),
+                )
+                .with_label("the control period")
+                .with_help("write a positive duration, such as `period = \"10 ms\"`"),
             );
         }
     }
@@ -83,8 +87,12 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let sinks: Vec<usize> = (0..raw.len()).filter(|&b| types[b] == SignalType::Actuator).collect();
     if sinks.is_empty() && !raw.is_empty() {
         diags.push(
-            Diagnostic::error("no-actuator", f.section("blocks").map_or(root.span, |v| v.span).sub(0, 1), "the controller drives no actuator")
-                .with_help("add an `hbridge` block fed by the controller's output"),
+            Diagnostic::error(
+                "no-actuator",
+                f.section("blocks").map_or(root.span, |v| v.span).sub(0, 1),
+                "the controller drives no actuator",
+            )
+            .with_help("add an `hbridge` block fed by the controller's output"),
         );
     }
     let live = graph.live(sinks.iter().copied());
@@ -142,8 +150,12 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let scenario_values = f.sections("scenario");
     if !scenario_values.is_empty() && f.section("plant").is_none() {
         diags.push(
-            Diagnostic::error("missing-key", scenario_values[0].span.sub(0, 1), "scenarios need a `[plant]` to run against")
-                .with_help("add a `[plant]` section, or remove the scenarios"),
+            Diagnostic::error(
+                "missing-key",
+                scenario_values[0].span.sub(0, 1),
+                "scenarios need a `[plant]` to run against",
+            )
+            .with_help("add a `[plant]` section, or remove the scenarios"),
         );
     }
     let scenarios = scenario::read(&scenario_values, model.period, &channels, line_of, diags);
@@ -156,7 +168,11 @@ fn read_target(v: &Value, diags: &mut Diagnostics) -> (Option<TargetConfig>, Opt
     let Some(name) = t.str("name") else { return (None, None) };
     let desc = target::find(name);
     if let Some(rate) = t.f64("telemetry").filter(|r| *r <= 0.0) {
-        diags.push(Diagnostic::error("out-of-range", t.span_of("telemetry"), format!("the telemetry rate must be positive, not {rate} Hz")));
+        diags.push(Diagnostic::error(
+            "out-of-range",
+            t.span_of("telemetry"),
+            format!("the telemetry rate must be positive, not {rate} Hz"),
+        ));
     }
     let config = TargetConfig {
         name: name.to_string(),

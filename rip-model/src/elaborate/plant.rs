@@ -73,7 +73,11 @@ fn positive(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
 
 fn non_negative(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
     if let Some(x) = f.f64(name).filter(|x| *x < 0.0) {
-        diags.push(Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must not be negative, not {x}")));
+        diags.push(Diagnostic::error(
+            "out-of-range",
+            f.span_of(name),
+            format!("`{name}` must not be negative, not {x}"),
+        ));
     }
 }
 
@@ -106,8 +110,12 @@ fn motor(f: &Fields<'_>, diags: &mut Diagnostics) -> Option<Motor> {
     let breakaway = f.f64("breakaway_torque").unwrap_or(coulomb);
     if breakaway < coulomb {
         diags.push(
-            Diagnostic::error("inverted-limits", f.span_of("breakaway_torque"), "`breakaway_torque` is below `coulomb_friction`")
-                .with_help("static friction is at least the kinetic friction"),
+            Diagnostic::error(
+                "inverted-limits",
+                f.span_of("breakaway_torque"),
+                "`breakaway_torque` is below `coulomb_friction`",
+            )
+            .with_help("static friction is at least the kinetic friction"),
         );
     }
     Some(Motor {
@@ -127,7 +135,9 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
         .blocks
         .iter()
         .filter_map(|b| match &b.kind {
-            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => Some((channel.as_str(), &b.kind, b.line)),
+            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => {
+                Some((channel.as_str(), &b.kind, b.line))
+            }
             _ => None,
         })
         .collect();
@@ -137,14 +147,22 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
         let Some(s) = reader::read(v, &sections::SENSOR, &what, &[], diags) else { continue };
         let Some(channel) = s.str("channel").map(str::to_string) else { continue };
         if out.iter().any(|o| o.channel == channel) {
-            diags.push(Diagnostic::error("duplicate-id", s.span_of("channel"), format!("two sensors are wired to `{channel}`")));
+            diags.push(Diagnostic::error(
+                "duplicate-id",
+                s.span_of("channel"),
+                format!("two sensors are wired to `{channel}`"),
+            ));
             continue;
         }
         let Some(&(_, block, _)) = inputs.iter().find(|(c, _, _)| *c == channel) else {
             let chans: Vec<&str> = inputs.iter().map(|(c, _, _)| *c).collect();
             diags.push(
-                Diagnostic::error("unknown-channel", s.span_of("channel"), format!("no `adc` or `encoder` block reads `{channel}`"))
-                    .with_help_opt(crate::suggest::did_you_mean(&channel, "channel", &chans)),
+                Diagnostic::error(
+                    "unknown-channel",
+                    s.span_of("channel"),
+                    format!("no `adc` or `encoder` block reads `{channel}`"),
+                )
+                .with_help_opt(crate::suggest::did_you_mean(&channel, "channel", &chans)),
             );
             continue;
         };
@@ -155,8 +173,12 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
                     let x = s.f64(name);
                     if x.is_none() {
                         diags.push(
-                            Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the potentiometer on `{channel}` needs `{name}`"))
-                                .with_help_opt(s.spec.param(name).map(|p| p.doc.to_string())),
+                            Diagnostic::error(
+                                "missing-key",
+                                v.span.sub(0, 1),
+                                format!("the potentiometer on `{channel}` needs `{name}`"),
+                            )
+                            .with_help_opt(s.spec.param(name).map(|p| p.doc.to_string())),
                         );
                     }
                     x
@@ -166,8 +188,12 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
                 let range = s.f64("adc_range").or_else(|| target.and_then(|t| t.adc.as_ref()).map(|a| a.range_volts));
                 if range.is_none() {
                     diags.push(
-                        Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the potentiometer on `{channel}` needs `adc_range`"))
-                            .with_help("name a `[target]`, or add `adc_range = \"3.3 V\"`"),
+                        Diagnostic::error(
+                            "missing-key",
+                            v.span.sub(0, 1),
+                            format!("the potentiometer on `{channel}` needs `adc_range`"),
+                        )
+                        .with_help("name a `[target]`, or add `adc_range = \"3.3 V\"`"),
                     );
                 }
                 positive(&s, "adc_range", diags);
@@ -186,8 +212,16 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
             (Some(k), _) => {
                 let block_kind = block.name();
                 diags.push(
-                    Diagnostic::error("sensor-mismatch", s.span_of("kind"), format!("a {k} cannot feed the `{block_kind}` block on `{channel}`"))
-                        .with_help(if block_kind == "adc" { "an `adc` reads a `potentiometer`" } else { "an `encoder` block reads an `encoder`" }),
+                    Diagnostic::error(
+                        "sensor-mismatch",
+                        s.span_of("kind"),
+                        format!("a {k} cannot feed the `{block_kind}` block on `{channel}`"),
+                    )
+                    .with_help(if block_kind == "adc" {
+                        "an `adc` reads a `potentiometer`"
+                    } else {
+                        "an `encoder` block reads an `encoder`"
+                    }),
                 );
                 continue;
             }
@@ -198,8 +232,12 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
     for (channel, block, _) in &inputs {
         if !out.iter().any(|s| s.channel == *channel) && !diags.iter().any(|d| d.code == "unknown-channel") {
             diags.push(
-                Diagnostic::error("unwired-channel", f.span.sub(0, 1), format!("the plant has no sensor on `{channel}`, which the `{}` block reads", block.name()))
-                    .with_help(format!("add a `[[plant.sensor]]` with `channel = \"{channel}\"`")),
+                Diagnostic::error(
+                    "unwired-channel",
+                    f.span.sub(0, 1),
+                    format!("the plant has no sensor on `{channel}`, which the `{}` block reads", block.name()),
+                )
+                .with_help(format!("add a `[[plant.sensor]]` with `channel = \"{channel}\"`")),
             );
         }
     }

@@ -5,8 +5,8 @@
 //! checked later by [`super::graph`]. Every problem becomes a diagnostic; reading goes on.
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::spec::{Default, ParamSpec, ParamType, SectionSpec};
 use crate::span::Span;
+use crate::spec::{Default, ParamSpec, ParamType, SectionSpec};
 use crate::suggest::did_you_mean;
 use crate::syntax::{Table, Value, ValueKind};
 use crate::units::{self, Dim, UnitError};
@@ -183,7 +183,13 @@ pub fn read<'v>(
             continue;
         };
         if let Some(v) = parse_value(&entry.value, ps, what, diags) {
-            fields.push(Field { spec: ps, value: v, span: entry.value.span, key_span: Some(entry.key_span), defaulted: false });
+            fields.push(Field {
+                spec: ps,
+                value: v,
+                span: entry.value.span,
+                key_span: Some(entry.key_span),
+                defaulted: false,
+            });
         }
     }
     for ps in spec.params {
@@ -251,7 +257,9 @@ fn default_value(text: &str, ps: &'static ParamSpec) -> Parsed<'static> {
         ParamType::Number => ValueKind::Float(text.parse().expect("catalogue default is a number")),
         ParamType::Integer { .. } => ValueKind::Integer(text.parse().expect("catalogue default is an integer")),
         ParamType::Bool => ValueKind::Bool(text == "true"),
-        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity if text.parse::<f64>().is_ok() => {
+        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity
+            if text.parse::<f64>().is_ok() =>
+        {
             ValueKind::Float(text.parse().unwrap_or_default())
         }
         _ => ValueKind::String(text.to_string()),
@@ -296,7 +304,8 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             ),
             ValueKind::Float(f) if f.fract() == 0.0 && f.is_finite() => err(
                 diags,
-                wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind).with_help(format!("write `{}`", *f as i64)),
+                wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind)
+                    .with_help(format!("write `{}`", *f as i64)),
             ),
             _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind)),
         },
@@ -312,7 +321,10 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
                 err(
                     diags,
                     Diagnostic::error("unknown-choice", v.span, format!("`{s}` is not a valid `{name}`"))
-                        .with_label(format!("expected {}", options.iter().map(|o| format!("`{o}`")).collect::<Vec<_>>().join(", ")))
+                        .with_label(format!(
+                            "expected {}",
+                            options.iter().map(|o| format!("`{o}`")).collect::<Vec<_>>().join(", ")
+                        ))
                         .with_help_opt(did_you_mean(s, "option", options)),
                 )
             }
@@ -322,10 +334,9 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             let s = string(v, name, diags)?;
             match identifier_problem(s) {
                 None => Some(Parsed::Str(s.to_string())),
-                Some((msg, help)) => err(
-                    diags,
-                    Diagnostic::error("bad-identifier", v.span, format!("`{name}` {msg}")).with_help(help),
-                ),
+                Some((msg, help)) => {
+                    err(diags, Diagnostic::error("bad-identifier", v.span, format!("`{name}` {msg}")).with_help(help))
+                }
             }
         }
         ParamType::Unit => {
@@ -356,7 +367,8 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             }
             ValueKind::Array(_) => err(
                 diags,
-                Diagnostic::error("empty-list", v.span, format!("`{name}` is empty")).with_label("expected at least one block id"),
+                Diagnostic::error("empty-list", v.span, format!("`{name}` is empty"))
+                    .with_label("expected at least one block id"),
             ),
             ValueKind::String(_) => err(
                 diags,
@@ -473,9 +485,13 @@ pub fn bare_number(span: Span, name: &str, x: f64, dim: Dim) -> Diagnostic {
 
 /// A quantity of the wrong dimension.
 pub fn dimension_mismatch(span: Span, name: &str, expected: Dim, found: Dim) -> Diagnostic {
-    Diagnostic::error("unit-mismatch", span, format!("`{name}` must be {}, not {}", expected.describe(), found.describe()))
-        .with_label(format!("expected {}", expected.describe()))
-        .with_help(format!("use a unit of {}, such as `{}`", expected.describe(), expected.example_unit()))
+    Diagnostic::error(
+        "unit-mismatch",
+        span,
+        format!("`{name}` must be {}, not {}", expected.describe(), found.describe()),
+    )
+    .with_label(format!("expected {}", expected.describe()))
+    .with_help(format!("use a unit of {}, such as `{}`", expected.describe(), expected.example_unit()))
 }
 
 /// The span of bytes `offset..offset+len` of a string value's contents, when the string was written
@@ -516,7 +532,9 @@ fn signal_ref(v: &Value, name: &str, allow_sign: bool, diags: &mut Diagnostics) 
         return None;
     }
     if id.is_empty() {
-        diags.push(Diagnostic::error("empty-id", v.span, format!("`{name}` names no block")).with_label("expected a block id"));
+        diags.push(
+            Diagnostic::error("empty-id", v.span, format!("`{name}` names no block")).with_label("expected a block id"),
+        );
         return None;
     }
     Some(SignalRef { id: id.to_string(), negate, signed, span })
@@ -525,25 +543,99 @@ fn signal_ref(v: &Value, name: &str, allow_sign: bool, diags: &mut Diagnostics) 
 /// Keywords of C99 and Rust, and names the generated code reserves.
 const RESERVED: &[&str] = &[
     // C99
-    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern",
-    "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed",
-    "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "_bool",
-    "_complex", "_imaginary",
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "_bool",
+    "_complex",
+    "_imaginary",
     // Rust
-    "as", "async", "await", "crate", "dyn", "false", "fn", "impl", "in", "let", "loop", "match", "mod", "move",
-    "mut", "pub", "ref", "self", "super", "trait", "true", "type", "unsafe", "use", "where", "abstract", "become",
-    "box", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield", "gen",
+    "as",
+    "async",
+    "await",
+    "crate",
+    "dyn",
+    "false",
+    "fn",
+    "impl",
+    "in",
+    "let",
+    "loop",
+    "match",
+    "mod",
+    "move",
+    "mut",
+    "pub",
+    "ref",
+    "self",
+    "super",
+    "trait",
+    "true",
+    "type",
+    "unsafe",
+    "use",
+    "where",
+    "abstract",
+    "become",
+    "box",
+    "final",
+    "macro",
+    "override",
+    "priv",
+    "try",
+    "typeof",
+    "unsized",
+    "virtual",
+    "yield",
+    "gen",
     // generated code
-    "state", "inputs", "outputs", "controller", "main", "init", "step", "reset", "new",
+    "state",
+    "inputs",
+    "outputs",
+    "controller",
+    "main",
+    "init",
+    "step",
+    "reset",
+    "new",
 ];
 
 /// Why `s` cannot name a model or block, with a fix; `None` if it can.
 pub fn identifier_problem(s: &str) -> Option<(String, String)> {
     let fixed: String = {
-        let mut f: String = s
-            .chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' })
-            .collect();
+        let mut f: String =
+            s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect();
         if !f.starts_with(|c: char| c.is_ascii_lowercase()) {
             f.insert_str(0, "b_");
         }

@@ -27,7 +27,11 @@ pub fn read(
         let before = diags.error_count();
         let name = f.str("name").unwrap_or_default().to_string();
         if out.iter().any(|s| s.name == name) {
-            diags.push(Diagnostic::error("duplicate-id", f.span_of("name"), format!("two scenarios are named `{name}`")));
+            diags.push(Diagnostic::error(
+                "duplicate-id",
+                f.span_of("name"),
+                format!("two scenarios are named `{name}`"),
+            ));
         }
         let duration = f.f64("duration").unwrap_or(0.0);
         let substeps = f.int("substeps").unwrap_or(10) as f64;
@@ -36,13 +40,21 @@ pub fn read(
             diags.push(Diagnostic::error("out-of-range", f.span_of("duration"), "`duration` must be positive"));
         } else if !force && duration > MAX_DURATION {
             diags.push(
-                Diagnostic::error("too-long", f.span_of("duration"), format!("{:.0} h of simulated time is more than the 24 h limit", duration / 3600.0))
-                    .with_help("add `force = true` to the scenario if you mean it"),
+                Diagnostic::error(
+                    "too-long",
+                    f.span_of("duration"),
+                    format!("{:.0} h of simulated time is more than the 24 h limit", duration / 3600.0),
+                )
+                .with_help("add `force = true` to the scenario if you mean it"),
             );
         } else if !force && duration / period * substeps > MAX_STEPS {
             diags.push(
-                Diagnostic::error("too-long", f.span_of("duration"), format!("{:.2e} plant steps is more than the 1e9 limit", duration / period * substeps))
-                    .with_help("shorten the scenario, lower `substeps`, or add `force = true`"),
+                Diagnostic::error(
+                    "too-long",
+                    f.span_of("duration"),
+                    format!("{:.2e} plant steps is more than the 1e9 limit", duration / period * substeps),
+                )
+                .with_help("shorten the scenario, lower `substeps`, or add `force = true`"),
             );
         }
         let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, diags)).collect();
@@ -98,7 +110,11 @@ fn fault(v: &Value, channels: &[&str], diags: &mut Diagnostics) -> Option<Fault>
     let kind_name = f.str("kind")?.to_string();
     let channel = |diags: &mut Diagnostics| -> Option<String> {
         let Some(c) = f.str("channel") else {
-            diags.push(Diagnostic::error("missing-key", v.span.sub(0, 1), format!("an `{kind_name}` fault needs `channel`")));
+            diags.push(Diagnostic::error(
+                "missing-key",
+                v.span.sub(0, 1),
+                format!("an `{kind_name}` fault needs `channel`"),
+            ));
             return None;
         };
         if !channels.contains(&c) {
@@ -113,14 +129,20 @@ fn fault(v: &Value, channels: &[&str], diags: &mut Diagnostics) -> Option<Fault>
     let counts = |diags: &mut Diagnostics| {
         let c = f.int("counts");
         if c.is_none() {
-            diags.push(Diagnostic::error("missing-key", v.span.sub(0, 1), format!("an `{kind_name}` fault needs `counts`")));
+            diags.push(Diagnostic::error(
+                "missing-key",
+                v.span.sub(0, 1),
+                format!("an `{kind_name}` fault needs `counts`"),
+            ));
         }
         c
     };
     let kind = match kind_name.as_str() {
         "adc_stuck" => FaultKind::AdcStuck { channel: channel(diags)?, counts: counts(diags)? },
         "adc_jump" => FaultKind::AdcJump { channel: channel(diags)?, counts: counts(diags)? },
-        "noise_burst" => FaultKind::NoiseBurst { channel: channel(diags)?, noise: need(&f, v, "noise", "a noise burst", diags)? },
+        "noise_burst" => {
+            FaultKind::NoiseBurst { channel: channel(diags)?, noise: need(&f, v, "noise", "a noise burst", diags)? }
+        }
         "motor_stall" => FaultKind::MotorStall,
         _ => {
             let s = need(&f, v, "supply", "a supply sag", diags)?;
@@ -133,7 +155,11 @@ fn fault(v: &Value, channels: &[&str], diags: &mut Diagnostics) -> Option<Fault>
     Some(Fault { at: f.f64("at")?, duration: f.f64("duration"), kind })
 }
 
-fn requirement(v: &Value, line_of: &dyn Fn(crate::span::Span) -> usize, diags: &mut Diagnostics) -> Option<Requirement> {
+fn requirement(
+    v: &Value,
+    line_of: &dyn Fn(crate::span::Span) -> usize,
+    diags: &mut Diagnostics,
+) -> Option<Requirement> {
     let f = reader::read(v, &sections::REQUIRE, "a requirement", &[], diags)?;
     let metric = f.str("metric")?.to_string();
     let want = sections::METRICS.iter().find(|(m, _, _)| *m == metric).map_or(Dim::NONE, |m| m.1);
@@ -148,7 +174,10 @@ fn requirement(v: &Value, line_of: &dyn Fn(crate::span::Span) -> usize, diags: &
                 None
             }
             Some(d) => {
-                diags.push(reader::dimension_mismatch(field.span, name, want, d).with_note(format!("`{metric}` is {}", want.describe())));
+                diags.push(
+                    reader::dimension_mismatch(field.span, name, want, d)
+                        .with_note(format!("`{metric}` is {}", want.describe())),
+                );
                 None
             }
         }

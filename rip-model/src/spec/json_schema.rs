@@ -37,7 +37,10 @@ fn block(k: &KindSpec) -> Value {
     let obj = v.as_object_mut().expect("object");
     let props = obj["properties"].as_object_mut().expect("object");
     props.insert("kind".into(), json!({ "const": k.section.name, "description": k.section.summary }));
-    props.insert("description".into(), json!({ "type": "string", "description": "What this block is for; copied into generated comments." }));
+    props.insert(
+        "description".into(),
+        json!({ "type": "string", "description": "What this block is for; copied into generated comments." }),
+    );
     obj["required"].as_array_mut().expect("array").insert(0, json!("kind"));
     obj.insert("description".into(), json!(format!("{} {}", k.section.summary, k.semantics)));
     v
@@ -47,7 +50,9 @@ fn param(p: &ParamSpec) -> Value {
     let mut v = match p.ty {
         ParamType::Quantity(d) if d == Dim::NONE || d == Dim::COUNT => json!({ "type": ["string", "number"] }),
         ParamType::Quantity(_) => json!({ "type": "string", "pattern": QUANTITY_PATTERN }),
-        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity => json!({ "type": ["string", "number"] }),
+        ParamType::InputQuantity | ParamType::OutputQuantity | ParamType::AnyQuantity => {
+            json!({ "type": ["string", "number"] })
+        }
         ParamType::Number => json!({ "type": "number" }),
         ParamType::Integer { min, max } => json!({ "type": "integer", "minimum": min, "maximum": max }),
         ParamType::Bool => json!({ "type": "boolean" }),
@@ -55,7 +60,9 @@ fn param(p: &ParamSpec) -> Value {
         ParamType::Text | ParamType::Unit | ParamType::Channel | ParamType::Pin => json!({ "type": "string" }),
         ParamType::Identifier => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
         ParamType::Signal => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
-        ParamType::Signals => json!({ "type": "array", "minItems": 1, "items": { "type": "string", "pattern": "^[+-]?[a-z][a-z0-9_]*$" } }),
+        ParamType::Signals => {
+            json!({ "type": "array", "minItems": 1, "items": { "type": "string", "pattern": "^[+-]?[a-z][a-z0-9_]*$" } })
+        }
         ParamType::Numbers => json!({ "type": "array", "minItems": 1, "items": { "type": "number" } }),
         ParamType::Section(s) => section(s),
         ParamType::Sections(s) => json!({ "type": "array", "items": section(s) }),

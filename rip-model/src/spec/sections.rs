@@ -14,7 +14,12 @@ pub const ROOT: SectionSpec = SectionSpec {
     summary: "A rip model file.",
     params: &[
         p("model", Section(&MODEL), Required, "Name and control period."),
-        p("blocks", BlockTable, Required, "The controller's block diagram, one block per key; wiring is by id and order is free."),
+        p(
+            "blocks",
+            BlockTable,
+            Required,
+            "The controller's block diagram, one block per key; wiring is by id and order is free.",
+        ),
         p("target", Section(&TARGET), Optional, "The default target for `rip gen`, and its options."),
         p("plant", Section(&PLANT), Optional, "The physical plant, for simulation only."),
         p("scenario", Sections(&SCENARIO), Optional, "Situations the closed loop must survive."),
@@ -26,7 +31,12 @@ pub const MODEL: SectionSpec = SectionSpec {
     name: "model",
     summary: "What the controller is called and how often it runs.",
     params: &[
-        p("name", Identifier, Required, "Name of the controller; generated files and functions are named after it (`paper_rip_step`)."),
+        p(
+            "name",
+            Identifier,
+            Required,
+            "Name of the controller; generated files and functions are named after it (`paper_rip_step`).",
+        ),
         p("period", Quantity(Dim::TIME), Required, "Control period T: the step runs once per period."),
         p("description", Text, Optional, "One paragraph, copied into generated headers."),
     ],
@@ -37,9 +47,24 @@ pub const TARGET: SectionSpec = SectionSpec {
     name: "target",
     summary: "The default code-generation target and its options.",
     params: &[
-        p("name", Choice(TARGETS), Required, "The target: `f2812`, `cortex-m4`, `atmega328p`, `c` (portable core) or `rust`."),
-        p("watchdog", Choice(&["off", "serviced"]), Value("off"), "Disable the watchdog, or service it from the control interrupt."),
-        p("telemetry", Quantity(Dim::FREQUENCY), Optional, "Send the tilt over the serial port at this rate, as the paper's plotter did."),
+        p(
+            "name",
+            Choice(TARGETS),
+            Required,
+            "The target: `f2812`, `cortex-m4`, `atmega328p`, `c` (portable core) or `rust`.",
+        ),
+        p(
+            "watchdog",
+            Choice(&["off", "serviced"]),
+            Value("off"),
+            "Disable the watchdog, or service it from the control interrupt.",
+        ),
+        p(
+            "telemetry",
+            Quantity(Dim::FREQUENCY),
+            Optional,
+            "Send the tilt over the serial port at this rate, as the paper's plotter did.",
+        ),
         p("baud", Integer { min: 300, max: 4_000_000 }, Value("115200"), "Serial baud rate for telemetry."),
     ],
 };
@@ -63,15 +88,29 @@ const LINK_PARAMS: &[super::ParamSpec] = &[
     p("length", Quantity(Dim::LENGTH), Required, "Length L of the link."),
     p("mass", Quantity(Dim::MASS), Required, "Mass m of the link."),
     p("com", Quantity(Dim::LENGTH), Derived("half the length"), "Distance l from the joint to the centre of mass."),
-    p("jxx", Quantity(Dim::INERTIA), Derived("0 (a thin rod along its own axis)"), "Inertia about the link's long axis, at its centre of mass."),
-    p("jyy", Quantity(Dim::INERTIA), Derived("m·L²/12 (a thin rod)"), "Inertia about the second principal axis, at its centre of mass."),
-    p("jzz", Quantity(Dim::INERTIA), Derived("m·L²/12 (a thin rod)"), "Inertia about the joint's axis direction, at its centre of mass."),
+    p(
+        "jxx",
+        Quantity(Dim::INERTIA),
+        Derived("0 (a thin rod along its own axis)"),
+        "Inertia about the link's long axis, at its centre of mass.",
+    ),
+    p(
+        "jyy",
+        Quantity(Dim::INERTIA),
+        Derived("m·L²/12 (a thin rod)"),
+        "Inertia about the second principal axis, at its centre of mass.",
+    ),
+    p(
+        "jzz",
+        Quantity(Dim::INERTIA),
+        Derived("m·L²/12 (a thin rod)"),
+        "Inertia about the joint's axis direction, at its centre of mass.",
+    ),
     p("damping", Quantity(Dim::ROTARY_DAMPING), Value("0 N m s/rad"), "Viscous damping at the joint."),
 ];
 
 /// `[plant.arm]`.
-pub const LINK_ARM: SectionSpec =
-    SectionSpec { name: "arm", summary: "Link 1: the rotary arm.", params: LINK_PARAMS };
+pub const LINK_ARM: SectionSpec = SectionSpec { name: "arm", summary: "Link 1: the rotary arm.", params: LINK_PARAMS };
 /// `[plant.pendulum]`.
 pub const LINK_PENDULUM: SectionSpec =
     SectionSpec { name: "pendulum", summary: "Link 2: the pendulum rod.", params: LINK_PARAMS };
@@ -84,10 +123,20 @@ pub const MOTOR: SectionSpec = SectionSpec {
         p("resistance", Quantity(Dim::RESISTANCE), Required, "Armature resistance Ra."),
         p("torque_constant", Quantity(Dim::TORQUE_CONSTANT), Required, "Torque constant Kt."),
         p("back_emf_constant", Quantity(Dim::BACK_EMF), Derived("equal to Kt in SI units"), "Back-EMF constant Kv."),
-        p("inductance", Quantity(Dim::INDUCTANCE), Optional, "Armature inductance La; without it the current follows the voltage instantly."),
+        p(
+            "inductance",
+            Quantity(Dim::INDUCTANCE),
+            Optional,
+            "Armature inductance La; without it the current follows the voltage instantly.",
+        ),
         p("gear_ratio", Number, Value("1"), "Motor turns per arm turn."),
         p("coulomb_friction", Quantity(Dim::TORQUE), Value("0 N m"), "Kinetic friction torque at the arm."),
-        p("breakaway_torque", Quantity(Dim::TORQUE), Derived("equal to `coulomb_friction`"), "Static friction: from rest, the arm moves only once the drive torque exceeds it."),
+        p(
+            "breakaway_torque",
+            Quantity(Dim::TORQUE),
+            Derived("equal to `coulomb_friction`"),
+            "Static friction: from rest, the arm moves only once the drive torque exceeds it.",
+        ),
         p("rotor_inertia", Quantity(Dim::INERTIA), Value("0 kg m^2"), "Rotor inertia, reflected to the arm."),
     ],
 };
@@ -108,14 +157,39 @@ pub const SENSOR: SectionSpec = SectionSpec {
     name: "sensor",
     summary: "One sensor, wired to the controller input channel of the same name.",
     params: &[
-        p("channel", Channel, Required, "The controller input it is wired to, matching an `adc` or `encoder` block's channel."),
+        p(
+            "channel",
+            Channel,
+            Required,
+            "The controller input it is wired to, matching an `adc` or `encoder` block's channel.",
+        ),
         p("measures", Choice(&["pendulum", "arm"]), Required, "The pendulum's tilt (0 upright) or the arm's angle."),
-        p("kind", Choice(&["potentiometer", "encoder"]), Required, "A potentiometer into an ADC, or a quadrature encoder."),
+        p(
+            "kind",
+            Choice(&["potentiometer", "encoder"]),
+            Required,
+            "A potentiometer into an ADC, or a quadrature encoder.",
+        ),
         p("sensitivity", Quantity(Dim::VOLTS_PER_ANGLE), Optional, "Potentiometer: volts per angle (`\"3 V/rev\"`)."),
         p("zero_voltage", Quantity(Dim::VOLTAGE), Optional, "Potentiometer: output with the measured angle at zero."),
-        p("adc_range", Quantity(Dim::VOLTAGE), Derived("the target's ADC input range"), "Potentiometer: full-scale ADC input voltage."),
-        p("noise", Quantity(Dim::VOLTAGE), Value("0 V"), "Potentiometer: standard deviation of Gaussian noise on the voltage."),
-        p("counts_per_rev", Integer { min: 1, max: 16_777_216 }, Optional, "Encoder: counts per revolution after ×4 decoding."),
+        p(
+            "adc_range",
+            Quantity(Dim::VOLTAGE),
+            Derived("the target's ADC input range"),
+            "Potentiometer: full-scale ADC input voltage.",
+        ),
+        p(
+            "noise",
+            Quantity(Dim::VOLTAGE),
+            Value("0 V"),
+            "Potentiometer: standard deviation of Gaussian noise on the voltage.",
+        ),
+        p(
+            "counts_per_rev",
+            Integer { min: 1, max: 16_777_216 },
+            Optional,
+            "Encoder: counts per revolution after ×4 decoding.",
+        ),
     ],
 };
 
@@ -181,11 +255,21 @@ pub const FAULT: SectionSpec = SectionSpec {
     name: "fault",
     summary: "A fault injected into the loop.",
     params: &[
-        p("kind", Choice(&["adc_stuck", "adc_jump", "noise_burst", "motor_stall", "supply_sag"]), Required, "What fails."),
+        p(
+            "kind",
+            Choice(&["adc_stuck", "adc_jump", "noise_burst", "motor_stall", "supply_sag"]),
+            Required,
+            "What fails.",
+        ),
         p("at", Quantity(Dim::TIME), Required, "When it starts."),
         p("duration", Quantity(Dim::TIME), Optional, "How long it lasts (to the end if absent)."),
         p("channel", Channel, Optional, "Sensor faults: the channel."),
-        p("counts", Integer { min: -16_777_216, max: 16_777_216 }, Optional, "`adc_stuck`: the stuck reading; `adc_jump`: the offset added."),
+        p(
+            "counts",
+            Integer { min: -16_777_216, max: 16_777_216 },
+            Optional,
+            "`adc_stuck`: the stuck reading; `adc_jump`: the offset added.",
+        ),
         p("noise", Quantity(Dim::VOLTAGE), Optional, "`noise_burst`: standard deviation of the extra noise."),
         p("supply", Quantity(Dim::NONE), Optional, "`supply_sag`: remaining supply, as a fraction (`\"50 %\"`)."),
     ],
@@ -196,7 +280,20 @@ pub const REQUIRE: SectionSpec = SectionSpec {
     name: "require",
     summary: "A bound on one metric of the run.",
     params: &[
-        p("metric", Choice(&["upright_time", "fall_time", "max_tilt", "rms_tilt", "arm_drift", "settling_time", "saturation_time"]), Required, "Which metric."),
+        p(
+            "metric",
+            Choice(&[
+                "upright_time",
+                "fall_time",
+                "max_tilt",
+                "rms_tilt",
+                "arm_drift",
+                "settling_time",
+                "saturation_time",
+            ]),
+            Required,
+            "Which metric.",
+        ),
         p("max", AnyQuantity, Optional, "It must be at most this."),
         p("min", AnyQuantity, Optional, "It must be at least this."),
     ],

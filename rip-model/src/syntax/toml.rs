@@ -6,8 +6,8 @@
 use super::{Entry, Table, Value, ValueKind};
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::span::Span;
-use toml::de::{DeTable, DeValue};
 use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
 /// Parses `text`. On syntax errors the tree holds what could be recovered, and the errors are in
 /// `diags`.
@@ -29,11 +29,7 @@ fn table(t: &DeTable<'_>, text: &str) -> Table {
     Table {
         entries: t
             .iter()
-            .map(|(k, v)| Entry {
-                key: k.get_ref().to_string(),
-                key_span: Span::new(k.span()),
-                value: value(v, text),
-            })
+            .map(|(k, v)| Entry { key: k.get_ref().to_string(), key_span: Span::new(k.span()), value: value(v, text) })
             .collect(),
     }
 }
