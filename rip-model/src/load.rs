@@ -66,8 +66,8 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
         let d = Diagnostic::file_error(
             "file-too-large",
             format!(
-                "{name} is {:.1} MB; model files are limited to {} MB",
-                meta.len() as f64 / 1e6,
+                "{name} is {:.1} MiB; model files are limited to {} MiB",
+                meta.len() as f64 / (1024.0 * 1024.0),
                 MAX_FILE_BYTES / (1024 * 1024)
             ),
         )
@@ -79,11 +79,20 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
         Ok(text) => Ok(check_source(SourceFile::new(name, text))),
         Err(e) => {
             let at = e.utf8_error().valid_up_to();
+            let byte = e.as_bytes()[at];
+            // The text shown is the lossy conversion, where the bad byte became U+FFFD; everything
+            // before it is unchanged, so the caret goes under that replacement character.
             let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
-            let d =
-                Diagnostic::error("not-utf8", crate::span::Span::new(at..at + 1), "the model file is not valid UTF-8")
-                    .with_label(format!("byte {at} is not UTF-8"))
-                    .with_help("save the file as UTF-8");
+            let span = crate::span::Span::new(at..at + char::REPLACEMENT_CHARACTER.len_utf8());
+            let help = if byte >= 0x80 && e.utf8_error().error_len() == Some(1) {
+                "this looks like Latin-1 or Windows-1252 text: save the file as UTF-8 (most editors offer \
+                 \"Save with encoding\")"
+            } else {
+                "save the file as UTF-8 text; rip models are plain text, not binary files"
+            };
+            let d = Diagnostic::error("not-utf8", span, "the model file is not valid UTF-8")
+                .with_label(format!("byte 0x{byte:02X} is not UTF-8"))
+                .with_help(help);
             Ok(Checked { source: SourceFile::new(name, text), model: None, diagnostics: vec![d] })
         }
     }

@@ -45,6 +45,14 @@ fn render_one(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> Strin
             let mut range = span.range();
             range.end = range.end.min(source.text.len());
             range.start = range.start.min(range.end);
+            // Diagnostics come from many places; never let one that splits a character take the
+            // renderer down. Widen the range to the enclosing character boundaries.
+            while !source.text.is_char_boundary(range.start) {
+                range.start -= 1;
+            }
+            while !source.text.is_char_boundary(range.end) {
+                range.end += 1;
+            }
             // A zero-width span at end of file still needs something to point at.
             let mut ann = AnnotationKind::Primary.span(range);
             if let Some(label) = &d.label {

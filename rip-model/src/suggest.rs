@@ -27,6 +27,56 @@ pub fn did_you_mean<'a>(name: &str, what: &str, candidates: &[&'a str]) -> Optio
     }
 }
 
+/// Words people bring from Simulink, pysimCoder or plain English, mapped to rip's names: block
+/// kinds and section names. Edit distance cannot find these (`filter` is far from `lowpass`).
+const SYNONYMS: &[(&str, &str)] = &[
+    ("filter", "lowpass"),
+    ("low_pass", "lowpass"),
+    ("lpf", "lowpass"),
+    ("delay", "unit_delay"),
+    ("z1", "unit_delay"),
+    ("memory", "unit_delay"),
+    ("limit", "saturation"),
+    ("limiter", "saturation"),
+    ("saturate", "saturation"),
+    ("clamp", "saturation"),
+    ("dead_zone", "deadzone"),
+    ("deadband", "deadzone"),
+    ("add", "sum"),
+    ("subtract", "sum"),
+    ("difference", "sum"),
+    ("scale", "gain"),
+    ("multiply", "gain"),
+    ("const", "constant"),
+    ("setpoint", "constant"),
+    ("analog", "adc"),
+    ("analog_input", "adc"),
+    ("potentiometer", "adc"),
+    ("qep", "encoder"),
+    ("motor", "hbridge"),
+    ("bridge", "hbridge"),
+    ("h_bridge", "hbridge"),
+    ("pwm", "hbridge"),
+    ("driver", "hbridge"),
+    ("pid_controller", "pid"),
+    ("discrete_pid", "pid"),
+    ("lqr", "state_feedback"),
+    ("gate", "tolerance_gate"),
+    ("tolerance", "tolerance_gate"),
+    ("controller", "blocks"),
+    ("diagram", "blocks"),
+    ("block", "blocks"),
+    ("plants", "plant"),
+    ("scenarios", "scenario"),
+    ("targets", "target"),
+];
+
+/// rip's name for a word from another tool (`filter` → `lowpass`), if there is one.
+pub fn synonym(word: &str) -> Option<&'static str> {
+    let w = word.to_ascii_lowercase().replace([' ', '-'], "_");
+    SYNONYMS.iter().find(|(from, _)| *from == w).map(|(_, to)| *to)
+}
+
 fn max_distance(len: usize) -> usize {
     match len {
         0..=2 => 1,

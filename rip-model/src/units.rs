@@ -69,6 +69,8 @@ impl Dim {
     /// A plain-words name and SI unit for messages: "angle (rad)".
     pub fn describe(self) -> String {
         match NAMED.iter().find(|(d, _, _)| *d == self) {
+            // "dimensionless (%)" and "count (counts)" read badly: these two need no unit in brackets.
+            Some((d, name, _)) if *d == Dim::NONE || *d == Dim::COUNT => name.to_string(),
             Some((_, name, unit)) => format!("{name} ({unit})"),
             None => format!("`{}`", self.si_unit()),
         }
@@ -90,6 +92,29 @@ impl Dim {
     pub fn example_unit(self) -> &'static str {
         NAMED.iter().find(|(d, _, _)| *d == self).map_or("", |(_, _, u)| u)
     }
+
+    /// The unit a bare number was most likely meant in, for "write `\"0.01 s\"`" suggestions: the
+    /// SI unit (so the suggestion keeps the number's meaning), except degrees for angles, which
+    /// people write in degrees.
+    pub fn bare_unit(self) -> String {
+        match self {
+            Dim::ANGLE => "deg".into(),
+            Dim::TORQUE => "N m".into(),
+            Dim::INERTIA => "kg m^2".into(),
+            Dim::ACCELERATION => "m/s^2".into(),
+            Dim::ANGULAR_VELOCITY => "rad/s".into(),
+            Dim::ANGULAR_IMPULSE => "N m s".into(),
+            Dim::ROTARY_DAMPING => "N m s/rad".into(),
+            Dim::TORQUE_CONSTANT => "N m/A".into(),
+            Dim::BACK_EMF => "V s/rad".into(),
+            Dim::VOLTS_PER_ANGLE => "V/rad".into(),
+            Dim::VOLTAGE => "V".into(),
+            Dim::RESISTANCE => "ohm".into(),
+            Dim::INDUCTANCE => "H".into(),
+            Dim::FREQUENCY => "Hz".into(),
+            _ => self.si_unit(),
+        }
+    }
 }
 
 impl fmt::Display for Dim {
@@ -106,7 +131,7 @@ const NAMED: &[(Dim, &str, &str)] = &[
     (Dim::TIME, "time", "ms"),
     (Dim::CURRENT, "current", "A"),
     (Dim::ANGLE, "angle", "deg"),
-    (Dim::COUNT, "count", "counts"),
+    (Dim::COUNT, "counts", "counts"),
     (Dim::FREQUENCY, "frequency", "Hz"),
     (Dim::VOLTAGE, "voltage", "V"),
     (Dim::RESISTANCE, "resistance", "ohm"),
@@ -206,6 +231,34 @@ const UNITS: &[UnitDef] = &[
 
 const PREFIXES: &[(&str, f64)] =
     &[("n", 1e-9), ("u", 1e-6), ("µ", 1e-6), ("m", 1e-3), ("c", 1e-2), ("k", 1e3), ("M", 1e6)];
+
+/// Every unit symbol rip accepts, in the order of its table (prefixes not applied).
+pub fn symbols() -> Vec<&'static str> {
+    UNITS.iter().map(|u| u.sym).collect()
+}
+
+/// One accepted unit, for the reference documentation.
+#[derive(Debug, Clone, Copy)]
+pub struct UnitInfo {
+    /// The symbol as written.
+    pub symbol: &'static str,
+    /// Its value in SI units (radians for angles).
+    pub scale: f64,
+    /// Its dimension.
+    pub dim: Dim,
+    /// Whether SI prefixes (n, u, µ, m, c, k, M) may be put in front of it.
+    pub prefixable: bool,
+}
+
+/// Every accepted unit.
+pub fn table() -> Vec<UnitInfo> {
+    UNITS.iter().map(|u| UnitInfo { symbol: u.sym, scale: u.scale, dim: u.dim, prefixable: u.prefixable }).collect()
+}
+
+/// The SI prefixes accepted before a prefixable unit, with their factors.
+pub fn prefixes() -> &'static [(&'static str, f64)] {
+    PREFIXES
+}
 
 /// Parses `"<number> <unit>"`. A string holding only a number is [`UnitError::NoUnit`].
 pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {

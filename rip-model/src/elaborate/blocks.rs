@@ -9,10 +9,10 @@ use crate::ir::{
 use crate::span::Span;
 use crate::spec::{self, KindSpec, ParamType};
 use crate::suggest::did_you_mean;
-use crate::syntax::{Value, ValueKind};
+use crate::syntax::{Entry, Table, Value, ValueKind};
 use crate::target::TargetDesc;
 use crate::units::Dim;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// A block as read, before its inputs are resolved.
 pub struct RawBlock<'v> {
@@ -30,22 +30,30 @@ pub struct RawBlock<'v> {
     pub inputs: Vec<(&'static str, SignalRef, BlockId)>,
 }
 
+/// The blocks of `[blocks]` as read.
+#[derive(Default)]
+pub struct ReadBlocks<'v> {
+    /// The blocks that could be read, in declaration order.
+    pub blocks: Vec<RawBlock<'v>>,
+    /// Ids that were declared but rejected (bad id, unknown kind, unreadable parameters). References
+    /// to them are not reported again as unknown ids: the error at the declaration says it all.
+    pub rejected: HashSet<String>,
+}
+
 /// Reads every entry of `[blocks]`.
-pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> Vec<RawBlock<'v>> {
-    let Some(table) = reader::expect_table(blocks, "`[blocks]`", diags) else { return Vec::new() };
+pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> ReadBlocks<'v> {
+    let mut out = ReadBlocks::default();
+    let Some(table) = reader::expect_table(blocks, "`[blocks]`", diags) else { return out };
     if table.entries.is_empty() {
         diags.push(
             Diagnostic::error("no-blocks", blocks.span.sub(0, 1), "`[blocks]` is empty")
                 .with_help("add blocks such as `pot = { kind = \"adc\", channel = \"ADCINA0\" }`"),
         );
     }
-    let mut out: Vec<RawBlock<'v>> = Vec::new();
+    // Ids seen so far; a set, so that a 100 000-block model is read in linear time.
+    let mut seen: HashSet<&str> = HashSet::with_capacity(table.entries.len());
     for entry in &table.entries {
-        if let Some((msg, help)) = reader::identifier_problem(&entry.key) {
-            diags.push(Diagnostic::error("bad-identifier", entry.key_span, format!("block id {msg}")).with_help(help));
-            continue;
-        }
-        if out.iter().any(|b| b.id == entry.key) {
+        if !seen.insert(entry.key.as_str()) {
             diags.push(Diagnostic::error(
                 "duplicate-id",
                 entry.key_span,
@@ -53,53 +61,90 @@ pub fn read<'v>(blocks: &'v Value, diags: &mut Diagnostics) -> Vec<RawBlock<'v>>
             ));
             continue;
         }
-        let what = format!("block `{}`", entry.key);
-        let Some(table) = reader::expect_table(&entry.value, &what, diags) else { continue };
-        let Some(kind_entry) = table.get("kind") else {
-            diags.push(
-                Diagnostic::error("missing-kind", entry.key_span, format!("{what} has no `kind`"))
-                    .with_label("every block needs a kind")
-                    .with_help(format!("add `kind = \"…\"`, one of: {}", spec::kind_names().join(", "))),
-            );
-            continue;
-        };
-        let ValueKind::String(kind_name) = &kind_entry.value.kind else {
-            diags.push(reader::wrong_type(kind_entry.value.span, "`kind`", "a string", &kind_entry.value.kind));
-            continue;
-        };
-        let Some(kind) = spec::kind(kind_name) else {
-            diags.push(
-                Diagnostic::error("unknown-kind", kind_entry.value.span, format!("unknown block kind `{kind_name}`"))
-                    .with_label("not a block kind")
-                    .with_help_opt(did_you_mean(kind_name, "block kind", &spec::kind_names())),
-            );
-            continue;
-        };
-        let Some(fields) = reader::read(&entry.value, &kind.section, &what, &["kind", "description"], diags) else {
-            continue;
-        };
-        let description = match table.get("description").map(|e| &e.value) {
-            Some(Value { kind: ValueKind::String(s), .. }) => Some(s.clone()),
-            Some(v) => {
-                diags.push(reader::wrong_type(v.span, "`description`", "a string", &v.kind));
-                None
+        match read_one(entry, diags) {
+            Some(b) => out.blocks.push(b),
+            None => {
+                out.rejected.insert(entry.key.clone());
             }
-            None => None,
-        };
-        out.push(RawBlock {
-            id: entry.key.clone(),
-            span: entry.key_span,
-            kind,
-            fields,
-            description,
-            inputs: Vec::new(),
-        });
+        }
     }
     out
 }
 
-/// Resolves every input reference to a block index.
-pub fn resolve(blocks: &mut [RawBlock<'_>], diags: &mut Diagnostics) {
+fn read_one<'v>(entry: &'v Entry, diags: &mut Diagnostics) -> Option<RawBlock<'v>> {
+    if let Some((reason, help)) = reader::identifier_problem(&entry.key) {
+        diags.push(
+            Diagnostic::error(
+                "bad-identifier",
+                entry.key_span,
+                format!("`{}` is not a valid block id: {reason}", entry.key.escape_debug()),
+            )
+            .with_label("block ids become C and Rust names")
+            .with_help(help),
+        );
+        return None;
+    }
+    let what = format!("block `{}`", entry.key);
+    let table = reader::expect_table(&entry.value, &what, diags)?;
+    let Some(kind_entry) = table.get("kind") else {
+        diags.push(
+            Diagnostic::error("missing-kind", entry.key_span, format!("{what} has no `kind`"))
+                .with_label("every block needs a kind")
+                .with_help(guess_kind(table)),
+        );
+        return None;
+    };
+    let ValueKind::String(kind_name) = &kind_entry.value.kind else {
+        diags.push(reader::wrong_type(kind_entry.value.span, "`kind`", "a string", &kind_entry.value.kind));
+        return None;
+    };
+    let Some(kind) = spec::kind(kind_name) else {
+        let help = did_you_mean(kind_name, "block kind", &spec::kind_names())
+            .or_else(|| crate::suggest::synonym(kind_name).map(|k| format!("did you mean `{k}`?")))
+            .unwrap_or_else(|| format!("the block kinds are: {}", quoted_list(&spec::kind_names())));
+        diags.push(
+            Diagnostic::error("unknown-kind", kind_entry.value.span, format!("unknown block kind `{kind_name}`"))
+                .with_label("not a block kind")
+                .with_help(help),
+        );
+        return None;
+    };
+    let fields = reader::read(&entry.value, &kind.section, &what, &["kind", "description"], diags)?;
+    let description = match table.get("description").map(|e| &e.value) {
+        Some(Value { kind: ValueKind::String(s), .. }) => Some(s.clone()),
+        Some(v) => {
+            diags.push(reader::wrong_type(v.span, "`description`", "a string", &v.kind));
+            return None;
+        }
+        None => None,
+    };
+    Some(RawBlock { id: entry.key.clone(), span: entry.key_span, kind, fields, description, inputs: Vec::new() })
+}
+
+/// `help:` for a block without a `kind`: the kinds whose parameters cover the keys it has.
+fn guess_kind(table: &Table) -> String {
+    let keys: Vec<&str> = table.entries.iter().map(|e| e.key.as_str()).filter(|k| *k != "description").collect();
+    let fits: Vec<&str> = spec::blocks::KINDS
+        .iter()
+        .filter(|k| keys.iter().all(|key| k.section.param(key).is_some()))
+        .map(|k| k.section.name)
+        .collect();
+    match fits.as_slice() {
+        [one] if !keys.is_empty() => format!("add `kind = \"{one}\"`: the keys given fit a `{one}` block"),
+        few if !keys.is_empty() && !few.is_empty() && few.len() <= 4 => {
+            format!("add `kind = \"…\"`; the keys given fit {}", quoted_list(few).replace(", ", " or "))
+        }
+        _ => format!("add `kind = \"…\"`, one of: {}", quoted_list(&spec::kind_names())),
+    }
+}
+
+fn quoted_list(items: &[&str]) -> String {
+    items.iter().map(|i| format!("`{i}`")).collect::<Vec<_>>().join(", ")
+}
+
+/// Resolves every input reference to a block index. References to a `rejected` id are dropped
+/// silently: that block's own error has been reported.
+pub fn resolve(blocks: &mut [RawBlock<'_>], rejected: &HashSet<String>, diags: &mut Diagnostics) {
     let index: HashMap<String, BlockId> = blocks.iter().enumerate().map(|(i, b)| (b.id.clone(), i)).collect();
     let ids: Vec<&str> = {
         let mut v: Vec<&str> = index.keys().map(String::as_str).collect();
@@ -129,6 +174,7 @@ pub fn resolve(blocks: &mut [RawBlock<'_>], diags: &mut Diagnostics) {
                 }
                 match index.get(&r.id) {
                     Some(&src) => inputs.push((ps.name, r.clone(), src)),
+                    None if rejected.contains(&r.id) => {}
                     None => diags.push(
                         Diagnostic::error("unknown-id", r.span, format!("no block named `{}`", r.id))
                             .with_label("not defined in `[blocks]`")
@@ -173,8 +219,10 @@ pub struct BuildCx<'a> {
     pub types: &'a [SignalType],
     /// The ids, by index.
     pub ids: &'a [String],
-    /// The model's period.
-    pub period: f64,
+    /// The kind names, by index.
+    pub kinds: &'a [&'static str],
+    /// The model's period, if it is valid; checks against it are skipped otherwise.
+    pub period: Option<f64>,
     /// The target, if named.
     pub target: Option<&'static TargetDesc>,
 }
@@ -283,17 +331,17 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
         }
         "constant" => BlockKind::Constant { value: f.f64("value")? },
         "sum" => {
-            let first = b.inputs.iter().find_map(|(_, r, s)| dim_of(*s).map(|d| (r, d)));
-            if let Some((first_ref, want)) = first {
+            let first = b.inputs.iter().find_map(|(_, r, s)| dim_of(*s).map(|d| (r, *s, d)));
+            if let Some((first_ref, first_src, want)) = first {
                 for (_, r, s) in &b.inputs {
                     if let Some(d) = dim_of(*s).filter(|d| *d != want) {
-                        let verb = if r.negate { "subtract" } else { "add" };
+                        let (verb, prep) = if r.negate { ("subtract", "from") } else { ("add", "to") };
                         diags.push(
                             Diagnostic::error(
                                 "unit-mismatch",
                                 r.span,
                                 format!(
-                                    "cannot {verb} `{}` ({}) and `{}` ({})",
+                                    "cannot {verb} `{}` ({}) {prep} `{}` ({})",
                                     r.id,
                                     d.describe(),
                                     first_ref.id,
@@ -301,7 +349,7 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
                                 ),
                             )
                             .with_label(format!("this is {}", d.describe()))
-                            .with_help(sum_help(&first_ref.id, want, &r.id, d)),
+                            .with_help(sum_help((&first_ref.id, cx.kinds[first_src], want), (&r.id, cx.kinds[*s], d))),
                         );
                     }
                 }
@@ -344,11 +392,15 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
         "lowpass" => {
             let tau = match (f.get("cutoff"), f.get("time_constant")) {
                 (Some(_), Some(t)) => {
-                    diags.push(Diagnostic::error(
-                        "conflicting-keys",
-                        t.key_span.unwrap_or(t.span),
-                        "give `cutoff` or `time_constant`, not both",
-                    ));
+                    diags.push(
+                        Diagnostic::error(
+                            "conflicting-keys",
+                            t.key_span.unwrap_or(t.span),
+                            "give `cutoff` or `time_constant`, not both",
+                        )
+                        .with_label("`cutoff` is given too")
+                        .with_help("remove one of them: τ = 1/(2π·fc), so they say the same thing"),
+                    );
                     None
                 }
                 (Some(_), None) => f.f64("cutoff").map(|fc| 1.0 / (2.0 * std::f64::consts::PI * fc)),
@@ -387,9 +439,15 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
                     Diagnostic::error(
                         "length-mismatch",
                         f.span_of("gains"),
-                        format!("{} gains for {} inputs", gains.len(), inputs.len()),
+                        format!(
+                            "{} gain{} for {} inputs",
+                            gains.len(),
+                            if gains.len() == 1 { "" } else { "s" },
+                            inputs.len()
+                        ),
                     )
-                    .with_label("expected one gain per input"),
+                    .with_label("expected one gain per input")
+                    .with_help("give one gain per entry of `inputs`, in the same order"),
                 );
                 return None;
             }
@@ -402,13 +460,21 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
     (diags.error_count() == before).then_some(kind)
 }
 
-fn sum_help(first: &str, want: Dim, other: &str, got: Dim) -> String {
-    if got == Dim::NONE && want != Dim::NONE {
-        format!("give `{other}` a unit, such as `value = \"… {}\"`", want.example_unit())
-    } else if want == Dim::NONE && got != Dim::NONE {
-        format!("give `{first}` a unit, such as `value = \"… {}\"`", got.example_unit())
-    } else {
-        "convert one of them with a `gain` that has a `unit`".to_string()
+/// How to reconcile two sum terms `(id, kind, dimension)` of different dimensions.
+fn sum_help(a: (&str, &str, Dim), b: (&str, &str, Dim)) -> String {
+    // The dimensionless one is usually the one that lacks a unit.
+    let (fix, other) = match (a.2 == Dim::NONE, b.2 == Dim::NONE) {
+        (true, false) => (a, b),
+        (false, true) => (b, a),
+        _ => return "convert one of them with a `gain` that has a `unit`".to_string(),
+    };
+    let unit = other.2.example_unit();
+    match fix.1 {
+        "constant" => format!("give `{}` the unit of `{}`: `value = \"… {unit}\"`", fix.0, other.0),
+        "gain" | "pid" | "state_feedback" => {
+            format!("give `{}` an output unit: `unit = \"{unit}\"`", fix.0)
+        }
+        _ => format!("convert `{}` with a `gain` that has `unit = \"{unit}\"`", fix.0),
     }
 }
 
@@ -424,14 +490,18 @@ fn ordered(lo: f64, hi: f64, lo_name: &str, hi_name: &str, span: Span, diags: &m
 
 fn check_channel(target: Option<&TargetDesc>, channel: &str, span: Span, what: &str, diags: &mut Diagnostics) {
     let Some(t) = target.filter(|t| t.has_hardware()) else { return };
-    let list: Vec<&str> = match what {
-        "adc" => t.adc.iter().flat_map(|a| a.channels.iter().map(String::as_str)).collect(),
-        _ => t.encoder.iter().flat_map(|e| e.channels.iter().map(String::as_str)).collect(),
+    let (list, what): (Vec<&str>, &str) = match what {
+        "adc" => (t.adc.iter().flat_map(|a| a.channels.iter().map(String::as_str)).collect(), "ADC"),
+        _ => (t.encoder.iter().flat_map(|e| e.channels.iter().map(String::as_str)).collect(), "encoder"),
     };
     if !list.contains(&channel) {
-        let help = did_you_mean(channel, "channel", &list).or_else(|| {
-            (!list.is_empty()).then(|| format!("the {} has {} … {}", t.name, list[0], list[list.len() - 1]))
-        });
+        // A name that differs only in case is a typo; otherwise list what there is, since channel
+        // names differ in one digit and edit distance would pick an arbitrary one.
+        let help = match list.iter().find(|c| c.eq_ignore_ascii_case(channel)) {
+            Some(c) => Some(format!("did you mean `{c}`?")),
+            None if list.is_empty() => None,
+            None => Some(format!("the {}'s {what} channels are {}", t.name, quoted_list(&list))),
+        };
         diags.push(
             Diagnostic::error(
                 "unknown-channel",
@@ -455,15 +525,16 @@ fn build_pid(
     let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
     let scale = out_unit.map_or(1.0, |u| u.0);
     let (kp, ki, kd) = (f.f64("kp")?, f.f64("ki")?, f.f64("kd")?);
-    let sample_time = f.f64("sample_time").unwrap_or(cx.period);
-    if (sample_time - cx.period).abs() > 1e-12 * cx.period {
+    let period = cx.period?;
+    let sample_time = f.f64("sample_time").unwrap_or(period);
+    if (sample_time - period).abs() > 1e-12 * period {
         diags.push(
             Diagnostic::error(
                 "sample-time",
                 f.span_of("sample_time"),
                 "the PID's sample time differs from the model's period",
             )
-            .with_label(format!("the step runs every {} s", cx.period))
+            .with_label(format!("the step runs every {period} s"))
             .with_help("remove `sample_time`, or set it equal to `[model] period`"),
         );
     }
@@ -544,7 +615,10 @@ fn build_hbridge(
                 format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()),
             )
             .with_label("+1 (100 %) is full forward")
-            .with_help(format!("give `{}` a `unit = \"%\"`, or scale it with a `gain` that has one", r.id)),
+            .with_help(match b.inputs.iter().find(|(p, _, _)| *p == "input").map(|(_, _, s)| cx.kinds[*s]) {
+                Some("gain" | "pid" | "state_feedback") => format!("give `{}` the output unit `unit = \"%\"`", r.id),
+                _ => format!("drive the bridge from the controller's output, or scale `{}` with a `gain` that has `unit = \"%\"`", r.id),
+            }),
         );
     }
     let pwm = cx.target.and_then(|t| t.pwm.as_ref());
@@ -563,7 +637,14 @@ fn build_hbridge(
                         f.span_of(name),
                         format!("the {} target has no PWM pin `{pin}`", cx.target.map_or("", |t| t.name.as_str())),
                     )
-                    .with_help_opt(did_you_mean(&pin, "pin", &pins)),
+                    .with_help(match pins.iter().find(|p| p.eq_ignore_ascii_case(&pin)) {
+                        Some(p) => format!("did you mean `{p}`?"),
+                        None => format!(
+                            "the {}'s PWM pins are {}",
+                            cx.target.map_or("", |t| t.name.as_str()),
+                            quoted_list(&pins)
+                        ),
+                    }),
                 );
             }
         }
@@ -585,16 +666,29 @@ fn build_hbridge(
     let duty = |name: &str, diags: &mut Diagnostics| {
         let x = f.f64(name)?;
         if !(0.0..=1.0).contains(&x) {
-            diags.push(Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must lie in 0 … 100 %")));
+            let mut d = Diagnostic::error(
+                "out-of-range",
+                f.span_of(name),
+                format!("`{name}` must lie in 0 … 100 %, not {} %", x * 100.0),
+            )
+            .with_label("a duty between 0 % and 100 %");
+            let bare = matches!(f.get(name).map(|x| &x.value), Some(Parsed::Quantity { dim: None, .. }));
+            if bare && x > 1.0 && x <= 100.0 {
+                d = d
+                    .with_help(format!("a bare number is a fraction of 1: for {x} percent write `{name} = \"{x} %\"`"));
+            }
+            diags.push(d);
+            return None;
         }
         Some(x)
     };
-    let (min_duty, max_duty, deadband) = (duty("min_duty", diags)?, duty("max_duty", diags)?, duty("deadband", diags)?);
+    let (min_duty, max_duty, deadband) = (duty("min_duty", diags), duty("max_duty", diags), duty("deadband", diags));
+    let (min_duty, max_duty, deadband) = (min_duty?, max_duty?, deadband?);
     ordered(min_duty, max_duty, "min_duty", "max_duty", f.span_of("max_duty"), diags);
     let pwm_frequency = f.f64("pwm_frequency")?;
     if pwm_frequency <= 0.0 {
         diags.push(Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "`pwm_frequency` must be positive"));
-    } else if pwm_frequency * cx.period < 1.0 {
+    } else if cx.period.is_some_and(|p| pwm_frequency * p < 1.0) {
         diags.push(
             Diagnostic::error(
                 "out-of-range",

@@ -46,8 +46,12 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
         None => (None, None),
     };
 
-    let mut raw = f.section("blocks").map(|v| blocks::read(v, diags)).unwrap_or_default();
-    blocks::resolve(&mut raw, diags);
+    let errors_before_blocks = diags.error_count();
+    let blocks::ReadBlocks { blocks: mut raw, rejected } =
+        f.section("blocks").map(|v| blocks::read(v, diags)).unwrap_or_default();
+    blocks::resolve(&mut raw, &rejected, diags);
+    // If a block or a wire could not be read, the graph is incomplete, and "unused" would be noise.
+    let graph_complete = diags.error_count() == errors_before_blocks;
     let graph = graph::Graph {
         reads: raw.iter().map(|b| b.inputs.iter().map(|(_, _, s)| *s).collect()).collect(),
         feedthrough: raw.iter().map(|b| b.kind.direct_feedthrough).collect(),
@@ -55,8 +59,16 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let schedule = match graph.schedule() {
         Ok(s) => Some(s),
         Err(cycles) => {
+            // Cycles that share a block are one tangle: report it once, listing each loop.
+            let mut groups: Vec<Vec<Vec<usize>>> = Vec::new();
             for cycle in cycles {
-                report_loop(&raw, &cycle, diags);
+                match groups.iter_mut().find(|g| g.iter().flatten().any(|b| cycle.contains(b))) {
+                    Some(g) => g.push(cycle),
+                    None => groups.push(vec![cycle]),
+                }
+            }
+            for group in groups {
+                report_loop(&raw, &group, diags);
             }
             None
         }
@@ -81,23 +93,27 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let types: Vec<SignalType> = types.into_iter().map(|t| t.unwrap_or(SignalType::Real(Dim::NONE))).collect();
 
     let ids: Vec<String> = raw.iter().map(|b| b.id.clone()).collect();
-    let cx = blocks::BuildCx { types: &types, ids: &ids, period: period.unwrap_or(1.0).max(f64::MIN_POSITIVE), target };
+    let kinds: Vec<&'static str> = raw.iter().map(|b| b.kind.section.name).collect();
+    // Checks against the period (PWM rate, PID sample time) are skipped when the period itself is
+    // missing or invalid: that error is already reported.
+    let cx = blocks::BuildCx { types: &types, ids: &ids, kinds: &kinds, period: period.filter(|p| *p > 0.0), target };
     let built: Vec<Option<BlockKind>> = raw.iter().map(|b| blocks::build(b, &cx, diags)).collect();
 
     let sinks: Vec<usize> = (0..raw.len()).filter(|&b| types[b] == SignalType::Actuator).collect();
-    if sinks.is_empty() && !raw.is_empty() {
+    if sinks.is_empty() && !raw.is_empty() && rejected.is_empty() {
         diags.push(
             Diagnostic::error(
                 "no-actuator",
                 f.section("blocks").map_or(root.span, |v| v.span).sub(0, 1),
                 "the controller drives no actuator",
             )
+            .with_label("none of these blocks is an `hbridge`")
             .with_help("add an `hbridge` block fed by the controller's output"),
         );
     }
     let live = graph.live(sinks.iter().copied());
     for (b, is_live) in raw.iter().zip(&live) {
-        if !is_live && !sinks.is_empty() {
+        if !is_live && !sinks.is_empty() && graph_complete {
             diags.push(
                 Diagnostic::warning("unused-block", b.span, format!("block `{}` does not affect any actuator", b.id))
                     .with_label("its output is never used")
@@ -183,19 +199,28 @@ fn read_target(v: &Value, diags: &mut Diagnostics) -> (Option<TargetConfig>, Opt
     (Some(config), desc)
 }
 
-fn report_loop(raw: &[blocks::RawBlock<'_>], cycle: &[usize], diags: &mut Diagnostics) {
-    // Report at the block declared first, so the message is stable whatever the DFS order.
-    let start = cycle.iter().enumerate().min_by_key(|&(_, &b)| raw[b].span.start).map_or(0, |(i, _)| i);
-    let ordered: Vec<usize> = cycle[start..].iter().chain(&cycle[..start]).copied().collect();
-    let first = &raw[ordered[0]];
-    // The DFS stack runs from reader to source; print it in signal-flow order.
-    let mut path: Vec<&str> = ordered.iter().rev().map(|&b| raw[b].id.as_str()).collect();
-    path.rotate_right(1);
-    path.push(path[0]);
-    diags.push(
-        Diagnostic::error("algebraic-loop", first.span, format!("algebraic loop through `{}`", first.id))
-            .with_label("this block's output feeds back to its own input within one step")
-            .with_note(format!("the loop: {}", path.join(" → ")))
-            .with_help("insert a `unit_delay` somewhere in the loop to use the previous step's value"),
-    );
+fn report_loop(raw: &[blocks::RawBlock<'_>], cycles: &[Vec<usize>], diags: &mut Diagnostics) {
+    // Spell one cycle in signal-flow order, starting at its block declared first, so the message
+    // is stable whatever the DFS order.
+    let spell = |cycle: &[usize]| -> (usize, String) {
+        let start = cycle.iter().enumerate().min_by_key(|&(_, &b)| raw[b].span.start).map_or(0, |(i, _)| i);
+        let ordered: Vec<usize> = cycle[start..].iter().chain(&cycle[..start]).copied().collect();
+        // The DFS stack runs from reader to source; print it in signal-flow order.
+        let mut path: Vec<&str> = ordered.iter().rev().map(|&b| raw[b].id.as_str()).collect();
+        path.rotate_right(1);
+        path.push(path[0]);
+        (ordered[0], path.join(" → "))
+    };
+    let (first, path) = spell(&cycles[0]);
+    let first = &raw[first];
+    let mut d = Diagnostic::error("algebraic-loop", first.span, format!("algebraic loop through `{}`", first.id))
+        .with_label("this block's output feeds back to its own input within one step")
+        .with_note(format!("the loop: {path}"));
+    for cycle in cycles.iter().skip(1).take(3) {
+        d = d.with_note(format!("and also: {}", spell(cycle).1));
+    }
+    if cycles.len() > 4 {
+        d = d.with_note(format!("and {} more loops through the same blocks", cycles.len() - 4));
+    }
+    diags.push(d.with_help("insert a `unit_delay` somewhere in the loop to use the previous step's value"));
 }

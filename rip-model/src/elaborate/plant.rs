@@ -2,11 +2,13 @@
 
 use super::reader::{self, Fields};
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::ir::{BlockKind, Model};
+use crate::ir::{Block, BlockKind, Model};
 use crate::plant::{Bridge, Link, Measured, Motor, PlantParams, Sensor, SensorKind};
+use crate::spec::ParamType;
 use crate::spec::sections;
 use crate::syntax::Value;
 use crate::target::TargetDesc;
+use crate::units::Dim;
 
 /// Reads `[plant]` for the controller in `model` (whose blocks are already built).
 pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &mut Diagnostics) -> Option<PlantParams> {
@@ -65,20 +67,40 @@ pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &m
 fn positive(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
     if let Some(x) = f.f64(name).filter(|x| *x <= 0.0) {
         diags.push(
-            Diagnostic::error("out-of-range", f.span_of(name), format!("`{name}` must be positive, not {x}"))
-                .with_label("expected a value above zero"),
+            Diagnostic::error(
+                "out-of-range",
+                f.span_of(name),
+                format!("`{name}` must be positive, not {}", si_text(f, name, x)),
+            )
+            .with_label("expected a value above zero"),
         );
     }
 }
 
 fn non_negative(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
     if let Some(x) = f.f64(name).filter(|x| *x < 0.0) {
-        diags.push(Diagnostic::error(
-            "out-of-range",
-            f.span_of(name),
-            format!("`{name}` must not be negative, not {x}"),
-        ));
+        diags.push(
+            Diagnostic::error(
+                "out-of-range",
+                f.span_of(name),
+                format!("`{name}` must not be negative, not {}", si_text(f, name, x)),
+            )
+            .with_label("expected zero or more"),
+        );
     }
+}
+
+/// `x`, the SI value of `name`, with its SI unit: "-0.2 kg".
+fn si_text(f: &Fields<'_>, name: &str, x: f64) -> String {
+    match f.get(name).map(|field| field.spec.ty) {
+        Some(ParamType::Quantity(d)) if d == Dim::ANGLE => format!("{x} rad"),
+        Some(ParamType::Quantity(d)) if d != Dim::NONE && d != Dim::COUNT => format!("{x} {}", d.bare_unit()),
+        _ => x.to_string(),
+    }
+}
+
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
 }
 
 fn link(f: &Fields<'_>, diags: &mut Diagnostics) -> Option<Link> {
@@ -131,27 +153,40 @@ fn motor(f: &Fields<'_>, diags: &mut Diagnostics) -> Option<Motor> {
 }
 
 fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &mut Diagnostics) -> Vec<Sensor> {
-    let inputs: Vec<(&str, &BlockKind, usize)> = model
+    let inputs: Vec<(&str, &BlockKind, &Block)> = model
         .blocks
         .iter()
         .filter_map(|b| match &b.kind {
-            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => {
-                Some((channel.as_str(), &b.kind, b.line))
-            }
+            BlockKind::Adc { channel, .. } | BlockKind::Encoder { channel, .. } => Some((channel.as_str(), &b.kind, b)),
             _ => None,
         })
         .collect();
     let mut out: Vec<Sensor> = Vec::new();
+    // Channels some sensor entry names, even one rejected for another error: those are not
+    // reported again as unwired.
+    let mut named: Vec<String> = Vec::new();
+    let mut unreadable = false;
     for (i, v) in f.sections("sensor").into_iter().enumerate() {
         let what = format!("sensor {} in `[plant]`", i + 1);
-        let Some(s) = reader::read(v, &sections::SENSOR, &what, &[], diags) else { continue };
-        let Some(channel) = s.str("channel").map(str::to_string) else { continue };
+        let Some(s) = reader::read(v, &sections::SENSOR, &what, &[], diags) else {
+            unreadable = true;
+            continue;
+        };
+        let Some(channel) = s.str("channel").map(str::to_string) else {
+            unreadable = true;
+            continue;
+        };
+        named.push(channel.clone());
         if out.iter().any(|o| o.channel == channel) {
-            diags.push(Diagnostic::error(
-                "duplicate-id",
-                s.span_of("channel"),
-                format!("two sensors are wired to `{channel}`"),
-            ));
+            diags.push(
+                Diagnostic::error(
+                    "duplicate-id",
+                    s.span_of("channel"),
+                    format!("two sensors are wired to `{channel}`"),
+                )
+                .with_label("a second sensor on this channel")
+                .with_help("one channel reads one sensor: remove this one, or wire it to another channel"),
+            );
             continue;
         }
         let Some(&(_, block, _)) = inputs.iter().find(|(c, _, _)| *c == channel) else {
@@ -215,7 +250,7 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
                     Diagnostic::error(
                         "sensor-mismatch",
                         s.span_of("kind"),
-                        format!("a {k} cannot feed the `{block_kind}` block on `{channel}`"),
+                        format!("{} {k} cannot feed the `{block_kind}` block on `{channel}`", article(k)),
                     )
                     .with_help(if block_kind == "adc" {
                         "an `adc` reads a `potentiometer`"
@@ -229,15 +264,20 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
         };
         out.push(Sensor { channel, measures, kind });
     }
-    for (channel, block, _) in &inputs {
-        if !out.iter().any(|s| s.channel == *channel) && !diags.iter().any(|d| d.code == "unknown-channel") {
+    for (channel, kind, block) in &inputs {
+        // With no `sensor` key at all, the missing key is reported already.
+        if !named.iter().any(|c| c == channel) && !unreadable && f.get("sensor").is_some() {
             diags.push(
                 Diagnostic::error(
                     "unwired-channel",
-                    f.span.sub(0, 1),
-                    format!("the plant has no sensor on `{channel}`, which the `{}` block reads", block.name()),
+                    block.span,
+                    format!("the plant has no sensor on `{channel}`, which block `{}` reads", block.id),
                 )
-                .with_help(format!("add a `[[plant.sensor]]` with `channel = \"{channel}\"`")),
+                .with_label(format!("this `{}` reads `{channel}`", kind.name()))
+                .with_help(format!(
+                    "add a `[[plant.sensor]]` with `channel = \"{channel}\"`, `kind = \"{}\"` and what it `measures`",
+                    if kind.name() == "adc" { "potentiometer" } else { "encoder" }
+                )),
             );
         }
     }

@@ -7,7 +7,7 @@
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::span::Span;
 use crate::spec::{Default, ParamSpec, ParamType, SectionSpec};
-use crate::suggest::did_you_mean;
+use crate::suggest::{closest, did_you_mean, synonym};
 use crate::syntax::{Table, Value, ValueKind};
 use crate::units::{self, Dim, UnitError};
 
@@ -159,6 +159,7 @@ pub fn read<'v>(
     let table = expect_table(value, what, diags)?;
     let mut fields = Vec::new();
     let mut seen: Vec<&str> = Vec::new();
+    let mut misspelt: Vec<&str> = Vec::new();
     for entry in &table.entries {
         if seen.contains(&entry.key.as_str()) {
             diags.push(Diagnostic::error(
@@ -175,11 +176,34 @@ pub fn read<'v>(
         let Some(ps) = spec.param(&entry.key) else {
             let mut names = spec.param_names();
             names.extend_from_slice(extra);
-            diags.push(
-                Diagnostic::error("unknown-key", entry.key_span, format!("unknown key `{}` in {what}", entry.key))
-                    .with_label("not a parameter here")
-                    .with_help_opt(did_you_mean(&entry.key, "key", &names)),
-            );
+            let nearest = closest(&entry.key, names.iter().copied())
+                .or_else(|| synonym(&entry.key).filter(|s| names.contains(s)));
+            let prefix = section_prefix(what).filter(|_| matches!(entry.value.kind, ValueKind::Table(_)));
+            let d = match (&prefix, nearest) {
+                (Some(prefix), _) => Diagnostic::error(
+                    "unknown-key",
+                    entry.key_span,
+                    format!("unknown section `[{prefix}{}]`", entry.key),
+                )
+                .with_label("not a section of a model")
+                .with_help_opt(match nearest {
+                    Some(n) => Some(format!("did you mean `[{prefix}{n}]`?")),
+                    None => did_you_mean(&entry.key, "section", &names),
+                }),
+                (None, _) => {
+                    Diagnostic::error("unknown-key", entry.key_span, format!("unknown key `{}` in {what}", entry.key))
+                        .with_label("not a parameter here")
+                        .with_help_opt(match nearest {
+                            Some(n) => Some(format!("did you mean `{n}`?")),
+                            None => did_you_mean(&entry.key, "key", &names),
+                        })
+                }
+            };
+            diags.push(d);
+            // A misspelt required key is reported once, here, not again as missing.
+            if let Some(n) = nearest {
+                misspelt.push(n);
+            }
             continue;
         };
         if let Some(v) = parse_value(&entry.value, ps, what, diags) {
@@ -197,11 +221,8 @@ pub fn read<'v>(
             continue;
         }
         match ps.default {
-            Default::Required => diags.push(
-                Diagnostic::error("missing-key", header_span(value), format!("{what} is missing `{}`", ps.name))
-                    .with_label(format!("`{}` is required here", ps.name))
-                    .with_help(format!("add `{} = {}`: {}", ps.name, example(ps), ps.doc)),
-            ),
+            Default::Required if misspelt.contains(&ps.name) => {}
+            Default::Required => diags.push(missing(value, what, ps)),
             Default::Value(text) => {
                 let v = default_value(text, ps);
                 fields.push(Field { spec: ps, value: v, span: value.span, key_span: None, defaulted: true });
@@ -210,6 +231,35 @@ pub fn read<'v>(
         }
     }
     Some(Fields { spec, span: value.span, fields })
+}
+
+/// "`what` is missing `ps`", pointing at the table's first line.
+fn missing(value: &Value, what: &str, ps: &ParamSpec) -> Diagnostic {
+    let prefix = section_prefix(what);
+    let (key, help) = match (ps.ty, &prefix) {
+        (ParamType::Section(_) | ParamType::BlockTable, Some(prefix)) => {
+            let header = format!("[{prefix}{}]", ps.name);
+            (format!("`{header}`"), format!("add a `{header}` section: {}", ps.doc))
+        }
+        (ParamType::Sections(_), Some(prefix)) => {
+            let header = format!("[[{prefix}{}]]", ps.name);
+            (format!("`{header}`"), format!("add a `{header}` section: {}", ps.doc))
+        }
+        _ => (format!("`{}`", ps.name), format!("add `{} = {}`: {}", ps.name, example(ps), ps.doc)),
+    };
+    Diagnostic::error("missing-key", header_span(value), format!("{what} is missing {key}"))
+        .with_label(format!("{key} is required here"))
+        .with_help(help)
+}
+
+/// For a `what` naming a section (`the model file`, `` `[plant]` ``), the prefix of its
+/// sub-sections' headers (`""`, `"plant."`).
+fn section_prefix(what: &str) -> Option<String> {
+    if what == "the model file" {
+        return Some(String::new());
+    }
+    let inner = what.strip_prefix("`[")?.strip_suffix("]`")?;
+    Some(format!("{inner}."))
 }
 
 /// `value` as a table, or a diagnostic.
@@ -293,7 +343,10 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
         ParamType::Number => match number(v) {
             Some(x) if x.is_finite() => Some(Parsed::Number(x)),
             Some(_) => err(diags, not_finite(v.span, name)),
-            None => err(diags, wrong_type(v.span, &format!("`{name}`"), "a number", &v.kind)),
+            None => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}`"), "a number", &v.kind).with_help_opt(unquote_help(v, name)),
+            ),
         },
         ParamType::Integer { min, max } => match &v.kind {
             ValueKind::Integer(i) if (min..=max).contains(i) => Some(Parsed::Integer(*i)),
@@ -307,7 +360,10 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
                 wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind)
                     .with_help(format!("write `{}`", *f as i64)),
             ),
-            _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind)),
+            _ => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}`"), "an integer", &v.kind).with_help_opt(unquote_help(v, name)),
+            ),
         },
         ParamType::Bool => match v.kind {
             ValueKind::Bool(b) => Some(Parsed::Bool(b)),
@@ -334,9 +390,16 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             let s = string(v, name, diags)?;
             match identifier_problem(s) {
                 None => Some(Parsed::Str(s.to_string())),
-                Some((msg, help)) => {
-                    err(diags, Diagnostic::error("bad-identifier", v.span, format!("`{name}` {msg}")).with_help(help))
-                }
+                Some((reason, help)) => err(
+                    diags,
+                    Diagnostic::error(
+                        "bad-identifier",
+                        v.span,
+                        format!("`{}` is not a valid `{name}`: {reason}", s.escape_debug()),
+                    )
+                    .with_label("this becomes a C and Rust name")
+                    .with_help(help),
+                ),
             }
         }
         ParamType::Unit => {
@@ -349,7 +412,8 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
         ParamType::Quantity(dim) => {
             let (si, got) = quantity(v, name, diags)?;
             match got {
-                None if dim == Dim::NONE || dim == Dim::COUNT => Some(Parsed::Quantity { si, dim: Some(dim) }),
+                // Kept as `None`, so that messages can tell `0.6` from `"60 %"`.
+                None if dim == Dim::NONE || dim == Dim::COUNT => Some(Parsed::Quantity { si, dim: None }),
                 None => err(diags, bare_number(v.span, name, si, dim)),
                 Some(d) if d == dim => Some(Parsed::Quantity { si, dim: Some(d) }),
                 Some(d) => err(diags, dimension_mismatch(v.span, name, dim, d)),
@@ -393,6 +457,13 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
         },
         ParamType::Section(_) | ParamType::BlockTable => match v.kind {
             ValueKind::Table(_) => Some(Parsed::Section(v)),
+            ValueKind::Array(_) => err(
+                diags,
+                wrong_type(v.span, &format!("`{name}` in {what}"), "a table", &v.kind).with_help(format!(
+                    "write the header with single brackets, `[{}{name}]`; `[[…]]` makes a list of tables",
+                    section_prefix(what).unwrap_or_default()
+                )),
+            ),
             _ => err(diags, wrong_type(v.span, &format!("`{name}` in {what}"), "a table", &v.kind)),
         },
         ParamType::Sections(_) => match &v.kind {
@@ -404,6 +475,16 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             ),
             _ => err(diags, wrong_type(v.span, &format!("`{name}`"), "an array of tables", &v.kind)),
         },
+    }
+}
+
+/// `help:` for a number written in quotes (`bits = "12"`).
+fn unquote_help(v: &Value, name: &str) -> Option<String> {
+    match &v.kind {
+        ValueKind::String(s) if s.trim().parse::<f64>().is_ok() => {
+            Some(format!("remove the quotes: `{name} = {}`", s.trim()))
+        }
+        _ => None,
     }
 }
 
@@ -458,12 +539,19 @@ fn quantity(v: &Value, name: &str, diags: &mut Diagnostics) -> Option<(f64, Opti
 
 fn unit_error(v: &Value, name: &str, e: &UnitError) -> Diagnostic {
     let (span, help) = match e {
-        UnitError::UnknownUnit { symbol, offset, suggestion } => {
-            (inner_span(v, *offset, symbol.len()), suggestion.as_ref().map(|s| format!("did you mean `{s}`?")))
-        }
+        UnitError::UnknownUnit { symbol, offset, suggestion } => (
+            inner_span(v, *offset, symbol.len()),
+            Some(match suggestion {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("rip knows the units {}; see docs/model-format.md", units::symbols().join(" ")),
+            }),
+        ),
         _ => (v.span, None),
     };
-    let d = Diagnostic::error("bad-unit", span, format!("`{name}`: {e}"));
+    let d = Diagnostic::error("bad-unit", span, format!("`{name}`: {e}")).with_label(match e {
+        UnitError::UnknownUnit { .. } => "not a unit rip knows",
+        _ => "not a quantity rip can read",
+    });
     match e {
         UnitError::NotFinite => not_finite(v.span, name),
         UnitError::NoNumber => d.with_label("expected a number and a unit, such as `\"10 ms\"`"),
@@ -480,7 +568,7 @@ fn not_finite(span: Span, name: &str) -> Diagnostic {
 pub fn bare_number(span: Span, name: &str, x: f64, dim: Dim) -> Diagnostic {
     Diagnostic::error("missing-unit", span, format!("`{name}` needs a unit"))
         .with_label(format!("expected {}", dim.describe()))
-        .with_help(format!("write the unit in a string: `{name} = \"{x} {}\"`", dim.example_unit()))
+        .with_help(format!("write the number and its unit in quotes: `{name} = \"{x} {}\"`", dim.bare_unit()))
 }
 
 /// A quantity of the wrong dimension.
@@ -527,6 +615,7 @@ fn signal_ref(v: &Value, name: &str, allow_sign: bool, diags: &mut Diagnostics) 
     if signed && !allow_sign {
         diags.push(
             Diagnostic::error("unexpected-sign", v.span, format!("`{name}` takes a block id without a sign"))
+                .with_label("only a `sum` input may have a sign")
                 .with_help("signs are for `sum` inputs; negate with a `gain` of -1 or a `sum`"),
         );
         return None;
@@ -641,23 +730,27 @@ pub fn identifier_problem(s: &str) -> Option<(String, String)> {
         }
         f
     };
+    let rule = "names are lowercase ASCII letters, digits and `_`, starting with a letter";
     if s.is_empty() {
-        return Some(("is empty".into(), "use a name such as `pid`".into()));
+        return Some(("it is empty".into(), "use a name such as `pid`".into()));
     }
     if s.len() > 48 {
-        return Some(("is longer than 48 characters".into(), "use a shorter name".into()));
+        return Some(("it is longer than 48 characters".into(), "use a shorter name".into()));
     }
-    let valid = s.starts_with(|c: char| c.is_ascii_lowercase())
-        && s.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
-    if !valid {
-        return Some((
-            format!("`{}` is not a valid name", s.escape_debug()),
-            format!("names are lowercase ASCII letters, digits and `_`, starting with a letter, such as `{fixed}`"),
-        ));
+    let bad = s.chars().find(|c| !(c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_'));
+    let reason = match bad {
+        Some(c) if c.is_ascii_uppercase() => Some("it has uppercase letters".to_string()),
+        Some(c) if c.is_whitespace() => Some("it contains a space".to_string()),
+        Some(c) => Some(format!("`{}` is not allowed in a name", c.escape_debug())),
+        None if !s.starts_with(|c: char| c.is_ascii_lowercase()) => Some("it does not start with a letter".to_string()),
+        None => None,
+    };
+    if let Some(reason) = reason {
+        return Some((reason, format!("{rule}: write `{fixed}`")));
     }
     if RESERVED.contains(&s) {
         return Some((
-            format!("`{s}` is a reserved word in C, Rust or the generated code"),
+            "it is a reserved word in C, Rust or the generated code".to_string(),
             format!("rename it, for example `{s}_block`"),
         ));
     }

@@ -26,12 +26,13 @@ pub fn read(
         let Some(f) = reader::read(v, &sections::SCENARIO, &what, &[], diags) else { continue };
         let before = diags.error_count();
         let name = f.str("name").unwrap_or_default().to_string();
-        if out.iter().any(|s| s.name == name) {
-            diags.push(Diagnostic::error(
-                "duplicate-id",
-                f.span_of("name"),
-                format!("two scenarios are named `{name}`"),
-            ));
+        if let Some(first) = out.iter().find(|s| s.name == name) {
+            diags.push(
+                Diagnostic::error("duplicate-id", f.span_of("name"), format!("two scenarios are named `{name}`"))
+                    .with_label("used again here")
+                    .with_note(format!("the first `{name}` starts on line {}", first.line))
+                    .with_help("scenario names must be unique: `rip sim --scenario NAME` picks one by name"),
+            );
         }
         let duration = f.f64("duration").unwrap_or(0.0);
         let substeps = f.int("substeps").unwrap_or(10) as f64;

@@ -13,16 +13,57 @@ use toml::de::{DeTable, DeValue};
 /// `diags`.
 pub fn parse(text: &str, diags: &mut Diagnostics) -> Value {
     let (doc, errors) = DeTable::parse_recoverable(text);
+    let root = Value { kind: ValueKind::Table(table(doc.get_ref(), text)), span: Span::new(0..text.len()) };
     for err in errors {
         let span = err.span().map_or(Span::new(0..0), Span::new);
+        let message = first_line(err.message());
+        if message.starts_with("duplicate key") {
+            diags.push(duplicate_key(text, &root, span));
+            continue;
+        }
         diags.push(
             Diagnostic::error("toml-syntax", span, "invalid TOML")
-                .with_label(first_line(err.message()))
-                .with_help_opt(syntax_help(text, span)),
+                .with_label(message.clone())
+                .with_help_opt(syntax_help(text, span, &message)),
         );
     }
-    let span = Span::new(0..text.len());
-    Value { kind: ValueKind::Table(table(doc.get_ref(), text)), span }
+    root
+}
+
+/// A key given twice in one table. The recovered tree keeps the first; point at the second and
+/// say where the first is.
+fn duplicate_key(text: &str, root: &Value, span: Span) -> Diagnostic {
+    let key = text.get(span.range()).unwrap_or("").trim().trim_matches(['"', '\'']).to_string();
+    let mut first = None;
+    find_first(root, &key, span, &mut first);
+    let line = |at: u32| text[..(at as usize).min(text.len())].matches('\n').count() + 1;
+    let d = Diagnostic::error("duplicate-key", span, format!("`{key}` is defined twice"))
+        .with_label("defined again here")
+        .with_help("keep one of them, or rename this one: block ids and keys must be unique in their table");
+    match first {
+        Some(at) => d.with_note(format!("the first `{key}` is on line {}", line(at.start))),
+        None => d,
+    }
+}
+
+/// The latest entry named `key` that starts before `before`: in practice, the first definition
+/// in the same table, since the tree is in source order.
+fn find_first(v: &Value, key: &str, before: Span, found: &mut Option<Span>) {
+    let entries: Vec<&Value> = match &v.kind {
+        ValueKind::Table(t) => {
+            for e in &t.entries {
+                if e.key == key && e.key_span.start < before.start && found.is_none_or(|f| f.start < e.key_span.start) {
+                    *found = Some(e.key_span);
+                }
+            }
+            t.entries.iter().map(|e| &e.value).collect()
+        }
+        ValueKind::Array(items) => items.iter().collect(),
+        _ => return,
+    };
+    for e in entries {
+        find_first(e, key, before, found);
+    }
 }
 
 fn table(t: &DeTable<'_>, text: &str) -> Table {
@@ -66,20 +107,30 @@ fn first_line(msg: &str) -> String {
 }
 
 /// A hint for the syntax mistakes people make most when they come from other formats.
-fn syntax_help(text: &str, span: Span) -> Option<String> {
-    let line_start = text[..(span.start as usize).min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+fn syntax_help(text: &str, span: Span, message: &str) -> Option<String> {
+    let start = (span.start as usize).min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let line = text[line_start..].lines().next().unwrap_or("");
-    if let Some((_, rhs)) = line.split_once('=') {
-        let rhs = rhs.trim();
-        let bare_quantity = rhs.split_whitespace().count() >= 2
-            && rhs.starts_with(|c: char| c.is_ascii_digit() || c == '-')
-            && !rhs.starts_with('"');
-        if bare_quantity {
-            return Some(format!("quantities with units are strings: write `\"{rhs}\"`"));
-        }
-        if rhs.starts_with(|c: char| c.is_ascii_alphabetic()) && !matches!(rhs, "true" | "false") {
-            return Some(format!("strings are quoted in TOML: write `\"{rhs}\"`"));
-        }
+    // The value that starts at the error, up to the next `,`, `}`, `]` or comment.
+    let rest = text[start..].lines().next().unwrap_or("");
+    let token = rest.split([',', '}', ']', '#']).next().unwrap_or("").trim();
+    if message.contains("basic string") && message.contains("expected `\"`") {
+        return Some("close the string with `\"` on the same line".into());
+    }
+    let bare_quantity = token.split_whitespace().count() >= 2
+        && token.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '+' || c == '.')
+        && token.split_whitespace().nth(1).is_some_and(|u| u.starts_with(|c: char| c.is_alphabetic() || c == '%'));
+    if bare_quantity {
+        return Some(format!("quantities with units are strings: write `\"{token}\"`"));
+    }
+    if matches!(token, "True" | "False" | "TRUE" | "FALSE") {
+        return Some(format!("TOML booleans are lowercase: write `{}`", token.to_ascii_lowercase()));
+    }
+    let word = token.starts_with(|c: char| c.is_ascii_alphabetic())
+        && !matches!(token, "true" | "false" | "inf" | "nan")
+        && token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == ' ');
+    if word && line.contains('=') {
+        return Some(format!("strings are quoted in TOML: write `\"{token}\"`"));
     }
     None
 }
