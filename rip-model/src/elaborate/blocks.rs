@@ -375,7 +375,8 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             if limit <= 0.0 {
                 diags.push(
                     Diagnostic::error("out-of-range", f.span_of("limit"), "`limit` must be positive")
-                        .with_label("the half-width of the band"),
+                        .with_label("the half-width of the band")
+                        .with_help("the band is ±limit around `center`: give its half-width as a positive value"),
                 );
             }
             if hysteresis < 0.0 || hysteresis >= limit.max(0.0) && hysteresis > 0.0 {
@@ -614,7 +615,7 @@ fn build_hbridge(
                 r.span,
                 format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()),
             )
-            .with_label("+1 (100 %) is full forward")
+            .with_label("expected a dimensionless command: +1 (100 %) is full forward")
             .with_help(match b.inputs.iter().find(|(p, _, _)| *p == "input").map(|(_, _, s)| cx.kinds[*s]) {
                 Some("gain" | "pid" | "state_feedback") => format!("give `{}` the output unit `unit = \"%\"`", r.id),
                 _ => format!("drive the bridge from the controller's output, or scale `{}` with a `gain` that has `unit = \"%\"`", r.id),

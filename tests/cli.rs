@@ -1,0 +1,145 @@
+//! The command-line contract of DESIGN.md, tested on the built `rip` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rip(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).env("NO_COLOR", "1").output().expect("rip runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8(b.to_vec()).expect("rip prints UTF-8")
+}
+
+fn assert_no_panic(o: &Output) {
+    let err = text(&o.stderr);
+    assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE"), "rip panicked:\n{err}");
+}
+
+/// A fresh, empty scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn check_accepts_the_paper_model() {
+    let o = rip(&["check", "examples/paper-rip.toml"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("paper_rip"));
+}
+
+#[test]
+fn check_rejects_a_bad_model_with_diagnostics_on_stderr() {
+    let o = rip(&["check", "tests/bad/unknown-kind-pdi.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_no_panic(&o);
+    let err = text(&o.stderr);
+    assert!(err.contains("error[unknown-kind]: unknown block kind `pdi`"), "{err}");
+    assert!(err.contains("--> tests/bad/unknown-kind-pdi.toml:14:21"), "{err}");
+    assert!(err.contains("help: did you mean `pid`?"), "{err}");
+    assert!(!err.contains('\u{1b}'), "no colour when NO_COLOR is set and stderr is not a terminal");
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn check_json_prints_one_object_with_stable_keys() {
+    let o = rip(&["check", "--json", "tests/bad/misspelt-id-eror.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    let out = text(&o.stdout);
+    assert_eq!(out.trim().lines().count(), 1, "one JSON object on one line: {out}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("valid JSON");
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["errors"], 1);
+    let d = &v["diagnostics"][0];
+    for key in ["severity", "code", "message", "line", "column", "help"] {
+        assert!(d.get(key).is_some(), "diagnostic lacks `{key}`: {d}");
+    }
+    assert_eq!(d["severity"], "error");
+    assert_eq!(d["line"], 14);
+    assert_eq!(d["column"], 37);
+    assert_eq!(d["help"], "did you mean `error`?");
+    assert!(o.stderr.is_empty(), "--json keeps stderr quiet: {}", text(&o.stderr));
+
+    let o = rip(&["check", "--json", "examples/paper-rip.toml"]);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
+    assert_eq!(v["ok"], true);
+    assert_eq!(v["diagnostics"].as_array().map(Vec::len), Some(0));
+    assert_eq!(v["model"]["name"], "paper_rip");
+}
+
+#[test]
+fn a_missing_file_or_a_folder_gives_one_line_and_exit_2() {
+    for path in ["no/such/model.toml", "examples"] {
+        for cmd in ["check", "build"] {
+            let o = rip(&[cmd, path]);
+            assert_eq!(o.status.code(), Some(2), "rip {cmd} {path}");
+            assert_no_panic(&o);
+            let err = text(&o.stderr);
+            assert_eq!(err.lines().count(), 1, "rip {cmd} {path}: one line, not:\n{err}");
+            assert!(err.starts_with("error: ") && err.contains(path), "{err}");
+        }
+        let o = rip(&["check", "--json", path]);
+        assert_eq!(o.status.code(), Some(2));
+        let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).expect("valid JSON");
+        assert_eq!(v["ok"], false);
+    }
+}
+
+#[test]
+fn schema_prints_valid_json_schema() {
+    let o = rip(&["schema"]);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).expect("valid JSON");
+    assert_eq!(v["$schema"], "http://json-schema.org/draft-07/schema#");
+    assert!(v["properties"]["blocks"].is_object());
+}
+
+#[test]
+fn build_writes_a_summary_for_a_valid_model() {
+    let out = scratch("build-ok");
+    let o = rip(&["build", "examples/paper-rip.toml", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let summary = text(&o.stdout);
+    assert!(summary.contains("schedule"), "{summary}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("model.json")).unwrap()).unwrap();
+    assert_eq!(json["name"], "paper_rip");
+    let names: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, ["model.json"], "no temporary files left behind");
+}
+
+#[test]
+fn build_writes_nothing_for_an_invalid_model() {
+    let out = scratch("build-bad").join("out");
+    let o = rip(&["build", "tests/bad/algebraic-loop.toml", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_no_panic(&o);
+    assert!(text(&o.stderr).contains("error[algebraic-loop]"));
+    assert!(!out.exists(), "an invalid model must write nothing");
+}
+
+#[test]
+fn help_works_for_every_command() {
+    for args in [&["--help"][..], &["help"], &["check", "--help"], &["schema", "--help"], &["build", "--help"]] {
+        let o = rip(args);
+        assert_eq!(o.status.code(), Some(0), "rip {args:?}");
+        let out = text(&o.stdout);
+        assert!(out.contains("Usage: rip"), "rip {args:?}:\n{out}");
+    }
+    let o = rip(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(text(&o.stdout).starts_with("rip "));
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    for args in [&[][..], &["frobnicate"], &["check"], &["check", "--jsn", "examples/paper-rip.toml"]] {
+        let o = rip(args);
+        assert_eq!(o.status.code(), Some(2), "rip {args:?}");
+        assert_no_panic(&o);
+    }
+}
