@@ -1,1 +1,52 @@
-fn main() {}
+//! Front-end speed: parse and elaborate the paper's model, and synthetic chains of 1 000, 10 000
+//! and 100 000 blocks (an `adc`, a chain of `gain`s, an `hbridge`). The chain's time per block must
+//! stay flat as it grows: elaboration is linear in the number of blocks.
+//!
+//! `cargo bench -p rip-model -- --warm-up-time 1 --measurement-time 3`
+
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use rip_model::{SourceFile, check_source};
+use std::fmt::Write;
+use std::hint::black_box;
+
+/// A valid model: `adc` → `n` gains → `hbridge`. The first gain turns counts into a fraction.
+fn chain(n: usize) -> String {
+    let mut s = String::from("[model]\nname = \"chain\"\nperiod = \"10 ms\"\n\n[blocks]\n");
+    s.push_str("pot = { kind = \"adc\", channel = \"ADCINA0\" }\n");
+    s.push_str("g0 = { kind = \"gain\", input = \"pot\", k = 4.8828125e-4, unit = \"1\" }\n");
+    for i in 1..n {
+        let _ = writeln!(s, "g{i} = {{ kind = \"gain\", input = \"g{}\", k = 1.0 }}", i - 1);
+    }
+    let _ = writeln!(s, "motor = {{ kind = \"hbridge\", input = \"g{}\" }}", n - 1);
+    s
+}
+
+fn check(name: &str, text: String) -> usize {
+    let checked = check_source(SourceFile::new(name, text));
+    assert!(checked.model.is_some(), "the benchmark model must be valid: {:?}", checked.diagnostics.first());
+    checked.model.map_or(0, |m| m.blocks.len())
+}
+
+fn paper(c: &mut Criterion) {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip.toml")).unwrap();
+    c.bench_function("paper-rip", |b| {
+        b.iter_batched(|| text.clone(), |t| black_box(check("paper-rip.toml", t)), BatchSize::SmallInput)
+    });
+}
+
+fn chains(c: &mut Criterion) {
+    let mut group = c.benchmark_group("chain");
+    group.sample_size(10);
+    for n in [1_000, 10_000, 100_000] {
+        let text = chain(n);
+        assert_eq!(check("chain.toml", text.clone()), n + 2);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &text, |b, text| {
+            b.iter_batched(|| text.clone(), |t| black_box(check("chain.toml", t)), BatchSize::LargeInput)
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, paper, chains);
+criterion_main!(benches);

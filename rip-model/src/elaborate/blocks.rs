@@ -145,12 +145,9 @@ fn quoted_list(items: &[&str]) -> String {
 /// Resolves every input reference to a block index. References to a `rejected` id are dropped
 /// silently: that block's own error has been reported.
 pub fn resolve(blocks: &mut [RawBlock<'_>], rejected: &HashSet<String>, diags: &mut Diagnostics) {
-    let index: HashMap<String, BlockId> = blocks.iter().enumerate().map(|(i, b)| (b.id.clone(), i)).collect();
-    let ids: Vec<&str> = {
-        let mut v: Vec<&str> = index.keys().map(String::as_str).collect();
-        v.sort_unstable();
-        v
-    };
+    let index: HashMap<&str, BlockId> = blocks.iter().enumerate().map(|(i, b)| (b.id.as_str(), i)).collect();
+    // The sorted ids, for suggestions; built only when some reference is unknown.
+    let mut ids: Option<Vec<&str>> = None;
     let mut resolved = Vec::with_capacity(blocks.len());
     for b in blocks.iter() {
         let mut inputs = Vec::new();
@@ -172,14 +169,21 @@ pub fn resolve(blocks: &mut [RawBlock<'_>], rejected: &HashSet<String>, diags: &
                     );
                     continue;
                 }
-                match index.get(&r.id) {
+                match index.get(r.id.as_str()) {
                     Some(&src) => inputs.push((ps.name, r.clone(), src)),
                     None if rejected.contains(&r.id) => {}
-                    None => diags.push(
-                        Diagnostic::error("unknown-id", r.span, format!("no block named `{}`", r.id))
-                            .with_label("not defined in `[blocks]`")
-                            .with_help_opt(did_you_mean(&r.id, "block", &ids)),
-                    ),
+                    None => {
+                        let ids = ids.get_or_insert_with(|| {
+                            let mut v: Vec<&str> = index.keys().copied().collect();
+                            v.sort_unstable();
+                            v
+                        });
+                        diags.push(
+                            Diagnostic::error("unknown-id", r.span, format!("no block named `{}`", r.id))
+                                .with_label("not defined in `[blocks]`")
+                                .with_help_opt(did_you_mean(&r.id, "block", ids)),
+                        )
+                    }
                 }
             }
         }
