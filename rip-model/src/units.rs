@@ -93,27 +93,47 @@ impl Dim {
         NAMED.iter().find(|(d, _, _)| *d == self).map_or("", |(_, _, u)| u)
     }
 
+    /// The plain-words name of the dimension ("time", "angle"), or its SI unit in backticks.
+    pub fn name(self) -> String {
+        match NAMED.iter().find(|(d, _, _)| *d == self) {
+            Some((_, name, _)) => name.to_string(),
+            None => format!("`{}`", self.si_unit()),
+        }
+    }
+
+    /// The coherent SI unit, spelled as people write it: `s`, `kg`, `rad`, `N m/A`.
+    pub fn si_symbol(self) -> String {
+        let named = [
+            (Dim::LENGTH, "m"),
+            (Dim::MASS, "kg"),
+            (Dim::TIME, "s"),
+            (Dim::CURRENT, "A"),
+            (Dim::ANGLE, "rad"),
+            (Dim::COUNT, "count"),
+            (Dim::FREQUENCY, "Hz"),
+            (Dim::VOLTAGE, "V"),
+            (Dim::RESISTANCE, "ohm"),
+            (Dim::INDUCTANCE, "H"),
+            (Dim::TORQUE, "N m"),
+            (Dim([1, 1, -2, 0, 0, 0]), "N"),
+            (Dim([2, 1, -3, 0, 0, 0]), "W"),
+            (Dim::INERTIA, "kg m^2"),
+            (Dim::ACCELERATION, "m/s^2"),
+            (Dim::ANGULAR_VELOCITY, "rad/s"),
+            (Dim::ANGULAR_IMPULSE, "N m s"),
+            (Dim::ROTARY_DAMPING, "N m s/rad"),
+            (Dim::TORQUE_CONSTANT, "N m/A"),
+            (Dim::BACK_EMF, "V s/rad"),
+            (Dim::VOLTS_PER_ANGLE, "V/rad"),
+        ];
+        named.iter().find(|(d, _)| *d == self).map_or_else(|| self.si_unit(), |(_, u)| u.to_string())
+    }
+
     /// The unit a bare number was most likely meant in, for "write `\"0.01 s\"`" suggestions: the
     /// SI unit (so the suggestion keeps the number's meaning), except degrees for angles, which
     /// people write in degrees.
     pub fn bare_unit(self) -> String {
-        match self {
-            Dim::ANGLE => "deg".into(),
-            Dim::TORQUE => "N m".into(),
-            Dim::INERTIA => "kg m^2".into(),
-            Dim::ACCELERATION => "m/s^2".into(),
-            Dim::ANGULAR_VELOCITY => "rad/s".into(),
-            Dim::ANGULAR_IMPULSE => "N m s".into(),
-            Dim::ROTARY_DAMPING => "N m s/rad".into(),
-            Dim::TORQUE_CONSTANT => "N m/A".into(),
-            Dim::BACK_EMF => "V s/rad".into(),
-            Dim::VOLTS_PER_ANGLE => "V/rad".into(),
-            Dim::VOLTAGE => "V".into(),
-            Dim::RESISTANCE => "ohm".into(),
-            Dim::INDUCTANCE => "H".into(),
-            Dim::FREQUENCY => "Hz".into(),
-            _ => self.si_unit(),
-        }
+        if self == Dim::ANGLE { "deg".into() } else { self.si_symbol() }
     }
 }
 
@@ -130,6 +150,8 @@ const NAMED: &[(Dim, &str, &str)] = &[
     (Dim::MASS, "mass", "g"),
     (Dim::TIME, "time", "ms"),
     (Dim::CURRENT, "current", "A"),
+    (Dim([1, 1, -2, 0, 0, 0]), "force", "N"),
+    (Dim([2, 1, -3, 0, 0, 0]), "power", "W"),
     (Dim::ANGLE, "angle", "deg"),
     (Dim::COUNT, "counts", "counts"),
     (Dim::FREQUENCY, "frequency", "Hz"),

@@ -93,8 +93,7 @@ fn non_negative(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {
 /// `x`, the SI value of `name`, with its SI unit: "-0.2 kg".
 fn si_text(f: &Fields<'_>, name: &str, x: f64) -> String {
     match f.get(name).map(|field| field.spec.ty) {
-        Some(ParamType::Quantity(d)) if d == Dim::ANGLE => format!("{x} rad"),
-        Some(ParamType::Quantity(d)) if d != Dim::NONE && d != Dim::COUNT => format!("{x} {}", d.bare_unit()),
+        Some(ParamType::Quantity(d)) if d != Dim::NONE && d != Dim::COUNT => format!("{x} {}", d.si_symbol()),
         _ => x.to_string(),
     }
 }

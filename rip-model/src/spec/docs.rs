@@ -3,11 +3,13 @@
 //! A test regenerates it and compares, so the documentation cannot drift from the code.
 
 use super::{Default, ParamSpec, ParamType, SectionSpec, blocks, sections};
-use crate::units::Dim;
+use crate::units::{self, Dim};
+use crate::target;
 use std::fmt::Write;
 
 /// Marker lines between which the generated reference sits in the document.
-pub const BEGIN: &str = "<!-- BEGIN GENERATED REFERENCE (cargo test -p rip-model docs_are_current regenerates) -->";
+pub const BEGIN: &str =
+    "<!-- BEGIN GENERATED REFERENCE: do not edit; `RIP_BLESS=1 cargo test -p rip-model docs_are_current` regenerates -->";
 /// End marker.
 pub const END: &str = "<!-- END GENERATED REFERENCE -->";
 
@@ -43,7 +45,115 @@ pub fn reference() -> String {
     for (m, d, doc) in sections::METRICS {
         let _ = writeln!(s, "| `{m}` | {} | {doc} |", d.describe());
     }
+    s.push('\n');
+    units_table(&mut s);
+    targets_table(&mut s);
     s
+}
+
+fn units_table(s: &mut String) {
+    s.push_str("## Units\n\nA quantity is a string: a number, then a unit (`\"10 ms\"`, `\"0.05 N m/A\"`). ");
+    s.push_str("Units multiply with a space, `*` or `·`, divide with one `/`, and take powers as `^2`, `^-1`, `²` or `³`. ");
+    s.push_str("Every quantity is converted to SI on reading; angles are in radians and counts are a dimension of their own.\n\n");
+    s.push_str("| unit | quantity | in SI | SI prefixes |\n|---|---|---|---|\n");
+    for u in units::table() {
+        let si = match u.symbol {
+            "deg" | "°" => "π/180 rad".to_string(),
+            "rev" => "2π rad".to_string(),
+            "rpm" => "2π/60 rad/s".to_string(),
+            _ if u.dim == Dim::NONE => format!("{}", u.scale),
+            _ => format!("{} {}", u.scale, u.dim.si_symbol()),
+        };
+        let quantity = u.dim.name();
+        let _ = writeln!(s, "| `{}` | {quantity} | {si} | {} |", u.symbol, if u.prefixable { "yes" } else { "no" });
+    }
+    let prefixes: Vec<String> = units::prefixes().iter().map(|(p, f)| format!("`{p}` = {f:e}")).collect();
+    let _ = writeln!(s, "\nPrefixes: {}. So `ms`, `us`, `µs`, `kHz`, `mH`, `cm`, `kg`, `mV` all work.\n", prefixes.join(", "));
+}
+
+fn targets_table(s: &mut String) {
+    s.push_str("## Targets\n\nThe channel and pin names `[target] name` makes valid. Targets without hardware glue ");
+    s.push_str("(`c`, `rust`) accept any names: the caller wires them.\n\n");
+    s.push_str("| target | ADC | ADC channels | encoder channels | PWM pins | default `hbridge` pins (a, b, enable) |\n");
+    s.push_str("|---|---|---|---|---|---|\n");
+    let list = |v: Option<&Vec<String>>| match v {
+        Some(v) if !v.is_empty() => v.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(" "),
+        _ => "—".to_string(),
+    };
+    for t in target::all() {
+        let adc = t.adc.as_ref().map_or("—".to_string(), |a| format!("{}-bit, 0–{} V", a.bits, a.range_volts));
+        let _ = writeln!(
+            s,
+            "| `{}` | {adc} | {} | {} | {} | {} |",
+            t.name,
+            list(t.adc.as_ref().map(|a| &a.channels)),
+            list(t.encoder.as_ref().map(|e| &e.channels)),
+            list(t.pwm.as_ref().map(|p| &p.pins)),
+            t.pwm.as_ref().map_or("—".to_string(), |p| p.bridge_pins.join(", ")),
+        );
+    }
+    s.push('\n');
+}
+
+/// Puts `reference` between the markers of `doc`. `None` if a marker is missing.
+pub fn splice(doc: &str, reference: &str) -> Option<String> {
+    let begin = doc.find(BEGIN)? + BEGIN.len();
+    let end = doc[begin..].find(END)? + begin;
+    Some(format!("{}\n\n{}\n{}", &doc[..begin], reference.trim_end(), &doc[end..]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `docs/model-format.md` holds exactly the reference the catalogue generates. With
+    /// `RIP_BLESS=1` the test rewrites the file instead.
+    #[test]
+    fn docs_are_current() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/model-format.md");
+        let doc = std::fs::read_to_string(path).expect("docs/model-format.md exists");
+        let want = splice(&doc, &reference()).expect("docs/model-format.md has both reference markers");
+        if std::env::var_os("RIP_BLESS").is_some_and(|v| v == "1") {
+            if want != doc {
+                std::fs::write(path, &want).expect("docs/model-format.md is writable");
+            }
+            return;
+        }
+        assert!(
+            want == doc,
+            "docs/model-format.md is out of date with the catalogue in rip-model/src/spec/; \
+             run `RIP_BLESS=1 cargo test -p rip-model docs_are_current` and commit the result"
+        );
+    }
+
+    #[test]
+    fn every_parameter_is_documented() {
+        let mut all: Vec<&SectionSpec> = blocks::KINDS.iter().map(|k| &k.section).collect();
+        all.extend([
+            &sections::ROOT,
+            &sections::MODEL,
+            &sections::TARGET,
+            &sections::PLANT,
+            &sections::LINK_ARM,
+            &sections::MOTOR,
+            &sections::BRIDGE,
+            &sections::SENSOR,
+            &sections::STOPS,
+            &sections::SCENARIO,
+            &sections::DISTURBANCE,
+            &sections::FAULT,
+            &sections::REQUIRE,
+        ]);
+        for sec in all {
+            assert!(!sec.summary.is_empty(), "section `{}` has no summary", sec.name);
+            for p in sec.params {
+                assert!(p.doc.len() > 8, "`{}.{}` has no documentation", sec.name, p.name);
+            }
+        }
+        for k in blocks::KINDS {
+            assert!(!k.semantics.is_empty(), "block kind `{}` has no semantics", k.section.name);
+        }
+    }
 }
 
 fn section(s: &mut String, path: &str, sec: &SectionSpec) {
@@ -68,7 +178,7 @@ fn table(s: &mut String, params: &[ParamSpec]) {
 fn type_name(t: ParamType) -> String {
     match t {
         ParamType::Quantity(d) if d == Dim::NONE => "fraction (`\"60 %\"` or `0.6`)".into(),
-        ParamType::Quantity(d) => d.describe(),
+        ParamType::Quantity(d) => format!("{}, such as `\"… {}\"`", d.name(), d.example_unit()),
         ParamType::InputQuantity => "quantity in the input's unit".into(),
         ParamType::OutputQuantity => "quantity in the output's unit".into(),
         ParamType::AnyQuantity => "quantity".into(),
