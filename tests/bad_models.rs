@@ -18,7 +18,10 @@ fn json_of(c: &Checked) -> String {
 
 #[test]
 fn corpus_is_large_enough() {
-    let n = std::fs::read_dir("tests/bad").unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "toml")).count();
+    let n = std::fs::read_dir("tests/bad")
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "toml"))
+        .count();
     assert!(n >= 32, "the corpus has {n} files; keep at least 32");
 }
 

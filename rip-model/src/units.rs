@@ -101,6 +101,19 @@ impl Dim {
         }
     }
 
+    /// The dimension as a noun phrase for messages: "an angle", "a time", "dimensionless", "counts".
+    pub fn with_article(self) -> String {
+        match self {
+            Dim::NONE => "dimensionless".into(),
+            Dim::COUNT => "counts".into(),
+            _ => {
+                let name = self.name();
+                let article = if name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+                format!("{article} {name}")
+            }
+        }
+    }
+
     /// The coherent SI unit, spelled as people write it: `s`, `kg`, `rad`, `N m/A`.
     pub fn si_symbol(self) -> String {
         let named = [

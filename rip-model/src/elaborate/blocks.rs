@@ -287,8 +287,8 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             None if want == Dim::NONE || want == Dim::COUNT || field.defaulted => Some(si * bare_scale),
             None => {
                 diags.push(reader::bare_number(field.span, name, si, want).with_note(match &relative_to {
-                    Some(id) => format!("`{name}` is in the unit of `{id}`, which is {}", want.describe()),
-                    None => format!("`{name}` is in the block's output unit, {}", want.describe()),
+                    Some(id) => format!("`{name}` is in the unit of `{id}`, which is {}", want.with_article()),
+                    None => format!("`{name}` is in the block's output unit, {}", want.with_article()),
                 }));
                 None
             }
@@ -296,7 +296,8 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             Some(d) => {
                 let mut diag = reader::dimension_mismatch(field.span, name, want, d);
                 if let Some(id) = &relative_to {
-                    diag = diag.with_note(format!("`{name}` is compared with `{id}`, which is {}", want.describe()));
+                    diag =
+                        diag.with_note(format!("`{name}` is compared with `{id}`, which is {}", want.with_article()));
                 }
                 diags.push(diag);
                 None
@@ -347,12 +348,12 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
                                 format!(
                                     "cannot {verb} `{}` ({}) {prep} `{}` ({})",
                                     r.id,
-                                    d.describe(),
+                                    d.name(),
                                     first_ref.id,
-                                    want.describe()
+                                    want.name()
                                 ),
                             )
-                            .with_label(format!("this is {}", d.describe()))
+                            .with_label(format!("this is {}", d.with_article()))
                             .with_help(sum_help((&first_ref.id, cx.kinds[first_src], want), (&r.id, cx.kinds[*s], d))),
                         );
                     }
@@ -617,7 +618,7 @@ fn build_hbridge(
             Diagnostic::error(
                 "unit-mismatch",
                 r.span,
-                format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.describe()),
+                format!("the bridge command must be dimensionless, but `{}` is {}", r.id, d.with_article()),
             )
             .with_label("expected a dimensionless command: +1 (100 %) is full forward")
             .with_help(match b.inputs.iter().find(|(p, _, _)| *p == "input").map(|(_, _, s)| cx.kinds[*s]) {

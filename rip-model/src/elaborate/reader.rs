@@ -567,7 +567,7 @@ fn not_finite(span: Span, name: &str) -> Diagnostic {
 /// A bare number where a unit is required.
 pub fn bare_number(span: Span, name: &str, x: f64, dim: Dim) -> Diagnostic {
     Diagnostic::error("missing-unit", span, format!("`{name}` needs a unit"))
-        .with_label(format!("expected {}", dim.describe()))
+        .with_label(format!("expected {}", dim.with_article()))
         .with_help(format!("write the number and its unit in quotes: `{name} = \"{x} {}\"`", dim.bare_unit()))
 }
 
@@ -576,10 +576,10 @@ pub fn dimension_mismatch(span: Span, name: &str, expected: Dim, found: Dim) -> 
     Diagnostic::error(
         "unit-mismatch",
         span,
-        format!("`{name}` must be {}, not {}", expected.describe(), found.describe()),
+        format!("`{name}` must be {}, not {}", expected.with_article(), found.with_article()),
     )
-    .with_label(format!("expected {}", expected.describe()))
-    .with_help(format!("use a unit of {}, such as `{}`", expected.describe(), expected.example_unit()))
+    .with_label(format!("expected {}", expected.with_article()))
+    .with_help(format!("use a unit of {}, such as `{}`", expected.name(), expected.example_unit()))
 }
 
 /// The span of bytes `offset..offset+len` of a string value's contents, when the string was written

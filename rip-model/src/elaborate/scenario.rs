@@ -177,7 +177,7 @@ fn requirement(
             Some(d) => {
                 diags.push(
                     reader::dimension_mismatch(field.span, name, want, d)
-                        .with_note(format!("`{metric}` is {}", want.describe())),
+                        .with_note(format!("`{metric}` is {}", want.with_article())),
                 );
                 None
             }

@@ -153,7 +153,7 @@ pub const KINDS: &[KindSpec] = &[
             ),
             p("kp", Number, Value("0"), "Proportional gain, output units per input unit."),
             p("ki", Number, Value("0"), "Integral gain, output units per input unit per second (ki = kp/Ti)."),
-            p("kd", Number, Value("0"), "Derivative gain, output units per input unit per second⁻¹ (kd = kp·Td)."),
+            p("kd", Number, Value("0"), "Derivative gain: output units · s per input unit (kd = kp·Td)."),
             p(
                 "unit",
                 Unit,

@@ -3,13 +3,12 @@
 //! A test regenerates it and compares, so the documentation cannot drift from the code.
 
 use super::{Default, ParamSpec, ParamType, SectionSpec, blocks, sections};
-use crate::units::{self, Dim};
 use crate::target;
+use crate::units::{self, Dim};
 use std::fmt::Write;
 
 /// Marker lines between which the generated reference sits in the document.
-pub const BEGIN: &str =
-    "<!-- BEGIN GENERATED REFERENCE: do not edit; `RIP_BLESS=1 cargo test -p rip-model docs_are_current` regenerates -->";
+pub const BEGIN: &str = "<!-- BEGIN GENERATED REFERENCE: do not edit; `RIP_BLESS=1 cargo test -p rip-model docs_are_current` regenerates -->";
 /// End marker.
 pub const END: &str = "<!-- END GENERATED REFERENCE -->";
 
@@ -41,9 +40,9 @@ pub fn reference() -> String {
     ] {
         section(&mut s, path, sec);
     }
-    s.push_str("### Metrics\n\n| metric | unit | meaning |\n|---|---|---|\n");
+    s.push_str("### Metrics\n\n| metric | dimension | meaning |\n|---|---|---|\n");
     for (m, d, doc) in sections::METRICS {
-        let _ = writeln!(s, "| `{m}` | {} | {doc} |", d.describe());
+        let _ = writeln!(s, "| `{m}` | {}, such as `\"… {}\"` | {doc} |", d.name(), d.example_unit());
     }
     s.push('\n');
     units_table(&mut s);
@@ -53,7 +52,9 @@ pub fn reference() -> String {
 
 fn units_table(s: &mut String) {
     s.push_str("## Units\n\nA quantity is a string: a number, then a unit (`\"10 ms\"`, `\"0.05 N m/A\"`). ");
-    s.push_str("Units multiply with a space, `*` or `·`, divide with one `/`, and take powers as `^2`, `^-1`, `²` or `³`. ");
+    s.push_str(
+        "Units multiply with a space, `*` or `·`, divide with one `/`, and take powers as `^2`, `^-1`, `²` or `³`. ",
+    );
     s.push_str("Every quantity is converted to SI on reading; angles are in radians and counts are a dimension of their own.\n\n");
     s.push_str("| unit | quantity | in SI | SI prefixes |\n|---|---|---|---|\n");
     for u in units::table() {
@@ -68,13 +69,19 @@ fn units_table(s: &mut String) {
         let _ = writeln!(s, "| `{}` | {quantity} | {si} | {} |", u.symbol, if u.prefixable { "yes" } else { "no" });
     }
     let prefixes: Vec<String> = units::prefixes().iter().map(|(p, f)| format!("`{p}` = {f:e}")).collect();
-    let _ = writeln!(s, "\nPrefixes: {}. So `ms`, `us`, `µs`, `kHz`, `mH`, `cm`, `kg`, `mV` all work.\n", prefixes.join(", "));
+    let _ = writeln!(
+        s,
+        "\nPrefixes: {}. So `ms`, `us`, `µs`, `kHz`, `mH`, `cm`, `kg`, `mV` all work.\n",
+        prefixes.join(", ")
+    );
 }
 
 fn targets_table(s: &mut String) {
     s.push_str("## Targets\n\nThe channel and pin names `[target] name` makes valid. Targets without hardware glue ");
     s.push_str("(`c`, `rust`) accept any names: the caller wires them.\n\n");
-    s.push_str("| target | ADC | ADC channels | encoder channels | PWM pins | default `hbridge` pins (a, b, enable) |\n");
+    s.push_str(
+        "| target | ADC | ADC channels | encoder channels | PWM pins | default `hbridge` pins (a, b, enable) |\n",
+    );
     s.push_str("|---|---|---|---|---|---|\n");
     let list = |v: Option<&Vec<String>>| match v {
         Some(v) if !v.is_empty() => v.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(" "),
