@@ -4,6 +4,8 @@
 //! [`elaborate`] (checks, units, schedule) → [`ir::Model`]. The same crate holds the plant physics
 //! that simulation runs against. Code generation lives in `rip-codegen`.
 
+#![warn(missing_docs)]
+
 pub mod diagnostic;
 pub mod elaborate;
 pub mod ir;

@@ -13,7 +13,7 @@ pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 }
 
 /// `help:` text for an unknown name: the nearest match, or the full list when short.
-pub fn did_you_mean<'a>(name: &str, what: &str, candidates: &[&'a str]) -> Option<String> {
+pub fn did_you_mean(name: &str, what: &str, candidates: &[&str]) -> Option<String> {
     if let Some(best) = closest(name, candidates.iter().copied()) {
         return Some(format!("did you mean `{best}`?"));
     }

@@ -53,6 +53,8 @@ impl Dim {
     pub const VOLTS_PER_ANGLE: Dim = Dim([2, 1, -3, -1, -1, 0]);
 
     /// Product of two dimensions.
+    // Kept as a method (not `impl Mul`) so that `a.mul(b)` needs no trait import in other crates.
+    #[allow(clippy::should_implement_trait)]
     pub fn mul(self, other: Dim) -> Dim {
         let mut e = self.0;
         for (a, b) in e.iter_mut().zip(other.0) {

@@ -109,6 +109,50 @@ pub fn splice(doc: &str, reference: &str) -> Option<String> {
     Some(format!("{}\n\n{}\n{}", &doc[..begin], reference.trim_end(), &doc[end..]))
 }
 
+fn section(s: &mut String, path: &str, sec: &SectionSpec) {
+    let _ = writeln!(s, "### `{path}`\n\n{}\n", sec.summary);
+    table(s, sec.params);
+}
+
+fn table(s: &mut String, params: &[ParamSpec]) {
+    s.push_str("| key | type | default | meaning |\n|---|---|---|---|\n");
+    for p in params {
+        let default = match p.default {
+            Default::Required => "required".to_string(),
+            Default::Optional => "optional".to_string(),
+            Default::Value(v) => format!("`{v}`"),
+            Default::Derived(d) => d.to_string(),
+        };
+        let _ = writeln!(s, "| `{}` | {} | {} | {} |", p.name, type_name(p.ty), default, p.doc.replace('|', "\\|"));
+    }
+    s.push('\n');
+}
+
+fn type_name(t: ParamType) -> String {
+    match t {
+        ParamType::Quantity(d) if d == Dim::NONE => "fraction (`\"60 %\"` or `0.6`)".into(),
+        ParamType::Quantity(d) => format!("{}, such as `\"… {}\"`", d.name(), d.example_unit()),
+        ParamType::InputQuantity => "quantity in the input's unit".into(),
+        ParamType::OutputQuantity => "quantity in the output's unit".into(),
+        ParamType::AnyQuantity => "quantity".into(),
+        ParamType::Number => "number".into(),
+        ParamType::Integer { min, max } => format!("integer {min}…{max}"),
+        ParamType::Bool => "boolean".into(),
+        ParamType::Choice(c) => c.iter().map(|x| format!("`{x}`")).collect::<Vec<_>>().join(" \\| "),
+        ParamType::Text => "text".into(),
+        ParamType::Identifier => "name".into(),
+        ParamType::Unit => "unit".into(),
+        ParamType::Channel => "input channel".into(),
+        ParamType::Pin => "PWM pin".into(),
+        ParamType::Signal => "block id".into(),
+        ParamType::Signals => "array of block ids".into(),
+        ParamType::Numbers => "array of numbers".into(),
+        ParamType::Section(_) => "table".into(),
+        ParamType::Sections(_) => "array of tables".into(),
+        ParamType::BlockTable => "table of blocks".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,49 +204,5 @@ mod tests {
         for k in blocks::KINDS {
             assert!(!k.semantics.is_empty(), "block kind `{}` has no semantics", k.section.name);
         }
-    }
-}
-
-fn section(s: &mut String, path: &str, sec: &SectionSpec) {
-    let _ = writeln!(s, "### `{path}`\n\n{}\n", sec.summary);
-    table(s, sec.params);
-}
-
-fn table(s: &mut String, params: &[ParamSpec]) {
-    s.push_str("| key | type | default | meaning |\n|---|---|---|---|\n");
-    for p in params {
-        let default = match p.default {
-            Default::Required => "required".to_string(),
-            Default::Optional => "optional".to_string(),
-            Default::Value(v) => format!("`{v}`"),
-            Default::Derived(d) => d.to_string(),
-        };
-        let _ = writeln!(s, "| `{}` | {} | {} | {} |", p.name, type_name(p.ty), default, p.doc.replace('|', "\\|"));
-    }
-    s.push('\n');
-}
-
-fn type_name(t: ParamType) -> String {
-    match t {
-        ParamType::Quantity(d) if d == Dim::NONE => "fraction (`\"60 %\"` or `0.6`)".into(),
-        ParamType::Quantity(d) => format!("{}, such as `\"… {}\"`", d.name(), d.example_unit()),
-        ParamType::InputQuantity => "quantity in the input's unit".into(),
-        ParamType::OutputQuantity => "quantity in the output's unit".into(),
-        ParamType::AnyQuantity => "quantity".into(),
-        ParamType::Number => "number".into(),
-        ParamType::Integer { min, max } => format!("integer {min}…{max}"),
-        ParamType::Bool => "boolean".into(),
-        ParamType::Choice(c) => c.iter().map(|x| format!("`{x}`")).collect::<Vec<_>>().join(" \\| "),
-        ParamType::Text => "text".into(),
-        ParamType::Identifier => "name".into(),
-        ParamType::Unit => "unit".into(),
-        ParamType::Channel => "input channel".into(),
-        ParamType::Pin => "PWM pin".into(),
-        ParamType::Signal => "block id".into(),
-        ParamType::Signals => "array of block ids".into(),
-        ParamType::Numbers => "array of numbers".into(),
-        ParamType::Section(_) => "table".into(),
-        ParamType::Sections(_) => "array of tables".into(),
-        ParamType::BlockTable => "table of blocks".into(),
     }
 }
