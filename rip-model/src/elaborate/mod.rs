@@ -60,14 +60,17 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
         Ok(s) => Some(s),
         Err(cycles) => {
             // Cycles that share a block are one tangle: report it once, listing each loop.
-            let mut groups: Vec<Vec<Vec<usize>>> = Vec::new();
+            let mut groups: Vec<(std::collections::HashSet<usize>, Vec<Vec<usize>>)> = Vec::new();
             for cycle in cycles {
-                match groups.iter_mut().find(|g| g.iter().flatten().any(|b| cycle.contains(b))) {
-                    Some(g) => g.push(cycle),
-                    None => groups.push(vec![cycle]),
+                match groups.iter_mut().find(|(members, _)| cycle.iter().any(|b| members.contains(b))) {
+                    Some((members, g)) => {
+                        members.extend(cycle.iter().copied());
+                        g.push(cycle);
+                    }
+                    None => groups.push((cycle.iter().copied().collect(), vec![cycle])),
                 }
             }
-            for group in groups {
+            for (_, group) in groups {
                 report_loop(&raw, &group, diags);
             }
             None
