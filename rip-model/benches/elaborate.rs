@@ -3,6 +3,13 @@
 //! stay flat as it grows: elaboration is linear in the number of blocks.
 //!
 //! `cargo bench -p rip-model -- --warm-up-time 1 --measurement-time 3`
+//!
+//! Recorded on the project's 2-core machine, shared with other builds (so ±50 % between runs):
+//! paper model 66 µs; chains of 1k / 10k / 100k blocks 1.9 / 23.7 / 412 ms. Time per block rises
+//! from 1.9 to 4.1 µs while the work does not: callgrind counts 24.5k / 24.2k / 23.9k instructions
+//! per block (about half in the TOML parser). The rise is the memory hierarchy (a 100k-block model
+//! allocates a few hundred MB); the algorithm is linear. Note that a 100k-block chain (5.4 MB) is over
+//! the loader's 4 MiB file limit: only `check_source` reaches it.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rip_model::{SourceFile, check_source};
