@@ -53,7 +53,9 @@ impl Dim {
     pub const VOLTS_PER_ANGLE: Dim = Dim([2, 1, -3, -1, -1, 0]);
 
     /// Product of two dimensions.
-    pub fn times(self, other: Dim) -> Dim {
+    // Kept as a method (not `impl Mul`) so that `a.mul(b)` needs no trait import in other crates.
+    #[allow(clippy::should_implement_trait)]
+    pub fn mul(self, other: Dim) -> Dim {
         let mut e = self.0;
         for (a, b) in e.iter_mut().zip(other.0) {
             *a += b;
@@ -69,6 +71,8 @@ impl Dim {
     /// A plain-words name and SI unit for messages: "angle (rad)".
     pub fn describe(self) -> String {
         match NAMED.iter().find(|(d, _, _)| *d == self) {
+            // "dimensionless (%)" and "count (counts)" read badly: these two need no unit in brackets.
+            Some((d, name, _)) if *d == Dim::NONE || *d == Dim::COUNT => name.to_string(),
             Some((_, name, unit)) => format!("{name} ({unit})"),
             None => format!("`{}`", self.si_unit()),
         }
@@ -90,6 +94,62 @@ impl Dim {
     pub fn example_unit(self) -> &'static str {
         NAMED.iter().find(|(d, _, _)| *d == self).map_or("", |(_, _, u)| u)
     }
+
+    /// The plain-words name of the dimension ("time", "angle"), or its SI unit in backticks.
+    pub fn name(self) -> String {
+        match NAMED.iter().find(|(d, _, _)| *d == self) {
+            Some((_, name, _)) => name.to_string(),
+            None => format!("`{}`", self.si_unit()),
+        }
+    }
+
+    /// The dimension as a noun phrase for messages: "an angle", "a time", "dimensionless", "counts".
+    pub fn with_article(self) -> String {
+        match self {
+            Dim::NONE => "dimensionless".into(),
+            Dim::COUNT => "counts".into(),
+            _ => {
+                let name = self.name();
+                let article = if name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+                format!("{article} {name}")
+            }
+        }
+    }
+
+    /// The coherent SI unit, spelled as people write it: `s`, `kg`, `rad`, `N m/A`.
+    pub fn si_symbol(self) -> String {
+        let named = [
+            (Dim::LENGTH, "m"),
+            (Dim::MASS, "kg"),
+            (Dim::TIME, "s"),
+            (Dim::CURRENT, "A"),
+            (Dim::ANGLE, "rad"),
+            (Dim::COUNT, "count"),
+            (Dim::FREQUENCY, "Hz"),
+            (Dim::VOLTAGE, "V"),
+            (Dim::RESISTANCE, "ohm"),
+            (Dim::INDUCTANCE, "H"),
+            (Dim::TORQUE, "N m"),
+            (Dim([1, 1, -2, 0, 0, 0]), "N"),
+            (Dim([2, 1, -3, 0, 0, 0]), "W"),
+            (Dim::INERTIA, "kg m^2"),
+            (Dim::ACCELERATION, "m/s^2"),
+            (Dim::ANGULAR_VELOCITY, "rad/s"),
+            (Dim::ANGULAR_IMPULSE, "N m s"),
+            (Dim::ROTARY_DAMPING, "N m s/rad"),
+            (Dim::TORQUE_CONSTANT, "N m/A"),
+            (Dim::BACK_EMF, "V s/rad"),
+            (Dim::VOLTS_PER_ANGLE, "V/rad"),
+        ];
+        named.iter().find(|(d, _)| *d == self).map_or_else(|| self.si_unit(), |(_, u)| u.to_string())
+    }
+
+    /// The unit a bare number was most likely meant in, for "write `\"0.01 s\"`" suggestions: the
+    /// SI unit (so the suggestion keeps the number's meaning), except degrees for angles, which
+    /// people write in degrees.
+    pub fn bare_unit(self) -> String {
+        if self == Dim::ANGLE { "deg".into() } else { self.si_symbol() }
+    }
 }
 
 impl fmt::Display for Dim {
@@ -105,8 +165,10 @@ const NAMED: &[(Dim, &str, &str)] = &[
     (Dim::MASS, "mass", "g"),
     (Dim::TIME, "time", "ms"),
     (Dim::CURRENT, "current", "A"),
+    (Dim([1, 1, -2, 0, 0, 0]), "force", "N"),
+    (Dim([2, 1, -3, 0, 0, 0]), "power", "W"),
     (Dim::ANGLE, "angle", "deg"),
-    (Dim::COUNT, "count", "counts"),
+    (Dim::COUNT, "counts", "counts"),
     (Dim::FREQUENCY, "frequency", "Hz"),
     (Dim::VOLTAGE, "voltage", "V"),
     (Dim::RESISTANCE, "resistance", "ohm"),
@@ -206,6 +268,34 @@ const UNITS: &[UnitDef] = &[
 
 const PREFIXES: &[(&str, f64)] =
     &[("n", 1e-9), ("u", 1e-6), ("µ", 1e-6), ("m", 1e-3), ("c", 1e-2), ("k", 1e3), ("M", 1e6)];
+
+/// Every unit symbol rip accepts, in the order of its table (prefixes not applied).
+pub fn symbols() -> Vec<&'static str> {
+    UNITS.iter().map(|u| u.sym).collect()
+}
+
+/// One accepted unit, for the reference documentation.
+#[derive(Debug, Clone, Copy)]
+pub struct UnitInfo {
+    /// The symbol as written.
+    pub symbol: &'static str,
+    /// Its value in SI units (radians for angles).
+    pub scale: f64,
+    /// Its dimension.
+    pub dim: Dim,
+    /// Whether SI prefixes (n, u, µ, m, c, k, M) may be put in front of it.
+    pub prefixable: bool,
+}
+
+/// Every accepted unit.
+pub fn table() -> Vec<UnitInfo> {
+    UNITS.iter().map(|u| UnitInfo { symbol: u.sym, scale: u.scale, dim: u.dim, prefixable: u.prefixable }).collect()
+}
+
+/// The SI prefixes accepted before a prefixable unit, with their factors.
+pub fn prefixes() -> &'static [(&'static str, f64)] {
+    PREFIXES
+}
 
 /// Parses `"<number> <unit>"`. A string holding only a number is [`UnitError::NoUnit`].
 pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
@@ -324,7 +414,7 @@ fn parse_unit_expr(expr: &str, base_offset: usize) -> Result<(f64, Dim), UnitErr
         })?;
         let power = if denominator { -power } else { power };
         scale *= s.powi(power as i32);
-        dim = dim.times(d.pow(power));
+        dim = dim.mul(d.pow(power));
     }
     Ok((scale, dim))
 }
