@@ -2,14 +2,17 @@
 //!
 //! The pipeline starts here: [`syntax`] (a spanned tree, from TOML or the macro) →
 //! [`elaborate`] (checks, units, schedule) → [`ir::Model`]. The same crate holds the plant physics
-//! that simulation runs against. Code generation lives in `rip-codegen`.
+//! that simulation runs against ([`plant`]), the closed loop ([`sim`]) and the linear analysis
+//! ([`analyze`]). Code generation lives in `rip-codegen`.
 
+pub mod analyze;
 pub mod diagnostic;
 pub mod elaborate;
 pub mod ir;
 pub mod load;
 pub mod plant;
 pub mod render;
+pub mod sim;
 pub mod source;
 pub mod span;
 pub mod spec;

@@ -1,5 +1,43 @@
 //! The physical plant: a Furuta pendulum driven by a DC motor through an H-bridge, read by sensors.
+//!
+//! The pipeline inside this module: [`params`] (what the plant is, SI, as elaboration of `[plant]`
+//! produces it) → [`furuta`], [`motor`], [`bridge`], [`sensors`] (the parts) → [`dynamics`] (the
+//! parts assembled into one ODE) → [`integrate`] (fixed-step RK4). [`linearize`] gives the upright
+//! linear model for analysis. The closed loop that runs a controller against the plant is
+//! [`crate::sim`].
 
+pub mod bridge;
+pub mod dynamics;
+pub mod furuta;
+pub mod integrate;
+pub mod linearize;
+pub mod motor;
 pub mod params;
+pub mod sensors;
 
+pub use bridge::{Actuation, BridgeOutput};
+pub use dynamics::{Drive, Plant, State};
+pub use integrate::NonFinite;
+pub use linearize::{Linearization, linearize_upright, numerical_jacobian, open_loop_poles};
 pub use params::*;
+
+/// Test fixtures: the example models, elaborated, so that the examples are the one source of truth
+/// for the paper's hardware.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use crate::ir::Model;
+    use crate::plant::PlantParams;
+    use crate::source::SourceFile;
+
+    /// `examples/paper-rip.toml`, elaborated.
+    pub fn paper_model() -> Model {
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip.toml"));
+        let checked = crate::check_source(SourceFile::new("examples/paper-rip.toml", text));
+        checked.model.unwrap_or_else(|| panic!("paper-rip.toml must elaborate: {:?}", checked.diagnostics))
+    }
+
+    /// The paper's plant, from `examples/paper-rip.toml`.
+    pub fn paper() -> PlantParams {
+        paper_model().plant.expect("paper-rip.toml has a [plant]")
+    }
+}

@@ -1,0 +1,584 @@
+//! `rip analyze`: the model about upright, as a linear system, and what that says about the design.
+//!
+//! - the plant's A and B (state `[θ1, θ̇1, δ, δ̇]`, δ the tilt from upright; input the motor
+//!   voltage), analytic, checked against a central-difference Jacobian of the nonlinear plant;
+//! - the open-loop poles;
+//! - the plant discretised with a zero-order hold at the control period, closed with the
+//!   controller linearised about upright ([`controller`]), sensor gains in counts/rad and the
+//!   bridge's gain in V per unit command: the closed-loop poles in z and a stability verdict;
+//! - plain-language warnings about the design, each computed from the model.
+
+pub mod controller;
+
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+use nalgebra::{Complex, DMatrix, Matrix4, Vector4};
+
+use crate::ir::{BlockKind, Model};
+use crate::plant::linearize::{linearize_upright, numerical_jacobian, open_loop_poles};
+use crate::plant::motor::MotorModel;
+use crate::plant::params::{Measured, PlantParams};
+use crate::plant::sensors;
+use crate::sim::metrics::FALL_TILT;
+use controller::LinearController;
+
+/// The names of the linear model's state variables, for reports.
+pub const STATE: [&str; 4] =
+    ["arm angle θ1 (rad)", "arm rate θ̇1 (rad/s)", "tilt δ = θ2 − π (rad)", "tilt rate δ̇ (rad/s)"];
+
+/// Largest relative gap between the analytic and the numerical Jacobian that counts as agreement.
+pub const JACOBIAN_TOLERANCE: f64 = 1e-6;
+
+/// A pole closer than this to the unit circle (or the imaginary axis) counts as marginal.
+pub const MARGINAL: f64 = 1e-6;
+
+/// One warning about the design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Warning {
+    /// A stable, kebab-case code.
+    pub code: &'static str,
+    /// The block concerned, if one.
+    pub block: Option<String>,
+    /// What it means and what to do, in plain words.
+    pub message: String,
+}
+
+/// Whether a closed loop is stable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every pole strictly inside the unit circle.
+    Stable,
+    /// No pole outside, at least one on the unit circle (within [`MARGINAL`]).
+    Marginal,
+    /// A pole outside the unit circle.
+    Unstable,
+}
+
+impl Verdict {
+    /// `stable`, `marginal` or `unstable`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Stable => "stable",
+            Verdict::Marginal => "marginal",
+            Verdict::Unstable => "unstable",
+        }
+    }
+}
+
+/// The discrete closed loop about upright.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoop {
+    /// Poles in z, sorted by modulus, largest first.
+    pub poles: Vec<Complex<f64>>,
+    /// Largest |z|.
+    pub spectral_radius: f64,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Controller states in the loop.
+    pub controller_states: usize,
+    /// Sensor gains, counts per rad, in sensor order.
+    pub sensor_gains: Vec<f64>,
+    /// Bridge gain: volts per unit command (slope of the drive about zero).
+    pub bridge_gain: f64,
+    /// Discretised plant: Ad (4×4).
+    pub ad: Matrix4<f64>,
+    /// Discretised plant: Bd (4×1).
+    pub bd: Vector4<f64>,
+}
+
+/// The analysis of one model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    /// Model name.
+    pub model: String,
+    /// Control period, s.
+    pub period: f64,
+    /// Analytic A.
+    pub a: Matrix4<f64>,
+    /// Analytic B (input: motor voltage, V).
+    pub b: Vector4<f64>,
+    /// Central-difference A.
+    pub a_numerical: Matrix4<f64>,
+    /// Central-difference B.
+    pub b_numerical: Vector4<f64>,
+    /// ‖A − A_num‖ / ‖A‖ (Frobenius).
+    pub a_gap: f64,
+    /// ‖B − B_num‖ / ‖B‖.
+    pub b_gap: f64,
+    /// Open-loop poles in s, sorted by real part.
+    pub open_loop_poles: Vec<Complex<f64>>,
+    /// The discrete closed loop, when the controller is linear about upright.
+    pub closed_loop: Option<ClosedLoop>,
+    /// Why there is no closed loop, when there is none.
+    pub closed_loop_missing: Option<String>,
+    /// Warnings, in a fixed order.
+    pub warnings: Vec<Warning>,
+}
+
+/// Zero-order-hold discretisation: `Ad = e^{AT}`, `Bd = ∫₀ᵀ e^{Aτ} dτ · B`, from the exponential
+/// of the augmented matrix `[[A, B], [0, 0]]·T`.
+pub fn zoh(a: &Matrix4<f64>, b: &Vector4<f64>, t: f64) -> (Matrix4<f64>, Vector4<f64>) {
+    let mut m = DMatrix::<f64>::zeros(5, 5);
+    for i in 0..4 {
+        for j in 0..4 {
+            m[(i, j)] = a[(i, j)] * t;
+        }
+        m[(i, 4)] = b[i] * t;
+    }
+    let e = m.exp();
+    (Matrix4::from_fn(|i, j| e[(i, j)]), Vector4::from_fn(|i, _| e[(i, 4)]))
+}
+
+/// The drive's slope about zero command, V per unit command, and the voltage step it makes as
+/// the command leaves zero (dead-zone compensation), V, for the model's `hbridge`.
+fn bridge_gain(model: &Model, plant: &PlantParams) -> (f64, f64) {
+    let hb = model.blocks.iter().find_map(|b| match &b.kind {
+        BlockKind::HBridge { params, .. } => Some(params),
+        _ => None,
+    });
+    let (min, max) = hb.map_or((0.0, 1.0), |p| (p.min_duty, p.max_duty));
+    let supply = plant.bridge.supply_voltage;
+    (supply * (max - min), supply * (min - plant.bridge.dead_duty()).max(0.0))
+}
+
+/// The tilt at which the model's tolerance gate trips, rad: the gate that enables the driver (or
+/// else the first gate), its limit divided by how fast its input moves with the tilt. 90° (the
+/// fall) when there is no gate or it does not watch the tilt.
+pub fn gate_tilt_limit(model: &Model) -> f64 {
+    let Some(plant) = &model.plant else { return FALL_TILT };
+    let enable = model.blocks.iter().find_map(|b| match &b.kind {
+        BlockKind::HBridge { enable: Some(e), .. } => Some(*e),
+        _ => None,
+    });
+    let is_gate = |i: usize| matches!(model.blocks[i].kind, BlockKind::ToleranceGate { .. });
+    let Some(gate) = enable.filter(|&e| is_gate(e)).or_else(|| (0..model.blocks.len()).find(|&i| is_gate(i))) else {
+        return FALL_TILT;
+    };
+    let BlockKind::ToleranceGate { input, limit, .. } = model.blocks[gate].kind else { return FALL_TILT };
+    let lin = LinearController::upright(model, plant);
+    let per_rad: f64 = lin
+        .sensitivity(input)
+        .unwrap_or_default()
+        .iter()
+        .zip(&plant.sensors)
+        .filter(|(_, s)| s.measures == Measured::Pendulum)
+        .map(|(g, s)| g * sensors::counts_per_rad(s))
+        .sum();
+    if per_rad == 0.0 { FALL_TILT } else { (limit / per_rad.abs()).min(FALL_TILT) }
+}
+
+/// Analyses `model`, which must have a `[plant]`.
+///
+/// # Errors
+/// A message when the model has no plant.
+pub fn analyze(model: &Model) -> Result<Analysis, String> {
+    let plant = model.plant.as_ref().ok_or_else(|| format!("model `{}` has no [plant] to analyse", model.name))?;
+    let lin = linearize_upright(plant);
+    let num = numerical_jacobian(plant, [0.0, 0.0, PI, 0.0], 0.0);
+    let a_gap = (lin.a - num.a).norm() / lin.a.norm();
+    let b_gap = (lin.b - num.b).norm() / lin.b.norm();
+    let poles = open_loop_poles(&lin.a);
+    let ctl = LinearController::upright(model, plant);
+    let (kb, relay_step) = bridge_gain(model, plant);
+    let sensor_gains: Vec<f64> = plant.sensors.iter().map(sensors::counts_per_rad).collect();
+
+    let (closed_loop, closed_loop_missing) = if !ctl.enabled {
+        (None, Some("the driver is not enabled with the pendulum upright, so there is no loop to close".to_string()))
+    } else {
+        let (ad, bd) = zoh(&lin.a, &lin.b, model.period);
+        // y = C x: pendulum sensors read the tilt δ, arm sensors θ1.
+        let ny = plant.sensors.len();
+        let cy = DMatrix::from_fn(ny, 4, |i, j| {
+            let s = &plant.sensors[i];
+            let at = if s.measures == Measured::Pendulum { 2 } else { 0 };
+            if j == at { sensor_gains[i] } else { 0.0 }
+        });
+        let ns = ctl.states();
+        let n = 4 + ns;
+        let adyn = DMatrix::from_fn(4, 4, |i, j| ad[(i, j)]);
+        let bdyn = DMatrix::from_fn(4, 1, |i, _| bd[i] * kb);
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        let top_left = &adyn + &bdyn * &ctl.d * &cy;
+        let top_right = &bdyn * &ctl.c;
+        let bottom_left = &ctl.b * &cy;
+        m.view_mut((0, 0), (4, 4)).copy_from(&top_left);
+        m.view_mut((0, 4), (4, ns)).copy_from(&top_right);
+        m.view_mut((4, 0), (ns, 4)).copy_from(&bottom_left);
+        m.view_mut((4, 4), (ns, ns)).copy_from(&ctl.a);
+        let mut z: Vec<Complex<f64>> = m.complex_eigenvalues().iter().copied().collect();
+        z.sort_by(|x, y| y.norm().total_cmp(&x.norm()).then(x.re.total_cmp(&y.re)).then(x.im.total_cmp(&y.im)));
+        let rho = z.first().map_or(0.0, |p| p.norm());
+        let verdict = if rho > 1.0 + MARGINAL {
+            Verdict::Unstable
+        } else if rho >= 1.0 - MARGINAL {
+            Verdict::Marginal
+        } else {
+            Verdict::Stable
+        };
+        let cl = ClosedLoop {
+            poles: z,
+            spectral_radius: rho,
+            verdict,
+            controller_states: ns,
+            sensor_gains: sensor_gains.clone(),
+            bridge_gain: kb,
+            ad,
+            bd,
+        };
+        (Some(cl), None)
+    };
+
+    let mut analysis = Analysis {
+        model: model.name.clone(),
+        period: model.period,
+        a: lin.a,
+        b: lin.b,
+        a_numerical: num.a,
+        b_numerical: num.b,
+        a_gap,
+        b_gap,
+        open_loop_poles: poles,
+        closed_loop,
+        closed_loop_missing,
+        warnings: Vec::new(),
+    };
+    analysis.warnings = warnings(model, plant, &ctl, &analysis, kb, relay_step);
+    Ok(analysis)
+}
+
+/// The fastest unstable open-loop pole, rad/s (how fast the rod falls away from upright).
+fn fall_rate(poles: &[Complex<f64>]) -> Option<f64> {
+    poles.iter().filter(|p| p.re > MARGINAL).map(|p| p.re).fold(None, |m, r| Some(m.map_or(r, |m: f64| m.max(r))))
+}
+
+#[allow(clippy::too_many_lines)]
+fn warnings(
+    model: &Model,
+    plant: &PlantParams,
+    ctl: &LinearController,
+    an: &Analysis,
+    kb: f64,
+    relay_step: f64,
+) -> Vec<Warning> {
+    let mut w = Vec::new();
+    let t = model.period;
+    for n in &ctl.notes {
+        w.push(Warning { code: n.code, block: Some(n.block.clone()), message: n.message.clone() });
+    }
+
+    // Does the controller read the arm at all?
+    let reads = |j: usize| ctl.d[(0, j)] != 0.0 || (0..ctl.b.nrows()).any(|i| ctl.b[(i, j)] != 0.0);
+    let arm_read = plant.sensors.iter().enumerate().any(|(j, s)| s.measures == Measured::Arm && reads(j));
+    if !arm_read {
+        let pend: Vec<&str> =
+            plant.sensors.iter().filter(|s| s.measures == Measured::Pendulum).map(|s| s.channel.as_str()).collect();
+        w.push(Warning {
+            code: "arm-uncontrolled",
+            block: None,
+            message: format!(
+                "the controller reads only the pendulum ({}); nothing measures the arm, so its angle is not controlled \
+                 and it drifts: the closed loop keeps a pole at z = 1 for the arm angle. Add an encoder on the arm and \
+                 an outer loop (see examples/encoder-cascade.toml)",
+                if pend.is_empty() { "no sensor".to_string() } else { pend.join(", ") }
+            ),
+        });
+    }
+
+    let rate = fall_rate(&an.open_loop_poles).unwrap_or(1.0 / t);
+    for b in &model.blocks {
+        let BlockKind::Pid { input, params, .. } = &b.kind else { continue };
+        let (kp, kd) = (params.kp, params.kd);
+        if kd != 0.0 && kp != 0.0 && (kd * rate / kp).abs() < 1e-3 {
+            w.push(Warning {
+                code: "derivative-negligible",
+                block: Some(b.id.clone()),
+                message: format!(
+                    "pid `{}`: kd is effectively zero. At the rod's fall rate of {rate:.2} rad/s the derivative term is \
+                     {:.1e} of the proportional one, and per sample kd/T = {:.1e} against kp = {kp:.3e} (SI). \
+                     The loop has no damping from D; kd would need to be about kp/{rate:.1} = {:.3e} to matter",
+                    b.id,
+                    (kd * rate / kp).abs(),
+                    kd / t,
+                    kp / rate,
+                ),
+            });
+        }
+        // Output limit, in the PID's own output unit (SI), or the driver's full scale.
+        let limit = match (params.out_min, params.out_max) {
+            (Some(lo), Some(hi)) => lo.abs().min(hi.abs()),
+            (Some(l), None) | (None, Some(l)) => l.abs(),
+            (None, None) => 1.0,
+        };
+        let per_count = ctl.sensitivity(*input).unwrap_or_default().iter().fold(0.0, |m: f64, g| m.max(g.abs()));
+        if kp != 0.0 && per_count > 0.0 && (kp * per_count).abs() >= limit {
+            w.push(Warning {
+                code: "saturates-at-one-count",
+                block: Some(b.id.clone()),
+                message: format!(
+                    "pid `{}`: one count of error already drives the output to its limit (kp × 1 count = {:.3} ≥ {limit}): \
+                     the loop acts as a relay (bang-bang) on the sensor's least significant bit, with a proportional band \
+                     of {:.3} counts ({:.4}° of tilt)",
+                    b.id,
+                    (kp * per_count).abs(),
+                    limit / (kp * per_count).abs(),
+                    (limit / (kp * per_count).abs()
+                        / plant.sensors.first().map_or(1.0, sensors::counts_per_rad))
+                    .to_degrees(),
+                ),
+            });
+        }
+        if let Some(v) = ctl.value(*input).filter(|v| v.abs() > 1e-9) {
+            w.push(Warning {
+                code: "offset-at-upright",
+                block: Some(b.id.clone()),
+                message: format!(
+                    "pid `{}`: its error is {v} (SI), not 0, with the pendulum exactly upright; it will hold the rod off \
+                     vertical. Check the setpoint against the sensor's upright reading",
+                    b.id
+                ),
+            });
+        }
+    }
+
+    for b in &model.blocks {
+        let BlockKind::HBridge { params, .. } = &b.kind else { continue };
+        if params.min_duty > 0.0 {
+            w.push(Warning {
+                code: "relay-near-zero",
+                block: Some(b.id.clone()),
+                message: format!(
+                    "driver `{}`: dead-zone compensation (min_duty = {:.0} %) makes the drive a relay near zero: any \
+                     command above the deadband jumps to {:.0} % duty, {relay_step:.2} V on the motor. The linear analysis \
+                     uses only its slope, {kb:.2} V per unit command, and ignores that step; expect a limit cycle about upright",
+                    b.id,
+                    100.0 * params.min_duty,
+                    100.0 * params.min_duty,
+                ),
+            });
+        }
+        let dead = plant.bridge.dead_duty();
+        if dead > params.min_duty {
+            w.push(Warning {
+                code: "bridge-dead-zone",
+                block: Some(b.id.clone()),
+                message: format!(
+                    "driver `{}`: the bridge loses {:.1} % of duty to dead time, more than min_duty = {:.1} %, so commands \
+                     below {:.1} % give no voltage at all: a dead zone the linear analysis leaves out",
+                    b.id,
+                    100.0 * dead,
+                    100.0 * params.min_duty,
+                    100.0 * (dead - params.min_duty) / (params.max_duty - params.min_duty),
+                ),
+            });
+        }
+    }
+
+    let m = MotorModel::new(&plant.motor);
+    if m.breakaway > 0.0 {
+        let volts = m.breakaway * m.resistance / m.torque_per_amp;
+        w.push(Warning {
+            code: "friction-left-out",
+            block: None,
+            message: format!(
+                "the motor's breakaway friction ({:.3} N·m) holds the arm still until the drive exceeds {volts:.2} V \
+                 ({:.1} % of the {:.0} V supply); the linear model leaves friction out, so small corrections do less \
+                 than it predicts",
+                m.breakaway,
+                100.0 * volts / plant.bridge.supply_voltage,
+                plant.bridge.supply_voltage,
+            ),
+        });
+    }
+
+    if let Some(cl) = &an.closed_loop {
+        if cl.verdict == Verdict::Unstable {
+            w.push(Warning {
+                code: "closed-loop-unstable",
+                block: None,
+                message: format!(
+                    "the linearised closed loop is unstable: its largest pole has |z| = {:.4} at T = {} s. The controller \
+                     cannot hold the rod even without friction, quantisation or noise; retune the gains (a smaller kp, a \
+                     real kd) or shorten the period",
+                    cl.spectral_radius, model.period
+                ),
+            });
+        }
+    }
+    w
+}
+
+fn complex_json(z: &Complex<f64>) -> serde_json::Value {
+    serde_json::json!({ "re": z.re, "im": z.im, "abs": z.norm() })
+}
+
+fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+}
+
+impl Analysis {
+    /// The analytic and numerical Jacobians agree to [`JACOBIAN_TOLERANCE`].
+    pub fn jacobian_ok(&self) -> bool {
+        self.a_gap < JACOBIAN_TOLERANCE && self.b_gap < JACOBIAN_TOLERANCE
+    }
+
+    /// The JSON of `rip analyze --json`: `{"model", "period_s", "state", "input", "A", "B",
+    /// "jacobian_check": {"A_relative_gap", "B_relative_gap", "tolerance", "ok"}, "open_loop_poles":
+    /// [{"re","im","abs"}], "closed_loop": {"poles", "spectral_radius", "verdict", "controller_states",
+    /// "sensor_gains_counts_per_rad", "bridge_gain_v_per_command", "Ad", "Bd"} or null,
+    /// "closed_loop_missing": reason or null, "warnings": [{"code","block","message"}]}`. A, B, Ad
+    /// and Bd are row-major arrays of rows.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "model": self.model,
+            "period_s": self.period,
+            "state": STATE,
+            "input": "motor voltage Va (V)",
+            "A": rows(&self.a),
+            "B": rows(&self.b),
+            "jacobian_check": {
+                "A_relative_gap": self.a_gap,
+                "B_relative_gap": self.b_gap,
+                "tolerance": JACOBIAN_TOLERANCE,
+                "ok": self.jacobian_ok(),
+            },
+            "open_loop_poles": self.open_loop_poles.iter().map(complex_json).collect::<Vec<_>>(),
+            "closed_loop": self.closed_loop.as_ref().map(|c| serde_json::json!({
+                "poles": c.poles.iter().map(complex_json).collect::<Vec<_>>(),
+                "spectral_radius": c.spectral_radius,
+                "verdict": c.verdict.name(),
+                "controller_states": c.controller_states,
+                "sensor_gains_counts_per_rad": c.sensor_gains,
+                "bridge_gain_v_per_command": c.bridge_gain,
+                "Ad": rows(&c.ad),
+                "Bd": rows(&c.bd),
+            })),
+            "closed_loop_missing": self.closed_loop_missing,
+            "warnings": self.warnings.iter().map(|w| serde_json::json!({
+                "code": w.code, "block": w.block, "message": w.message,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    /// The report for the terminal.
+    pub fn text(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(o, "model `{}`, linearised about upright (period {} s)", self.model, self.period);
+        let _ = writeln!(o, "state x = [{}], input Va (V)", STATE.join(", "));
+        let _ = writeln!(o, "\nA =");
+        for r in rows(&self.a) {
+            let _ = writeln!(o, "  {}", r.iter().map(|v| format!("{v:>12.5e}")).collect::<Vec<_>>().join(" "));
+        }
+        let _ = writeln!(o, "B =");
+        for r in rows(&self.b) {
+            let _ = writeln!(o, "  {:>12.5e}", r[0]);
+        }
+        let _ = writeln!(
+            o,
+            "numerical Jacobian: relative gap A {:.1e}, B {:.1e} ({})",
+            self.a_gap,
+            self.b_gap,
+            if self.jacobian_ok() { "agrees" } else { "DISAGREES" }
+        );
+        let fmt = |z: &Complex<f64>| {
+            if z.im == 0.0 { format!("{:.4}", z.re) } else { format!("{:.4} {:+.4}i", z.re, z.im) }
+        };
+        let _ = writeln!(
+            o,
+            "\nopen-loop poles (s): {}",
+            self.open_loop_poles.iter().map(fmt).collect::<Vec<_>>().join(", ")
+        );
+        match (&self.closed_loop, &self.closed_loop_missing) {
+            (Some(c), _) => {
+                let _ = writeln!(
+                    o,
+                    "closed loop (z, ZOH at T, {} controller states, sensors {} counts/rad, bridge {:.3} V/command):",
+                    c.controller_states,
+                    c.sensor_gains.iter().map(|g| format!("{g:.2}")).collect::<Vec<_>>().join(", "),
+                    c.bridge_gain
+                );
+                for z in &c.poles {
+                    let _ = writeln!(o, "  {:<28} |z| = {:.6}", fmt(z), z.norm());
+                }
+                let _ = writeln!(o, "verdict: {} (largest |z| = {:.6})", c.verdict.name(), c.spectral_radius);
+            }
+            (None, Some(why)) => {
+                let _ = writeln!(o, "closed loop: not analysed: {why}");
+            }
+            (None, None) => {}
+        }
+        if !self.warnings.is_empty() {
+            let _ = writeln!(o, "\nwarnings:");
+            for w in &self.warnings {
+                let _ = writeln!(o, "  - [{}] {}", w.code, w.message);
+            }
+        }
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::fixtures::paper_model;
+    use crate::source::SourceFile;
+
+    fn examples() -> Vec<(String, Model)> {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples");
+        let mut out = Vec::new();
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let name = path.display().to_string();
+                let c = crate::check_source(SourceFile::new(name.clone(), text));
+                out.push((name, c.model.unwrap_or_else(|| panic!("{}: {:?}", path.display(), c.diagnostics))));
+            }
+        }
+        out.sort_by(|a, b| a.0.cmp(&b.0));
+        assert!(out.len() >= 3, "{out:?}");
+        out
+    }
+
+    #[test]
+    fn linearisation_matches_the_numerical_jacobian_for_every_example() {
+        for (name, m) in examples() {
+            let Some(plant) = &m.plant else { continue };
+            let an = analyze(&m).unwrap();
+            assert!(an.jacobian_ok(), "{name}: A gap {:e}, B gap {:e}", an.a_gap, an.b_gap);
+            // A perturbed state too, where every coefficient of the full model is exercised.
+            let lin = crate::plant::linearize_upright(plant);
+            let num = numerical_jacobian(plant, [0.0, 0.0, PI, 0.0], 0.0);
+            assert!((lin.a - num.a).norm() / lin.a.norm() < JACOBIAN_TOLERANCE, "{name}");
+        }
+    }
+
+    #[test]
+    fn zoh_of_a_double_integrator() {
+        let mut a = Matrix4::zeros();
+        a[(0, 1)] = 1.0;
+        let b = Vector4::new(0.0, 1.0, 0.0, 0.0);
+        let (ad, bd) = zoh(&a, &b, 0.1);
+        assert!((ad[(0, 1)] - 0.1).abs() < 1e-14 && (bd[0] - 0.005).abs() < 1e-14 && (bd[1] - 0.1).abs() < 1e-14);
+    }
+
+    #[test]
+    fn paper_design_is_unstable_and_warned_about() {
+        let an = analyze(&paper_model()).unwrap();
+        let cl = an.closed_loop.as_ref().expect("the gate is armed upright");
+        assert_eq!(cl.verdict, Verdict::Unstable, "{}", an.text());
+        let codes: Vec<&str> = an.warnings.iter().map(|w| w.code).collect();
+        for c in ["arm-uncontrolled", "derivative-negligible", "saturates-at-one-count", "relay-near-zero"] {
+            assert!(codes.contains(&c), "missing {c}: {codes:?}");
+        }
+        // One of the poles is the free arm, exactly at z = 1.
+        assert!(cl.poles.iter().any(|z| (z - Complex::new(1.0, 0.0)).norm() < 1e-9), "{:?}", cl.poles);
+    }
+
+    #[test]
+    fn gate_limit_in_radians() {
+        // 114 counts at 4096/2π counts per rad: 10.02°.
+        let g = gate_tilt_limit(&paper_model()).to_degrees();
+        assert!((g - 114.0 * 360.0 / 4096.0).abs() < 1e-9, "{g}");
+    }
+}

@@ -1,0 +1,470 @@
+//! The closed loop: a [`Controller`] against the plant, through a scenario.
+//!
+//! Each control period: sample the sensors, run the controller, and hold its actuation over the
+//! next period (or the one after, with a computation delay) while RK4 advances the plant. The
+//! scenario is the model's own [`crate::ir::Scenario`]; [`events`] resolves its disturbances and
+//! faults against the plant. [`metrics`] condenses a [`Trace`], [`requirements`] checks the
+//! scenario's `[[scenario.require]]` bounds against them, and [`report`] writes the trace as CSV,
+//! the plot as SVG, and the results as JSON.
+
+pub mod events;
+pub mod metrics;
+pub mod report;
+pub mod requirements;
+pub mod svg;
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use crate::ir::{Joint, Scenario};
+use crate::plant::bridge::Actuation;
+use crate::plant::dynamics::{Drive, Plant, STATE_NAMES, State};
+use crate::plant::integrate::{self, NonFinite};
+use crate::plant::params::PlantParams;
+use crate::plant::sensors::{self, SensorBank};
+use events::{Events, TIME_SLACK};
+
+pub use metrics::Metrics;
+pub use requirements::{RequirementResult, check_requirements};
+
+/// What a controller shows of itself after a step, for the trace: the signals that are not
+/// visible in the pins. `None` where the controller has no such signal or does not say.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Probe {
+    /// The command into the driver (the `hbridge` block's `input`), dimensionless: +1 is full
+    /// forward, −1 full reverse.
+    pub command: Option<f64>,
+    /// The drive's enable (the `hbridge` block's `enable`, usually a `tolerance_gate`): true
+    /// while armed.
+    pub gate: Option<bool>,
+}
+
+/// A discrete controller as the plant sees it: raw counts in, bridge pins and duty out.
+pub trait Controller {
+    /// Returns to the initial state (called once before a run).
+    fn reset(&mut self);
+    /// One control period: `counts` in the order of `PlantParams::sensors`.
+    fn step(&mut self, counts: &[i32]) -> Actuation;
+    /// The command and gate state of the latest [`Controller::step`], for the trace.
+    fn probe(&self) -> Probe {
+        Probe::default()
+    }
+}
+
+/// A controller that never drives the motor: open loop.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MotorOff;
+
+impl Controller for MotorOff {
+    fn reset(&mut self) {}
+    fn step(&mut self, _counts: &[i32]) -> Actuation {
+        Actuation::OFF
+    }
+    fn probe(&self) -> Probe {
+        Probe { command: Some(0.0), gate: Some(false) }
+    }
+}
+
+/// One control period of a run, recorded at its sample instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceRow {
+    /// Sample time, s.
+    pub t: f64,
+    /// Arm angle θ1, rad.
+    pub arm: f64,
+    /// Pendulum tilt from upright, rad, in (−π, π].
+    pub tilt: f64,
+    /// Arm rate, rad/s.
+    pub arm_rate: f64,
+    /// Tilt rate, rad/s.
+    pub tilt_rate: f64,
+    /// Motor current just after the new actuation is applied, A.
+    pub current: f64,
+    /// Bridge voltage held over this period (before the current limit), V.
+    pub voltage: f64,
+    /// The actuation acting over this period.
+    pub actuation: Actuation,
+    /// That actuation had both direction inputs high.
+    pub shoot_through: bool,
+    /// What the controller showed after this sample's step (with a computation delay, it belongs
+    /// to the actuation of the *next* period).
+    pub probe: Probe,
+    /// The sensor counts the controller was given at this sample.
+    pub counts: Vec<i32>,
+}
+
+/// The record of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    /// Control period, s.
+    pub period: f64,
+    /// One row per control period.
+    pub rows: Vec<TraceRow>,
+    /// Time at the end of the run, s.
+    pub final_time: f64,
+    /// Plant state at the end of the run.
+    pub final_state: State,
+}
+
+/// Why a run could not complete.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// The scenario or period is unusable.
+    Invalid(String),
+    /// The plant state blew up.
+    NonFinite(NonFinite),
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Invalid(m) => write!(f, "invalid simulation set-up: {m}"),
+            SimError::NonFinite(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<NonFinite> for SimError {
+    fn from(e: NonFinite) -> Self {
+        SimError::NonFinite(e)
+    }
+}
+
+/// Checks a run's length against the limits that elaboration applies to `[[scenario]]`
+/// (24 h of simulated time, 1e9 plant steps), unless `force`.
+///
+/// # Errors
+/// A message saying which limit is exceeded and how to force it.
+pub fn check_length(duration: f64, period: f64, substeps: u32, force: bool) -> Result<(), String> {
+    use crate::elaborate::scenario::{MAX_DURATION, MAX_STEPS};
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!("the duration must be positive and finite, not {duration} s"));
+    }
+    let steps = duration / period * f64::from(substeps);
+    if force {
+        Ok(())
+    } else if duration > MAX_DURATION {
+        Err(format!(
+            "{:.1} h of simulated time is more than the 24 h limit (force it to run anyway)",
+            duration / 3600.0
+        ))
+    } else if steps > MAX_STEPS {
+        Err(format!("{steps:.2e} plant steps is more than the 1e9 limit (force it to run anyway)"))
+    } else {
+        Ok(())
+    }
+}
+
+fn validate(sc: &Scenario, period: f64) -> Result<(), String> {
+    if !(period > 0.0 && period.is_finite()) {
+        return Err(format!("the control period must be positive, not {period} s"));
+    }
+    if !(sc.duration >= 0.0 && sc.duration.is_finite()) {
+        return Err(format!("scenario `{}`: the duration must be ≥ 0, not {} s", sc.name, sc.duration));
+    }
+    if sc.substeps == 0 {
+        return Err(format!("scenario `{}`: substeps must be at least 1", sc.name));
+    }
+    let init = [sc.initial_tilt, sc.initial_arm, sc.initial_rate];
+    if let Some(i) = init.iter().position(|v| !v.is_finite()) {
+        return Err(format!("scenario `{}`: initial state {} is {}", sc.name, STATE_NAMES[[2, 0, 3][i]], init[i]));
+    }
+    Ok(())
+}
+
+/// Runs `controller` against the plant `p` through `scenario` at control period `period`.
+///
+/// The initial state is the scenario's tilt, tilt rate and arm angle, the arm at rest. The
+/// duration is rounded to whole control periods.
+///
+/// # Errors
+/// [`SimError::Invalid`] for an unusable scenario or period, [`SimError::NonFinite`] if the
+/// plant state blows up (naming the time and the state variable).
+pub fn simulate(
+    p: &PlantParams,
+    scenario: &Scenario,
+    period: f64,
+    controller: &mut dyn Controller,
+) -> Result<Trace, SimError> {
+    validate(scenario, period).map_err(SimError::Invalid)?;
+    let events = Events::new(scenario, p).map_err(SimError::Invalid)?;
+    let plant = Plant::new(p);
+    let sc = scenario;
+    let periods = (sc.duration / period).round() as usize;
+    let h = period / f64::from(sc.substeps);
+    let mut x: State = [sc.initial_arm, 0.0, PI + sc.initial_tilt, sc.initial_rate, 0.0];
+    let mut bank = SensorBank::new(sc.seed);
+    let mut next_impulse = 0;
+
+    controller.reset();
+    let mut pending = Actuation::OFF;
+    let mut counts = Vec::with_capacity(p.sensors.len());
+    let mut burst = Vec::with_capacity(p.sensors.len());
+    let mut rows = Vec::with_capacity(periods);
+    for k in 0..periods {
+        let t = k as f64 * period;
+        events.burst_noise_at(t, &mut burst);
+        bank.sample(&p.sensors, &x, sc.noise, &burst, &mut counts);
+        events.corrupt_counts(t, &mut counts);
+        for (c, s) in counts.iter_mut().zip(&p.sensors) {
+            if let Some(max) = sensors::max_count(s) {
+                *c = (*c).clamp(0, max);
+            }
+        }
+        let commanded = controller.step(&counts);
+        let probe = controller.probe();
+        let act = if sc.delay { std::mem::replace(&mut pending, commanded) } else { commanded };
+        let out = p.bridge.output(&act, events.supply_scale_at(t));
+        rows.push(TraceRow {
+            t,
+            arm: x[0],
+            tilt: sensors::tilt(x[2]),
+            arm_rate: x[1],
+            tilt_rate: x[3],
+            current: plant.current(&x, out.voltage),
+            voltage: out.voltage,
+            actuation: act,
+            shoot_through: out.shoot_through,
+            probe,
+            counts: counts.clone(),
+        });
+        for j in 0..sc.substeps {
+            let ts = t + f64::from(j) * h;
+            while let Some(&(time, joint, impulse)) = events.impulses.get(next_impulse) {
+                if time > ts + TIME_SLACK {
+                    break;
+                }
+                let dq = match joint {
+                    Joint::Arm => [impulse, 0.0],
+                    Joint::Pendulum => [0.0, impulse],
+                };
+                let dw = plant.furuta().impulse_response(x[2], dq);
+                x[1] += dw[0];
+                x[3] += dw[1];
+                next_impulse += 1;
+            }
+            let arm_locked = events.arm_locked_at(ts);
+            if arm_locked {
+                x[1] = 0.0;
+            }
+            let voltage = p.bridge.output(&act, events.supply_scale_at(ts)).voltage;
+            let drive = |tt: f64| {
+                let [arm_torque, pendulum_torque] = events.torque_at(tt);
+                Drive { voltage, arm_torque, pendulum_torque, arm_locked }
+            };
+            integrate::step(&plant, p.arm_stops, &mut x, ts, h, &drive)?;
+        }
+    }
+    Ok(Trace { period, rows, final_time: periods as f64 * period, final_state: x })
+}
+
+/// Runs the plant open loop (motor off: both direction pins low) through `scenario`.
+///
+/// # Errors
+/// As [`simulate`].
+pub fn open_loop(p: &PlantParams, scenario: &Scenario, period: f64) -> Result<Trace, SimError> {
+    simulate(p, scenario, period, &mut MotorOff)
+}
+
+/// A plain scenario with the defaults of `[[scenario]]`: from upright at rest, sensor noise on,
+/// seed 1, 10 RK4 substeps, no delay, no events, no requirements. `rip sim` uses it for a model
+/// without scenarios.
+pub fn plain_scenario(name: &str, duration: f64) -> Scenario {
+    Scenario {
+        name: name.to_string(),
+        description: None,
+        line: 0,
+        duration,
+        initial_tilt: 0.0,
+        initial_arm: 0.0,
+        initial_rate: 0.0,
+        noise: true,
+        seed: 1,
+        substeps: 10,
+        delay: false,
+        disturbances: Vec::new(),
+        faults: Vec::new(),
+        requirements: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind};
+    use crate::plant::fixtures::paper;
+
+    /// Bang-bang on the pot error with a deadband; arbitrary but deterministic and noise-driven.
+    struct Relay {
+        calls: usize,
+    }
+
+    impl Controller for Relay {
+        fn reset(&mut self) {
+            self.calls = 0;
+        }
+        fn step(&mut self, counts: &[i32]) -> Actuation {
+            self.calls += 1;
+            let e = 2048 - counts[0];
+            Actuation { in1: e < -2, in2: e > 2, duty: 0.8 }
+        }
+    }
+
+    fn fall_time(substeps: u32) -> f64 {
+        let sc = Scenario { initial_tilt: 1f64.to_radians(), substeps, ..plain_scenario("fall", 1.5) };
+        let trace = open_loop(&paper(), &sc, 0.01).unwrap();
+        Metrics::compute(&trace, 10f64.to_radians()).fall_time_s.expect("the rod must fall")
+    }
+
+    #[test]
+    fn paper_rod_falls_from_one_degree_in_about_0_7_s() {
+        // Paper §IV-A measured 0.7 s from upright (sampled at 0.1 s). This model, open loop from
+        // 1° at rest: 0.7499 s at 10 substeps. The arm stays stuck by motor friction until ≈ 88°,
+        // so this is nearly the fixed-pivot rod.
+        let t = fall_time(10);
+        assert!((0.55..0.85).contains(&t), "fall time {t} s");
+    }
+
+    #[test]
+    fn fall_time_converges_with_substeps() {
+        let (a, b) = (fall_time(10), fall_time(20));
+        assert!(((a - b) / b).abs() < 1e-3, "{a} vs {b}");
+    }
+
+    fn busy_scenario(seed: u64) -> Scenario {
+        let ch = || "ADCINA0".to_string();
+        Scenario {
+            initial_tilt: 3f64.to_radians(),
+            disturbances: vec![
+                Disturbance { joint: Joint::Pendulum, at: 0.5, kind: DisturbanceKind::Impulse { impulse: 2e-3 } },
+                Disturbance {
+                    joint: Joint::Arm,
+                    at: 1.0,
+                    kind: DisturbanceKind::Step { torque: 0.05, duration: Some(0.2) },
+                },
+            ],
+            faults: vec![
+                Fault { at: 1.2, duration: Some(0.3), kind: FaultKind::NoiseBurst { channel: ch(), noise: 5e-3 } },
+                Fault { at: 1.6, duration: None, kind: FaultKind::SupplySag { supply: 0.7 } },
+            ],
+            seed,
+            ..plain_scenario("busy", 2.0)
+        }
+    }
+
+    #[test]
+    fn same_seed_same_trace() {
+        let p = paper();
+        let run = |seed| simulate(&p, &busy_scenario(seed), 0.01, &mut Relay { calls: 9 }).unwrap();
+        let (a, b) = (run(42), run(42));
+        assert_eq!(a, b);
+        assert_eq!(a.rows.len(), 200);
+        assert_ne!(a, run(43), "a different seed must change the noise");
+    }
+
+    #[test]
+    fn delay_shifts_the_actuation_by_one_sample() {
+        let p = paper();
+        let mut sc = busy_scenario(1);
+        sc.noise = false;
+        sc.duration = 0.05;
+        let now = simulate(&p, &sc, 0.01, &mut Relay { calls: 0 }).unwrap();
+        sc.delay = true;
+        let late = simulate(&p, &sc, 0.01, &mut Relay { calls: 0 }).unwrap();
+        assert_eq!(late.rows[0].actuation, Actuation::OFF);
+        assert_eq!(late.rows[1].actuation, now.rows[0].actuation);
+    }
+
+    #[test]
+    fn sensor_faults_override_counts() {
+        let p = paper();
+        let clean = Scenario { noise: false, initial_tilt: 2f64.to_radians(), ..plain_scenario("clean", 0.5) };
+        let ch = || "ADCINA0".to_string();
+        let faulty = Scenario {
+            faults: vec![
+                Fault { at: 0.1, duration: None, kind: FaultKind::AdcJump { channel: ch(), counts: 100 } },
+                Fault { at: 0.3, duration: Some(0.1), kind: FaultKind::AdcStuck { channel: ch(), counts: 7 } },
+            ],
+            ..clean.clone()
+        };
+        // Open loop, so the faults cannot feed back into the plant.
+        let a = open_loop(&p, &clean, 0.01).unwrap();
+        let b = open_loop(&p, &faulty, 0.01).unwrap();
+        for (k, (ra, rb)) in a.rows.iter().zip(&b.rows).enumerate() {
+            let expect = match k {
+                0..10 => ra.counts[0],
+                30..40 => 7,
+                _ => (ra.counts[0] + 100).min(4095),
+            };
+            assert_eq!(rb.counts[0], expect, "row {k}");
+            assert_eq!(ra.tilt, rb.tilt);
+        }
+    }
+
+    #[test]
+    fn noise_burst_adds_noise_only_inside_its_window() {
+        let p = paper();
+        let sc = Scenario {
+            noise: false,
+            faults: vec![Fault {
+                at: 0.2,
+                duration: Some(0.2),
+                kind: FaultKind::NoiseBurst { channel: "ADCINA0".into(), noise: 0.02 },
+            }],
+            ..plain_scenario("burst", 0.6)
+        };
+        let tr = open_loop(&p, &sc, 0.01).unwrap();
+        let varied = |r: std::ops::Range<usize>| tr.rows[r].iter().any(|row| row.counts[0] != 2048);
+        assert!(!varied(0..20) && varied(20..40) && !varied(40..45));
+    }
+
+    #[test]
+    fn stalled_motor_locks_the_arm() {
+        let p = paper();
+        let sc = Scenario {
+            noise: false,
+            initial_tilt: 2f64.to_radians(),
+            faults: vec![Fault { at: 0.2, duration: None, kind: FaultKind::MotorStall }],
+            ..plain_scenario("stall", 0.5)
+        };
+        let mut relay = Relay { calls: 0 };
+        let tr = simulate(&p, &sc, 0.01, &mut relay).unwrap();
+        assert_eq!(relay.calls, 50);
+        assert!(tr.rows[10].arm_rate != 0.0, "the relay must move the arm before the stall");
+        let locked = tr.rows[21].arm;
+        assert!(tr.rows[21..].iter().all(|r| r.arm == locked && r.arm_rate == 0.0));
+    }
+
+    #[test]
+    fn invalid_set_up_is_reported() {
+        let p = paper();
+        let sc = plain_scenario("x", 1.0);
+        assert!(open_loop(&p, &sc, 0.0).is_err());
+        let nan = Scenario { initial_tilt: f64::NAN, ..sc.clone() };
+        let err = open_loop(&p, &nan, 0.01).unwrap_err().to_string();
+        assert!(err.contains("theta2"), "{err}");
+    }
+
+    #[test]
+    fn a_blow_up_names_time_and_state() {
+        let mut p = paper();
+        p.motor.inductance = Some(0.0); // dI/dt = 0/0 on the first evaluation
+        let err = open_loop(&p, &plain_scenario("x", 1.0), 0.01).unwrap_err();
+        let SimError::NonFinite(e) = &err else { panic!("{err}") };
+        assert_eq!(e.variable, STATE_NAMES[e.index]);
+        assert!(e.value.is_nan());
+        let msg = err.to_string();
+        assert!(msg.contains("t = 0.001000 s") && msg.contains(e.variable), "{msg}");
+    }
+
+    #[test]
+    fn length_limits_match_elaboration() {
+        assert!(check_length(60.0, 0.01, 10, false).is_ok());
+        assert!(check_length(25.0 * 3600.0, 0.01, 10, false).unwrap_err().contains("24 h"));
+        assert!(check_length(25.0 * 3600.0, 0.01, 10, true).is_ok());
+        assert!(check_length(20.0 * 3600.0, 1e-4, 10, false).unwrap_err().contains("1e9"));
+        assert!(check_length(f64::INFINITY, 0.01, 10, true).is_err());
+    }
+}

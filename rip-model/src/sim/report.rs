@@ -1,0 +1,167 @@
+//! One scenario's run, put into words and files: the terminal table, `trace.csv`, and the JSON
+//! of `rip sim --json`.
+
+use std::fmt::Write as _;
+
+use crate::ir::{Model, Scenario};
+use crate::sim::{Controller, Metrics, RequirementResult, SimError, Trace, check_requirements, simulate};
+
+/// A finished run of one scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The scenario as run (after any command-line overrides).
+    pub scenario: Scenario,
+    /// The motor was unpowered.
+    pub open_loop: bool,
+    /// The tilt at which the tolerance gate trips, rad (see [`crate::analyze::gate_tilt_limit`]).
+    pub gate_limit: f64,
+    /// The record, one row per control period.
+    pub trace: Trace,
+    /// Its figures of merit.
+    pub metrics: Metrics,
+    /// The scenario's requirements, checked.
+    pub requirements: Vec<RequirementResult>,
+}
+
+/// Runs `scenario` of `model` with `controller` (a [`crate::sim::MotorOff`] when `open_loop`)
+/// and checks its requirements.
+///
+/// # Errors
+/// [`SimError`] if the model has no plant, or as [`simulate`].
+pub fn run(
+    model: &Model,
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    open_loop: bool,
+) -> Result<Run, SimError> {
+    let plant =
+        model.plant.as_ref().ok_or_else(|| SimError::Invalid(format!("model `{}` has no [plant]", model.name)))?;
+    let trace = simulate(plant, scenario, model.period, controller)?;
+    let gate_limit = crate::analyze::gate_tilt_limit(model);
+    let metrics = Metrics::compute(&trace, gate_limit);
+    let requirements = check_requirements(&scenario.requirements, &metrics);
+    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements })
+}
+
+impl Run {
+    /// Every requirement holds (true when there are none).
+    pub fn passed(&self) -> bool {
+        self.requirements.iter().all(|r| r.passed)
+    }
+
+    /// `{"scenario", "description", "open_loop", "duration_s", "initial_tilt_rad", "substeps",
+    /// "noise", "seed", "delay", "gate_limit_rad", "metrics": {…}, "requirements": […], "passed"}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let sc = &self.scenario;
+        serde_json::json!({
+            "scenario": sc.name,
+            "description": sc.description,
+            "open_loop": self.open_loop,
+            "duration_s": sc.duration,
+            "initial_tilt_rad": sc.initial_tilt,
+            "substeps": sc.substeps,
+            "noise": sc.noise,
+            "seed": sc.seed,
+            "delay": sc.delay,
+            "gate_limit_rad": self.gate_limit,
+            "metrics": self.metrics.to_json(),
+            "requirements": self.requirements.iter().map(RequirementResult::to_json).collect::<Vec<_>>(),
+            "passed": self.passed(),
+        })
+    }
+
+    /// The trace as CSV, one row per control period. Columns: `t_s, tilt_rad, arm_rad,
+    /// tilt_rate_rad_s, arm_rate_rad_s, command, duty, direction, gate, voltage_v, current_a,
+    /// shoot_through`, then `counts_<channel>` per sensor. `direction` is 1 (IN1 high, forward),
+    /// −1 (IN2 high, reverse) or 0; `gate` is 1 armed, 0 tripped; `command` and `gate` are empty
+    /// when the controller does not report them.
+    pub fn csv(&self, channels: &[&str]) -> String {
+        let mut out = String::from(
+            "t_s,tilt_rad,arm_rad,tilt_rate_rad_s,arm_rate_rad_s,command,duty,direction,gate,voltage_v,current_a,shoot_through",
+        );
+        for c in channels {
+            let _ = write!(out, ",counts_{c}");
+        }
+        out.push('\n');
+        for r in &self.trace.rows {
+            let a = &r.actuation;
+            let direction = match (a.in1, a.in2) {
+                (true, false) => 1,
+                (false, true) => -1,
+                _ => 0,
+            };
+            let command = r.probe.command.map_or(String::new(), |c| c.to_string());
+            let gate = r.probe.gate.map_or(String::new(), |g| u8::from(g).to_string());
+            let _ = write!(
+                out,
+                "{},{},{},{},{},{command},{},{direction},{gate},{},{},{}",
+                r.t,
+                r.tilt,
+                r.arm,
+                r.tilt_rate,
+                r.arm_rate,
+                a.duty,
+                r.voltage,
+                r.current,
+                u8::from(r.shoot_through)
+            );
+            for c in &r.counts {
+                let _ = write!(out, ",{c}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map_or("never".to_string(), |v| format!("{v:.3} s"))
+}
+
+/// The terminal table: one row per run, then one line per requirement.
+pub fn table(runs: &[Run]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<16} {:<6} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>10} {:>9}  requirements",
+        "scenario",
+        "loop",
+        "duration",
+        "upright",
+        "fell at",
+        "max tilt",
+        "rms tilt",
+        "arm drift",
+        "settling",
+        "saturated"
+    );
+    for r in runs {
+        let m = &r.metrics;
+        let reqs = if r.requirements.is_empty() {
+            "none".to_string()
+        } else {
+            let ok = r.requirements.iter().filter(|q| q.passed).count();
+            format!("{ok}/{} pass", r.requirements.len())
+        };
+        let _ = writeln!(
+            out,
+            "{:<16} {:<6} {:>9} {:>9} {:>9} {:>8.2}° {:>9.3}° {:>8.1}° {:>10} {:>9}  {reqs}",
+            r.scenario.name,
+            if r.open_loop { "open" } else { "closed" },
+            format!("{:.2} s", m.duration_s),
+            format!("{:.3} s", m.upright_time_s),
+            secs(m.fall_time_s),
+            m.max_tilt_rad.to_degrees(),
+            m.rms_tilt_rad.to_degrees(),
+            m.arm_drift_rad.to_degrees(),
+            secs(m.settling_time_s),
+            format!("{:.2} s", m.saturation_time_s),
+        );
+    }
+    for r in runs {
+        for q in &r.requirements {
+            let _ = writeln!(out, "  {}: {}", r.scenario.name, q.describe());
+        }
+    }
+    out
+}

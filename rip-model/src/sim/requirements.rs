@@ -1,0 +1,108 @@
+//! `[[scenario.require]]`: bounds on a run's metrics, checked and reported.
+
+use crate::ir::Requirement;
+use crate::sim::Metrics;
+
+/// The verdict on one requirement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RequirementResult {
+    /// The requirement as written (metric, bounds in SI, line).
+    pub requirement: Requirement,
+    /// The metric's value, SI; `None` when the event never happened (treated as +∞).
+    pub value: Option<f64>,
+    /// Whether every bound holds.
+    pub passed: bool,
+}
+
+impl RequirementResult {
+    /// One line for humans: `upright_time ≥ 60 s: 60 s, ok` (values in SI).
+    pub fn describe(&self) -> String {
+        let r = &self.requirement;
+        let mut bounds = Vec::new();
+        if let Some(min) = r.min {
+            bounds.push(format!("≥ {min}"));
+        }
+        if let Some(max) = r.max {
+            bounds.push(format!("≤ {max}"));
+        }
+        let value = self.value.map_or("never".to_string(), |v| format!("{v:.6}"));
+        let verdict = if self.passed { "ok" } else { "FAILED" };
+        format!("{} {} (line {}): {value}, {verdict}", r.metric, bounds.join(" and "), r.line)
+    }
+
+    /// `{"metric", "min", "max", "value", "passed", "line"}`, SI; `value` is `null` when the
+    /// event never happened.
+    pub fn to_json(&self) -> serde_json::Value {
+        let r = &self.requirement;
+        serde_json::json!({
+            "metric": r.metric, "min": r.min, "max": r.max, "value": self.value,
+            "passed": self.passed, "line": r.line,
+        })
+    }
+}
+
+/// Checks every requirement against `metrics`. A metric whose event never happened (no fall,
+/// never settled) counts as +∞: it passes any `min` and fails any `max`. An unknown metric fails.
+pub fn check_requirements(requirements: &[Requirement], metrics: &Metrics) -> Vec<RequirementResult> {
+    requirements
+        .iter()
+        .map(|r| {
+            let (known, value) = match metrics.value(&r.metric) {
+                Some(v) => (true, v),
+                None => (false, None),
+            };
+            let v = value.unwrap_or(f64::INFINITY);
+            let passed = known && r.min.is_none_or(|m| v >= m) && r.max.is_none_or(|m| v <= m);
+            RequirementResult { requirement: r.clone(), value, passed }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(fall: Option<f64>) -> Metrics {
+        Metrics {
+            duration_s: 10.0,
+            upright_time_s: 4.0,
+            fell: fall.is_some(),
+            fall_time_s: fall,
+            max_tilt_rad: 0.2,
+            rms_tilt_rad: 0.1,
+            arm_drift_rad: 1.0,
+            settling_time_s: None,
+            effort_v2s: 0.0,
+            duty_integral_s: 0.0,
+            saturation_time_s: 0.0,
+            shoot_through_periods: 0,
+        }
+    }
+
+    fn req(metric: &str, min: Option<f64>, max: Option<f64>) -> Requirement {
+        Requirement { metric: metric.into(), min, max, line: 3 }
+    }
+
+    #[test]
+    fn bounds_and_never_happened_events() {
+        let m = metrics(None);
+        let r = check_requirements(
+            &[
+                req("upright_time", Some(4.0), None),
+                req("upright_time", Some(4.5), None),
+                req("max_tilt", None, Some(0.1)),
+                req("fall_time", Some(1.0), None),
+                req("settling_time", None, Some(5.0)),
+                req("bogus", Some(0.0), None),
+            ],
+            &m,
+        );
+        let passed: Vec<bool> = r.iter().map(|r| r.passed).collect();
+        assert_eq!(passed, [true, false, false, true, false, false]);
+        assert_eq!(r[3].value, None);
+        assert!(r[1].describe().contains("FAILED"), "{}", r[1].describe());
+        assert_eq!(r[0].to_json()["passed"], true);
+        let fell = check_requirements(&[req("fall_time", Some(1.0), None)], &metrics(Some(0.7)));
+        assert!(!fell[0].passed);
+    }
+}
