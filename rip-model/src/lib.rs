@@ -8,6 +8,7 @@
 pub mod analyze;
 pub mod diagnostic;
 pub mod elaborate;
+pub mod interp;
 pub mod ir;
 pub mod load;
 pub mod plant;
