@@ -388,7 +388,59 @@ impl LinearController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interp::Interpreter;
     use crate::plant::fixtures::paper_model;
+    use crate::source::SourceFile;
+
+    fn example(name: &str) -> Model {
+        let path = format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let c = crate::check_source(SourceFile::new(path, text));
+        c.model.unwrap_or_else(|| panic!("{name}: {:?}", c.diagnostics))
+    }
+
+    /// Runs the interpreter and the linearised controller side by side on small count
+    /// perturbations about upright; the commands must agree while nothing saturates.
+    fn agrees_with_interpreter(m: &Model, amplitude: [i64; 2]) {
+        let p = m.plant.clone().unwrap();
+        let lin = LinearController::upright(m, &p);
+        assert!(lin.enabled, "{:?}", lin.notes);
+        let mut it = Interpreter::new(m);
+        let chans: Vec<usize> =
+            it.channels().iter().map(|c| p.sensors.iter().position(|s| s.channel == *c).unwrap()).collect();
+        let y0: Vec<f64> = p.sensors.iter().map(sensors::zero_counts).collect();
+        let hb = m.blocks.iter().position(|b| matches!(b.kind, BlockKind::HBridge { .. })).unwrap();
+        let mut s = DVector::<f64>::zeros(lin.states());
+        let (mut worst, mut largest) = (0.0_f64, 0.0_f64);
+        for k in 0..200u32 {
+            // A deterministic, non-periodic wiggle of a few counts, after 5 quiet samples.
+            let dy: Vec<f64> =
+                (0..p.sensors.len())
+                    .map(|j| {
+                        if k < 5 {
+                            0.0
+                        } else {
+                            ((f64::from(k) * (1.3 + j as f64)).sin() * amplitude[j] as f64).round()
+                        }
+                    })
+                    .collect();
+            let raw: Vec<i64> = chans.iter().map(|&j| (y0[j] + dy[j]) as i64).collect();
+            it.step(&raw);
+            let y = DVector::from_vec(dy);
+            let predicted = (&lin.c * &s + &lin.d * &y)[0] + lin.command0;
+            s = &lin.a * &s + &lin.b * &y;
+            worst = worst.max((it.values()[hb] - predicted).abs());
+            largest = largest.max(predicted.abs());
+        }
+        assert!(worst < 1e-9, "{}: largest gap {worst:e}", m.name);
+        assert!(largest > 1e-3, "{}: the wiggle must move the command ({largest:e})", m.name);
+    }
+
+    #[test]
+    fn linear_controller_matches_the_interpreter() {
+        agrees_with_interpreter(&example("state-feedback.toml"), [2, 3]);
+        agrees_with_interpreter(&example("encoder-cascade.toml"), [2, 3]);
+    }
 
     #[test]
     fn paper_pid_is_kp_plus_integrator_on_minus_the_count() {

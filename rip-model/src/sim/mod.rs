@@ -9,6 +9,7 @@
 
 pub mod events;
 pub mod metrics;
+pub mod model_controller;
 pub mod report;
 pub mod requirements;
 pub mod svg;
@@ -25,6 +26,7 @@ use crate::plant::sensors::{self, SensorBank};
 use events::{Events, TIME_SLACK};
 
 pub use metrics::Metrics;
+pub use model_controller::ModelController;
 pub use requirements::{RequirementResult, check_requirements};
 
 /// What a controller shows of itself after a step, for the trace: the signals that are not
