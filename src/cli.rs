@@ -36,6 +36,15 @@ pub enum Command {
     /// This is the README's main command; it grows into check, generate, simulate, verify and
     /// report as those stages land.
     Build(BuildArgs),
+    /// Simulate the model's controller against its plant, through its scenarios.
+    ///
+    /// Runs the reference interpreter (or nothing, with --open-loop) in closed loop with the
+    /// Furuta pendulum, motor, bridge and sensors of `[plant]`, prints a table of metrics and the
+    /// requirement verdicts. Exits 0 when every requirement holds, 1 when one fails, 2 for an
+    /// invalid model or arguments, or a run that blows up.
+    Sim(SimArgs),
+    /// Linearise the model about upright: A and B, open- and closed-loop poles, design warnings.
+    Analyze(AnalyzeArgs),
 }
 
 /// `rip check`.
@@ -57,4 +66,46 @@ pub struct BuildArgs {
     /// Output folder [default: out/<model name>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+/// `rip sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Run only this scenario [default: every scenario of the model, in parallel].
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// Run with the motor unpowered (both direction pins low): the plant alone.
+    #[arg(long)]
+    pub open_loop: bool,
+    /// Start from this tilt instead of the scenario's, with a unit ("1 deg", "0.02 rad").
+    #[arg(long, value_name = "ANGLE", allow_hyphen_values = true)]
+    pub initial_tilt: Option<String>,
+    /// Simulate for this long instead of the scenario's duration, with a unit ("5 s", "2 min").
+    #[arg(long, value_name = "T")]
+    pub duration: Option<String>,
+    /// Allow a run over 24 h of simulated time or over 1e9 plant steps.
+    #[arg(long)]
+    pub force: bool,
+    /// Write trace.csv (one row per control period) and sim.svg (the plot) into DIR; with several
+    /// scenarios, into DIR/<scenario>/.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout: for one scenario {"scenario", "metrics": {…},
+    /// "requirements": […], "passed", …}; for several {"model", "passed", "scenarios": [those objects]}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `rip analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Print one JSON object on stdout: {"model", "period_s", "state", "A", "B" (row-major),
+    /// "jacobian_check", "open_loop_poles", "closed_loop" {"poles", "spectral_radius", "verdict", …},
+    /// "warnings": [{"code", "block", "message"}]}.
+    #[arg(long)]
+    pub json: bool,
 }

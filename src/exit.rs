@@ -6,8 +6,7 @@
 pub enum Exit {
     /// Success.
     Ok = 0,
-    /// A requirement or verification failed. (Used once simulation and verification exist.)
-    #[allow(dead_code)]
+    /// A requirement or verification failed.
     Failed = 1,
     /// Invalid model or arguments.
     Invalid = 2,

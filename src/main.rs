@@ -12,6 +12,8 @@ fn main() {
         cli::Command::Check(a) => commands::check::run(&a),
         cli::Command::Schema => commands::schema::run(),
         cli::Command::Build(a) => commands::build::run(&a),
+        cli::Command::Sim(a) => commands::sim::run(&a),
+        cli::Command::Analyze(a) => commands::analyze::run(&a),
     };
     std::process::exit(code as i32);
 }

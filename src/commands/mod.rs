@@ -1,8 +1,10 @@
 //! One module per subcommand.
 
+pub mod analyze;
 pub mod build;
 pub mod check;
 pub mod schema;
+pub mod sim;
 
 use crate::exit::Exit;
 use rip_model::{Checked, render};

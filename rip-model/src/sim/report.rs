@@ -43,6 +43,24 @@ pub fn run(
     Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements })
 }
 
+/// Runs every scenario in `scenarios` of `model`, in parallel on rayon's pool, each with its own
+/// controller: the model's, through the reference interpreter ([`crate::sim::ModelController`]),
+/// or none when `open_loop`. Results come back in the order of `scenarios`.
+pub fn run_all(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Result<Run, SimError>> {
+    use rayon::prelude::*;
+    scenarios
+        .par_iter()
+        .map(|sc| {
+            if open_loop {
+                run(model, sc, &mut crate::sim::MotorOff, true)
+            } else {
+                let mut c = crate::sim::ModelController::new(model).map_err(SimError::Invalid)?;
+                run(model, sc, &mut c, false)
+            }
+        })
+        .collect()
+}
+
 impl Run {
     /// Every requirement holds (true when there are none).
     pub fn passed(&self) -> bool {

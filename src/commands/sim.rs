@@ -1,0 +1,121 @@
+//! `rip sim MODEL [--scenario NAME] [--open-loop] [--initial-tilt ANGLE] [--duration T] [--force]
+//! [--out DIR] [--json]`.
+
+use std::path::Path;
+
+use crate::cli::SimArgs;
+use crate::exit::Exit;
+use rip_model::ir::Scenario;
+use rip_model::sim::report::{self, Run};
+use rip_model::units::{Dim, parse_quantity};
+
+/// Parses `text` as a quantity of dimension `want`, for option `--name`.
+fn quantity(text: &str, want: Dim, name: &str) -> Result<f64, String> {
+    let q = parse_quantity(text).map_err(|e| format!("--{name} {text:?}: {e} (expected {})", want.describe()))?;
+    if q.dim != want {
+        return Err(format!("--{name} {text:?} is {}, expected {}", q.dim.describe(), want.describe()));
+    }
+    Ok(q.si)
+}
+
+/// The scenarios to run, with the command line's overrides applied.
+fn scenarios(args: &SimArgs, model: &rip_model::ir::Model) -> Result<Vec<Scenario>, String> {
+    let tilt = args.initial_tilt.as_deref().map(|t| quantity(t, Dim::ANGLE, "initial-tilt")).transpose()?;
+    let duration = args.duration.as_deref().map(|t| quantity(t, Dim::TIME, "duration")).transpose()?;
+    let mut list: Vec<Scenario> = match &args.scenario {
+        Some(name) => match model.scenario(name) {
+            Some(s) => vec![s.clone()],
+            None => {
+                let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
+                return Err(format!(
+                    "model `{}` has no scenario `{name}`; it has: {}",
+                    model.name,
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                ));
+            }
+        },
+        None if model.scenarios.is_empty() => vec![rip_model::sim::plain_scenario("default", 10.0)],
+        None => model.scenarios.clone(),
+    };
+    for sc in &mut list {
+        if let Some(t) = tilt {
+            sc.initial_tilt = t;
+        }
+        if let Some(d) = duration {
+            rip_model::sim::check_length(d, model.period, sc.substeps, args.force)
+                .map_err(|e| format!("--duration: {e}{}", if args.force { "" } else { " (--force)" }))?;
+            sc.duration = d;
+        }
+    }
+    Ok(list)
+}
+
+/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.
+fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, dir.join(name))
+}
+
+fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {
+    let svg = rip_model::sim::svg::plot(run, 1000, 700)?;
+    let csv = run.csv(channels);
+    write_atomically(dir, "trace.csv", csv.as_bytes())
+        .and_then(|()| write_atomically(dir, "sim.svg", svg.as_bytes()))
+        .map_err(|e| format!("cannot write to {}: {e}", dir.display()))?;
+    eprintln!("wrote {} and {}", dir.join("trace.csv").display(), dir.join("sim.svg").display());
+    Ok(())
+}
+
+fn fail(json: bool, message: &str) -> Exit {
+    if json {
+        println!("{}", serde_json::json!({ "error": message }));
+    }
+    eprintln!("error: {message}");
+    Exit::Invalid
+}
+
+/// Runs the command.
+pub fn run(args: &SimArgs) -> Exit {
+    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
+    let Some(model) = checked.model else { return Exit::Invalid };
+    let Some(plant) = &model.plant else {
+        return fail(args.json, &format!("model `{}` has no [plant] to simulate", model.name));
+    };
+    let list = match scenarios(args, &model) {
+        Ok(l) => l,
+        Err(e) => return fail(args.json, &e),
+    };
+    let mut runs = Vec::new();
+    for result in report::run_all(&model, &list, args.open_loop) {
+        match result {
+            Ok(r) => runs.push(r),
+            Err(e) => return fail(args.json, &e.to_string()),
+        }
+    }
+    if let Some(out) = &args.out {
+        let channels: Vec<&str> = plant.sensors.iter().map(|s| s.channel.as_str()).collect();
+        for r in &runs {
+            let dir = if runs.len() == 1 { out.clone() } else { out.join(&r.scenario.name) };
+            if let Err(e) = write_files(&dir, r, &channels) {
+                return fail(args.json, &e);
+            }
+        }
+    }
+    let passed = runs.iter().all(Run::passed);
+    if args.json {
+        let value = match runs.as_slice() {
+            [one] => one.to_json(),
+            _ => serde_json::json!({
+                "model": model.name,
+                "passed": passed,
+                "scenarios": runs.iter().map(Run::to_json).collect::<Vec<_>>(),
+            }),
+        };
+        println!("{}", serde_json::to_string_pretty(&value).expect("a JSON value serialises"));
+    } else {
+        print!("{}", report::table(&runs));
+    }
+    if passed { Exit::Ok } else { Exit::Failed }
+}
