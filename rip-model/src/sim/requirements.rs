@@ -15,17 +15,19 @@ pub struct RequirementResult {
 }
 
 impl RequirementResult {
-    /// One line for humans: `upright_time ≥ 60 s: 60 s, ok` (values in SI).
+    /// One line for humans: `upright_time ≥ 60 s (line 12): 60.000 s, ok`; angles in degrees.
     pub fn describe(&self) -> String {
         let r = &self.requirement;
+        let angle = crate::spec::sections::METRICS.iter().any(|(m, d, _)| *m == r.metric && *d == crate::units::Dim::ANGLE);
+        let show = |v: f64| if angle { format!("{:.3}°", v.to_degrees()) } else { format!("{v:.3} s") };
         let mut bounds = Vec::new();
         if let Some(min) = r.min {
-            bounds.push(format!("≥ {min}"));
+            bounds.push(format!("≥ {}", show(min)));
         }
         if let Some(max) = r.max {
-            bounds.push(format!("≤ {max}"));
+            bounds.push(format!("≤ {}", show(max)));
         }
-        let value = self.value.map_or("never".to_string(), |v| format!("{v:.6}"));
+        let value = self.value.map_or("never".to_string(), show);
         let verdict = if self.passed { "ok" } else { "FAILED" };
         format!("{} {} (line {}): {value}, {verdict}", r.metric, bounds.join(" and "), r.line)
     }
