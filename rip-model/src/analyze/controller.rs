@@ -283,7 +283,13 @@ impl LinearController {
                             let i_val = held[k] + ki_t * e.value;
                             let d_row = unit(k + 2) * (1.0 - a) + (&d.row - unit(k + 1)) * (a * kd_t);
                             let d_val = a * kd_t * (d.value - held[k + 1]);
-                            next[k] = Some(Affine { value: i_val, row: i_row.clone() });
+                            // Without ki the integral stays 0: a state that never moves, kept out of
+                            // the loop so that it does not show up as a pole at z = 1.
+                            next[k] = Some(if params.ki == 0.0 {
+                                Affine { value: 0.0, row: zero() }
+                            } else {
+                                Affine { value: i_val, row: i_row.clone() }
+                            });
                             next[k + 1] = Some(d.clone());
                             next[k + 2] = Some(Affine { value: d_val, row: d_row.clone() });
                             (params.kp * e.value + i_val + d_val, &e.row * params.kp + i_row + d_row)

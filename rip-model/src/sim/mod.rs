@@ -470,3 +470,31 @@ mod tests {
         assert!(check_length(f64::INFINITY, 0.01, 10, true).is_err());
     }
 }
+
+#[cfg(test)]
+mod convergence {
+    use super::*;
+    use crate::source::SourceFile;
+
+    fn model(name: &str) -> crate::ir::Model {
+        let path = format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+        let c = crate::check_source(SourceFile::new(path.clone(), std::fs::read_to_string(&path).unwrap()));
+        c.model.unwrap_or_else(|| panic!("{name}: {:?}", c.diagnostics))
+    }
+
+    #[test]
+    #[ignore = "exploration"]
+    fn print_convergence() {
+        for name in ["paper-rip.toml", "paper-rip-tuned.toml", "encoder-cascade.toml", "state-feedback.toml"] {
+            let m = model(name);
+            for sc in &m.scenarios {
+                for n in [10, 20, 40] {
+                    let sc = Scenario { substeps: n, ..sc.clone() };
+                    let mut c = ModelController::new(&m).unwrap();
+                    let r = report::run(&m, &sc, &mut c, false).unwrap();
+                    println!("{name} {} {n}: {}", sc.name, r.metrics.to_json());
+                }
+            }
+        }
+    }
+}
