@@ -482,17 +482,82 @@ mod convergence {
         c.model.unwrap_or_else(|| panic!("{name}: {:?}", c.diagnostics))
     }
 
+    fn examples() -> Vec<crate::ir::Model> {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples");
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        names.sort();
+        names.iter().map(|n| model(n)).collect()
+    }
+
+    fn relative_gap(a: Option<f64>, b: Option<f64>) -> f64 {
+        match (a, b) {
+            (Some(a), Some(b)) if a == b => 0.0,
+            (Some(a), Some(b)) => ((a - b) / a.abs().max(b.abs())).abs(),
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Halving the RK4 step (10 → 20 substeps per period) moves every reported metric of the plant
+    /// by less than 0.1 %, for every scenario of every example (the plant alone: open loop).
     #[test]
-    #[ignore = "exploration"]
-    fn print_convergence() {
-        for name in ["paper-rip.toml", "paper-rip-tuned.toml", "encoder-cascade.toml", "state-feedback.toml"] {
-            let m = model(name);
+    fn halving_the_step_changes_open_loop_metrics_by_less_than_0_1_percent() {
+        for m in examples() {
             for sc in &m.scenarios {
-                for n in [10, 20, 40] {
-                    let sc = Scenario { substeps: n, ..sc.clone() };
-                    let mut c = ModelController::new(&m).unwrap();
-                    let r = report::run(&m, &sc, &mut c, false).unwrap();
-                    println!("{name} {} {n}: {}", sc.name, r.metrics.to_json());
+                let run = |n| report::run(&m, &Scenario { substeps: n, ..sc.clone() }, &mut MotorOff, true).unwrap();
+                let (a, b) = (run(10).metrics, run(20).metrics);
+                for (k, _, _) in crate::spec::sections::METRICS {
+                    let gap = relative_gap(a.value(k).unwrap(), b.value(k).unwrap());
+                    assert!(gap < 1e-3, "{} / {}: {k} moved by {gap:e}", m.name, sc.name);
+                }
+            }
+        }
+    }
+
+    /// In closed loop the controller sees quantised counts, so a run is only piecewise smooth in the
+    /// step size: a reading that lands on the other side of a count boundary sends the run down a
+    /// different (equally likely) path. Until then the trajectories of h, h/2 and h/4 must converge
+    /// at RK4's fourth order — checked with the arm's Coulomb friction removed, because friction
+    /// flips sign inside a substep when the arm reverses (no event location), which makes those
+    /// substeps first order. With friction the gap stays below 1e-3 rad (0.06°).
+    #[test]
+    fn closed_loop_trajectories_converge_until_a_count_differs() {
+        for friction in [false, true] {
+            for mut m in examples() {
+                if !friction {
+                    let p = m.plant.as_mut().unwrap();
+                    p.motor.coulomb_friction = 0.0;
+                    p.motor.breakaway_torque = 0.0;
+                }
+                for sc in &m.scenarios {
+                    let run = |n| {
+                        let mut c = ModelController::new(&m).unwrap();
+                        report::run(&m, &Scenario { substeps: n, ..sc.clone() }, &mut c, false).unwrap().trace
+                    };
+                    let (a, b, c) = (run(10), run(20), run(40));
+                    let same = (0..a.rows.len())
+                        .take_while(|&k| a.rows[k].counts == b.rows[k].counts && b.rows[k].counts == c.rows[k].counts)
+                        .count();
+                    assert!(same >= 3, "{} / {}: counts differ from row {same}", m.name, sc.name);
+                    let gap = |x: &Trace, y: &Trace| {
+                        let d = |k: usize| {
+                            (x.rows[k].tilt - y.rows[k].tilt).abs().max((x.rows[k].arm - y.rows[k].arm).abs())
+                        };
+                        (0..same).map(d).fold(0.0, f64::max)
+                    };
+                    let (g1, g2) = (gap(&a, &b), gap(&b, &c));
+                    eprintln!(
+                        "{} / {} friction={friction}: {same} periods, gaps {g1:.2e}, {g2:.2e} rad",
+                        m.name, sc.name
+                    );
+                    assert!(g1 < 1e-3 && g2 < 1e-3, "{} / {}: {g1:e}, {g2:e} rad", m.name, sc.name);
+                    if !friction && g1 > 1e-11 {
+                        assert!(g1 / g2 > 8.0, "{} / {}: {g1:e} then {g2:e}: not fourth order", m.name, sc.name);
+                    }
                 }
             }
         }

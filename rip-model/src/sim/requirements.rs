@@ -18,7 +18,8 @@ impl RequirementResult {
     /// One line for humans: `upright_time ≥ 60 s (line 12): 60.000 s, ok`; angles in degrees.
     pub fn describe(&self) -> String {
         let r = &self.requirement;
-        let angle = crate::spec::sections::METRICS.iter().any(|(m, d, _)| *m == r.metric && *d == crate::units::Dim::ANGLE);
+        let angle =
+            crate::spec::sections::METRICS.iter().any(|(m, d, _)| *m == r.metric && *d == crate::units::Dim::ANGLE);
         let show = |v: f64| if angle { format!("{:.3}°", v.to_degrees()) } else { format!("{v:.3} s") };
         let mut bounds = Vec::new();
         if let Some(min) = r.min {
