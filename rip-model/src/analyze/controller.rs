@@ -444,7 +444,7 @@ mod tests {
 
     #[test]
     fn linear_controller_matches_the_interpreter() {
-        agrees_with_interpreter(&example("state-feedback.toml"), [2, 3]);
+        agrees_with_interpreter(&example("state-feedback.toml"), [1, 2]);
         agrees_with_interpreter(&example("encoder-cascade.toml"), [2, 3]);
     }
 
