@@ -100,10 +100,16 @@ impl Plant {
         let acc = if d.arm_locked {
             hold(&e, tau_m, d).1
         } else if self.motor.has_friction() {
-            let (need, held) = hold(&e, tau_m, d);
-            match self.motor.friction(x[1], need) {
-                Friction::Stick => held,
-                Friction::Torque(f) => solve(f),
+            if x[1].abs() > STICK_VELOCITY {
+                // Slipping: kinetic friction against the motion (what `friction` returns here,
+                // without computing the holding torque it does not need).
+                solve(-self.motor.coulomb.copysign(x[1]))
+            } else {
+                let (need, held) = hold(&e, tau_m, d);
+                match self.motor.friction(x[1], need) {
+                    Friction::Stick => held,
+                    Friction::Torque(f) => solve(f),
+                }
             }
         } else {
             solve(0.0)

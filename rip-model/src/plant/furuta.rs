@@ -59,8 +59,8 @@ impl Eom {
     pub fn accelerations(&self, tau: [f64; 2]) -> [f64; 2] {
         let r1 = tau[0] - self.h1;
         let r2 = tau[1] - self.h2;
-        let det = self.m11 * self.m22 - self.m12 * self.m12;
-        [(self.m22 * r1 - self.m12 * r2) / det, (self.m11 * r2 - self.m12 * r1) / det]
+        let inv_det = 1.0 / (self.m11 * self.m22 - self.m12 * self.m12);
+        [(self.m22 * r1 - self.m12 * r2) * inv_det, (self.m11 * r2 - self.m12 * r1) * inv_det]
     }
 
     /// With the arm held (θ̈1 = 0): the pendulum's acceleration and the arm torque that holding
@@ -94,7 +94,7 @@ impl Furuta {
     #[inline]
     pub fn eom(&self, x: &[f64; 4]) -> Eom {
         let (w1, th2, w2) = (x[1], x[2], x[3]);
-        let (s, c) = th2.sin_cos();
+        let (s, c) = crate::plant::trig::sin_cos(th2);
         let s2 = 2.0 * s * c; // sin 2θ2 without a second transcendental
         Eom {
             m11: self.arm_inertia + self.pend_yy * s * s + self.pend_xx * c * c,
@@ -116,7 +116,7 @@ impl Furuta {
     /// Constant in time when damping and applied torques are zero.
     pub fn energy(&self, x: &[f64; 4]) -> f64 {
         let (w1, th2, w2) = (x[1], x[2], x[3]);
-        let (s, c) = th2.sin_cos();
+        let (s, c) = crate::plant::trig::sin_cos(th2);
         let m11 = self.arm_inertia + self.pend_yy * s * s + self.pend_xx * c * c;
         0.5 * w1 * w1 * m11
             + 0.5 * w2 * w2 * self.pend_inertia

@@ -14,6 +14,7 @@ pub mod linearize;
 pub mod motor;
 pub mod params;
 pub mod sensors;
+pub mod trig;
 
 pub use bridge::{Actuation, BridgeOutput};
 pub use dynamics::{Drive, Plant, State};

@@ -118,6 +118,12 @@ impl Events {
         Ok(ev)
     }
 
+    /// No torque steps, motor stalls or supply sags: between impulses the plant sees only the
+    /// held bridge voltage.
+    pub fn is_quiet(&self) -> bool {
+        self.steps.is_empty() && self.stalls.is_empty() && self.sags.is_empty()
+    }
+
     /// Sum of the step torques active at `t`, `[arm, pendulum]`, N·m (exact comparison: `t` is an
     /// RK4 stage time).
     pub fn torque_at(&self, t: f64) -> [f64; 2] {

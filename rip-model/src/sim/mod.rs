@@ -199,6 +199,7 @@ pub fn simulate(
     let mut x: State = [sc.initial_arm, 0.0, PI + sc.initial_tilt, sc.initial_rate, 0.0];
     let mut bank = SensorBank::new(sc.seed);
     let mut next_impulse = 0;
+    let quiet = events.is_quiet();
 
     controller.reset();
     let mut pending = Actuation::OFF;
@@ -246,6 +247,12 @@ pub fn simulate(
                 x[1] += dw[0];
                 x[3] += dw[1];
                 next_impulse += 1;
+            }
+            if quiet {
+                // No torques, stalls or sags: the drive is the held voltage alone.
+                let drive = Drive { voltage: out.voltage, ..Drive::default() };
+                integrate::step(&plant, p.arm_stops, &mut x, ts, h, &|_| drive)?;
+                continue;
             }
             let arm_locked = events.arm_locked_at(ts);
             if arm_locked {
