@@ -7,7 +7,9 @@
 //! of the library, and deterministic (plain `+`/`×`, no fused operations). Angles beyond
 //! |x| = 2^19·π/2 (about 8e5 rad, far past anything a pendulum reaches) use the library.
 
-const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+#![allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit as published
+
+const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
 // π/2 in 33-bit pieces (fdlibm's pio2_1, pio2_2, pio2_3): n·P1 and n·P2 are exact for n < 2^20.
 const P1: f64 = 1.570_796_326_734_125_614_17;
 const P2: f64 = 6.077_100_506_303_965_976_60e-11;
@@ -43,7 +45,7 @@ fn kernel(x: f64) -> (f64, f64) {
 /// `(sin x, cos x)`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < MEDIUM) {
+    if x.is_nan() || x.abs() >= MEDIUM {
         return x.sin_cos();
     }
     let n = (x * INV_PIO2).round();
