@@ -178,6 +178,9 @@ mod tests {
         let half = energy_drift(5e-4);
         let ratio = coarse / half;
         assert!((10.0..22.0).contains(&ratio), "{coarse:e} / {half:e} = {ratio}");
+        eprintln!(
+            "energy drift over 10 s from 30°: h = 0.1 ms {fine:.2e}; 1 ms {coarse:.2e}; 0.5 ms {half:.2e}; ratio {ratio:.2}"
+        );
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! `sim.svg`: the run drawn with plotters' SVG backend (no font files needed: SVG text is drawn
 //! by the viewer).
 //!
-//! Top panel: tilt and arm angle, degrees, with the tolerance gate's limits dashed. Bottom panel:
-//! the controller's command and the duty on the enable pin, percent (signed by direction).
+//! Three panels over time: the tilt (unwrapped, degrees) with the tolerance gate's limits dashed;
+//! the arm angle (degrees); the controller's command and the duty on the enable pin, percent
+//! (signed by direction).
 
 use plotters::prelude::*;
 
@@ -24,45 +25,70 @@ fn span(values: impl Iterator<Item = f64>, floor: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The tilt, unwrapped so that a fallen, swinging rod draws as a continuous curve, degrees.
+fn unwrapped_tilt(rows: &[crate::sim::TraceRow]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(rows.len());
+    let mut offset = 0.0;
+    let mut prev: Option<f64> = None;
+    for r in rows {
+        if let Some(p) = prev {
+            let jump = r.tilt - p;
+            if jump > std::f64::consts::PI {
+                offset -= std::f64::consts::TAU;
+            } else if jump < -std::f64::consts::PI {
+                offset += std::f64::consts::TAU;
+            }
+        }
+        prev = Some(r.tilt);
+        out.push((r.t, (r.tilt + offset).to_degrees()));
+    }
+    out
+}
+
 fn draw(run: &Run, svg: &mut String, width: u32, height: u32) -> Result<(), Box<dyn std::error::Error>> {
     let rows = &run.trace.rows;
     let t_end = run.trace.final_time.max(run.trace.period);
     let root = SVGBackend::with_string(svg, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (top, bottom) = root.split_vertically(height * 3 / 5);
-    let title = format!(
-        "{} — {} loop{}",
-        run.scenario.name,
-        if run.open_loop { "open" } else { "closed" },
-        run.scenario.description.as_ref().map_or(String::new(), |d| format!(": {d}"))
-    );
+    let panels = root.split_evenly((3, 1));
+    let title = format!("{}: {} loop", run.scenario.name, if run.open_loop { "open" } else { "closed" });
 
     let gate = run.gate_limit.to_degrees();
-    let angles = rows.iter().flat_map(|r| [r.tilt.to_degrees(), r.arm.to_degrees()]);
-    let (lo, hi) = span(angles, gate.min(180.0) * 1.1);
-    let mut chart = ChartBuilder::on(&top)
+    let tilt = unwrapped_tilt(rows);
+    let (lo, hi) = span(tilt.iter().map(|p| p.1), gate.min(180.0) * 1.2);
+    let mut chart = ChartBuilder::on(&panels[0])
         .caption(title, ("sans-serif", 16))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
+        .margin(8)
+        .x_label_area_size(25)
+        .y_label_area_size(60)
         .build_cartesian_2d(0.0..t_end, lo..hi)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("angle (°)").draw()?;
+    chart.configure_mesh().y_desc("tilt (°)").draw()?;
     chart
-        .draw_series(LineSeries::new(rows.iter().map(|r| (r.t, r.tilt.to_degrees())), RED.stroke_width(2)))?
-        .label("tilt")
+        .draw_series(LineSeries::new(tilt, RED.stroke_width(2)))?
+        .label("tilt from upright")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
-    chart
-        .draw_series(LineSeries::new(rows.iter().map(|r| (r.t, r.arm.to_degrees())), BLUE))?
-        .label("arm angle")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
-    for g in [gate, -gate] {
+    for (i, g) in [gate, -gate].into_iter().enumerate() {
         if g > lo && g < hi {
-            chart.draw_series(DashedLineSeries::new([(0.0, g), (t_end, g)], 6, 4, BLACK.into()))?;
+            let line = chart.draw_series(DashedLineSeries::new([(0.0, g), (t_end, g)], 6, 4, BLACK.into()))?;
+            if i == 0 {
+                line.label(format!("gate ±{gate:.1}°")).legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+            }
         }
     }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+
+    let arm: Vec<(f64, f64)> = rows.iter().map(|r| (r.t, r.arm.to_degrees())).collect();
+    let (lo, hi) = span(arm.iter().map(|p| p.1), 10.0);
+    let mut chart = ChartBuilder::on(&panels[1])
+        .margin(8)
+        .x_label_area_size(25)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)?;
+    chart.configure_mesh().y_desc("arm angle (°)").draw()?;
     chart
-        .draw_series(std::iter::once(PathElement::new([(0.0, 0.0), (0.0, 0.0)], BLACK)))?
-        .label(format!("gate ±{gate:.1}° (dashed)"));
+        .draw_series(LineSeries::new(arm, BLUE.stroke_width(2)))?
+        .label("arm angle")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
 
     let signed_duty = |r: &crate::sim::TraceRow| {
@@ -74,23 +100,23 @@ fn draw(run: &Run, svg: &mut String, width: u32, height: u32) -> Result<(), Box<
         };
         100.0 * sign * a.duty
     };
-    let mut chart = ChartBuilder::on(&bottom)
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
+    let mut chart = ChartBuilder::on(&panels[2])
+        .margin(8)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
         .build_cartesian_2d(0.0..t_end, -110.0..110.0)?;
     chart.configure_mesh().x_desc("time (s)").y_desc("%").draw()?;
-    chart
-        .draw_series(LineSeries::new(rows.iter().map(|r| (r.t, signed_duty(r))), GREEN.stroke_width(2)))?
-        .label("duty, signed by direction")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], GREEN));
     if rows.iter().any(|r| r.probe.command.is_some()) {
         let cmd = rows.iter().filter_map(|r| r.probe.command.map(|c| (r.t, (100.0 * c).clamp(-110.0, 110.0))));
         chart
-            .draw_series(LineSeries::new(cmd, MAGENTA))?
+            .draw_series(LineSeries::new(cmd, MAGENTA.stroke_width(3)))?
             .label("command")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], MAGENTA));
     }
+    chart
+        .draw_series(LineSeries::new(rows.iter().map(|r| (r.t, signed_duty(r))), GREEN.stroke_width(1)))?
+        .label("duty, signed by direction")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], GREEN));
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
