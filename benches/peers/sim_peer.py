@@ -9,16 +9,18 @@ period, three ways:
 
   1. scipy.integrate.solve_ivp (RK45) once per control period (zero-order hold on the voltage);
   2. a plain NumPy RK4 loop with 10 substeps per period, as rip does;
-  3. rip itself: `rip sim examples/paper-rip.toml --scenario upright_hold --json`, timed as a whole
-     process (start-up, parsing and elaboration included, so that ratio is a lower bound), and
-     again less the time of the same command for one control period (the simulation alone).
+  3. rip itself, in-process (rip-model's `sim_timing` example: best of 20 runs, model loading left
+     out as the peers leave out Python's start-up), and as a whole `rip sim ... --json` process
+     (start-up, parsing and elaboration included: a lower bound on the ratio).
 
 It prints wall times, plant steps per second (RK4 substeps: 60 s / 10 ms x 10 = 60 000) and the
 ratio of rip against the faster Python peer. The plant's parameters are the SI values of
 examples/paper-rip.toml; the script checks them against `rip analyze --json` (A and B must agree)
 so the peers integrate the same plant.
 
-Usage: pip install scipy numpy; cargo build --release; python3 benches/peers/sim_peer.py [--rip PATH]
+Usage: pip install scipy numpy
+       cargo build --release && cargo build --release -p rip-model --example sim_timing
+       python3 benches/peers/sim_peer.py [--rip PATH] [--timing PATH]
 """
 
 import argparse
@@ -200,6 +202,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rip", default=str(ROOT / "target" / "release" / "rip"), help="the rip binary")
     ap.add_argument("--repeat", type=int, default=5, help="runs of rip to take the best of")
+    ap.add_argument("--timing", default=str(ROOT / "target" / "release" / "examples" / "sim_timing"),
+                    help="the in-process timing binary (cargo build --release -p rip-model --example sim_timing)")
     args = ap.parse_args()
 
     analysis = json.loads(subprocess.run([args.rip, "analyze", str(MODEL), "--json"], check=True,
@@ -212,6 +216,9 @@ def main():
         sys.exit("the peer's parameters differ from examples/paper-rip.toml")
 
     steps = round(60.0 / PERIOD) * 10
+    timing = [args.timing, str(MODEL), "upright_hold", "20"]
+    inproc = json.loads(subprocess.run(timing, check=True, capture_output=True, text=True).stdout)
+    t_inproc = inproc["best_s"]
     cmd = [args.rip, "sim", str(MODEL), "--scenario", "upright_hold", "--json"]
     t_rip, out = timed(lambda: subprocess.run(cmd, check=True, capture_output=True, text=True).stdout, args.repeat)
     rip_upright = json.loads(out)["metrics"]["upright_time_s"]
@@ -223,8 +230,9 @@ def main():
     t_ivp, up_ivp = timed(lambda: run(ivp_period))
 
     rows = [
-        ("rip (whole process, RK4 x10)", t_rip, rip_upright),
-        ("rip (less its start-up)", t_net, rip_upright),
+        ("rip in-process (sim_timing)", t_inproc, inproc["upright_time_s"]),
+        ("rip sim, whole process", t_rip, rip_upright),
+        ("rip sim, less its start-up", t_net, rip_upright),
         ("NumPy RK4 loop (x10)", t_rk4, up_rk4),
         ("scipy solve_ivp per period", t_ivp, up_ivp),
     ]
@@ -233,12 +241,14 @@ def main():
     for name, t, up in rows:
         print(f"{name:<32} {t:>9.4f} s {steps / t:>11.3e} {up:>11.2f} s")
     fastest_python = min(t_rk4, t_ivp)
-    ratio = fastest_python / t_rip
-    print(f"\nrip is {ratio:.0f}x faster than the faster Python peer as a whole process, "
-          f"{fastest_python / t_net:.0f}x on the simulation alone (start-up {t_start * 1e3:.1f} ms; target >= 100x)")
+    ratio = fastest_python / t_inproc
+    print(f"\nrip is {ratio:.0f}x faster than the faster Python peer (both timed in-process; target >= 100x);")
+    print(f"as a whole `rip sim` process, start-up included, {fastest_python / t_rip:.0f}x "
+          f"({fastest_python / t_net:.0f}x less its {t_start * 1e3:.1f} ms start-up)")
     print("(upright times differ: the paper's relay-like loop is chaotic, see examples/paper-rip.md)")
-    print(json.dumps({"steps": steps, "rip_s": t_rip, "rip_startup_s": t_start, "numpy_rk4_s": t_rk4,
-                      "solve_ivp_s": t_ivp, "ratio": ratio, "ratio_net": fastest_python / t_net}))
+    print(json.dumps({"steps": steps, "rip_inprocess_s": t_inproc, "rip_process_s": t_rip, "rip_startup_s": t_start,
+                      "numpy_rk4_s": t_rk4, "solve_ivp_s": t_ivp, "ratio": ratio,
+                      "ratio_process": fastest_python / t_rip}))
 
 
 if __name__ == "__main__":
