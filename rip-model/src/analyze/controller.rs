@@ -140,7 +140,8 @@ impl LinearController {
                     match params.form {
                         PidForm::Positional => held[k + 1] = d,
                         PidForm::Velocity => {
-                            held[k] = self.signals[i].as_ref().map_or(0.0, |s| s.value);
+                            // u_{k−1} stays at its reset value, 0: with e = 0 any output is a steady
+                            // state of the velocity form, and the interpreter starts from 0.
                             held[k + 1] = e;
                             held[k + 2] = d;
                             held[k + 3] = d;
@@ -438,8 +439,31 @@ mod tests {
             worst = worst.max((it.values()[hb] - predicted).abs());
             largest = largest.max(predicted.abs());
         }
-        assert!(worst < 1e-9, "{}: largest gap {worst:e}", m.name);
+        assert!(worst < 1e-9, "{}: largest gap {worst:e} (largest command {largest:e})", m.name);
         assert!(largest > 1e-3, "{}: the wiggle must move the command ({largest:e})", m.name);
+    }
+
+    /// The tuned paper model with its PID line's options replaced by `options`.
+    fn tuned_with(options: &str) -> Model {
+        let path = format!("{}/../examples/paper-rip-tuned.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let text = text.replace(r#"form = "positional", input = "error", kp = 1, ki = 10, kd = 0.05,"#, options);
+        assert!(text.contains(options), "the PID line moved");
+        let c = crate::check_source(SourceFile::new(path, text));
+        c.model.unwrap_or_else(|| panic!("{options}: {:?}", c.diagnostics))
+    }
+
+    #[test]
+    fn every_pid_variant_matches_the_interpreter() {
+        for options in [
+            r#"form = "positional", input = "error", kp = 1, ki = 10, kd = 0.05,"#,
+            r#"form = "positional", input = "error", kp = 1, ki = 10, kd = 0.05, derivative_filter = "20 ms","#,
+            r#"form = "positional", input = "error", kp = 1, kd = 0.05, derivative_on = "measurement", measurement = "pot","#,
+            r#"form = "velocity", input = "error", kp = 1, ki = 10, kd = 0.05,"#,
+            r#"form = "velocity", input = "error", kp = 1, ki = 10, kd = 0.05, derivative_on = "measurement", measurement = "pot","#,
+        ] {
+            agrees_with_interpreter(&tuned_with(options), [3, 0]);
+        }
     }
 
     #[test]
