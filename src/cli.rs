@@ -36,6 +36,12 @@ pub enum Command {
     /// This is the README's main command; it grows into check, generate, simulate, verify and
     /// report as those stages land.
     Build(BuildArgs),
+    /// Generate code: the C core, and for a chip its firmware, with trace.json.
+    ///
+    /// Writes into a temporary folder and renames it into place, so the output folder holds a
+    /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
+    /// it. Targets today: f2812 (core + CCS firmware project), c (portable core).
+    Gen(GenArgs),
 }
 
 /// `rip check`.
@@ -55,6 +61,19 @@ pub struct BuildArgs {
     /// The model file.
     pub model: PathBuf,
     /// Output folder [default: out/<model name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// `rip gen`.
+#[derive(Debug, Args)]
+pub struct GenArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Target: f2812 or c (cortex-m4, atmega328p and rust are planned) [default: the model's `[target] name`].
+    #[arg(long, value_name = "TARGET")]
+    pub target: Option<String>,
+    /// Output folder [default: out/<model name>/<target>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }

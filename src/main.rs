@@ -12,6 +12,7 @@ fn main() {
         cli::Command::Check(a) => commands::check::run(&a),
         cli::Command::Schema => commands::schema::run(),
         cli::Command::Build(a) => commands::build::run(&a),
+        cli::Command::Gen(a) => commands::r#gen::run(&a),
     };
     std::process::exit(code as i32);
 }

@@ -28,6 +28,9 @@ pub struct TargetDesc {
     pub pwm: Option<Pwm>,
     /// The periodic timer that runs the step.
     pub timer: Option<Timer>,
+    /// The serial port used for telemetry, if any.
+    #[serde(default)]
+    pub serial: Option<Serial>,
 }
 
 /// CPU word sizes and clock.
@@ -44,6 +47,9 @@ pub struct Cpu {
     pub double_bits: u32,
     /// Single-precision FPU present.
     pub fpu: bool,
+    /// Crystal or oscillator input, Hz, where a PLL multiplies it up to `clock_hz`.
+    #[serde(default)]
+    pub oscillator_hz: Option<u64>,
 }
 
 /// The analog-to-digital converter.
@@ -78,6 +84,26 @@ pub struct Pwm {
     pub pins: Vec<String>,
     /// Default `hbridge` pins: a, b, enable.
     pub bridge_pins: [String; 3],
+    /// How the PWM timer counts: `up` (sawtooth) or `up_down` (symmetric).
+    #[serde(default = "default_counting")]
+    pub counting: String,
+    /// Largest prescaler exponent: the timer counts `timer_clock_hz / 2^n`.
+    #[serde(default)]
+    pub max_prescale: u32,
+}
+
+fn default_counting() -> String {
+    "up".to_string()
+}
+
+/// A serial port.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Serial {
+    /// Peripheral name.
+    pub name: String,
+    /// Its input clock, Hz.
+    pub clock_hz: u64,
 }
 
 /// The periodic timer.

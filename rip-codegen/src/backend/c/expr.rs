@@ -1,0 +1,169 @@
+//! Printing expressions and statements as C99.
+//!
+//! Parentheses follow C's precedence, plus the ones a reader (and gcc's `-Wparentheses`) wants:
+//! `&&` inside `||`, a nested `?:` in either arm, a negative literal on the right of an operator.
+
+use crate::program::{BinaryOp, Expr, ExprKind, Place, Program, Rounding, Scalar, Stmt, UnaryOp, Value, Var};
+use std::fmt::Write;
+
+/// C's name for a scalar type.
+pub fn c_type(t: Scalar) -> &'static str {
+    match t {
+        Scalar::F32 => "float",
+        Scalar::Bool => "bool",
+        Scalar::U16 => "uint16_t",
+        Scalar::I32 => "int32_t",
+    }
+}
+
+/// A C literal.
+pub fn c_value(v: Value) -> String {
+    match v {
+        // `{:?}` prints the shortest decimal that reads back as the same f32, and always with a
+        // `.` or an exponent, so the `f` suffix makes a float literal.
+        Value::F32(x) => format!("{x:?}f"),
+        Value::Bool(b) => (if b { "true" } else { "false" }).to_string(),
+        Value::U16(n) => format!("{n}u"),
+        Value::I32(n) => format!("INT32_C({n})"),
+    }
+}
+
+const PRIMARY: u8 = 16;
+const UNARY: u8 = 14;
+
+/// Prints a program's expressions and statements.
+pub struct Printer<'a> {
+    prog: &'a Program,
+    /// `PAPER_RIP_`: the prefix of public macros.
+    macro_prefix: String,
+}
+
+impl<'a> Printer<'a> {
+    /// A printer for `prog`.
+    pub fn new(prog: &'a Program) -> Self {
+        Printer { prog, macro_prefix: format!("{}_", prog.name.to_uppercase()) }
+    }
+
+    /// The C name of a parameter macro.
+    pub fn param_name(&self, name: &str) -> String {
+        format!("{}{name}", self.macro_prefix)
+    }
+
+    fn var(&self, v: Var) -> String {
+        match v {
+            Var::Input(i) => format!("in->{}", self.prog.inputs[i].name),
+            Var::State(i) => format!("state->{}", self.prog.state[i].name),
+            Var::Output(i) => format!("out->{}", self.prog.outputs[i].name),
+            Var::Local(i) => self.prog.locals[i].name.clone(),
+            Var::Param(i) => self.param_name(&self.prog.params[i].name),
+        }
+    }
+
+    fn place(&self, p: Place) -> String {
+        self.var(p.var())
+    }
+
+    /// `e` as C.
+    pub fn expr(&self, e: &Expr) -> String {
+        self.print(e).0
+    }
+
+    /// The text of `e` and its precedence.
+    fn print(&self, e: &Expr) -> (String, u8) {
+        match &e.kind {
+            ExprKind::Const(v) => {
+                let s = c_value(*v);
+                let prec = if s.starts_with('-') { UNARY } else { PRIMARY };
+                (s, prec)
+            }
+            ExprKind::Read(v) => (self.var(*v), PRIMARY),
+            ExprKind::Unary(op, a) => {
+                let (s, p) = self.print(a);
+                let s = if p < UNARY || s.starts_with('-') || s.starts_with('!') { format!("({s})") } else { s };
+                let op = match op {
+                    UnaryOp::Neg => "-",
+                    UnaryOp::Not => "!",
+                };
+                (format!("{op}{s}"), UNARY)
+            }
+            ExprKind::Binary(op, a, b) => {
+                let (text, prec, left, right) = match op {
+                    BinaryOp::Mul => ("*", 13, 13, 14),
+                    BinaryOp::Div => ("/", 13, 13, 14),
+                    BinaryOp::Add => ("+", 12, 12, 13),
+                    BinaryOp::Sub => ("-", 12, 12, 13),
+                    BinaryOp::Lt => ("<", 10, 11, 11),
+                    BinaryOp::Le => ("<=", 10, 11, 11),
+                    BinaryOp::Gt => (">", 10, 11, 11),
+                    BinaryOp::Ge => (">=", 10, 11, 11),
+                    BinaryOp::And => ("&&", 5, 5, 6),
+                    BinaryOp::Or => ("||", 4, 6, 6),
+                };
+                let l = self.operand(a, left);
+                let mut r = self.operand(b, right);
+                if r.starts_with('-') {
+                    r = format!("({r})");
+                }
+                (format!("{l} {text} {r}"), prec)
+            }
+            ExprKind::Select(c, t, f) => {
+                let c = self.operand(c, 4);
+                let t = self.operand(t, 4);
+                let f = self.operand(f, 4);
+                (format!("{c} ? {t} : {f}"), 3)
+            }
+            ExprKind::Convert(a, rounding) => {
+                let ty = c_type(e.ty);
+                match rounding {
+                    Rounding::Exact => (format!("({ty}){}", self.operand(a, UNARY)), UNARY),
+                    Rounding::NearestNonNegative => {
+                        (format!("({ty})({} + 0.5f)", self.operand(a, 12)), UNARY)
+                    }
+                }
+            }
+        }
+    }
+
+    fn operand(&self, e: &Expr, min: u8) -> String {
+        let (s, p) = self.print(e);
+        if p < min { format!("({s})") } else { s }
+    }
+
+    /// Prints statements, one per line, each line starting with `mark` and `indent` spaces.
+    pub fn stmts(&self, stmts: &[Stmt], indent: usize, mark: &str, out: &mut String) {
+        let pad = " ".repeat(indent);
+        for s in stmts {
+            match s {
+                Stmt::Let(id, value) => {
+                    let local = &self.prog.locals[*id];
+                    let qual = if local.mutable { "" } else { "const " };
+                    let _ = writeln!(out, "{mark}{pad}{qual}{} {} = {};", c_type(local.ty), local.name, self.expr(value));
+                }
+                Stmt::Assign(place, value) => {
+                    let _ = writeln!(out, "{mark}{pad}{} = {};", self.place(*place), self.expr(value));
+                }
+                Stmt::If(cond, then, otherwise) => {
+                    let _ = writeln!(out, "{mark}{pad}if ({}) {{", self.expr(cond));
+                    self.stmts(then, indent + 4, mark, out);
+                    let mut rest = otherwise;
+                    loop {
+                        match rest.as_slice() {
+                            [] => break,
+                            [Stmt::If(c, t, o)] => {
+                                let _ = writeln!(out, "{mark}{pad}}} else if ({}) {{", self.expr(c));
+                                self.stmts(t, indent + 4, mark, out);
+                                rest = o;
+                            }
+                            _ => {
+                                let _ = writeln!(out, "{mark}{pad}}} else {{");
+                                self.stmts(rest, indent + 4, mark, out);
+                                break;
+                            }
+                        }
+                    }
+                    let _ = writeln!(out, "{mark}{pad}}}");
+                }
+            }
+        }
+    }
+}

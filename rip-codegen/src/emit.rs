@@ -1,0 +1,148 @@
+//! Writing a generated tree: all of it or nothing, and only inside the chosen folder.
+//!
+//! [`write_tree`] writes every file into a fresh temporary folder next to the destination, then
+//! renames it into place. A reader sees the old tree or the new one, never a mix; a failure
+//! leaves the old tree (if any) as it was and removes the temporary folder. Paths of generated
+//! files are checked first: relative, no `..`, no hidden or empty components, plain characters,
+//! so nothing is ever written outside the destination. An existing destination is replaced only
+//! if it is empty or was itself made by `rip gen` (it holds a `trace.json` with
+//! `"generator": "rip"`), so a mistyped `--out` cannot delete someone's files.
+
+use crate::error::CodegenError;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// One file of a generated tree.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GeneratedFile {
+    /// Path inside the output folder, `/`-separated.
+    pub path: String,
+    /// The bytes.
+    pub contents: Vec<u8>,
+}
+
+/// A file as written, for the command's report.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Written {
+    /// Full path.
+    pub path: PathBuf,
+    /// Size in bytes.
+    pub bytes: usize,
+}
+
+/// Checks that `path` stays inside the folder it is written to.
+pub fn check_relative_path(path: &str) -> Result<(), CodegenError> {
+    let bad = |why: &str| Err(CodegenError::io(format!("refusing to write `{}`: {why}", path.escape_debug())));
+    if path.is_empty() {
+        return bad("empty path");
+    }
+    if path.starts_with('/') || path.contains('\\') || path.contains(':') {
+        return bad("not a relative path inside the output folder");
+    }
+    for part in path.split('/') {
+        if part.is_empty() || part == "." || part == ".." {
+            return bad("it would leave the output folder");
+        }
+        if part.starts_with('.') {
+            return bad("hidden files are not generated");
+        }
+        if !part.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) {
+            return bad("only letters, digits, `_`, `-` and `.` are allowed in generated file names");
+        }
+    }
+    Ok(())
+}
+
+/// True if `dir` may be replaced: it is empty, or `rip gen` made it.
+fn replaceable(dir: &Path) -> std::io::Result<bool> {
+    if std::fs::read_dir(dir)?.next().is_none() {
+        return Ok(true);
+    }
+    let trace = dir.join("trace.json");
+    let Ok(text) = std::fs::read_to_string(trace) else { return Ok(false) };
+    Ok(serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("generator").and_then(|g| g.as_str()).map(|g| g == "rip"))
+        .unwrap_or(false))
+}
+
+/// Writes `files` as the whole content of `dest`, atomically.
+pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, CodegenError> {
+    for f in files {
+        check_relative_path(&f.path)?;
+    }
+    let io = |what: &str, p: &Path, e: std::io::Error| CodegenError::io(format!("cannot {what} {}: {e}", p.display()));
+    let name = dest
+        .file_name()
+        .ok_or_else(|| CodegenError::io(format!("`{}` does not name a folder", dest.display())))?
+        .to_string_lossy()
+        .into_owned();
+    let parent = match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let exists = match std::fs::symlink_metadata(dest) {
+        Ok(m) if m.is_dir() => true,
+        Ok(_) => return Err(CodegenError::io(format!("{} exists and is not a folder", dest.display()))),
+        Err(_) => false,
+    };
+    if exists && !replaceable(dest).map_err(|e| io("read", dest, e))? {
+        return Err(CodegenError::io(format!(
+            "{} exists and was not made by `rip gen`; refusing to replace it",
+            dest.display()
+        ))
+        .with_help("choose another --out folder, or remove that one first"));
+    }
+    std::fs::create_dir_all(&parent).map_err(|e| io("create", &parent, e))?;
+
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    let unique = format!("{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
+    let tmp = parent.join(format!(".{name}.rip-new-{unique}"));
+    let old = parent.join(format!(".{name}.rip-old-{unique}"));
+
+    let result = (|| -> Result<Vec<Written>, CodegenError> {
+        std::fs::create_dir(&tmp).map_err(|e| io("create", &tmp, e))?;
+        let mut written = Vec::with_capacity(files.len());
+        for f in files {
+            let p = tmp.join(&f.path);
+            if let Some(dir) = p.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| io("create", dir, e))?;
+            }
+            std::fs::write(&p, &f.contents).map_err(|e| io("write", &p, e))?;
+            written.push(Written { path: dest.join(&f.path), bytes: f.contents.len() });
+        }
+        if exists {
+            std::fs::rename(dest, &old).map_err(|e| io("move aside", dest, e))?;
+        }
+        if let Err(e) = std::fs::rename(&tmp, dest) {
+            if exists {
+                // Put the old tree back; the new one is discarded below.
+                let _ = std::fs::rename(&old, dest);
+            }
+            return Err(io("rename into", dest, e));
+        }
+        if exists {
+            let _ = std::fs::remove_dir_all(&old);
+        }
+        Ok(written)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_outside_the_folder_are_refused() {
+        for p in ["", "/etc/passwd", "../x.c", "a/../../x", "a//b", ".hidden", "a\\b", "C:x", "a/./b", "sp ace"] {
+            assert!(check_relative_path(p).is_err(), "{p:?} accepted");
+        }
+        for p in ["paper_rip.c", "f2812/F2812.cmd", "README.md"] {
+            check_relative_path(p).unwrap();
+        }
+    }
+}

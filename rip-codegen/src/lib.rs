@@ -1,0 +1,70 @@
+//! `rip-codegen`: how a rip model becomes code.
+//!
+//! The pipeline, in module order:
+//!
+//! 1. [`lower`]: the checked Model IR → a [`program::Program`], the step program: state, input
+//!    and output structs, named parameters and ordered assignments over a small typed expression
+//!    language, with constants folded and dead blocks left out.
+//! 2. [`target`]: what a target adds: PWM and timer arithmetic, and the firmware glue of the
+//!    F2812 (clocks, watchdog, PIE, CPU Timer 0, ADC, EV-A PWM, GPIO, SCI telemetry).
+//! 3. [`backend`]: printers. [`backend::c`] prints the portable C99 core with askama templates
+//!    from the repository's `templates/c/`.
+//! 4. [`trace`]: `trace.json`, mapping every generated line range to its block and model line.
+//! 5. [`emit`]: writes the generated tree atomically, never outside the chosen folder.
+//!
+//! [`generate`] runs 1–4; the CLI's `rip gen` then calls [`emit::write_tree`].
+
+pub mod backend;
+pub mod emit;
+pub mod error;
+pub mod lower;
+pub mod program;
+pub mod target;
+pub mod tools;
+pub mod trace;
+
+pub use error::{CodegenError, ErrorKind};
+
+use emit::GeneratedFile;
+use program::Program;
+use rip_model::ir::Model;
+use rip_model::target::TargetDesc;
+use sha2::{Digest, Sha256};
+use trace::{Trace, TraceHeader};
+
+/// The result of [`generate`].
+#[derive(Debug, Clone)]
+pub struct Generated {
+    /// The files, in a fixed order, `trace.json` last.
+    pub files: Vec<GeneratedFile>,
+    /// The trace, as written into `trace.json`.
+    pub trace: Trace,
+    /// The step program the files were printed from.
+    pub program: Program,
+}
+
+/// SHA-256 of `bytes`, lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Generates the files of `model` for `target`; `model_bytes` are the model file's bytes, whose
+/// hash goes into every file header. Nothing is written.
+pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Result<Generated, CodegenError> {
+    let plan = target::Plan::for_target(target)?;
+    let program = lower::lower(model, plan.info().as_ref())?;
+    let meta = backend::Meta {
+        version: env!("CARGO_PKG_VERSION"),
+        sha256: sha256_hex(model_bytes),
+        target: target.name.clone(),
+    };
+    let mut marked = backend::c::core(&program, &meta);
+    if let target::Plan::F2812(t) = plan {
+        marked.extend(target::f2812::firmware(model, &program, t, &meta)?);
+    }
+    let header = TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target.clone() };
+    let (mut files, trace) = trace::collect(model, &header, marked);
+    let json = serde_json::to_string_pretty(&trace).expect("the trace serialises") + "\n";
+    files.push(GeneratedFile { path: "trace.json".into(), contents: json.into_bytes() });
+    Ok(Generated { files, trace, program })
+}

@@ -1,0 +1,312 @@
+//! Lowering: the scheduled Model IR → a [`Program`].
+//!
+//! Blocks are visited in [`Model::schedule`] order; blocks that are not `live` are skipped. Each
+//! block becomes one [`Group`] of statements that computes its output into a local named after
+//! the block. A block whose output is a compile-time constant (a `constant`, or a `sum`/`gain`/…
+//! of constants) becomes no code at all: its value is folded into the groups that read it, and
+//! they list it in [`Group::folded`]. Unit delays take their new value in groups at the end of
+//! the step, after every block has read the old one.
+//!
+//! The semantics are those of the reference interpreter (`rip_model::interp`), statement for
+//! statement and in the same operation order, evaluated in f32. Parameter products (ki·T, kd/T,
+//! the low-pass and derivative-filter blend factors, the duty span) are folded in f64 and rounded
+//! once to f32.
+
+mod blocks;
+mod bridge;
+pub mod fold;
+mod names;
+mod pid;
+
+use crate::error::CodegenError;
+use crate::program::{
+    Expr, Field, Group, Local, LocalId, Numeric, Origin, Param, Place, Program, Scalar, Stmt, Value, Var,
+};
+use names::Names;
+use rip_model::ir::{Block, BlockId, BlockKind, Model};
+
+/// How many timer counts make one PWM period, as a target decides it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PwmPeriod {
+    /// Counts per period.
+    pub counts: u16,
+    /// Whether users may override it when compiling the core.
+    pub overridable: bool,
+    /// How the count was derived, one line, for the header comment.
+    pub doc: String,
+}
+
+/// What lowering needs to know about the target.
+pub trait TargetInfo {
+    /// The PWM period for a bridge running at `frequency` Hz, or why the target cannot make it.
+    fn pwm_period(&self, frequency: f64) -> Result<PwmPeriod, String>;
+}
+
+/// Lowers `model` for a target.
+pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenError> {
+    let mut cx = Cx::new(model, target);
+    for &b in &model.schedule {
+        if model.blocks[b].live {
+            cx.block(b)?;
+        }
+    }
+    cx.end_of_step();
+    Ok(cx.prog)
+}
+
+/// The file name without folders, so traceability comments do not depend on where rip ran.
+pub fn file_name(path: &str) -> String {
+    path.rsplit(['/', '\\']).next().unwrap_or(path).to_string()
+}
+
+/// A block's output as later blocks read it.
+#[derive(Debug, Clone)]
+struct Output {
+    expr: Expr,
+    /// Constant blocks folded into it (itself included, when it is constant).
+    folded: Vec<usize>,
+}
+
+/// The group being built.
+pub(crate) struct GroupBuilder {
+    block: BlockId,
+    summary: String,
+    folded: Vec<usize>,
+    stmts: Vec<Stmt>,
+}
+
+impl GroupBuilder {
+    fn push(&mut self, s: Stmt) {
+        self.stmts.push(s);
+    }
+}
+
+pub(crate) struct Cx<'m> {
+    model: &'m Model,
+    target: &'m dyn TargetInfo,
+    prog: Program,
+    locals: Names,
+    state_names: Names,
+    output_names: Names,
+    /// Output of each lowered block.
+    values: Vec<Option<Output>>,
+    /// The local reserved for each live block's output.
+    block_local: Vec<Option<String>>,
+    /// The state field of each unit delay.
+    pub(crate) delay_places: Vec<Option<Place>>,
+}
+
+impl<'m> Cx<'m> {
+    fn new(model: &'m Model, target: &'m dyn TargetInfo) -> Self {
+        let n = &model.name;
+        let api = [format!("{n}_state"), format!("{n}_in"), format!("{n}_out"), format!("{n}_init"), format!("{n}_step")];
+        let mut locals = Names::with_reserved(api.iter().map(String::as_str));
+        // Block ids first, in declaration order, so a block's local is its id whenever possible.
+        let block_local = model
+            .blocks
+            .iter()
+            .map(|b| (b.live && !matches!(b.kind, BlockKind::HBridge { .. })).then(|| locals.take(&b.id)))
+            .collect();
+        let prog = Program {
+            name: model.name.clone(),
+            description: model.description.clone(),
+            file: file_name(&model.file),
+            period: model.period,
+            numeric: Numeric::Float32,
+            inputs: vec![],
+            state: vec![],
+            outputs: vec![],
+            params: vec![],
+            locals: vec![],
+            step: vec![],
+            sensors: vec![],
+            bridges: vec![],
+        };
+        Cx {
+            model,
+            target,
+            prog,
+            locals,
+            state_names: Names::with_reserved([]),
+            output_names: Names::with_reserved([]),
+            values: vec![None; model.blocks.len()],
+            block_local,
+            delay_places: vec![None; model.blocks.len()],
+        }
+    }
+
+    pub(crate) fn origin(&self, b: BlockId) -> Origin {
+        let blk: &Block = &self.model.blocks[b];
+        Origin {
+            block: b,
+            id: blk.id.clone(),
+            kind: blk.kind.name(),
+            line: blk.line,
+            description: blk.description.clone(),
+        }
+    }
+
+    pub(crate) fn error(&self, b: BlockId, message: impl Into<String>) -> CodegenError {
+        let blk = &self.model.blocks[b];
+        CodegenError::at_block(&blk.id, blk.line, message)
+    }
+
+    /// A parameter as f32, refusing values that overflow it.
+    pub(crate) fn f32(&self, b: BlockId, what: &str, v: f64) -> Result<f32, CodegenError> {
+        let x = v as f32;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.error(b, format!("{what} = {v} does not fit in float32"))
+                .with_help("rescale the model so that its constants stay below 3.4e38"))
+        }
+    }
+
+    /// Reads block `src` inside group `g`.
+    pub(crate) fn input(&self, g: &mut GroupBuilder, src: BlockId) -> Expr {
+        let out = self.values[src].as_ref().expect("the schedule puts sources first");
+        for &f in &out.folded {
+            if !g.folded.contains(&f) {
+                g.folded.push(f);
+            }
+        }
+        out.expr.clone()
+    }
+
+    /// A new local named `{block}_{suffix}`.
+    pub(crate) fn local(&mut self, g: &GroupBuilder, suffix: &str, ty: Scalar, mutable: bool) -> LocalId {
+        let name = self.locals.take(&format!("{}_{suffix}", self.model.blocks[g.block].id));
+        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.len() - 1
+    }
+
+    /// Declares the block's output local with `value`.
+    pub(crate) fn let_output(&mut self, g: &mut GroupBuilder, ty: Scalar, value: Expr, mutable: bool) -> Expr {
+        let id = self.output_local(g.block, ty, mutable);
+        g.push(Stmt::Let(id, value));
+        fold::read(Var::Local(id), ty)
+    }
+
+    /// The block's output local, declared by the caller.
+    pub(crate) fn output_local(&mut self, b: BlockId, ty: Scalar, mutable: bool) -> LocalId {
+        let name = self.block_local[b].clone().expect("live blocks have a local");
+        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.len() - 1
+    }
+
+    /// A temporary holding `value`: `const float {block}_{suffix} = value;`, or the value itself
+    /// when it is a constant or a plain read.
+    pub(crate) fn temp(&mut self, g: &mut GroupBuilder, suffix: &str, value: Expr) -> Expr {
+        if matches!(value.kind, crate::program::ExprKind::Const(_) | crate::program::ExprKind::Read(_)) {
+            return value;
+        }
+        let ty = value.ty;
+        let id = self.local(g, suffix, ty, false);
+        g.push(Stmt::Let(id, value));
+        fold::read(Var::Local(id), ty)
+    }
+
+    /// A state field `{block}_{suffix}` (`{block}` for an empty suffix).
+    pub(crate) fn state(&mut self, b: BlockId, suffix: &str, ty: Scalar, init: Value, doc: String) -> Place {
+        let id = &self.model.blocks[b].id;
+        let name = self.state_names.take(&if suffix.is_empty() { id.clone() } else { format!("{id}_{suffix}") });
+        let origin = self.origin(b);
+        self.prog.state.push(Field { name, ty, doc, origin, init: Some(init) });
+        Place::State(self.prog.state.len() - 1)
+    }
+
+    /// An output field `{block}_{suffix}`.
+    pub(crate) fn output_field(&mut self, b: BlockId, suffix: &str, ty: Scalar, doc: String) -> usize {
+        let name = self.output_names.take(&format!("{}_{suffix}", self.model.blocks[b].id));
+        let origin = self.origin(b);
+        self.prog.outputs.push(Field { name, ty, doc, origin, init: None });
+        self.prog.outputs.len() - 1
+    }
+
+    /// A named parameter.
+    pub(crate) fn param(&mut self, b: BlockId, name: String, value: Value, doc: String, overridable: bool) -> usize {
+        let origin = Some(self.origin(b));
+        self.prog.params.push(Param { name, value, doc, overridable, origin });
+        self.prog.params.len() - 1
+    }
+
+    fn begin(&self, b: BlockId, summary: String) -> GroupBuilder {
+        GroupBuilder { block: b, summary, folded: vec![], stmts: vec![] }
+    }
+
+    fn finish(&mut self, g: GroupBuilder) {
+        let folded = g.folded.iter().map(|&f| self.origin(f)).collect();
+        let origin = self.origin(g.block);
+        self.prog.step.push(Group { origin, summary: g.summary, folded, stmts: g.stmts });
+    }
+
+    fn block(&mut self, b: BlockId) -> Result<(), CodegenError> {
+        let summary = blocks::summary(self.model, b);
+        let mut g = self.begin(b, summary);
+        let kind = &self.model.blocks[b].kind;
+        let out = match kind {
+            BlockKind::Adc { .. } | BlockKind::Encoder { .. } => Some(blocks::sensor(self, &mut g)?),
+            BlockKind::Pid { .. } => Some(pid::lower(self, &mut g)?),
+            BlockKind::HBridge { .. } => {
+                bridge::lower(self, &mut g)?;
+                None
+            }
+            _ => blocks::lower(self, &mut g)?,
+        };
+        match out {
+            // A constant: no code, folded into the readers.
+            Some(e) if e.as_const().is_some() && g.stmts.is_empty() => {
+                let mut folded = g.folded;
+                folded.push(b);
+                self.values[b] = Some(Output { expr: e, folded });
+            }
+            Some(e) => {
+                // Pure blocks return their value unbound; bind it to the block's local.
+                let e = match e.kind {
+                    crate::program::ExprKind::Read(Var::Local(id)) if self.is_output_local(b, id) => e,
+                    _ => {
+                        let ty = e.ty;
+                        self.let_output(&mut g, ty, e, false)
+                    }
+                };
+                self.values[b] = Some(Output { expr: e, folded: vec![] });
+                self.finish(g);
+            }
+            None => self.finish(g),
+        }
+        Ok(())
+    }
+
+    fn is_output_local(&self, b: BlockId, id: LocalId) -> bool {
+        self.block_local[b].as_deref() == Some(self.prog.locals[id].name.as_str())
+    }
+
+    /// Unit delays: `state := input`, after every block has read the old value.
+    fn end_of_step(&mut self) {
+        let delays: Vec<(BlockId, BlockId)> = self
+            .model
+            .blocks
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.live)
+            .filter_map(|(i, b)| match b.kind {
+                BlockKind::UnitDelay { input, .. } => Some((i, input)),
+                _ => None,
+            })
+            .collect();
+        for (b, input) in delays {
+            let src = &self.model.blocks[input].id;
+            let mut g = self.begin(b, format!("end of step: remember {src} for the next period"));
+            let place = self.delay_places[b].expect("the delay's read created its state");
+            let v = self.input(&mut g, input);
+            g.push(Stmt::Assign(place, v));
+            self.finish(g);
+        }
+    }
+}
+
+/// A number for comments: the shortest text of its f32 value, the literal the code uses.
+pub(crate) fn num(v: f64) -> String {
+    let x = v as f32;
+    if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e7) { format!("{x:e}") } else { format!("{x}") }
+}
