@@ -13,7 +13,7 @@
 extern "C" {
 #endif
 {% for p in params %}
-{{ p.mark }}/* {{ p.doc }} */
+{{ p.doc }}
 {%- if p.overridable %}
 {{ p.mark }}#ifndef {{ p.name }}
 {{ p.mark }}#define {{ p.name }} {{ p.value }}

@@ -77,6 +77,40 @@ pub fn comment(s: &str, max: usize) -> String {
     t
 }
 
+/// Splits one line of text into lines of at most `width` characters at spaces (a longer word
+/// gets a line of its own).
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        if !line.is_empty() && line.len() + 1 + word.len() > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() || lines.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// A C block comment of `text` (already made safe by [`comment`]), wrapped at `width`: one line
+/// `/* text */`, or `/* first` … ` * middle` … ` * last */`, each line prefixed by `indent`.
+pub fn block_comment(paragraphs: &[String], width: usize, indent: &str, mark: &str) -> String {
+    let lines: Vec<String> = paragraphs.iter().flat_map(|p| wrap(p, width)).collect();
+    let mut out = String::new();
+    let n = lines.len();
+    for (i, l) in lines.iter().enumerate() {
+        let open = if i == 0 { "/*" } else { " *" };
+        let close = if i + 1 == n { " */" } else { "" };
+        out.push_str(&format!("{mark}{indent}{open} {l}{close}\n"));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,7 +122,16 @@ mod tests {
         assert!(!c.contains("*/") && !c.contains("/*") && !c.contains('\n') && !c.contains('\\'));
         assert!(!c.contains("??"));
         assert!(c.chars().all(|ch| ch == ' ' || ch.is_ascii_graphic()));
-        assert_eq!(comment("***//**/", 50), "** / / * * /");
+        for tricky in ["***//**/", "*/*/", "/*/", "a*", "/"] {
+            let c = comment(tricky, 50);
+            assert!(!c.contains("*/") && !c.contains("/*"), "{tricky:?} -> {c:?}");
+        }
+    }
+
+    #[test]
+    fn long_text_wraps_at_spaces() {
+        assert_eq!(wrap("aa bb cc", 5), vec!["aa bb", "cc"]);
+        assert_eq!(block_comment(&["one two".into(), "three".into()], 7, "  ", ""), "  /* one two\n   * three */\n");
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 pub mod expr;
 
-use super::text::comment;
+use super::text::{block_comment, comment};
 use super::{Meta, duration};
 use crate::program::{Field, Program, Scalar, Value};
 use crate::trace::{Marked, mark};
@@ -16,6 +16,9 @@ use std::fmt::Write;
 
 /// Longest model text put into one comment line.
 const COMMENT_MAX: usize = 90;
+
+/// Width at which comments wrap.
+const WRAP: usize = 96;
 
 struct ParamView {
     mark: String,
@@ -123,7 +126,10 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
         .iter()
         .map(|q| ParamView {
             mark: q.origin.as_ref().map(|o| mark(&[o.block])).unwrap_or_default(),
-            doc: comment(&q.doc, 2 * COMMENT_MAX),
+            doc: {
+                let m = q.origin.as_ref().map(|o| mark(&[o.block])).unwrap_or_default();
+                block_comment(&[comment(&q.doc, 4 * COMMENT_MAX)], WRAP, "", &m).trim_end().to_string()
+            },
             name: p.param_name(&q.name),
             value: c_value(q.value),
             overridable: q.overridable,
@@ -204,12 +210,13 @@ fn step(prog: &Program, p: &Printer) -> String {
             Some(d) => format!("{} ({}, {}:{}): {}", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line, comment(d, COMMENT_MAX)),
             None => format!("{} ({}, {}:{})", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line),
         };
-        let _ = writeln!(out, "{m}    /* {head}");
+        let mut text = vec![head];
         if !g.folded.is_empty() {
             let list: Vec<String> = g.folded.iter().map(|f| format!("{} ({}:{})", f.id, prog.file, f.line)).collect();
-            let _ = writeln!(out, "{m}     * {}", comment(&format!("constants folded in: {}", list.join(", ")), 2 * COMMENT_MAX));
+            text.push(comment(&format!("Constants folded in: {}.", list.join(", ")), 4 * COMMENT_MAX));
         }
-        let _ = writeln!(out, "{m}     * {} */", comment(&g.summary, 2 * COMMENT_MAX));
+        text.push(comment(&g.summary, 4 * COMMENT_MAX));
+        out.push_str(&block_comment(&text, WRAP, "    ", &m));
         p.stmts(&g.stmts, 4, &m, &mut out);
     }
     out

@@ -1,0 +1,60 @@
+//! Helpers shared by the code-generation tests.
+#![allow(dead_code)]
+
+use rip_codegen::Generated;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the crate sits in the workspace").to_path_buf()
+}
+
+/// The example models, by file stem.
+pub const EXAMPLES: &[&str] = &["paper-rip", "encoder-cascade", "state-feedback"];
+
+/// The targets generated today.
+pub const TARGETS: &[&str] = &["f2812", "c"];
+
+/// The strict warning flags of DESIGN.md.
+pub const STRICT: &[&str] = &[
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Wpedantic",
+    "-Wconversion",
+    "-Wshadow",
+    "-Wdouble-promotion",
+    "-Werror",
+    "-ffp-contract=off",
+];
+
+/// Loads an example model and its source text.
+pub fn load(example: &str) -> (rip_model::ir::Model, String) {
+    let path = root().join("examples").join(format!("{example}.toml"));
+    let checked = rip_model::check_file(&path).expect("the example reads");
+    let model = checked.model.unwrap_or_else(|| panic!("{example} is valid"));
+    (model, checked.source.text)
+}
+
+/// Generates an example for a target.
+pub fn generate(example: &str, target: &str) -> Result<Generated, rip_codegen::CodegenError> {
+    let (model, text) = load(example);
+    rip_codegen::generate(&model, text.as_bytes(), rip_model::target::find(target).expect("a built-in target"))
+}
+
+/// Writes a generated tree into a fresh temporary folder and returns it.
+pub fn write_temp(g: &Generated, tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rip-codegen-test-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    rip_codegen::emit::write_tree(&dir, &g.files).expect("the tree writes");
+    dir
+}
+
+/// Runs a command, panicking with its output if it fails.
+pub fn run(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{cmd:?} failed:\n{text}");
+    text
+}

@@ -1,0 +1,54 @@
+//! Snapshots of every generated file, for every example and target, in tests/snapshots/codegen/.
+//! The register header, its definitions and the linker file are copied verbatim from
+//! templates/c/f2812/; they are checked byte for byte against their templates instead.
+
+mod common;
+
+const VERBATIM: &[&str] = &["rip_f281x_regs.h", "rip_f281x_regs.c", "F2812.cmd"];
+
+fn settings() -> insta::Settings {
+    let mut s = insta::Settings::clone_current();
+    s.set_snapshot_path("../../tests/snapshots/codegen");
+    s.set_prepend_module_to_snapshot(false);
+    s.set_omit_expression(true);
+    s
+}
+
+#[test]
+fn every_generated_file_matches_its_snapshot() {
+    let _guard = settings().bind_to_scope();
+    for example in common::EXAMPLES {
+        for target in common::TARGETS {
+            let name = format!("{example}-{target}");
+            match common::generate(example, target) {
+                Ok(g) => {
+                    for f in &g.files {
+                        let text = String::from_utf8(f.contents.clone()).expect("generated text is UTF-8");
+                        if VERBATIM.contains(&f.path.as_str()) {
+                            let template = common::root().join("templates/c/f2812").join(&f.path);
+                            assert_eq!(text, std::fs::read_to_string(template).unwrap(), "{name}/{} is a copy", f.path);
+                            continue;
+                        }
+                        insta::assert_snapshot!(format!("{name}__{}", f.path.replace('.', "_")), text);
+                    }
+                }
+                Err(e) => insta::assert_snapshot!(format!("{name}__error"), e.to_string()),
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_text_is_ascii_with_unix_line_ends() {
+    for example in common::EXAMPLES {
+        for target in common::TARGETS {
+            let Ok(g) = common::generate(example, target) else { continue };
+            for f in &g.files {
+                assert!(f.contents.is_ascii(), "{example}/{target}/{} has non-ASCII bytes", f.path);
+                assert!(!f.contents.contains(&b'\r'), "{example}/{target}/{} has CR", f.path);
+                assert!(f.contents.ends_with(b"\n"), "{example}/{target}/{} lacks a final newline", f.path);
+                assert!(!f.contents.windows(2).any(|w| w == b" \n"), "{example}/{target}/{} has trailing spaces", f.path);
+            }
+        }
+    }
+}
