@@ -17,6 +17,7 @@
 pub mod backend;
 pub mod emit;
 pub mod error;
+pub mod eval;
 pub mod lower;
 pub mod program;
 pub mod target;

@@ -355,4 +355,7 @@ pub struct Program {
     pub sensors: Vec<SensorInput>,
     /// H-bridge outputs, for target glue.
     pub bridges: Vec<BridgeOutput>,
+    /// Where each block's output is after a step (a local, or a folded constant), by block
+    /// index; bridges have none. For tests and debuggers that compare with the reference.
+    pub block_values: Vec<(usize, Expr)>,
 }

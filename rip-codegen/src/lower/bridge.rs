@@ -4,7 +4,7 @@ use super::fold::{self, abs, and, convert, gt, lt, mul, select};
 use super::{Cx, GroupBuilder, num};
 use crate::error::CodegenError;
 use crate::program::{BridgeOutput, Expr, Place, Rounding, Scalar, Stmt, Value, Var};
-use rip_model::ir::{BlockId, BlockKind, BridgeMode, Model};
+use rip_model::ir::{BlockId, BlockKind, Model};
 
 pub(crate) fn summary(model: &Model, b: BlockId) -> String {
     let BlockKind::HBridge { input, enable, params: p } = &model.blocks[b].kind else { unreachable!("an hbridge") };
@@ -31,11 +31,6 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<(), CodegenErro
     let BlockKind::HBridge { input, enable, params: p } = cx.model.blocks[b].kind.clone() else {
         unreachable!("an hbridge")
     };
-    if p.mode == BridgeMode::LockedAntiphase {
-        return Err(cx
-            .error(b, "`mode = \"locked_antiphase\"` has no code generation yet")
-            .with_help("use `mode = \"sign_magnitude\"` (the paper's drive)"));
-    }
     if !(0.0 <= p.min_duty && p.min_duty <= p.max_duty && p.max_duty <= 1.0) {
         return Err(cx.error(b, "duties must satisfy 0 <= min_duty <= max_duty <= 100 %"));
     }

@@ -121,6 +121,7 @@ impl<'m> Cx<'m> {
             step: vec![],
             sensors: vec![],
             bridges: vec![],
+            block_values: vec![],
         };
         Cx {
             model,
@@ -258,6 +259,7 @@ impl<'m> Cx<'m> {
             Some(e) if e.as_const().is_some() && g.stmts.is_empty() => {
                 let mut folded = g.folded;
                 folded.push(b);
+                self.prog.block_values.push((b, e.clone()));
                 self.values[b] = Some(Output { expr: e, folded });
             }
             Some(e) => {
@@ -269,6 +271,7 @@ impl<'m> Cx<'m> {
                         self.let_output(&mut g, ty, e, false)
                     }
                 };
+                self.prog.block_values.push((b, e.clone()));
                 self.values[b] = Some(Output { expr: e, folded: vec![] });
                 self.finish(g);
             }

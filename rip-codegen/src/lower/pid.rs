@@ -5,7 +5,7 @@
 //! exact for every finite signal; it only differs from the reference for infinite or NaN inputs,
 //! which the ADC and encoder inputs cannot produce.
 
-use super::fold::{self, add, clamp, gt, mul, neg, not, sub};
+use super::fold::{self, abs, add, clamp, gt, lt, mul, neg, not, sub};
 use super::{Cx, GroupBuilder, num};
 use crate::error::CodegenError;
 use crate::program::{Expr, Place, Scalar, Stmt, Value, Var};
@@ -156,7 +156,7 @@ fn positional(
         cx.state(b, "primed", Scalar::Bool, Value::Bool(false), "derivative history valid (bumpless start)".into())
     });
 
-    let out = Out::new(cx, g, en.is_some(), clamp_aw);
+    let out = Out::new(cx, g, en.is_some(), false);
     let mut on = Vec::new();
     let mut sub_g = GroupBuilder { block: b, summary: String::new(), folded: vec![], stmts: vec![] };
     if let (Some(dprev), Some(primed)) = (dprev, primed) {
@@ -210,14 +210,18 @@ fn positional(
         let u = out.expr();
         match (integ, anti_windup) {
             (Some(integ), AntiWindup::Clamp) if clamp_aw => {
+                // Saturated, and integrating pushes further in: integrate only up to the limit,
+                // and never back past where the integral was.
                 let inc = inc.clone().expect("clamp anti-windup with ki != 0 has an increment");
-                // Saturated, and integrating would push further in: hold the integral.
-                let mut held = GroupBuilder { block: b, summary: String::new(), folded: vec![], stmts: vec![] };
-                let v = cx.temp(&mut held, "held", sum([prop.clone(), i_now.clone(), deriv.clone()]));
-                held.stmts.push(assign(Place::Local(out.local), clamp(v, lo, hi)));
+                let excess = cx.temp(&mut sub_g, "excess", sub(unsat.clone(), u.clone()));
+                let partial = Stmt::If(
+                    lt(abs(excess.clone()), abs(inc.clone())),
+                    vec![assign(integ, add(read(integ, Scalar::F32), sub(inc.clone(), excess.clone())))],
+                    vec![],
+                );
                 tail.push(Stmt::If(
-                    gt(mul(sub(unsat.clone(), u.clone()), inc.clone()), Expr::f32(0.0)),
-                    held.stmts,
+                    gt(mul(excess, inc.clone()), Expr::f32(0.0)),
+                    vec![partial],
                     vec![assign(integ, add(read(integ, Scalar::F32), inc))],
                 ));
             }
