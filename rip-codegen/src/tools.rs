@@ -49,7 +49,9 @@ pub fn tools_required() -> bool {
 pub fn require_or_skip(tool: Tool) -> Option<PathBuf> {
     match tool.find() {
         Some(p) => Some(p),
-        None if tools_required() => panic!("{} missing and RIP_REQUIRE_TOOLS=1 (apt-get install {})", tool.name, tool.package),
+        None if tools_required() => {
+            panic!("{} missing and RIP_REQUIRE_TOOLS=1 (apt-get install {})", tool.name, tool.package)
+        }
         None => {
             println!("{}", tool.skip_line());
             None

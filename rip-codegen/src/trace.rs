@@ -173,7 +173,9 @@ fn strip_line(line: &str) -> (String, Vec<usize>) {
         clean.push_str(&rest[..start]);
         let after = &rest[start + 1..];
         let end = after.find(CLOSE).expect("marks are closed");
-        blocks.extend(after[..end].split(',').filter(|s| !s.is_empty()).map(|s| s.parse::<usize>().expect("a block index")));
+        blocks.extend(
+            after[..end].split(',').filter(|s| !s.is_empty()).map(|s| s.parse::<usize>().expect("a block index")),
+        );
         rest = &after[end + 1..];
     }
     clean.push_str(rest);

@@ -19,7 +19,16 @@ fn compile_core(tool: Tool, extra: &[&str]) {
             let Ok(g) = common::generate(example, target) else { continue };
             let dir = common::write_temp(&g, &format!("{}-{example}-{target}", tool.name));
             let obj = dir.join("core.o");
-            common::run(Command::new(&cc).current_dir(&dir).args(common::STRICT).args(extra).arg("-c").arg(core_file(&g)).arg("-o").arg(&obj));
+            common::run(
+                Command::new(&cc)
+                    .current_dir(&dir)
+                    .args(common::STRICT)
+                    .args(extra)
+                    .arg("-c")
+                    .arg(core_file(&g))
+                    .arg("-o")
+                    .arg(&obj),
+            );
             assert!(obj.is_file());
             let _ = std::fs::remove_dir_all(&dir);
         }
@@ -49,10 +58,24 @@ pub fn run_host_firmware(g: &rip_codegen::Generated, dir: &Path, cc: &Path, inpu
     let mut objs = Vec::new();
     for src in ["main.c", "rip_f281x_regs.c", core_file(g).as_str()] {
         let obj = dir.join(format!("{src}.o"));
-        common::run(Command::new(cc).current_dir(dir).args(common::STRICT).args(["-O2", "-DRIP_HOST", "-c", src, "-o"]).arg(&obj));
+        common::run(
+            Command::new(cc)
+                .current_dir(dir)
+                .args(common::STRICT)
+                .args(["-O2", "-DRIP_HOST", "-c", src, "-o"])
+                .arg(&obj),
+        );
         objs.push(obj);
     }
-    common::run(Command::new(cc).current_dir(dir).args(["-std=c99", "-Wall", "-Werror", "-DRIP_HOST", "-I."]).arg(&harness).args(&objs).arg("-o").arg(&exe));
+    common::run(
+        Command::new(cc)
+            .current_dir(dir)
+            .args(["-std=c99", "-Wall", "-Werror", "-DRIP_HOST", "-I."])
+            .arg(&harness)
+            .args(&objs)
+            .arg("-o")
+            .arg(&exe),
+    );
     let mut child = Command::new(&exe)
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())

@@ -4,16 +4,8 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn rip() -> PathBuf {
-    // The workspace's `rip` binary, (re)built first so the test never runs a stale one.
-    let root = common::root();
-    let exe = root.join("target").join(if cfg!(debug_assertions) { "debug" } else { "release" }).join("rip");
-    common::run(Command::new(env!("CARGO")).current_dir(&root).args(["build", "-q", "--bin", "rip"]));
-    exe
-}
 
 fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut files = BTreeMap::new();
@@ -26,7 +18,7 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 #[test]
 fn two_runs_from_different_places_give_identical_trees() {
-    let exe = rip();
+    let exe = common::rip_exe();
     let base = std::env::temp_dir().join(format!("rip-determinism-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&base);
     let (a, b) = (base.join("one"), base.join("two/deeper"));

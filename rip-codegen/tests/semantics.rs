@@ -34,11 +34,11 @@ fn inputs(prog: &Program, steps: usize) -> Vec<Vec<i64>> {
                 .map(|f| match f.ty {
                     Scalar::U16 => {
                         let sweep = match k {
-                            0..=99 => 2048 + (k - 50) * 4,                  // through the ±114 band
+                            0..=99 => 2048 + (k - 50) * 4,                          // through the ±114 band
                             100..=149 => 2048 + if k % 20 < 10 { 60 } else { -60 }, // steps
-                            150..=159 => 4200 + k,                          // beyond full scale
-                            160..=179 => 1700,                              // tripped: far off
-                            _ => 2048 + (k % 9) * 5 - 20,                   // back near upright
+                            150..=159 => 4200 + k,                                  // beyond full scale
+                            160..=179 => 1700,                                      // tripped: far off
+                            _ => 2048 + (k % 9) * 5 - 20,                           // back near upright
                         };
                         (sweep + rng.next()).max(0)
                     }
@@ -57,11 +57,16 @@ fn driver(prog: &Program) -> String {
     let n = &prog.name;
     let mut c = String::new();
     let _ = writeln!(c, "#include <stdio.h>\n#include \"{n}.h\"\n\nint main(void)\n{{");
-    let _ = writeln!(c, "    {n}_state s;\n    {n}_in in;\n    {n}_out out;\n    long v[{}];", prog.inputs.len().max(1));
+    let _ =
+        writeln!(c, "    {n}_state s;\n    {n}_in in;\n    {n}_out out;\n    long v[{}];", prog.inputs.len().max(1));
     let _ = writeln!(c, "    {n}_init(&s);\n    for (;;) {{");
     for (i, f) in prog.inputs.iter().enumerate() {
         let ty = if f.ty == Scalar::U16 { "uint16_t" } else { "int32_t" };
-        let _ = writeln!(c, "        if (scanf(\"%ld\", &v[{i}]) != 1) {{ return 0; }}\n        in.{} = ({ty})v[{i}];", f.name);
+        let _ = writeln!(
+            c,
+            "        if (scanf(\"%ld\", &v[{i}]) != 1) {{ return 0; }}\n        in.{} = ({ty})v[{i}];",
+            f.name
+        );
     }
     let _ = writeln!(c, "        {n}_step(&s, &in, &out);");
     let fields: Vec<String> = prog.outputs.iter().map(|f| format!("(long)out.{}", f.name)).collect();
@@ -145,7 +150,8 @@ fn generated_c_equals_the_step_program_which_follows_the_reference() {
         let core = format!("{}.c", prog.name);
         common::run(Command::new(cc).current_dir(&dir).args(common::STRICT).args(["-O2", "-c", &core, "-o", "core.o"]));
         common::run(Command::new(cc).current_dir(&dir).args(["-std=c99", "-O2", "driver.c", "core.o", "-o", "driver"]));
-        let input: String = seq.iter().map(|r| r.iter().map(i64::to_string).collect::<Vec<_>>().join(" ") + "\n").collect();
+        let input: String =
+            seq.iter().map(|r| r.iter().map(i64::to_string).collect::<Vec<_>>().join(" ") + "\n").collect();
         let mut child = Command::new(dir.join("driver"))
             .stdin(std::process::Stdio::piped())
             .stdout(std::process::Stdio::piped())

@@ -47,7 +47,11 @@ fn generated_text_is_ascii_with_unix_line_ends() {
                 assert!(f.contents.is_ascii(), "{example}/{target}/{} has non-ASCII bytes", f.path);
                 assert!(!f.contents.contains(&b'\r'), "{example}/{target}/{} has CR", f.path);
                 assert!(f.contents.ends_with(b"\n"), "{example}/{target}/{} lacks a final newline", f.path);
-                assert!(!f.contents.windows(2).any(|w| w == b" \n"), "{example}/{target}/{} has trailing spaces", f.path);
+                assert!(
+                    !f.contents.windows(2).any(|w| w == b" \n"),
+                    "{example}/{target}/{} has trailing spaces",
+                    f.path
+                );
             }
         }
     }

@@ -125,7 +125,8 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Option<Expr>, C
             let u = cx.input(g, input);
             let e = cx.temp(g, "e", sub(u, Expr::f32(cx.f32(b, "center", center)?)));
             let m = cx.temp(g, "m", abs(e));
-            let tripped = cx.state(b, "tripped", Scalar::Bool, Value::Bool(false), "outside the band; the drive is off".into());
+            let tripped =
+                cx.state(b, "tripped", Scalar::Bool, Value::Bool(false), "outside the band; the drive is off".into());
             let was = fold::read(tripped.var(), Scalar::Bool);
             let limit_f64 = limit;
             let limit = Expr::f32(cx.f32(b, "limit", limit)?);
@@ -134,7 +135,11 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Option<Expr>, C
             let rearm_stmts = match rearm {
                 Rearm::Auto => {
                     let inside = Expr::f32(cx.f32(b, "limit - hysteresis", limit_f64 - hysteresis)?);
-                    vec![Stmt::If(lt(m, inside), vec![Stmt::Assign(tripped, Expr::constant(Value::Bool(false)))], vec![])]
+                    vec![Stmt::If(
+                        lt(m, inside),
+                        vec![Stmt::Assign(tripped, Expr::constant(Value::Bool(false)))],
+                        vec![],
+                    )]
                 }
                 Rearm::Latch => vec![],
             };

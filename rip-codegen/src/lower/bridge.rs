@@ -37,10 +37,16 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<(), CodegenErro
     let id = cx.model.blocks[b].id.clone();
     let period = cx.target.pwm_period(p.pwm_frequency).map_err(|m| cx.error(b, m))?;
     let period_doc = format!("{id}: PWM period in timer counts; {}", period.doc);
-    let param =
-        cx.param(b, format!("{}_PWM_PERIOD", id.to_uppercase()), Value::U16(period.counts), period_doc, period.overridable);
+    let param = cx.param(
+        b,
+        format!("{}_PWM_PERIOD", id.to_uppercase()),
+        Value::U16(period.counts),
+        period_doc,
+        period.overridable,
+    );
     let pname = format!("{}_{}_PWM_PERIOD", cx.model.name.to_uppercase(), id.to_uppercase());
-    let duty_f = cx.output_field(b, "duty", Scalar::U16, format!("duty on {} as compare counts, 0..{pname}", p.pin_enable));
+    let duty_f =
+        cx.output_field(b, "duty", Scalar::U16, format!("duty on {} as compare counts, 0..{pname}", p.pin_enable));
     let a_f = cx.output_field(b, "a", Scalar::Bool, format!("{}: drive forward", p.pin_a));
     let b_f = cx.output_field(b, "b", Scalar::Bool, format!("{}: drive reverse", p.pin_b));
     cx.prog.bridges.push(BridgeOutput {

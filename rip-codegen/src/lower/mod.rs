@@ -99,7 +99,8 @@ pub(crate) struct Cx<'m> {
 impl<'m> Cx<'m> {
     fn new(model: &'m Model, target: &'m dyn TargetInfo) -> Self {
         let n = &model.name;
-        let api = [format!("{n}_state"), format!("{n}_in"), format!("{n}_out"), format!("{n}_init"), format!("{n}_step")];
+        let api =
+            [format!("{n}_state"), format!("{n}_in"), format!("{n}_out"), format!("{n}_init"), format!("{n}_step")];
         let mut locals = Names::with_reserved(api.iter().map(String::as_str));
         // Block ids first, in declaration order, so a block's local is its id whenever possible.
         let block_local = model
@@ -158,7 +159,8 @@ impl<'m> Cx<'m> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(self.error(b, format!("{what} = {v} does not fit in float32"))
+            Err(self
+                .error(b, format!("{what} = {v} does not fit in float32"))
                 .with_help("rescale the model so that its constants stay below 3.4e38"))
         }
     }

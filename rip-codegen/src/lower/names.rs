@@ -34,10 +34,7 @@ impl Names {
         if TAKEN.contains(&want) && self.used.insert(underscored.clone()) {
             return underscored;
         }
-        (2..)
-            .map(|n| format!("{want}_{n}"))
-            .find(|n| self.used.insert(n.clone()))
-            .expect("some numbered name is free")
+        (2..).map(|n| format!("{want}_{n}")).find(|n| self.used.insert(n.clone())).expect("some numbered name is free")
     }
 }
 

@@ -150,7 +150,8 @@ fn positional(
     let clamp_aw = anti_windup == AntiWindup::Clamp && p.ki != 0.0;
 
     let integ = has_i.then(|| cx.state(b, "integ", Scalar::F32, Value::F32(0.0), "integral term I".into()));
-    let dprev = has_d.then(|| cx.state(b, "dprev", Scalar::F32, Value::F32(0.0), "derivative input one step back".into()));
+    let dprev =
+        has_d.then(|| cx.state(b, "dprev", Scalar::F32, Value::F32(0.0), "derivative input one step back".into()));
     let dfilt = filter.map(|_| cx.state(b, "dfilt", Scalar::F32, Value::F32(0.0), "filtered derivative term D".into()));
     let primed = (has_d && p.bumpless).then(|| {
         cx.state(b, "primed", Scalar::Bool, Value::Bool(false), "derivative history valid (bumpless start)".into())
@@ -296,9 +297,8 @@ fn velocity(
         (true, _, _) => Some(cx.state(b, "e1", Scalar::F32, Value::F32(0.0), "error one step back".into())),
     };
     let separate_e1 = e1.is_some() && e1 != d1;
-    let primed = (p.bumpless && (e1.is_some() || d1.is_some())).then(|| {
-        cx.state(b, "primed", Scalar::Bool, Value::Bool(false), "histories valid (bumpless start)".into())
-    });
+    let primed = (p.bumpless && (e1.is_some() || d1.is_some()))
+        .then(|| cx.state(b, "primed", Scalar::Bool, Value::Bool(false), "histories valid (bumpless start)".into()));
     let shift = |body: &mut Vec<Stmt>| {
         if separate_e1 {
             body.push(assign(e1.expect("e1"), e.clone()));

@@ -58,3 +58,17 @@ pub fn run(cmd: &mut Command) -> String {
     assert!(out.status.success(), "{cmd:?} failed:\n{text}");
     text
 }
+
+/// The workspace's `rip` binary, (re)built first in this test's profile so it is never stale.
+pub fn rip_exe() -> PathBuf {
+    let root = root();
+    let release = !cfg!(debug_assertions);
+    let mut build = Command::new(env!("CARGO"));
+    build.current_dir(&root).args(["build", "-q", "--bin", "rip"]);
+    if release {
+        build.arg("--release");
+    }
+    run(&mut build);
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    target.join(if release { "release" } else { "debug" }).join("rip")
+}

@@ -116,9 +116,7 @@ impl<'a> Printer<'a> {
                 let ty = c_type(e.ty);
                 match rounding {
                     Rounding::Exact => (format!("({ty}){}", self.operand(a, UNARY)), UNARY),
-                    Rounding::NearestNonNegative => {
-                        (format!("({ty})({} + 0.5f)", self.operand(a, 12)), UNARY)
-                    }
+                    Rounding::NearestNonNegative => (format!("({ty})({} + 0.5f)", self.operand(a, 12)), UNARY),
                 }
             }
         }
@@ -137,7 +135,8 @@ impl<'a> Printer<'a> {
                 Stmt::Let(id, value) => {
                     let local = &self.prog.locals[*id];
                     let qual = if local.mutable { "" } else { "const " };
-                    let _ = writeln!(out, "{mark}{pad}{qual}{} {} = {};", c_type(local.ty), local.name, self.expr(value));
+                    let _ =
+                        writeln!(out, "{mark}{pad}{qual}{} {} = {};", c_type(local.ty), local.name, self.expr(value));
                 }
                 Stmt::Assign(place, value) => {
                     let _ = writeln!(out, "{mark}{pad}{} = {};", self.place(*place), self.expr(value));

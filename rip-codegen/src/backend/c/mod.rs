@@ -73,10 +73,7 @@ fn banner(prog: &Program, meta: &Meta, file: &str, what: &str) -> Vec<String> {
     b.extend([
         format!(" Target:  {}", meta.target),
         format!(" Period:  {}: call {}_step() once every period.", duration(prog.period), prog.name),
-        format!(
-            " Numbers: {}. Build with FP contraction off (gcc: -ffp-contract=off), so the results",
-            prog.numeric
-        ),
+        format!(" Numbers: {}. Build with FP contraction off (gcc: -ffp-contract=off), so the results", prog.numeric),
         "          match rip's simulation of the same code bit for bit.".to_string(),
         String::new(),
         " Generated: change the model and run `rip gen` again instead of editing this file.".to_string(),
@@ -166,7 +163,8 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
         structs,
         period: duration(prog.period),
     };
-    let c = CoreC { banner: &banner(prog, meta, &c_name, "controller core"), name, init: init(prog), step: step(prog, &p) };
+    let c =
+        CoreC { banner: &banner(prog, meta, &c_name, "controller core"), name, init: init(prog), step: step(prog, &p) };
     vec![
         Marked { path: h_name, text: h.render().expect("the core header template renders") },
         Marked { path: c_name, text: c.render().expect("the core source template renders") },
@@ -207,7 +205,14 @@ fn step(prog: &Program, p: &Printer) -> String {
         let m = mark(&blocks);
         let o = &g.origin;
         let head = match &o.description {
-            Some(d) => format!("{} ({}, {}:{}): {}", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line, comment(d, COMMENT_MAX)),
+            Some(d) => format!(
+                "{} ({}, {}:{}): {}",
+                o.id,
+                o.kind,
+                comment(&prog.file, COMMENT_MAX),
+                o.line,
+                comment(d, COMMENT_MAX)
+            ),
             None => format!("{} ({}, {}:{})", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line),
         };
         let mut text = vec![head];

@@ -1,0 +1,497 @@
+//! The TMS320F2812 firmware (eZdsp F2812): what the paper set up by hand in Simulink's C281x
+//! blocks and Code Composer Studio.
+//!
+//! Start-up disables the watchdog (or slows it and services it every step), copies `ramfuncs`
+//! from flash to L0 SARAM, sets the flash wait states from RAM, locks the PLL at 150 MHz and
+//! clocks EV-A, the ADC and SCI-A. The ADC converts the model's channels continuously on SEQ1;
+//! EV-A GP Timer 1 counts up/down at the bridges' PWM frequency; CPU Timer 0 interrupts once per
+//! period, and its ISR (in `ramfuncs`) reads the ADC results (`ADCRESULTn >> 4`: the F2812's
+//! results are left-justified) and the QEP count, calls `NAME_step`, and writes the compare
+//! registers and the pin actions (ACTRA).
+//!
+//! ## PWM and the paper's Table I
+//! GP Timer 1 counts 0 → T1PR → 0 (continuous up/down), so f_pwm = HSPCLK / 2^TPS / (2·T1PR).
+//! A compare output set *active high* is high while T1CNT ≥ CMPRx, so a duty d needs
+//! CMPRx = T1PR − d·T1PR; the core's output is d·T1PR in counts (rounded), and the ISR writes
+//! `CMPRx = T1PR − counts`. Duty 0 and 100 % are written as *forced low* / *forced high* in ACTRA,
+//! which has no edge at the period's top or bottom.
+//!
+//! Table I sets PWM1 active high and PWM2 active low on one compare (CMPR1), with the input W1 at
+//! 100 % (PWM1 high, PWM2 low: forward) or 0 % (PWM1 low, PWM2 high: reverse). At those settings
+//! the two pins are constant levels, and the firmware writes exactly those levels as forced
+//! high/low actions. The third state, both low while the bridge is off, is one Table I cannot
+//! express; the firmware adds it (the MC33887 also turns off with its enable low). PWM4, the
+//! enable, is CMPR2's second output, active high, carrying the duty (Table I's W2).
+
+use super::pwm::{self, PwmTiming};
+use crate::backend::text::comment;
+use crate::backend::{Meta, duration, frequency};
+use crate::error::CodegenError;
+use crate::lower::{PwmPeriod, TargetInfo};
+use crate::program::{Program, Scalar};
+use crate::trace::{Marked, mark};
+use askama::Template;
+use rip_model::ir::{Model, Watchdog};
+use rip_model::plant::params::Measured;
+use rip_model::target::TargetDesc;
+
+/// Watchdog timeout with WDPS = /64 at the 30 MHz oscillator: 256 · 512 · 64 / OSCCLK.
+const WATCHDOG_PRESCALE: u32 = 64;
+
+/// What lowering needs from the F2812: the GP Timer 1 period.
+pub struct Info<'t> {
+    target: &'t TargetDesc,
+}
+
+impl<'t> Info<'t> {
+    /// For the F2812 description.
+    pub fn new(target: &'t TargetDesc) -> Self {
+        Info { target }
+    }
+
+    fn timing(&self, frequency: f64) -> Result<PwmTiming, String> {
+        let p = self.target.pwm.as_ref().ok_or("the target has no PWM")?;
+        pwm::up_down(p.timer_clock_hz as f64, frequency, p.max_prescale)
+    }
+}
+
+impl TargetInfo for Info<'_> {
+    fn pwm_period(&self, f: f64) -> Result<PwmPeriod, String> {
+        let t = self.timing(f)?;
+        let clock = self.target.pwm.as_ref().map_or(0, |p| p.timer_clock_hz) as f64;
+        let div = if t.prescale == 0 { String::new() } else { format!(" / {}", 1u32 << t.prescale) };
+        Ok(PwmPeriod {
+            counts: t.period,
+            overridable: false,
+            doc: format!(
+                "EV-A T1PR = HSPCLK{div} / (2 * f_pwm) = {}{div} / (2 * {}) = {} -> {:.3} Hz ({:+.0} ppm)",
+                frequency(clock),
+                frequency(f),
+                t.period,
+                t.actual_hz,
+                t.error_ppm(f)
+            ),
+        })
+    }
+}
+
+/// Where an EV-A PWM pin gets its signal.
+struct PwmPin {
+    /// 1…6.
+    n: u32,
+}
+
+impl PwmPin {
+    fn parse(name: &str) -> Option<PwmPin> {
+        let n: u32 = name.strip_prefix("PWM")?.parse().ok()?;
+        (1..=6).contains(&n).then_some(PwmPin { n })
+    }
+    /// CMPR1…3.
+    fn compare(&self) -> u32 {
+        self.n.div_ceil(2)
+    }
+    /// Bit position of its CMPnACT field in ACTRA.
+    fn act_shift(&self) -> u32 {
+        2 * (self.n - 1)
+    }
+}
+
+struct Line {
+    mark: String,
+    text: String,
+}
+
+#[derive(Template)]
+#[template(path = "c/f2812/main.c")]
+struct MainC<'a> {
+    banner: Vec<String>,
+    name: &'a str,
+    watchdog_serviced: bool,
+    pll_div: u64,
+    hispcp: u64,
+    timer_prd: u64,
+    adc_channels: Vec<Line>,
+    adc_max_conv: usize,
+    has_adc: bool,
+    has_qep: bool,
+    has_pwm: bool,
+    pwm_prescale: u32,
+    pwm_period: String,
+    gpamux: Vec<Line>,
+    reads: Vec<Line>,
+    writes: Vec<Line>,
+    telemetry: Option<Telemetry>,
+}
+
+struct Telemetry {
+    brr: u32,
+    steps: u32,
+    mark: String,
+    value: String,
+}
+
+#[derive(Template)]
+#[template(path = "c/f2812/rip_firmware.h")]
+struct FirmwareH<'a> {
+    name: &'a str,
+    version: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "c/f2812/README.md")]
+struct Readme<'a> {
+    name: &'a str,
+    title: String,
+    version: &'a str,
+    file: String,
+    sha256: &'a str,
+    facts: Vec<String>,
+}
+
+/// The register header, its definitions and the linker command file, copied as they are.
+const REGS_H: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.h");
+const REGS_C: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.c");
+const LINKER: &str = include_str!("../../../templates/c/f2812/F2812.cmd");
+
+fn channel_number(ch: &str) -> Option<u32> {
+    let (bank, n) = if let Some(n) = ch.strip_prefix("ADCINA") { (0, n) } else { (8, ch.strip_prefix("ADCINB")?) };
+    let n: u32 = n.parse().ok()?;
+    (n < 8).then_some(bank + n)
+}
+
+/// The firmware files for `prog`.
+pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<Marked>, CodegenError> {
+    let name = prog.name.as_str();
+    let info = Info::new(target);
+    let sysclk = target.cpu.clock_hz;
+    let osc = target.cpu.oscillator_hz.unwrap_or(sysclk);
+    let pll_div = 2 * sysclk / osc;
+    let hsp = target.pwm.as_ref().map_or(sysclk / 2, |p| p.timer_clock_hz);
+    let hispcp = sysclk / (2 * hsp);
+    let mut facts = vec![format!(
+        "Clocks: {} oscillator, PLLCR = {pll_div}: SYSCLKOUT = {}; HSPCLK = {} (HISPCP = {hispcp})",
+        frequency(osc as f64),
+        frequency(sysclk as f64),
+        frequency(hsp as f64)
+    )];
+
+    // CPU Timer 0: period (PRD + 1) / SYSCLKOUT.
+    let ticks = (prog.period * sysclk as f64).round();
+    if !(1.0..=f64::from(u32::MAX) + 1.0).contains(&ticks) {
+        return Err(CodegenError::invalid(format!(
+            "the period {} cannot be timed by CPU Timer 0 at {}",
+            duration(prog.period),
+            frequency(sysclk as f64)
+        )));
+    }
+    let timer_prd = ticks as u64 - 1;
+    let actual = ticks / sysclk as f64;
+    facts.push(format!(
+        "Step: CPU Timer 0, PRD = {timer_prd}: every {} ({:+.0} ppm); ISR rip_timer0_isr() in ramfuncs",
+        duration(actual),
+        (actual - prog.period) / prog.period * 1e6
+    ));
+
+    // Watchdog.
+    let cfg = model.target.as_ref();
+    let watchdog_serviced = cfg.is_some_and(|t| t.watchdog == Watchdog::Serviced);
+    if watchdog_serviced {
+        let timeout = 256.0 * 512.0 * f64::from(WATCHDOG_PRESCALE) / osc as f64;
+        if prog.period > timeout / 2.0 {
+            return Err(CodegenError::invalid(format!(
+                "a serviced watchdog times out after {}; the period {} is too long to service it every step",
+                duration(timeout),
+                duration(prog.period)
+            ))
+            .with_help("use `watchdog = \"off\"` or a shorter period"));
+        }
+        facts.push(format!("Watchdog: on, OSCCLK/512/64 (times out after {}), serviced every step", duration(timeout)));
+    } else {
+        facts.push("Watchdog: disabled at start-up (WDCR = 0x0068)".to_string());
+    }
+
+    // Sensors.
+    let mut adc_channels = Vec::new();
+    let mut reads = Vec::new();
+    let mut has_qep = false;
+    for s in &prog.sensors {
+        let field = &prog.inputs[s.field].name;
+        let m = mark(&[s.origin.block]);
+        match s.adc_bits {
+            Some(bits) => {
+                let Some(ch) = channel_number(&s.channel) else {
+                    return Err(CodegenError::at_block(
+                        &s.origin.id,
+                        s.origin.line,
+                        format!("`{}` is not an F2812 ADC input", s.channel.escape_debug()),
+                    )
+                    .with_help("use ADCINA0..ADCINA7 or ADCINB0..ADCINB7"));
+                };
+                let k = adc_channels.len();
+                if k == 16 {
+                    return Err(CodegenError::invalid("the F2812 sequencer converts at most 16 channels"));
+                }
+                if bits != 12 {
+                    return Err(CodegenError::at_block(
+                        &s.origin.id,
+                        s.origin.line,
+                        format!("the F2812 ADC has 12 bits, not {bits}"),
+                    )
+                    .with_help("set `bits = 12`"));
+                }
+                adc_channels.push(Line {
+                    mark: m.clone(),
+                    text: format!(
+                        "AdcRegs.ADCCHSELSEQ{}.bit.CONV{k:02} = {ch}u; /* {}: {} */",
+                        k / 4 + 1,
+                        s.origin.id,
+                        s.channel
+                    ),
+                });
+                reads.push(Line {
+                    mark: m,
+                    text: format!(
+                        "inputs.{field} = (uint16_t)(AdcRegs.ADCRESULT{k} >> 4); /* {}, left-justified */",
+                        s.channel
+                    ),
+                });
+                facts.push(format!("ADC: {} on SEQ1 CONV{k:02}, read as ADCRESULT{k} >> 4 into {field}", s.channel));
+            }
+            None => {
+                if s.channel != "QEP1" || has_qep {
+                    return Err(CodegenError::at_block(
+                        &s.origin.id,
+                        s.origin.line,
+                        format!(
+                            "`{}`: the firmware reads one encoder, on QEP1 (EV-A, GP Timer 2)",
+                            s.channel.escape_debug()
+                        ),
+                    )
+                    .with_help("wire the encoder to QEP1/QEP2 and name its channel `QEP1`"));
+                }
+                has_qep = true;
+                reads.push(Line {
+                    mark: m.clone(),
+                    text: format!(
+                        "rip_qep_count += (int16_t)(uint16_t)(EvaRegs.T2CNT - rip_qep_last); /* {} */",
+                        s.channel
+                    ),
+                });
+                reads.push(Line { mark: m.clone(), text: "rip_qep_last = EvaRegs.T2CNT;".to_string() });
+                reads.push(Line { mark: m, text: format!("inputs.{field} = rip_qep_count;") });
+                facts.push(format!(
+                    "Encoder: QEP1/QEP2 on GP Timer 2 (x4, 16-bit), extended to 32 bits each step into {field}"
+                ));
+            }
+        }
+    }
+
+    // Bridges: PWM pins, compare registers and pin actions.
+    let mut gpamux = Vec::new();
+    let mut writes = Vec::new();
+    let mut used_pins: Vec<u32> = Vec::new();
+    let mut used_compares: Vec<u32> = Vec::new();
+    let mut timing: Option<(f64, PwmTiming)> = None;
+    let pin_err =
+        |b: &crate::program::BridgeOutput, msg: String| CodegenError::at_block(&b.origin.id, b.origin.line, msg);
+    if !prog.bridges.is_empty() {
+        writes.push(Line { mark: String::new(), text: "uint16_t actra = 0x0000u; /* every pin forced low */".into() });
+    }
+    for br in &prog.bridges {
+        let t = info.timing(br.pwm_frequency).map_err(|e| pin_err(br, e))?;
+        match timing {
+            Some((f, _)) if f != br.pwm_frequency => {
+                return Err(pin_err(br, format!("EV-A has one PWM timer: every hbridge must use {}", frequency(f))));
+            }
+            _ => timing = Some((br.pwm_frequency, t)),
+        }
+        let m = mark(&[br.origin.block]);
+        let pins = [&br.pin_a, &br.pin_b, &br.pin_enable];
+        let mut parsed = Vec::new();
+        for p in pins {
+            let pin = PwmPin::parse(p)
+                .ok_or_else(|| pin_err(br, format!("`{}` is not an EV-A PWM pin (PWM1..PWM6)", p.escape_debug())))?;
+            if used_pins.contains(&pin.n) {
+                return Err(pin_err(br, format!("PWM{} is used twice", pin.n)));
+            }
+            used_pins.push(pin.n);
+            gpamux.push(Line {
+                mark: m.clone(),
+                text: format!(
+                    "GpioMuxRegs.GPAMUX.bit.PWM{n}_GPIOA{} = 1u; /* PWM{n}: {} */",
+                    pin.n - 1,
+                    br.origin.id,
+                    n = pin.n
+                ),
+            });
+            parsed.push(pin);
+        }
+        let (a, b, en) = (&parsed[0], &parsed[1], &parsed[2]);
+        if used_compares.contains(&en.compare()) {
+            return Err(pin_err(br, format!("CMPR{} already carries another duty", en.compare())));
+        }
+        used_compares.push(en.compare());
+        let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
+        let period = format!("{}_{}", name.to_uppercase(), prog.params[br.period].name);
+        let (duty, fa, fb) = (out(br.duty), out(br.a), out(br.b));
+        let id = &br.origin.id;
+        let lines = [
+            format!(
+                "/* {id}: direction on {} / {} as forced levels, duty on {} (CMPR{}, active high) */",
+                br.pin_a,
+                br.pin_b,
+                br.pin_enable,
+                en.compare()
+            ),
+            format!("if ({fa}) {{"),
+            format!("    actra |= (uint16_t)(3u << {}); /* {}: forced high */", a.act_shift(), br.pin_a),
+            "}".to_string(),
+            format!("if ({fb}) {{"),
+            format!("    actra |= (uint16_t)(3u << {}); /* {}: forced high */", b.act_shift(), br.pin_b),
+            "}".to_string(),
+            format!("if ({duty} >= {period}) {{"),
+            format!("    actra |= (uint16_t)(3u << {}); /* {}: forced high, 100 % */", en.act_shift(), br.pin_enable),
+            format!("}} else if ({duty} > 0u) {{"),
+            format!(
+                "    actra |= (uint16_t)(2u << {}); /* {}: active high, high while T1CNT >= CMPR{} */",
+                en.act_shift(),
+                br.pin_enable,
+                en.compare()
+            ),
+            format!("    EvaRegs.CMPR{} = (uint16_t)({period} - {duty});", en.compare()),
+            "}".to_string(),
+        ];
+        writes.extend(lines.into_iter().map(|text| Line { mark: m.clone(), text }));
+        facts.push(format!(
+            "PWM: {id}: {} forward, {} reverse, {} duty (CMPR{}); {} (T1PR = {}, TPS = {}, {:.3} Hz)",
+            br.pin_a,
+            br.pin_b,
+            br.pin_enable,
+            en.compare(),
+            frequency(br.pwm_frequency),
+            t.period,
+            t.prescale,
+            t.actual_hz
+        ));
+    }
+    if !prog.bridges.is_empty() {
+        writes.push(Line { mark: String::new(), text: "EvaRegs.ACTRA.all = actra;".into() });
+    }
+
+    // Telemetry of the tilt.
+    let telemetry = match cfg.and_then(|t| t.telemetry) {
+        None => None,
+        Some(rate) => {
+            let tilt = tilt_sensor(model, prog).ok_or_else(|| {
+                CodegenError::invalid("telemetry sends the tilt sensor's reading, but the model reads no sensor")
+            })?;
+            let steps = (1.0 / (rate * prog.period)).round();
+            if !(1.0..=65535.0).contains(&steps) {
+                return Err(CodegenError::invalid(format!(
+                    "telemetry at {} cannot be sent from a {} step",
+                    frequency(rate),
+                    duration(prog.period)
+                ))
+                .with_help("choose a rate at most 1 / period"));
+            }
+            let baud = cfg.map_or(9600, |t| t.baud);
+            let lsp = target.serial.as_ref().map_or(sysclk / 4, |s| s.clock_hz) as f64;
+            let brr = (lsp / (f64::from(baud) * 8.0) - 1.0).round();
+            if !(1.0..=65535.0).contains(&brr) {
+                return Err(CodegenError::invalid(format!("SCI-A cannot run at {baud} baud")));
+            }
+            let actual = lsp / ((brr + 1.0) * 8.0);
+            let err = (actual - f64::from(baud)) / f64::from(baud);
+            if err.abs() > 0.02 {
+                return Err(CodegenError::invalid(format!(
+                    "SCI-A can only make {actual:.0} baud for {baud} ({:+.1} %)",
+                    err * 100.0
+                )));
+            }
+            let s = &prog.sensors[tilt];
+            let field = &prog.inputs[s.field].name;
+            let value = match prog.inputs[s.field].ty {
+                Scalar::I32 => format!("inputs.{field}"),
+                _ => format!("(int32_t)inputs.{field}"),
+            };
+            let sent = 1.0 / (steps * prog.period);
+            facts.push(format!(
+                "Telemetry: SCI-A {baud} baud 8N1 (BRR = {brr}: {actual:.1} baud, {:+.2} %), {field} as decimal text every {steps} steps ({})",
+                err * 100.0,
+                frequency(sent)
+            ));
+            Some(Telemetry { brr: brr as u32, steps: steps as u32, mark: mark(&[s.origin.block]), value })
+        }
+    };
+
+    let (pwm_prescale, pwm_period) = match (timing, prog.bridges.first()) {
+        (Some((_, t)), Some(br)) => (t.prescale, format!("{}_{}", name.to_uppercase(), prog.params[br.period].name)),
+        _ => (0, "0u".to_string()),
+    };
+
+    let mut banner = vec![
+        format!(" main.c - F2812 firmware of `{name}`, generated by rip {}.", meta.version),
+        String::new(),
+        format!(" Model: {} (sha256 {})", comment(&prog.file, 90), meta.sha256),
+    ];
+    banner.extend([String::new()]);
+    banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
+    banner.extend([
+        String::new(),
+        " Build in Code Composer Studio (see README.md), or on the host with -DRIP_HOST, where".to_string(),
+        " the registers are plain structs and a test harness calls rip_firmware_init() and".to_string(),
+        " rip_timer0_isr() itself.".to_string(),
+    ]);
+
+    let main = MainC {
+        banner,
+        name,
+        watchdog_serviced,
+        pll_div,
+        hispcp,
+        timer_prd,
+        adc_max_conv: adc_channels.len().saturating_sub(1),
+        has_adc: !adc_channels.is_empty(),
+        adc_channels,
+        has_qep,
+        has_pwm: !prog.bridges.is_empty(),
+        pwm_prescale,
+        pwm_period,
+        gpamux,
+        reads,
+        writes,
+        telemetry,
+    };
+    let readme = Readme {
+        name,
+        title: comment(prog.description.as_deref().unwrap_or(name), 120),
+        version: meta.version,
+        file: comment(&prog.file, 90),
+        sha256: &meta.sha256,
+        facts: facts.iter().map(|f| comment(f, 200)).collect(),
+    };
+    let fw = FirmwareH { name, version: meta.version };
+    let render = |r: Result<String, askama::Error>| r.expect("F2812 templates render");
+    Ok(vec![
+        Marked { path: "main.c".into(), text: render(main.render()) },
+        Marked { path: "rip_firmware.h".into(), text: render(fw.render()) },
+        Marked { path: "rip_f281x_regs.h".into(), text: REGS_H.to_string() },
+        Marked { path: "rip_f281x_regs.c".into(), text: REGS_C.to_string() },
+        Marked { path: "F2812.cmd".into(), text: LINKER.to_string() },
+        Marked { path: "README.md".into(), text: render(readme.render()) },
+    ])
+}
+
+/// The sensor input measuring the pendulum (from the plant's wiring), else the first one.
+fn tilt_sensor(model: &Model, prog: &Program) -> Option<usize> {
+    let pendulum = model
+        .plant
+        .as_ref()
+        .and_then(|p| p.sensors.iter().find(|s| s.measures == Measured::Pendulum))
+        .map(|s| s.channel.as_str());
+    prog.sensors.iter().position(|s| Some(s.channel.as_str()) == pendulum).or(if prog.sensors.is_empty() {
+        None
+    } else {
+        Some(0)
+    })
+}
