@@ -272,12 +272,13 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
                 has_qep = true;
                 reads.push(Line {
                     mark: m.clone(),
-                    text: format!(
-                        "rip_qep_count += (int16_t)(uint16_t)(EvaRegs.T2CNT - rip_qep_last); /* {} */",
-                        s.channel
-                    ),
+                    text: format!("const uint16_t qep = EvaRegs.T2CNT; /* {}: read once */", s.channel),
                 });
-                reads.push(Line { mark: m.clone(), text: "rip_qep_last = EvaRegs.T2CNT;".to_string() });
+                reads.push(Line {
+                    mark: m.clone(),
+                    text: "rip_qep_count += (int16_t)(uint16_t)(qep - rip_qep_last); /* wraps modulo 2^16 */".into(),
+                });
+                reads.push(Line { mark: m.clone(), text: "rip_qep_last = qep;".to_string() });
                 reads.push(Line { mark: m, text: format!("inputs.{field} = rip_qep_count;") });
                 facts.push(format!(
                     "Encoder: QEP1/QEP2 on GP Timer 2 (x4, 16-bit), extended to 32 bits each step into {field}"

@@ -21,13 +21,9 @@ pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &m
     let bridges: Vec<_> = model.blocks.iter().filter(|b| matches!(b.kind, BlockKind::HBridge { .. })).collect();
     if bridges.len() > 1 {
         diags.push(
-            Diagnostic::error(
-                "too-many-actuators",
-                bridges[1].span,
-                "the plant has one motor, but the controller drives two bridges",
-            )
-            .with_note(format!("`{}` already drives the motor", bridges[0].id))
-            .with_help("remove one `hbridge`, or remove `[plant]` to generate code without simulating"),
+            Diagnostic::error("too-many-actuators", bridges[1].span, "the plant has one motor, but the controller drives two bridges")
+                .with_note(format!("`{}` already drives the motor", bridges[0].id))
+                .with_help("remove one `hbridge`, or remove `[plant]` to generate code without simulating"),
         );
     }
     let pwm_frequency = model.blocks.iter().find_map(|b| match &b.kind {
