@@ -45,6 +45,12 @@ pub enum Command {
     Sim(SimArgs),
     /// Linearise the model about upright: A and B, open- and closed-loop poles, design warnings.
     Analyze(AnalyzeArgs),
+    /// Generate code: the C core, and for a chip its firmware, with trace.json.
+    ///
+    /// Writes into a temporary folder and renames it into place, so the output folder holds a
+    /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
+    /// it. Targets today: f2812 (core + CCS firmware project), c (portable core).
+    Gen(GenArgs),
 }
 
 /// `rip check`.
@@ -108,4 +114,17 @@ pub struct AnalyzeArgs {
     /// "warnings": [{"code", "block", "message"}]}.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `rip gen`.
+#[derive(Debug, Args)]
+pub struct GenArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Target: f2812 or c (cortex-m4, atmega328p and rust are planned) [default: the model's `[target] name`].
+    #[arg(long, value_name = "TARGET")]
+    pub target: Option<String>,
+    /// Output folder [default: out/<model name>/<target>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }

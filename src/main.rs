@@ -14,6 +14,7 @@ fn main() {
         cli::Command::Build(a) => commands::build::run(&a),
         cli::Command::Sim(a) => commands::sim::run(&a),
         cli::Command::Analyze(a) => commands::analyze::run(&a),
+        cli::Command::Gen(a) => commands::r#gen::run(&a),
     };
     std::process::exit(code as i32);
 }

@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod build;
 pub mod check;
+pub mod r#gen;
 pub mod schema;
 pub mod sim;
 
