@@ -51,20 +51,34 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// Generates the files of `model` for `target`; `model_bytes` are the model file's bytes, whose
 /// hash goes into every file header. Nothing is written.
 pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Result<Generated, CodegenError> {
-    let plan = target::Plan::for_target(target)?;
-    let program = lower::lower(model, plan.info().as_ref())?;
     let meta = backend::Meta {
         version: env!("CARGO_PKG_VERSION"),
         sha256: sha256_hex(model_bytes),
         target: target.name.clone(),
     };
-    let mut marked = backend::c::core(&program, &meta);
-    if let target::Plan::F2812(t) = plan {
-        marked.extend(target::f2812::firmware(model, &program, t, &meta)?);
-    }
+    let (program, marked) = if target.name == "rust" {
+        let program = lower::lower(model, &backend::rust::RustCrate)?;
+        let files = backend::rust::crate_files(&program, &meta);
+        (program, files)
+    } else {
+        let plan = target::Plan::for_target(target)?;
+        let program = lower::lower(model, plan.info().as_ref())?;
+        let mut marked = backend::c::core(&program, &meta);
+        if let target::Plan::F2812(t) = plan {
+            marked.extend(target::f2812::firmware(model, &program, t, &meta)?);
+        }
+        (program, marked)
+    };
     let header = TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target.clone() };
     let (mut files, trace) = trace::collect(model, &header, marked);
     let json = serde_json::to_string_pretty(&trace).expect("the trace serialises") + "\n";
     files.push(GeneratedFile { path: "trace.json".into(), contents: json.into_bytes() });
     Ok(Generated { files, trace, program })
+}
+
+/// The Rust module the `rip-macros` macros expand to, `pub mod NAME { … }`: the same items as the
+/// `--target rust` crate's `src/lib.rs`, without its comments.
+pub fn rust_module(model: &Model) -> Result<proc_macro2::TokenStream, CodegenError> {
+    let program = lower::lower(model, &backend::rust::RustCrate)?;
+    Ok(backend::rust::module(&program))
 }

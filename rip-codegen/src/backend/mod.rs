@@ -1,6 +1,7 @@
 //! Printers: they turn a [`Program`](crate::program::Program) into files and decide nothing.
 
 pub mod c;
+pub mod rust;
 pub mod text;
 
 /// Facts about the generation run that go into file headers.
