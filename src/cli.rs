@@ -49,7 +49,7 @@ pub enum Command {
     ///
     /// Writes into a temporary folder and renames it into place, so the output folder holds a
     /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
-    /// it. Targets today: f2812 (core + CCS firmware project), c (portable core).
+    /// it. Targets today: f2812 (core + CCS firmware project), c (portable core), rust (no_std crate).
     Gen(GenArgs),
 }
 
@@ -121,7 +121,7 @@ pub struct AnalyzeArgs {
 pub struct GenArgs {
     /// The model file.
     pub model: PathBuf,
-    /// Target: f2812 or c (cortex-m4, atmega328p and rust are planned) [default: the model's `[target] name`].
+    /// Target: f2812, c or rust (cortex-m4 and atmega328p are planned) [default: the model's `[target] name`].
     #[arg(long, value_name = "TARGET")]
     pub target: Option<String>,
     /// Output folder [default: out/<model name>/<target>].

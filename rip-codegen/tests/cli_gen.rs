@@ -44,7 +44,6 @@ fn invalid_input_exits_2_and_writes_nothing() {
     let cases: Vec<Vec<String>> = vec![
         vec!["gen".into(), "broken.toml".into(), "--target".into(), "c".into()],
         vec!["gen".into(), example("paper-rip.toml"), "--target".into(), "cortex-m4".into()],
-        vec!["gen".into(), example("paper-rip.toml"), "--target".into(), "rust".into()],
         vec!["gen".into(), example("paper-rip.toml"), "--target".into(), "z80".into()],
         vec!["gen".into(), example("state-feedback.toml"), "--target".into(), "f2812".into()],
         vec!["gen".into(), "missing.toml".into()],

@@ -49,7 +49,7 @@ impl<'t> Plan<'t> {
             "c" => Ok(Plan::Portable),
             "f2812" => Ok(Plan::F2812(target)),
             other => Err(CodegenError::not_yet_supported(format!(
-                "code generation for target `{other}` is not supported yet; today: f2812, c"
+                "code generation for target `{other}` is not supported yet; today: f2812, c, rust"
             ))
             .with_help("generate `--target c` and add your own glue, or wait for the release that brings it")),
         }
