@@ -15,7 +15,7 @@ fn core_file(g: &rip_codegen::Generated) -> String {
 fn compile_core(tool: Tool, extra: &[&str]) {
     let Some(cc) = tools::require_or_skip(tool) else { return };
     for example in common::EXAMPLES {
-        for target in common::TARGETS {
+        for target in common::C_TARGETS {
             let Ok(g) = common::generate(example, target) else { continue };
             let dir = common::write_temp(&g, &format!("{}-{example}-{target}", tool.name));
             let obj = dir.join("core.o");

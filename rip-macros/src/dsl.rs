@@ -142,14 +142,23 @@ fn value(toks: &[TokenTree], after: Span, spans: &mut Spans) -> Result<Value> {
         [TokenTree::Punct(p), TokenTree::Ident(i)] if matches!(p.as_char(), '-' | '+') => {
             ValueKind::String(format!("{}{i}", p.as_char()))
         }
-        [TokenTree::Punct(p), TokenTree::Literal(l)] if p.as_char() == '-' => match literal(&l.to_string(), l.span())? {
-            ValueKind::Integer(n) => ValueKind::Integer(-n),
-            ValueKind::Float(x) => ValueKind::Float(-x),
-            _ => return err(l.span(), "only numbers can be negated"),
-        },
+        [TokenTree::Punct(p), TokenTree::Literal(l)] if p.as_char() == '-' => {
+            match literal(&l.to_string(), l.span())? {
+                ValueKind::Integer(n) => ValueKind::Integer(-n),
+                ValueKind::Float(x) => ValueKind::Float(-x),
+                _ => return err(l.span(), "only numbers can be negated"),
+            }
+        }
         [TokenTree::Group(g)] if g.delimiter() == Delimiter::Bracket => ValueKind::Array(values(g.stream(), spans)?),
-        [TokenTree::Group(g)] if g.delimiter() == Delimiter::Brace => ValueKind::Table(table(g.stream(), false, spans)?),
-        _ => return err(toks[toks.len().min(2) - 1].span(), "expected a single value: a number, a string, an id, `[…]` or `{…}`"),
+        [TokenTree::Group(g)] if g.delimiter() == Delimiter::Brace => {
+            ValueKind::Table(table(g.stream(), false, spans)?)
+        }
+        _ => {
+            return err(
+                toks[toks.len().min(2) - 1].span(),
+                "expected a single value: a number, a string, an id, `[…]` or `{…}`",
+            );
+        }
     };
     Ok(Value { kind, span })
 }

@@ -24,13 +24,16 @@ pub fn controller(input: TokenStream) -> TokenStream {
     }
 }
 
-/// The generated module for a checked model.
+/// The generated module for a checked model: the Rust backend's `pub mod NAME { … }`, plus, for a
+/// file, an `include_bytes!` of it so that cargo rebuilds when the model changes.
 fn module(model: &Model, path: Option<&str>) -> TokenStream {
-    // The Rust backend prints the step program; an `include_bytes!` of the model file makes
-    // cargo rebuild when it changes.
-    let body = rip_codegen::rust::module_tokens(model);
-    let rebuild = path.map(|p| quote::quote! { const _: &[u8] = include_bytes!(#p); });
-    quote::quote! { #body #rebuild }
+    match rip_codegen::rust_module(model) {
+        Ok(body) => {
+            let rebuild = path.map(|p| quote::quote! { const _: &[u8] = include_bytes!(#p); });
+            quote::quote! { #body #rebuild }
+        }
+        Err(e) => compile_error(Span::call_site(), &format!("rip cannot generate Rust for this model: {e}")),
+    }
 }
 
 /// Reads, checks and elaborates the file named by the macro's string literal.
@@ -41,7 +44,11 @@ pub fn load_file(input: TokenStream) -> Result<(Model, String), TokenStream> {
         _ => return Err(compile_error(Span::call_site(), "expected one string literal: the model file's path")),
     };
     let rel = lit.trim_matches('"').to_string();
-    let base = std::env::var_os("CARGO_MANIFEST_DIR").map(PathBuf::from).unwrap_or_default();
+    // Test harnesses (trybuild) build in a scratch crate; they point us back at the real one.
+    let base = std::env::var_os("RIP_MANIFEST_DIR_OVERRIDE")
+        .or_else(|| std::env::var_os("CARGO_MANIFEST_DIR"))
+        .map(PathBuf::from)
+        .unwrap_or_default();
     let path = base.join(&rel);
     let checked = match rip_model::check_file(&path) {
         Ok(c) => c,
@@ -50,10 +57,7 @@ pub fn load_file(input: TokenStream) -> Result<(Model, String), TokenStream> {
     let errors: Vec<&Diagnostic> = checked.diagnostics.iter().filter(|d| d.severity == Severity::Error).collect();
     match checked.model {
         Some(m) if errors.is_empty() => Ok((m, path.display().to_string())),
-        _ => Err(errors
-            .iter()
-            .map(|d| compile_error(span, &located(d, &checked.source, &rel)))
-            .collect()),
+        _ => Err(errors.iter().map(|d| compile_error(span, &located(d, &checked.source, &rel))).collect()),
     }
 }
 

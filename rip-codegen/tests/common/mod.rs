@@ -14,7 +14,10 @@ pub fn root() -> PathBuf {
 pub const EXAMPLES: &[&str] = &["paper-rip", "encoder-cascade", "state-feedback"];
 
 /// The targets generated today.
-pub const TARGETS: &[&str] = &["f2812", "c"];
+pub const TARGETS: &[&str] = &["f2812", "c", "rust"];
+
+/// The targets whose output is C.
+pub const C_TARGETS: &[&str] = &["f2812", "c"];
 
 /// The strict warning flags of DESIGN.md.
 pub const STRICT: &[&str] = &[
