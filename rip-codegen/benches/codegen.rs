@@ -36,6 +36,16 @@ fn bench(c: &mut Criterion) {
         b.iter(|| rip_codegen::generate(black_box(&paper_model), paper_text.as_bytes(), f2812).expect("generates"))
     });
 
+    // What `include_model!("examples/paper-rip.toml")` does at expansion: read and check the file,
+    // lower it, and build the module's tokens (the macro adds one `include_bytes!`).
+    let path = std::path::Path::new(paper_path);
+    c.bench_function("macro expansion paper-rip", |b| {
+        b.iter(|| {
+            let checked = rip_model::check_file(black_box(path)).expect("reads");
+            rip_codegen::rust_module(&checked.model.expect("valid")).expect("generates")
+        })
+    });
+
     let text = synthetic(10_000);
     let checked = rip_model::check_source(rip_model::SourceFile::new("big.toml", text.clone()));
     let model = checked.model.unwrap_or_else(|| panic!("the synthetic model is valid: {:?}", checked.diagnostics));

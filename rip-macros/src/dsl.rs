@@ -60,7 +60,7 @@ pub fn parse(tokens: TokenStream) -> Result<(Value, Spans)> {
         let value = match toks.get(i + 1) {
             Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => {
                 let span = spans.push(g.span_open());
-                Value { kind: ValueKind::Table(table(g.stream(), name.to_string() == "blocks", &mut spans)?), span }
+                Value { kind: ValueKind::Table(table(g.stream(), *name == "blocks", &mut spans)?), span }
             }
             Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Bracket => {
                 let span = spans.push(g.span_open());
@@ -134,7 +134,12 @@ fn values(tokens: TokenStream, spans: &mut Spans) -> Result<Vec<Value>> {
 
 fn value(toks: &[TokenTree], after: Span, spans: &mut Spans) -> Result<Value> {
     let Some(first) = toks.first() else { return err(after, "expected a value") };
-    let span = spans.push(first.span());
+    // A signed reference (`-pot`) points at the id: that is what diagnostics talk about.
+    let at = match toks {
+        [TokenTree::Punct(p), id @ TokenTree::Ident(_)] if matches!(p.as_char(), '-' | '+') => id.span(),
+        _ => first.span(),
+    };
+    let span = spans.push(at);
     let kind = match toks {
         [TokenTree::Ident(i)] if i == "true" || i == "false" => ValueKind::Bool(i == "true"),
         [TokenTree::Ident(i)] => ValueKind::String(i.to_string()),

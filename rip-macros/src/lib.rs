@@ -22,15 +22,21 @@ pub fn include_model(input: TokenStream) -> TokenStream {
 
 /// A model written inline, in the vocabulary of the TOML format:
 ///
-/// ```ignore
+/// ```
 /// rip_macros::controller! {
 ///     model { name: balance, period: "10 ms" }
 ///     blocks {
 ///         pot: adc { channel: "ADCINA0" },
-///         pid: pid { input: pot, kp: 100.0, ki: 1000.0, kd: 8e-8 },
+///         upright: constant { value: "2048 counts" },
+///         error: sum { inputs: [upright, -pot] },
+///         pid: pid { input: error, kp: 0.01, ki: 0.1, kd: 0.0005 },
 ///         motor: hbridge { input: pid },
 ///     }
 /// }
+///
+/// let mut c = balance::Controller::new();
+/// let out = c.step(&balance::Inputs { pot: 2100 });
+/// assert!(out.motor_b && !out.motor_a);
 /// ```
 ///
 /// Errors point at the exact token: the misspelt kind, the bad unit.

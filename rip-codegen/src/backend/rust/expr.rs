@@ -192,7 +192,22 @@ impl<'a> Printer<'a> {
                 if local.mutable { quote!(let mut #name: #ty = #v;) } else { quote!(let #name: #ty = #v;) }
             }
             Stmt::Assign(place, value) => {
-                let (p, v) = (self.place(*place), self.expr(value));
+                let p = self.place(*place);
+                // `x = x + e` is written `x += e`: the same operation, as a Rust reader expects it.
+                if let ExprKind::Binary(op @ (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div), a, b) =
+                    &value.kind
+                {
+                    if a.kind == ExprKind::Read(place.var()) {
+                        let r = self.operand(b, 0);
+                        return match op {
+                            BinaryOp::Add => quote!(#p += #r;),
+                            BinaryOp::Sub => quote!(#p -= #r;),
+                            BinaryOp::Mul => quote!(#p *= #r;),
+                            _ => quote!(#p /= #r;),
+                        };
+                    }
+                }
+                let v = self.expr(value);
                 quote!(#p = #v;)
             }
             Stmt::If(..) => self.if_chain(s),

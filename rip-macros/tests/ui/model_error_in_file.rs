@@ -1,0 +1,2 @@
+rip_macros::include_model!("tests/ui/models/inverted-limits.toml");
+fn main() {}

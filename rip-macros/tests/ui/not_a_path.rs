@@ -1,0 +1,2 @@
+rip_macros::include_model!(42);
+fn main() {}

@@ -1,0 +1,9 @@
+rip_macros::controller! {
+    model { name: m, period: "10 ms" }
+    blocks {
+        pot: adc { channel: "ADCINA0" },
+        pid: pdi { input: pot, kp: 1.0 },
+        motor: hbridge { input: pid },
+    }
+}
+fn main() {}
