@@ -16,24 +16,15 @@ pub struct Machine<'p> {
     inputs: Vec<Value>,
 }
 
-fn zero(t: Scalar) -> Value {
-    match t {
-        Scalar::F32 => Value::F32(0.0),
-        Scalar::Bool => Value::Bool(false),
-        Scalar::U16 => Value::U16(0),
-        Scalar::I32 => Value::I32(0),
-    }
-}
-
 impl<'p> Machine<'p> {
     /// The program after `NAME_init`.
     pub fn new(prog: &'p Program) -> Self {
         Machine {
             prog,
-            state: prog.state.iter().map(|f| f.init.unwrap_or(zero(f.ty))).collect(),
+            state: prog.state.iter().map(|f| f.init.unwrap_or(f.ty.zero())).collect(),
             locals: vec![None; prog.locals.len()],
-            outputs: prog.outputs.iter().map(|f| zero(f.ty)).collect(),
-            inputs: prog.inputs.iter().map(|f| zero(f.ty)).collect(),
+            outputs: prog.outputs.iter().map(|f| f.ty.zero()).collect(),
+            inputs: prog.inputs.iter().map(|f| f.ty.zero()).collect(),
         }
     }
 

@@ -40,6 +40,18 @@ pub enum Scalar {
     I32,
 }
 
+impl Scalar {
+    /// The zero of the type: what fields hold before anything writes them.
+    pub fn zero(self) -> Value {
+        match self {
+            Scalar::F32 => Value::F32(0.0),
+            Scalar::Bool => Value::Bool(false),
+            Scalar::U16 => Value::U16(0),
+            Scalar::I32 => Value::I32(0),
+        }
+    }
+}
+
 /// A compile-time value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value {

@@ -227,7 +227,11 @@ mod tests {
             ValueKind::Integer(i) => Literal::i64_unsuffixed(*i).into_token_stream(),
             ValueKind::Float(x) => {
                 let l: Literal = format!("{:?}", x.abs()).parse().expect("a float literal");
-                if x.is_sign_negative() { quote! { - #l } } else { l.into_token_stream() }
+                if x.is_sign_negative() {
+                    quote! { - #l }
+                } else {
+                    l.into_token_stream()
+                }
             }
             ValueKind::Bool(b) => quote! { #b },
             ValueKind::Array(items) => {

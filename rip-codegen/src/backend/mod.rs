@@ -4,6 +4,8 @@ pub mod c;
 pub mod rust;
 pub mod text;
 
+use crate::program::{Group, Program};
+
 /// Facts about the generation run that go into file headers.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Meta {
@@ -13,6 +15,29 @@ pub struct Meta {
     pub sha256: String,
     /// Target name.
     pub target: String,
+}
+
+/// The blocks a group's lines trace to: its own and the constants folded into it.
+pub fn group_blocks(g: &Group) -> Vec<usize> {
+    std::iter::once(g.origin.block).chain(g.folded.iter().map(|f| f.block)).collect()
+}
+
+/// The comment above a block's statements, as paragraphs of safe text: `id (kind, file:line):
+/// description`, the constants folded in, and what the block computes. Each backend wraps and
+/// prints it in its own comment syntax.
+pub fn group_comment(prog: &Program, g: &Group, max: usize) -> Vec<String> {
+    let o = &g.origin;
+    let file = text::comment(&prog.file, max);
+    let mut lines = vec![match &o.description {
+        Some(d) => format!("{} ({}, {file}:{}): {}", o.id, o.kind, o.line, text::comment(d, max)),
+        None => format!("{} ({}, {file}:{})", o.id, o.kind, o.line),
+    }];
+    if !g.folded.is_empty() {
+        let list: Vec<String> = g.folded.iter().map(|f| format!("{} ({file}:{})", f.id, f.line)).collect();
+        lines.push(text::comment(&format!("Constants folded in: {}.", list.join(", ")), 4 * max));
+    }
+    lines.push(text::comment(&g.summary, 4 * max));
+    lines
 }
 
 /// A duration for people: `10 ms`, `250 us`, `2 s`.

@@ -8,7 +8,7 @@ pub mod expr;
 
 use super::text::{block_comment, comment};
 use super::{Meta, duration};
-use crate::program::{Field, Program, Scalar, Value};
+use crate::program::{Field, Program};
 use crate::trace::{Marked, mark};
 use askama::Template;
 use expr::{Printer, c_type, c_value};
@@ -177,12 +177,7 @@ fn init(prog: &Program) -> String {
         out.push_str("    (void)state;\n");
     }
     for f in &prog.state {
-        let v = f.init.unwrap_or(match f.ty {
-            Scalar::F32 => Value::F32(0.0),
-            Scalar::Bool => Value::Bool(false),
-            Scalar::U16 => Value::U16(0),
-            Scalar::I32 => Value::I32(0),
-        });
+        let v = f.init.unwrap_or(f.ty.zero());
         let _ = writeln!(out, "{}    state->{} = {};", mark(&[f.origin.block]), f.name, c_value(v));
     }
     out
@@ -200,27 +195,8 @@ fn step(prog: &Program, p: &Printer) -> String {
         if i > 0 {
             out.push('\n');
         }
-        let mut blocks = vec![g.origin.block];
-        blocks.extend(g.folded.iter().map(|f| f.block));
-        let m = mark(&blocks);
-        let o = &g.origin;
-        let head = match &o.description {
-            Some(d) => format!(
-                "{} ({}, {}:{}): {}",
-                o.id,
-                o.kind,
-                comment(&prog.file, COMMENT_MAX),
-                o.line,
-                comment(d, COMMENT_MAX)
-            ),
-            None => format!("{} ({}, {}:{})", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line),
-        };
-        let mut text = vec![head];
-        if !g.folded.is_empty() {
-            let list: Vec<String> = g.folded.iter().map(|f| format!("{} ({}:{})", f.id, prog.file, f.line)).collect();
-            text.push(comment(&format!("Constants folded in: {}.", list.join(", ")), 4 * COMMENT_MAX));
-        }
-        text.push(comment(&g.summary, 4 * COMMENT_MAX));
+        let m = mark(&super::group_blocks(g));
+        let text = super::group_comment(prog, g, COMMENT_MAX);
         out.push_str(&block_comment(&text, WRAP, "    ", &m));
         p.stmts(&g.stmts, 4, &m, &mut out);
     }

@@ -11,7 +11,7 @@ pub mod expr;
 
 use super::text::comment;
 use super::{Meta, duration};
-use crate::program::{Field, Program, Scalar, Value};
+use crate::program::{Field, Program};
 use crate::trace::{Marked, mark};
 use expr::{Printer, ident, rust_type, rust_value};
 use proc_macro2::TokenStream;
@@ -57,12 +57,12 @@ pub fn items(prog: &Program, traced: bool) -> TokenStream {
     let state = fields(&prog.state, false);
     let init = prog.state.iter().map(|f| {
         let name = ident(&f.name);
-        let v = rust_value(f.init.unwrap_or(zero(f.ty)));
+        let v = rust_value(f.init.unwrap_or(f.ty.zero()));
         quote! { #name: #v, }
     });
     let out_init = prog.outputs.iter().map(|f| {
         let name = ident(&f.name);
-        let v = rust_value(zero(f.ty));
+        let v = rust_value(f.ty.zero());
         quote! { #name: #v, }
     });
     let groups = prog.step.iter().enumerate().map(|(i, g)| {
@@ -118,15 +118,6 @@ pub fn items(prog: &Program, traced: bool) -> TokenStream {
                 out
             }
         }
-    }
-}
-
-fn zero(t: Scalar) -> Value {
-    match t {
-        Scalar::F32 => Value::F32(0.0),
-        Scalar::Bool => Value::Bool(false),
-        Scalar::U16 => Value::U16(0),
-        Scalar::I32 => Value::I32(0),
     }
 }
 
@@ -192,13 +183,11 @@ pub fn lib_rs(prog: &Program, meta: &Meta) -> Marked {
             match arg.parse::<usize>() {
                 Ok(i) => {
                     let g = &prog.step[i];
-                    let mut blocks = vec![g.origin.block];
-                    blocks.extend(g.folded.iter().map(|f| f.block));
-                    current = mark(&blocks);
+                    current = mark(&super::group_blocks(g));
                     if i > 0 {
                         out.push('\n');
                     }
-                    for para in group_comment(prog, i) {
+                    for para in super::group_comment(prog, g, COMMENT_MAX) {
                         for c in super::text::wrap(&para, WRAP.saturating_sub(indent.len())) {
                             out.push_str(&format!("{current}{indent}// {c}\n"));
                         }
@@ -213,28 +202,6 @@ pub fn lib_rs(prog: &Program, meta: &Meta) -> Marked {
         out.push('\n');
     }
     Marked { path: "src/lib.rs".into(), text: out }
-}
-
-fn group_comment(prog: &Program, i: usize) -> Vec<String> {
-    let g = &prog.step[i];
-    let o = &g.origin;
-    let mut lines = vec![match &o.description {
-        Some(d) => format!(
-            "{} ({}, {}:{}): {}",
-            o.id,
-            o.kind,
-            comment(&prog.file, COMMENT_MAX),
-            o.line,
-            comment(d, COMMENT_MAX)
-        ),
-        None => format!("{} ({}, {}:{})", o.id, o.kind, comment(&prog.file, COMMENT_MAX), o.line),
-    }];
-    if !g.folded.is_empty() {
-        let list: Vec<String> = g.folded.iter().map(|f| format!("{} ({}:{})", f.id, prog.file, f.line)).collect();
-        lines.push(comment(&format!("Constants folded in: {}.", list.join(", ")), 4 * COMMENT_MAX));
-    }
-    lines.push(comment(&g.summary, 4 * COMMENT_MAX));
-    lines
 }
 
 fn banner(prog: &Program, meta: &Meta) -> Vec<String> {
