@@ -1,0 +1,435 @@
+//! Back-to-back verification: MIL (the f64 reference interpreter) against SIL-C, SIL-Rust and
+//! SIL-firmware, and SIL-C against SIL-Rust bit for bit.
+//!
+//! **Open loop on the same inputs.** In closed loop the controller sees quantised ADC counts, and
+//! the paper's gains act as a relay: one count read differently (a float32 rounding in the
+//! controller, a different plant step) sends the run down another, equally valid path, so closed-
+//! loop MIL and SIL traces diverge chaotically and a deviation table of them measures chaos, not
+//! code. The deviation table therefore feeds every code the *same* sensor counts: those recorded
+//! in the MIL closed-loop run of each scenario (the model's and the harness's fault scenarios),
+//! and seeded random sequences (uniform over the full count range, random steps, ramps, noise
+//! around mid-scale). Closed-loop metrics of MIL and each SIL are reported side by side apart.
+//!
+//! **Tolerances (derived).** Let ε = 2⁻²⁴ (float32 unit roundoff) and N the number of float
+//! operations in the step program. Every output of the float32 step is within N·ε relative of
+//! the exact result of its operations on the same inputs ([Higham, §3.1], first order); the command is
+//! bounded by its range R = 2 (−1 … 1), so its float32 error is at most δ = N·ε·R. The duty is
+//! `round(d·P)` in compare counts (P the PWM period), so it lies within 0.5 counts of MIL's
+//! `d·P` plus `P·δ`: tolerance **0.5 + P·N·ε·2 counts**. Pins and duty jump where the command
+//! crosses 0 (direction, dead-zone step to the motor's start duty): on steps where MIL's |command|
+//! ≤ δ the sign is not determined by float32 and those steps are excused (counted as `ambiguous`).
+//! SIL-C vs SIL-Rust: tolerance 0, on every state and output field, as raw bits.
+
+use super::controller::{BridgeState, Kind, SilController};
+use super::safety::{self, Property, StepChecks};
+use super::{SilError, Unit};
+use crate::program::{Expr, ExprKind, Program, Scalar, Stmt};
+use rip_model::ir::{Model, Scenario};
+use rip_model::plant::sensors;
+use rip_model::sim::{Controller, Metrics, ModelController};
+use serde::Serialize;
+
+/// float32 unit roundoff.
+pub const EPS32: f64 = 1.0 / 16_777_216.0;
+
+/// One row of the deviation table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Pair {
+    /// Reference side.
+    pub a: String,
+    /// Compared side.
+    pub b: String,
+    /// Output (`duty`, `pin_a`, `pin_b`, or `state+outputs` for the bit comparison).
+    pub output: String,
+    /// Largest absolute deviation (duty in counts; pins 0/1; bits: mismatching fields).
+    pub max_abs: f64,
+    /// Largest deviation relative to the output's range.
+    pub max_rel: f64,
+    /// First step (over the sequences in order) exceeding the tolerance.
+    pub first_violation_step: Option<usize>,
+    /// The sequence of that step.
+    pub first_violation_run: Option<String>,
+    /// The tolerance, in the unit of `max_abs`.
+    pub tolerance: f64,
+    /// How the tolerance was derived.
+    pub tolerance_rule: String,
+    /// Steps compared.
+    pub steps: usize,
+    /// Steps excused because MIL's command was within the float32 error of 0.
+    pub ambiguous: usize,
+    /// Verdict.
+    pub pass: bool,
+}
+
+impl Pair {
+    fn new(a: &str, b: &str, output: &str, tolerance: f64, rule: String) -> Self {
+        Pair {
+            a: a.into(),
+            b: b.into(),
+            output: output.into(),
+            max_abs: 0.0,
+            max_rel: 0.0,
+            first_violation_step: None,
+            first_violation_run: None,
+            tolerance,
+            tolerance_rule: rule,
+            steps: 0,
+            ambiguous: 0,
+            pass: true,
+        }
+    }
+
+    fn record(&mut self, dev: f64, range: f64, run: &str, k: usize) {
+        self.steps += 1;
+        self.max_abs = self.max_abs.max(dev);
+        self.max_rel = self.max_rel.max(dev / range);
+        if dev > self.tolerance && self.pass {
+            self.pass = false;
+            self.first_violation_step = Some(k);
+            self.first_violation_run = Some(run.into());
+        }
+    }
+}
+
+/// Closed-loop metrics of one code on one scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoop {
+    /// Scenario.
+    pub scenario: String,
+    /// Code (`MIL`, `SIL-C`, …).
+    pub code: String,
+    /// Its metrics.
+    pub metrics: serde_json::Value,
+    /// Every requirement of the scenario held.
+    pub requirements_pass: bool,
+}
+
+/// The whole verification.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Overall verdict: every pair and every safety property passed.
+    pub pass: bool,
+    /// The model.
+    pub model: String,
+    /// The deviation table.
+    pub pairs: Vec<Pair>,
+    /// The safety properties, per code.
+    pub safety: Vec<Property>,
+    /// Closed-loop metrics side by side.
+    pub closed_loop: Vec<ClosedLoop>,
+    /// The input sequences of the deviation table, with their lengths.
+    pub sequences: Vec<(String, usize)>,
+    /// Codes that could not run on this model, with the reason (e.g. channels the target lacks).
+    pub skipped: Vec<(String, String)>,
+    /// Float operations N per step, per code (the tolerance's N).
+    pub float_ops: Vec<(String, usize)>,
+    /// Why the deviation table is open loop.
+    pub method: String,
+}
+
+/// Float operations in a program's step (each rounds once).
+pub fn float_ops(prog: &Program) -> usize {
+    fn expr(e: &Expr) -> usize {
+        match &e.kind {
+            ExprKind::Const(_) | ExprKind::Read(_) => 0,
+            ExprKind::Unary(_, a) | ExprKind::Convert(a, _) => expr(a) + usize::from(e.ty == Scalar::F32),
+            ExprKind::Binary(_, a, b) => expr(a) + expr(b) + usize::from(a.ty == Scalar::F32),
+            ExprKind::Select(c, a, b) => expr(c) + expr(a).max(expr(b)),
+        }
+    }
+    fn stmts(s: &[Stmt]) -> usize {
+        s.iter()
+            .map(|s| match s {
+                Stmt::Let(_, e) | Stmt::Assign(_, e) => expr(e),
+                Stmt::If(c, a, b) => expr(c) + stmts(a).max(stmts(b)),
+            })
+            .sum()
+    }
+    prog.step.iter().map(|g| stmts(&g.stmts)).sum::<usize>().max(1)
+}
+
+/// Input sequences: a name and counts per step in the plant's sensor order.
+pub type Sequence = (String, Vec<Vec<i32>>);
+
+/// A small deterministic generator (SplitMix64), so sequences are the same on every machine.
+#[derive(Debug, Clone)]
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `lo..=hi`.
+    pub fn range(&mut self, lo: i32, hi: i32) -> i32 {
+        lo + (self.next_u64() % (i64::from(hi) - i64::from(lo) + 1) as u64) as i32
+    }
+}
+
+/// Seeded random sequences over every sensor's full range: uniform, steps, ramps, noise.
+pub fn random_sequences(model: &Model, steps: usize, seed: u64) -> Vec<Sequence> {
+    let Some(plant) = &model.plant else { return Vec::new() };
+    let ranges: Vec<(i32, i32)> =
+        plant.sensors.iter().map(|s| sensors::max_count(s).map_or((-4096, 4096), |m| (0, m))).collect();
+    let mut rng = SplitMix(seed);
+    let mut out = Vec::new();
+    let make = |name: &str, rng: &mut SplitMix, f: &dyn Fn(&mut SplitMix, usize, (i32, i32)) -> i32| -> Sequence {
+        let rows = (0..steps).map(|k| ranges.iter().map(|&r| f(rng, k, r).clamp(r.0, r.1)).collect()).collect();
+        (name.to_string(), rows)
+    };
+    out.push(make("random-uniform", &mut rng, &|g, _, (lo, hi)| g.range(lo, hi)));
+    let level = std::cell::Cell::new(0);
+    out.push(make("random-steps", &mut rng, &|g, k, (lo, hi)| {
+        if k % 50 == 0 {
+            level.set(g.range(lo, hi));
+        }
+        level.get()
+    }));
+    out.push(make("ramp", &mut rng, &|_, k, (lo, hi)| {
+        let span = i64::from(hi) - i64::from(lo);
+        let phase = (k as i64 * span * 2 / steps.max(1) as i64) % (2 * span).max(1);
+        (i64::from(lo) + if phase <= span { phase } else { 2 * span - phase }) as i32
+    }));
+    out.push(make("noise-mid", &mut rng, &|g, _, (lo, hi)| (lo + hi) / 2 + g.range(-150, 150)));
+    out
+}
+
+struct Side {
+    kind: Kind,
+    ctl: SilController,
+    checks: StepChecks,
+}
+
+fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
+    // The reading of the first sensor at which the fresh controller's command is smallest (rest),
+    // and the nearest one at which it saturates with the gate armed, others at mid/zero.
+    let plant = model.plant.as_ref()?;
+    let max = sensors::max_count(plant.sensors.first()?)?;
+    let mut best: Option<(f64, i32)> = None;
+    let mut cmd = vec![0.0; max as usize + 1];
+    for c in 0..=max {
+        let mut m = ModelController::new(model).ok()?;
+        m.reset();
+        let mut counts = vec![0; plant.sensors.len()];
+        counts[0] = c;
+        let _ = m.step(&counts);
+        let p = m.probe();
+        cmd[c as usize] = if p.gate == Some(false) { f64::NAN } else { p.command.unwrap_or(f64::NAN) };
+        if cmd[c as usize].is_finite() && best.is_none_or(|(v, _)| cmd[c as usize].abs() < v) {
+            best = Some((cmd[c as usize].abs(), c));
+        }
+    }
+    let (_, rest) = best?;
+    (1..=max).find_map(|d| {
+        [rest + d, rest - d].into_iter().find(|&c| (0..=max).contains(&c) && cmd[c as usize].abs() >= 1.0 - 1e-9)
+    }).map(|sat| (rest, sat))
+}
+
+/// Runs the whole verification of `model` (`model_bytes` for the file hashes) on the given codes.
+/// Codes whose target the model does not fit are skipped with their reason.
+///
+/// # Errors
+/// A missing compiler or a failed build, or a run that blows up.
+pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: usize) -> Result<Report, SilError> {
+    let plant = model.plant.as_ref().ok_or_else(|| SilError::Load(format!("model `{}` has no [plant]", model.name)))?;
+    let mut sides = Vec::new();
+    let mut float_ops_list = Vec::new();
+    for u in units {
+        sides.push(Side { kind: u.kind, ctl: u.load(model)?, checks: StepChecks::new(u.kind.label()) });
+        float_ops_list.push((u.kind.label().to_string(), float_ops(&u.program)));
+    }
+    let _ = model_bytes;
+    let mut scenarios: Vec<Scenario> = model.scenarios.clone();
+    if scenarios.is_empty() {
+        scenarios.push(rip_model::sim::plain_scenario("default", 5.0));
+    }
+    scenarios.extend(super::faults::scenarios(model));
+
+    // Closed loop: MIL and each SIL, side by side; the MIL run's counts become a sequence.
+    let mut closed_loop = Vec::new();
+    let mut sequences: Vec<Sequence> = Vec::new();
+    for sc in &scenarios {
+        let mut mil = ModelController::new(model).map_err(SilError::Load)?;
+        let run = rip_model::sim::report::run(model, sc, &mut mil, false).map_err(|e| SilError::Load(e.to_string()))?;
+        closed_loop.push(closed(sc, "MIL", &run.metrics, &run));
+        sequences.push((sc.name.clone(), run.trace.rows.iter().map(|r| r.counts.clone()).collect()));
+        for s in &mut sides {
+            let mut shadow = Shadow { sil: &mut s.ctl, mil: ModelController::new(model).map_err(SilError::Load)?, checks: &mut s.checks, run: sc.name.clone(), k: 0 };
+            let r = rip_model::sim::report::run(model, sc, &mut shadow, false).map_err(|e| SilError::Load(e.to_string()))?;
+            closed_loop.push(closed(sc, s.kind.label(), &r.metrics, &r));
+        }
+    }
+    sequences.extend(random_sequences(model, random_steps, 0x5EED));
+
+    // The deviation table.
+    let mut pairs = Vec::new();
+    let mut idx = Vec::new();
+    for s in &sides {
+        let prog = s.ctl.program();
+        let n = float_ops(prog);
+        let delta = n as f64 * EPS32 * 2.0;
+        let period = prog.bridges.first().map_or(1.0, |b| match prog.params[b.period].value {
+            crate::program::Value::U16(p) => f64::from(p),
+            _ => 1.0,
+        });
+        let rule = format!("0.5 count rounding + P·N·ε·2 (P = {period}, N = {n}, ε = 2^-24)");
+        let base = pairs.len();
+        pairs.push(Pair::new("MIL", s.kind.label(), "duty", 0.5 + period * delta, rule));
+        for pin in ["pin_a", "pin_b"] {
+            pairs.push(Pair::new("MIL", s.kind.label(), pin, 0.0, format!("exact, except where |MIL command| ≤ N·ε·2 = {delta:.2e}")));
+        }
+        idx.push((base, period, delta));
+    }
+    let bit_pair = sides.iter().position(|s| s.kind == Kind::C).zip(sides.iter().position(|s| s.kind == Kind::Rust));
+    if bit_pair.is_some() {
+        pairs.push(Pair::new("SIL-C", "SIL-Rust", "state+outputs", 0.0, "bit-identical (every field's raw bits)".into()));
+    }
+    for (name, rows) in &sequences {
+        let mut mil = ModelController::new(model).map_err(SilError::Load)?;
+        mil.reset();
+        for s in &mut sides {
+            s.ctl.reset();
+        }
+        for (k, counts) in rows.iter().enumerate() {
+            let act = mil.step(counts);
+            let probe = mil.probe();
+            let command = probe.command.unwrap_or(0.0);
+            let tripped = probe.gate == Some(false);
+            for (s, &(base, period, delta)) in sides.iter_mut().zip(&idx) {
+                let _ = s.ctl.step(counts);
+                let b: BridgeState = s.ctl.bridges().first().copied().unwrap_or_default();
+                let finite = s.ctl.state_bits().is_none_or(|bits| safety::finite(&bits, &s.ctl.program().state));
+                let bridges = s.ctl.bridges().to_vec();
+                s.checks.step(name, k, &bridges, tripped, finite);
+                if command.abs() <= delta && !tripped {
+                    for p in &mut pairs[base..base + 3] {
+                        p.ambiguous += 1;
+                    }
+                    continue;
+                }
+                pairs[base].record((f64::from(b.duty) - act.duty * period).abs(), period, name, k);
+                pairs[base + 1].record(f64::from(u8::from(b.a != act.in1)), 1.0, name, k);
+                pairs[base + 2].record(f64::from(u8::from(b.b != act.in2)), 1.0, name, k);
+            }
+            if let Some((c, r)) = bit_pair {
+                let bits = |s: &Side| (s.ctl.state_bits().unwrap_or_default(), s.ctl.output_bits().unwrap_or_default());
+                let ((sc, oc), (sr, or)) = (bits(&sides[c]), bits(&sides[r]));
+                let diff = sc.iter().zip(&sr).filter(|(x, y)| x != y).count() + oc.iter().zip(&or).filter(|(x, y)| x != y).count()
+                    + (sc.len() != sr.len() || oc.len() != or.len()) as usize;
+                let total = (sc.len() + oc.len()).max(1) as f64;
+                pairs.last_mut().expect("the bit pair").record(diff as f64, total, name, k);
+            }
+        }
+    }
+
+    // Saturation: integrator bounded, and recovery.
+    let mut safety_props: Vec<Property> = Vec::new();
+    for s in &mut sides {
+        safety_props.extend(s.checks.props.iter().cloned());
+        let (mut bounded, mut recovers) =
+            (Property::new(safety::PROPERTIES[4], s.kind.label()), Property::new(safety::PROPERTIES[5], s.kind.label()));
+        if let Some((rest, sat)) = rest_and_saturating(model) {
+            let integ: Vec<usize> = s.ctl.program().state.iter().enumerate().filter(|(_, f)| f.origin.kind == "pid" && f.name.ends_with("integ")).map(|(i, _)| i).collect();
+            let mut counts = vec![0; plant.sensors.len()];
+            let hold = 200;
+            let (mut first, mut second) = (0.0f64, 0.0f64);
+            s.ctl.reset();
+            counts[0] = sat;
+            for k in 0..hold {
+                s.ctl.step(&counts);
+                let mag = s.ctl.state_bits().map_or(0.0, |b| integ.iter().map(|&i| f64::from(f32::from_bits(b[i]).abs())).fold(0.0, f64::max));
+                if k < hold / 2 { first = first.max(mag) } else { second = second.max(mag) }
+            }
+            bounded.figure = Some(first.max(second));
+            bounded.check(second <= first && second.is_finite(), "saturation hold", hold);
+            // The outputs at rest of a fresh controller, after it settles.
+            counts[0] = rest;
+            let mut fresh = Unit { kind: s.kind, files: Vec::new(), program: s.ctl.program().clone() };
+            let _ = &mut fresh;
+            let rest_out = {
+                let saved: Vec<BridgeState> = Vec::new();
+                let _ = saved;
+                let mut probe_ctl = ModelController::new(model).map_err(SilError::Load)?;
+                probe_ctl.reset();
+                let mut a = probe_ctl.step(&counts);
+                for _ in 0..RECOVERY_SETTLE {
+                    a = probe_ctl.step(&counts);
+                }
+                a
+            };
+            let mut recovered = None;
+            for k in 0..100 {
+                let a = s.ctl.step(&counts);
+                let same = a.in1 == rest_out.in1 && a.in2 == rest_out.in2 && (a.duty - rest_out.duty).abs() * 1e4 <= 1.0;
+                if same && recovered.is_none() {
+                    recovered = Some(k + 1);
+                }
+                if !same {
+                    recovered = None;
+                }
+            }
+            recovers.figure = recovered.map(|r| r as f64);
+            recovers.check(recovered.is_some_and(|r| r <= safety::RECOVERY_PERIODS), "after saturation", recovered.unwrap_or(100));
+        }
+        safety_props.push(bounded);
+        safety_props.push(recovers);
+    }
+    let pass = pairs.iter().all(|p| p.pass) && safety_props.iter().all(|p| p.pass);
+    Ok(Report {
+        pass,
+        model: model.name.clone(),
+        pairs,
+        safety: safety_props,
+        closed_loop,
+        sequences: sequences.iter().map(|(n, r)| (n.clone(), r.len())).collect(),
+        skipped: Vec::new(),
+        float_ops: float_ops_list,
+        method: "deviations: open loop, every code fed the same recorded sensor counts (MIL closed-loop runs of every scenario, harness fault scenarios, seeded random sequences); closed-loop metrics side by side apart, since quantised closed loops diverge chaotically".into(),
+    })
+}
+
+const RECOVERY_SETTLE: usize = 20;
+
+fn closed(sc: &Scenario, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
+    ClosedLoop {
+        scenario: sc.name.clone(),
+        code: code.into(),
+        metrics: m.to_json(),
+        requirements_pass: run.requirements.iter().all(|r| r.passed),
+    }
+}
+
+/// A SIL controller in the closed loop, with the reference interpreter stepped on the same counts
+/// (for the gate reference of the safety checks).
+struct Shadow<'a> {
+    sil: &'a mut SilController,
+    mil: ModelController,
+    checks: &'a mut StepChecks,
+    run: String,
+    k: usize,
+}
+
+impl Controller for Shadow<'_> {
+    fn reset(&mut self) {
+        self.sil.reset();
+        self.mil.reset();
+        self.k = 0;
+    }
+    fn step(&mut self, counts: &[i32]) -> rip_model::plant::bridge::Actuation {
+        let a = self.sil.step(counts);
+        let _ = self.mil.step(counts);
+        let tripped = self.mil.probe().gate == Some(false);
+        let finite = self.sil.state_bits().is_none_or(|b| safety::finite(&b, &self.sil.program().state));
+        let bridges = self.sil.bridges().to_vec();
+        self.checks.step(&self.run, self.k, &bridges, tripped, finite);
+        self.k += 1;
+        a
+    }
+    fn probe(&self) -> rip_model::sim::Probe {
+        self.mil.probe()
+    }
+}
