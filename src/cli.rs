@@ -51,6 +51,27 @@ pub enum Command {
     /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
     /// it. Targets today: f2812 (core + CCS firmware project), c (portable core), rust (no_std crate).
     Gen(GenArgs),
+    /// Verify the generated code back to back against the model (MIL vs SIL-C, SIL-Rust, SIL-firmware).
+    ///
+    /// Compiles the generated C core, Rust core and F2812 host firmware, feeds each the same sensor
+    /// counts as the reference interpreter (every scenario's recorded counts, fault scenarios, seeded
+    /// random sequences), prints the deviation table with its derived tolerances and the safety
+    /// properties. Exits 0 when all pass, 1 when one fails, 2 for an invalid model, 3 when no C
+    /// compiler is installed.
+    Verify(VerifyArgs),
+}
+
+/// `rip verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// Print one JSON object on stdout: {"pass", "model", "pairs": [{"a", "b", "output", "max_abs",
+    /// "max_rel", "first_violation_step", "first_violation_run", "tolerance", "tolerance_rule", "steps",
+    /// "ambiguous", "pass"}], "safety": [{"name", "code", "checked", "violations", "first", "figure", "pass"}],
+    /// "closed_loop": [{"scenario", "code", "metrics", "requirements_pass"}], "sequences", "skipped", "float_ops", "method"}.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `rip check`.

@@ -6,6 +6,7 @@ pub mod check;
 pub mod r#gen;
 pub mod schema;
 pub mod sim;
+pub mod verify;
 
 use crate::exit::Exit;
 use rip_model::{Checked, render};
