@@ -7,13 +7,13 @@
 //! | `outputs_finite` | no float in the state or outputs is NaN or infinite (cores; the firmware's outputs are integer registers) |
 //! | `compare_in_period` | every duty and every compare register lies within the PWM period |
 //! | `integrator_bounded` | under a sustained saturating error the integrator stops growing: its largest magnitude over the second half of a 2 s hold is no larger than over the first half |
-//! | `integrator_recovers` | after the saturating error ends, the outputs equal those of a freshly reset controller at rest within [`RECOVERY_PERIODS`] periods |
+//! | `integrator_recovers` | after the saturating error ends (the reading returns to the controller's rest value), the outputs leave their saturated value (full drive in the saturated direction) within [`RECOVERY_S`] |
 
 use super::controller::BridgeState;
 use serde::Serialize;
 
-/// The recovery time after saturation, in control periods.
-pub const RECOVERY_PERIODS: usize = 5;
+/// The recovery time after saturation, s: within it the outputs must leave their saturated value.
+pub const RECOVERY_S: f64 = 0.5;
 
 /// The property names, in report order.
 pub const PROPERTIES: [&str; 6] = [

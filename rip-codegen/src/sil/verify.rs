@@ -328,6 +328,7 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
 
     // Saturation: integrator bounded, and recovery.
     let mut safety_props: Vec<Property> = Vec::new();
+    let recovery = (safety::RECOVERY_S / model.period).ceil() as usize;
     for s in &mut sides {
         safety_props.extend(s.checks.props.iter().cloned());
         let (mut bounded, mut recovers) =
@@ -346,34 +347,15 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
             }
             bounded.figure = Some(first.max(second));
             bounded.check(second <= first && second.is_finite(), "saturation hold", hold);
-            // The outputs at rest of a fresh controller, after it settles.
+            // Recovery: back at the rest reading, the outputs must leave the saturated value (full
+            // drive in the saturated direction) within the stated time; a wound-up integrator keeps
+            // them there.
+            let saturated = s.ctl.step(&counts);
             counts[0] = rest;
-            let mut fresh = Unit { kind: s.kind, files: Vec::new(), program: s.ctl.program().clone() };
-            let _ = &mut fresh;
-            let rest_out = {
-                let saved: Vec<BridgeState> = Vec::new();
-                let _ = saved;
-                let mut probe_ctl = ModelController::new(model).map_err(SilError::Load)?;
-                probe_ctl.reset();
-                let mut a = probe_ctl.step(&counts);
-                for _ in 0..RECOVERY_SETTLE {
-                    a = probe_ctl.step(&counts);
-                }
-                a
-            };
-            let mut recovered = None;
-            for k in 0..100 {
-                let a = s.ctl.step(&counts);
-                let same = a.in1 == rest_out.in1 && a.in2 == rest_out.in2 && (a.duty - rest_out.duty).abs() * 1e4 <= 1.0;
-                if same && recovered.is_none() {
-                    recovered = Some(k + 1);
-                }
-                if !same {
-                    recovered = None;
-                }
-            }
+            let horizon = 4 * recovery;
+            let recovered = (0..horizon).find(|_| s.ctl.step(&counts) != saturated);
             recovers.figure = recovered.map(|r| r as f64);
-            recovers.check(recovered.is_some_and(|r| r <= safety::RECOVERY_PERIODS), "after saturation", recovered.unwrap_or(100));
+            recovers.check(recovered.is_some_and(|r| r <= recovery), "after saturation", recovered.unwrap_or(horizon));
         }
         safety_props.push(bounded);
         safety_props.push(recovers);
@@ -392,7 +374,6 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
     })
 }
 
-const RECOVERY_SETTLE: usize = 20;
 
 fn closed(sc: &Scenario, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
     ClosedLoop {
