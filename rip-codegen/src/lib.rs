@@ -20,6 +20,7 @@ pub mod error;
 pub mod eval;
 pub mod lower;
 pub mod program;
+pub mod report;
 pub mod sil;
 pub mod target;
 pub mod tools;
