@@ -169,3 +169,99 @@ fn safety_integrator_windup_is_caught() {
     let good = mutant(Kind::C, "paper_rip.c", &[]).expect("gcc is there");
     assert!(good.pass, "{:?}", good.safety);
 }
+
+/// A stdin driver for the C core: one line of raw readings per step, one line of outputs back.
+fn core_driver(prog: &rip_codegen::program::Program) -> String {
+    use std::fmt::Write;
+    let n = &prog.name;
+    let mut reads = String::new();
+    for (i, f) in prog.inputs.iter().enumerate() {
+        let ty = if f.ty == rip_codegen::program::Scalar::U16 { "uint16_t" } else { "int32_t" };
+        let _ = writeln!(reads, "        in.{} = ({ty})v[{i}];", f.name);
+    }
+    let prints: String = prog.outputs.iter().map(|f| format!(" printf(\"%ld \", (long)out.{});", f.name)).collect();
+    format!(
+        "#include <stdio.h>\n#include <stdint.h>\n#include \"{n}.h\"\nint main(void) {{\n    {n}_state s; {n}_in in = {{0}}; {n}_out out;\n    long v[16] = {{0}};\n    {n}_init(&s);\n    while (scanf(\"%ld\", &v[0]) == 1) {{\n        for (int i = 1; i < {k}; i++) {{ if (scanf(\"%ld\", &v[i]) != 1) return 2; }}\n{reads}        {n}_step(&s, &in, &out);\n       {prints} printf(\"\\n\");\n    }}\n    return 0;\n}}\n",
+        k = prog.inputs.len().max(1)
+    )
+}
+
+#[test]
+fn the_c_core_and_the_firmware_run_the_paper_scenarios_clean_under_asan_and_ubsan() {
+    use rip_codegen::sil::{build, shim};
+    use rip_model::sim::Controller;
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let (model, bytes, core) = unit("paper-rip", Kind::C);
+    let fw = Unit::generate(&model, &bytes, Kind::Firmware).expect("f2812 fits the paper model");
+    // The paper's scenarios (and the harness's fault scenarios), as the MIL closed loop read them.
+    let mut input = String::new();
+    let mut scenarios = model.scenarios.clone();
+    scenarios.extend(rip_codegen::sil::faults::scenarios(&model));
+    for sc in &scenarios {
+        let mut mil = rip_model::sim::ModelController::new(&model).expect("a plant");
+        let run = rip_model::sim::report::run(&model, sc, &mut mil, false).expect("runs");
+        for r in &run.trace.rows {
+            input += &r.counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ");
+            input.push('\n');
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("rip-sil-asan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let src = |u: &Unit, p: &str| u.files.iter().find(|f| f.path == p).expect(p).contents.clone();
+    let name = core.program.name.clone();
+    let (c, h) = (src(&core, &format!("{name}.c")), src(&core, &format!("{name}.h")));
+    let driver = core_driver(&core.program);
+    let exe = dir.join("core_asan");
+    let core_c = format!("{name}.c");
+    let core_h = format!("{name}.h");
+    build::sanitized_executable(&dir, &[(&core_c, &c), (&core_h, &h), ("driver.c", driver.as_bytes())], &exe)
+        .expect("builds with sanitizers");
+    let run_exe = |exe: &std::path::Path| {
+        use std::io::Write;
+        let mut child = std::process::Command::new(exe)
+            .env("ASAN_OPTIONS", "detect_leaks=1:abort_on_error=1")
+            .env("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1")
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("runs");
+        let mut stdin = child.stdin.take().expect("stdin");
+        let feed = input.clone();
+        let writer = std::thread::spawn(move || stdin.write_all(feed.as_bytes()));
+        let out = child.wait_with_output().expect("finishes");
+        writer.join().expect("writer").expect("input written");
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success() && err.is_empty(), "sanitizer reports:\n{err}");
+        String::from_utf8(out.stdout).expect("text")
+    };
+    let printed = run_exe(&exe);
+    assert_eq!(printed.lines().count(), input.lines().count());
+    // The sanitized build computes what the SIL library computes.
+    let mut sil = core.load(&model).expect("loads");
+    sil.reset();
+    for (line, counts) in printed.lines().zip(input.lines()) {
+        let counts: Vec<i32> = counts.split(' ').map(|c| c.parse().expect("a count")).collect();
+        sil.step(&counts);
+        let expect: Vec<String> = sil.output_bits().expect("a core").iter().map(|b| b.to_string()).collect();
+        assert_eq!(line.trim(), expect.join(" "));
+    }
+    // The firmware in host mode, through the harness's driver, likewise.
+    let fw_driver = format!(
+        "#include <stdio.h>\n#include <stdint.h>\nvoid rip_sil_fw_reset(void);\nvoid rip_sil_fw_step(const int32_t *in, uint16_t *regs);\nint main(void) {{\n    int32_t in[16] = {{0}}; uint16_t regs[5]; long v;\n    rip_sil_fw_reset();\n    while (scanf(\"%ld\", &v) == 1) {{\n        in[0] = (int32_t)v;\n        rip_sil_fw_step(in, regs);\n        printf(\"%u %u\\n\", regs[0], regs[2]);\n    }}\n    return 0;\n}}\n"
+    );
+    let shim_c = shim::firmware_shim(&fw.program);
+    let mut sources: Vec<(String, Vec<u8>)> = fw.files.iter().filter(|f| f.path.ends_with(".c") || f.path.ends_with(".h")).map(|f| (f.path.clone(), f.contents.clone())).collect();
+    sources.push(("rip_sil_shim.c".into(), shim_c.into_bytes()));
+    sources.push(("fw_driver.c".into(), fw_driver.into_bytes()));
+    let refs: Vec<(&str, &[u8])> = sources.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
+    let fw_dir = dir.join("fw");
+    std::fs::create_dir_all(&fw_dir).expect("dir");
+    let fw_exe = fw_dir.join("fw_asan");
+    build::sanitized_executable_with(&fw_dir, &refs, &fw_exe, &["-DRIP_HOST"]).expect("the firmware builds with sanitizers");
+    assert_eq!(run_exe(&fw_exe).lines().count(), input.lines().count());
+    let _ = std::fs::remove_dir_all(&dir);
+}

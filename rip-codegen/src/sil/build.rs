@@ -175,6 +175,14 @@ pub fn rust_core(files: &[GeneratedFile], shim: &str) -> Result<PathBuf, SilErro
 /// # Errors
 /// As [`c_library`].
 pub fn sanitized_executable(dir: &Path, sources: &[(&str, &[u8])], exe: &Path) -> Result<(), SilError> {
+    sanitized_executable_with(dir, sources, exe, &[])
+}
+
+/// [`sanitized_executable`] with extra flags (`-DRIP_HOST` for the firmware).
+///
+/// # Errors
+/// As [`c_library`].
+pub fn sanitized_executable_with(dir: &Path, sources: &[(&str, &[u8])], exe: &Path, extra: &[&str]) -> Result<(), SilError> {
     let cc = c_compiler()?;
     for (n, s) in sources {
         std::fs::write(dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;
@@ -183,6 +191,7 @@ pub fn sanitized_executable(dir: &Path, sources: &[(&str, &[u8])], exe: &Path) -
         .current_dir(dir)
         .args(["-std=c99", "-O1", "-g", "-ffp-contract=off", "-fno-omit-frame-pointer"])
         .args(["-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+        .args(extra)
         .args(sources.iter().map(|(n, _)| *n).filter(|n| n.ends_with(".c")))
         .arg("-o")
         .arg(exe)
