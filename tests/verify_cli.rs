@@ -64,7 +64,10 @@ fn rip_build_of_the_paper_model_exits_0_and_writes_the_report() {
     assert!(text.contains("back-to-back MIL/SIL") && text.contains("pass"), "{text}");
     let html = std::fs::read_to_string(out_dir.join("report.html")).expect("report.html");
     assert!(html.contains("VERIFIED: PASS") && html.contains("<svg") && html.contains("directions_exclusive"));
-    assert!(!html.contains("<script") && !html.contains("href=\"http") && !html.contains("<link"), "no network resources");
+    assert!(
+        !html.contains("<script") && !html.contains("href=\"http") && !html.contains("<link"),
+        "no network resources"
+    );
     for f in ["c/paper_rip.c", "rust/src/lib.rs", "f2812/main.c", "model.json"] {
         assert!(out_dir.join(f).is_file(), "{f}");
         assert!(f == "model.json" || html.contains(&format!("href=\"{f}\"")), "link to {f}");
@@ -120,6 +123,10 @@ fn the_report_renders_in_headless_chromium() {
     // The rendered DOM shows the verdicts.
     let dom = run(&["--dump-dom"]);
     let text = String::from_utf8_lossy(&dom.stdout);
-    assert!(text.contains("VERIFIED: PASS") && text.contains("integrator_recovers"), "{}", &text[..text.len().min(500)]);
+    assert!(
+        text.contains("VERIFIED: PASS") && text.contains("integrator_recovers"),
+        "{}",
+        &text[..text.len().min(500)]
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -33,7 +33,11 @@ fn main() {
     };
     let mut mil = ModelController::new(&model).expect("a plant");
     let t_mil = best(|| run(&mut mil));
-    println!("paper-rip, 60 s closed loop ({} periods, {} RK4 substeps each):", (60.0 / model.period) as u64, sc.substeps);
+    println!(
+        "paper-rip, 60 s closed loop ({} periods, {} RK4 substeps each):",
+        (60.0 / model.period) as u64,
+        sc.substeps
+    );
     println!("  {:<14} {:>9.2} ms", "MIL", t_mil.as_secs_f64() * 1e3);
     for kind in [Kind::C, Kind::Rust, Kind::Firmware] {
         let unit = Unit::generate(&model, bytes, kind).expect("generates");

@@ -58,7 +58,11 @@ fn every_example_verifies_with_c_rust_and_firmware() {
         }
         assert!(r.pass);
         let bits = pair(&r, "SIL-Rust", "state+outputs");
-        assert_eq!((bits.a.as_str(), bits.max_abs, bits.tolerance), ("SIL-C", 0.0, 0.0), "{example}: C and Rust differ");
+        assert_eq!(
+            (bits.a.as_str(), bits.max_abs, bits.tolerance),
+            ("SIL-C", 0.0, 0.0),
+            "{example}: C and Rust differ"
+        );
         assert!(bits.steps > 1000);
         // The paper model's duty is within half a count plus the derived float32 margin.
         let duty = pair(&r, "SIL-C", "duty");
@@ -68,7 +72,8 @@ fn every_example_verifies_with_c_rust_and_firmware() {
 
 #[test]
 fn mutant_pid_sign_flipped_is_caught() {
-    let Some(r) = mutant(Kind::C, "paper_rip.c", &[("const float pid_unsat = error +", "const float pid_unsat = -error +")])
+    let Some(r) =
+        mutant(Kind::C, "paper_rip.c", &[("const float pid_unsat = error +", "const float pid_unsat = -error +")])
     else {
         return;
     };
@@ -82,7 +87,10 @@ fn mutant_direction_pins_swapped_in_the_core_is_caught() {
     let Some(r) = mutant(
         Kind::C,
         "paper_rip.c",
-        &[("out->motor_a = pid > 0.0f;", "out->motor_a = pid < 0.0f;"), ("out->motor_b = pid < 0.0f;", "out->motor_b = pid > 0.0f;")],
+        &[
+            ("out->motor_a = pid > 0.0f;", "out->motor_a = pid < 0.0f;"),
+            ("out->motor_b = pid < 0.0f;", "out->motor_b = pid > 0.0f;"),
+        ],
     ) else {
         return;
     };
@@ -92,8 +100,15 @@ fn mutant_direction_pins_swapped_in_the_core_is_caught() {
 
 #[test]
 fn mutant_direction_pins_swapped_in_the_firmware_is_caught() {
-    let Some(r) = mutant(Kind::Firmware, "main.c", &[("if (outputs.motor_a) {", "if (outputs.motor_TMP) {"), ("if (outputs.motor_b) {", "if (outputs.motor_a) {"), ("if (outputs.motor_TMP) {", "if (outputs.motor_b) {")])
-    else {
+    let Some(r) = mutant(
+        Kind::Firmware,
+        "main.c",
+        &[
+            ("if (outputs.motor_a) {", "if (outputs.motor_TMP) {"),
+            ("if (outputs.motor_b) {", "if (outputs.motor_a) {"),
+            ("if (outputs.motor_TMP) {", "if (outputs.motor_b) {"),
+        ],
+    ) else {
         return;
     };
     assert!(!r.pass && !pair(&r, "SIL-firmware", "pin_a").pass);
@@ -101,7 +116,8 @@ fn mutant_direction_pins_swapped_in_the_firmware_is_caught() {
 
 #[test]
 fn mutant_adc_shift_off_by_one_in_the_firmware_is_caught() {
-    let Some(r) = mutant(Kind::Firmware, "main.c", &[("(AdcRegs.ADCRESULT0 >> 4)", "(AdcRegs.ADCRESULT0 >> 3)")]) else {
+    let Some(r) = mutant(Kind::Firmware, "main.c", &[("(AdcRegs.ADCRESULT0 >> 4)", "(AdcRegs.ADCRESULT0 >> 3)")])
+    else {
         return;
     };
     assert!(!r.pass);
@@ -110,7 +126,9 @@ fn mutant_adc_shift_off_by_one_in_the_firmware_is_caught() {
 
 #[test]
 fn mutant_adc_plus_one_in_the_firmware_is_caught() {
-    let Some(r) = mutant(Kind::Firmware, "main.c", &[("(AdcRegs.ADCRESULT0 >> 4)", "((AdcRegs.ADCRESULT0 >> 4) + 1u)")]) else {
+    let Some(r) =
+        mutant(Kind::Firmware, "main.c", &[("(AdcRegs.ADCRESULT0 >> 4)", "((AdcRegs.ADCRESULT0 >> 4) + 1u)")])
+    else {
         return;
     };
     assert!(!r.pass, "{:?}", r.pairs);
@@ -118,7 +136,8 @@ fn mutant_adc_plus_one_in_the_firmware_is_caught() {
 
 #[test]
 fn safety_both_directions_driven_is_caught() {
-    let Some(r) = mutant(Kind::C, "paper_rip.c", &[("out->motor_b = pid < 0.0f;", "out->motor_b = pid != 0.0f;")]) else {
+    let Some(r) = mutant(Kind::C, "paper_rip.c", &[("out->motor_b = pid < 0.0f;", "out->motor_b = pid != 0.0f;")])
+    else {
         return;
     };
     let p = property(&r, "SIL-C", "directions_exclusive");
@@ -127,7 +146,9 @@ fn safety_both_directions_driven_is_caught() {
 
 #[test]
 fn safety_drive_while_tripped_is_caught() {
-    let Some(r) = mutant(Kind::C, "paper_rip.c", &[("if (gate && motor_m > 0.0f) {", "if (motor_m > 0.0f || !gate) {")]) else {
+    let Some(r) =
+        mutant(Kind::C, "paper_rip.c", &[("if (gate && motor_m > 0.0f) {", "if (motor_m > 0.0f || !gate) {")])
+    else {
         return;
     };
     assert!(!property(&r, "SIL-C", "off_when_tripped").pass);
@@ -136,9 +157,11 @@ fn safety_drive_while_tripped_is_caught() {
 
 #[test]
 fn safety_non_finite_state_is_caught() {
-    let Some(r) =
-        mutant(Kind::C, "paper_rip.c", &[("const float pid_inc = 0.1f * error;", "const float pid_inc = 0.1f * error / (error - error);")])
-    else {
+    let Some(r) = mutant(
+        Kind::C,
+        "paper_rip.c",
+        &[("const float pid_inc = 0.1f * error;", "const float pid_inc = 0.1f * error / (error - error);")],
+    ) else {
         return;
     };
     assert!(!property(&r, "SIL-C", "outputs_finite").pass);
@@ -159,8 +182,11 @@ fn safety_duty_beyond_the_pwm_period_is_caught() {
 #[test]
 fn safety_integrator_windup_is_caught() {
     // Anti-windup removed: the integrator integrates through saturation.
-    let Some(r) = mutant(Kind::C, "paper_rip.c", &[("if (pid_excess * pid_inc > 0.0f) {", "if (pid_excess * pid_inc > 0.0f && false) {")])
-    else {
+    let Some(r) = mutant(
+        Kind::C,
+        "paper_rip.c",
+        &[("if (pid_excess * pid_inc > 0.0f) {", "if (pid_excess * pid_inc > 0.0f && false) {")],
+    ) else {
         return;
     };
     let b = property(&r, "SIL-C", "integrator_bounded");
@@ -254,14 +280,20 @@ fn the_c_core_and_the_firmware_run_the_paper_scenarios_clean_under_asan_and_ubsa
         "#include <stdio.h>\n#include <stdint.h>\nvoid rip_sil_fw_reset(void);\nvoid rip_sil_fw_step(const int32_t *in, uint16_t *regs);\nint main(void) {{\n    int32_t in[16] = {{0}}; uint16_t regs[5]; long v;\n    rip_sil_fw_reset();\n    while (scanf(\"%ld\", &v) == 1) {{\n        in[0] = (int32_t)v;\n        rip_sil_fw_step(in, regs);\n        printf(\"%u %u\\n\", regs[0], regs[2]);\n    }}\n    return 0;\n}}\n"
     );
     let shim_c = shim::firmware_shim(&fw.program);
-    let mut sources: Vec<(String, Vec<u8>)> = fw.files.iter().filter(|f| f.path.ends_with(".c") || f.path.ends_with(".h")).map(|f| (f.path.clone(), f.contents.clone())).collect();
+    let mut sources: Vec<(String, Vec<u8>)> = fw
+        .files
+        .iter()
+        .filter(|f| f.path.ends_with(".c") || f.path.ends_with(".h"))
+        .map(|f| (f.path.clone(), f.contents.clone()))
+        .collect();
     sources.push(("rip_sil_shim.c".into(), shim_c.into_bytes()));
     sources.push(("fw_driver.c".into(), fw_driver.into_bytes()));
     let refs: Vec<(&str, &[u8])> = sources.iter().map(|(n, b)| (n.as_str(), b.as_slice())).collect();
     let fw_dir = dir.join("fw");
     std::fs::create_dir_all(&fw_dir).expect("dir");
     let fw_exe = fw_dir.join("fw_asan");
-    build::sanitized_executable_with(&fw_dir, &refs, &fw_exe, &["-DRIP_HOST"]).expect("the firmware builds with sanitizers");
+    build::sanitized_executable_with(&fw_dir, &refs, &fw_exe, &["-DRIP_HOST"])
+        .expect("the firmware builds with sanitizers");
     assert_eq!(run_exe(&fw_exe).lines().count(), input.lines().count());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -33,7 +33,11 @@ pub fn run(args: &BuildArgs) -> Exit {
             Ok(g) => match emit::write_tree(&out.join(target), &g.files) {
                 Ok(written) => {
                     let total: u64 = written.iter().map(|w| w.bytes as u64).sum();
-                    println!("  {target:<6} {:>3} files {total:>8} bytes  {}", written.len(), out.join(target).display());
+                    println!(
+                        "  {target:<6} {:>3} files {total:>8} bytes  {}",
+                        written.len(),
+                        out.join(target).display()
+                    );
                     for w in &written {
                         let rel = w.path.strip_prefix(&out).unwrap_or(&w.path);
                         files.push((rel.display().to_string(), w.bytes as usize));

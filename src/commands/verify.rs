@@ -44,7 +44,9 @@ pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
     for kind in [Kind::C, Kind::Rust, Kind::Firmware] {
         match Unit::generate(model, bytes, kind) {
             Ok(u) => units.push(u),
-            Err(SilError::Codegen(e)) if kind == Kind::Firmware => skipped.push((kind.label().to_string(), e.to_string())),
+            Err(SilError::Codegen(e)) if kind == Kind::Firmware => {
+                skipped.push((kind.label().to_string(), e.to_string()))
+            }
             Err(e) => return Err(e),
         }
     }
@@ -61,7 +63,11 @@ fn opt(v: Option<usize>) -> String {
 pub fn table(r: &Report) -> String {
     use std::fmt::Write;
     let mut s = format!("verify `{}`: {}\n{}\n\n", r.model, if r.pass { "PASS" } else { "FAIL" }, r.method);
-    let _ = writeln!(s, "{:<8} {:<13} {:<14} {:>10} {:>10} {:>10} {:>7} {:>16}  verdict", "a", "b", "output", "max_abs", "max_rel", "tolerance", "ambig", "first violation");
+    let _ = writeln!(
+        s,
+        "{:<8} {:<13} {:<14} {:>10} {:>10} {:>10} {:>7} {:>16}  verdict",
+        "a", "b", "output", "max_abs", "max_rel", "tolerance", "ambig", "first violation"
+    );
     for p in &r.pairs {
         let first = match (&p.first_violation_run, p.first_violation_step) {
             (Some(run), Some(k)) => format!("{run}@{k}"),
@@ -70,7 +76,15 @@ pub fn table(r: &Report) -> String {
         let _ = writeln!(
             s,
             "{:<8} {:<13} {:<14} {:>10.4} {:>10.2e} {:>10.4} {:>7} {:>16}  {}",
-            p.a, p.b, p.output, p.max_abs, p.max_rel, p.tolerance, p.ambiguous, first, if p.pass { "pass" } else { "FAIL" }
+            p.a,
+            p.b,
+            p.output,
+            p.max_abs,
+            p.max_rel,
+            p.tolerance,
+            p.ambiguous,
+            first,
+            if p.pass { "pass" } else { "FAIL" }
         );
     }
     let _ = writeln!(s, "\ntolerances:");
@@ -82,7 +96,16 @@ pub fn table(r: &Report) -> String {
     let _ = writeln!(s, "\nsafety properties:");
     for p in &r.safety {
         let fig = p.figure.map_or(String::new(), |f| format!(" ({f:.4})"));
-        let _ = writeln!(s, "  {:<13} {:<22} {:>8} checks {:>5} violations {}{fig}  {}", p.code, p.name, p.checked, p.violations, opt(None::<usize>).replace('-', p.first.as_deref().unwrap_or("")), if p.pass { "pass" } else { "FAIL" });
+        let _ = writeln!(
+            s,
+            "  {:<13} {:<22} {:>8} checks {:>5} violations {}{fig}  {}",
+            p.code,
+            p.name,
+            p.checked,
+            p.violations,
+            opt(None::<usize>).replace('-', p.first.as_deref().unwrap_or("")),
+            if p.pass { "pass" } else { "FAIL" }
+        );
     }
     let _ = writeln!(s, "\nclosed loop (side by side; not compared, see above):");
     for c in &r.closed_loop {

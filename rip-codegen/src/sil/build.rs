@@ -123,7 +123,14 @@ pub fn c_core(name: &str, files: &[GeneratedFile], extra: &[&str]) -> Result<Pat
 /// As [`c_library`].
 pub fn firmware(name: &str, files: &[GeneratedFile], shim: &str, extra: &[&str]) -> Result<PathBuf, SilError> {
     let mut sources: Vec<(&str, &[u8])> = Vec::new();
-    let names = [format!("{name}.c"), format!("{name}.h"), "main.c".into(), "rip_firmware.h".into(), "rip_f281x_regs.h".into(), "rip_f281x_regs.c".into()];
+    let names = [
+        format!("{name}.c"),
+        format!("{name}.h"),
+        "main.c".into(),
+        "rip_firmware.h".into(),
+        "rip_f281x_regs.h".into(),
+        "rip_f281x_regs.c".into(),
+    ];
     for n in &names {
         let f = file(files, n)?;
         sources.push((f.path.as_str(), &f.contents));
@@ -182,7 +189,12 @@ pub fn sanitized_executable(dir: &Path, sources: &[(&str, &[u8])], exe: &Path) -
 ///
 /// # Errors
 /// As [`c_library`].
-pub fn sanitized_executable_with(dir: &Path, sources: &[(&str, &[u8])], exe: &Path, extra: &[&str]) -> Result<(), SilError> {
+pub fn sanitized_executable_with(
+    dir: &Path,
+    sources: &[(&str, &[u8])],
+    exe: &Path,
+    extra: &[&str],
+) -> Result<(), SilError> {
     let cc = c_compiler()?;
     for (n, s) in sources {
         std::fs::write(dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;

@@ -99,7 +99,8 @@ impl SilController {
     /// [`SilError::Load`] when the library or its symbols are missing, or a program input has no
     /// plant sensor.
     pub fn load(kind: Kind, lib: &Path, prog: &Program, model: &Model) -> Result<Self, SilError> {
-        let plant = model.plant.as_ref().ok_or_else(|| SilError::Load(format!("model `{}` has no [plant]", model.name)))?;
+        let plant =
+            model.plant.as_ref().ok_or_else(|| SilError::Load(format!("model `{}` has no [plant]", model.name)))?;
         let mut order = vec![usize::MAX; prog.inputs.len()];
         for s in &prog.sensors {
             order[s.field] = plant
@@ -119,13 +120,21 @@ impl SilController {
                 let l = l.map_err(|e| SilError::Load(format!("cannot load {}: {e}", lib.display())))?;
                 // SAFETY: the driver's functions have exactly these signatures (see `shim`).
                 let (reset, step) = unsafe {
-                    let r = *l.get::<unsafe extern "C" fn()>(b"rip_sil_fw_reset").map_err(|e| SilError::Load(e.to_string()))?;
+                    let r = *l
+                        .get::<unsafe extern "C" fn()>(b"rip_sil_fw_reset")
+                        .map_err(|e| SilError::Load(e.to_string()))?;
                     let s = *l
                         .get::<unsafe extern "C" fn(*const i32, *mut u16)>(b"rip_sil_fw_step")
                         .map_err(|e| SilError::Load(e.to_string()))?;
                     (r, s)
                 };
-                Engine::Firmware(Firmware { reset, step, input: vec![0; prog.inputs.len().max(1)], regs: [0; 5], _lib: l })
+                Engine::Firmware(Firmware {
+                    reset,
+                    step,
+                    input: vec![0; prog.inputs.len().max(1)],
+                    regs: [0; 5],
+                    _lib: l,
+                })
             }
         };
         let mut c = SilController {

@@ -10,8 +10,7 @@ use rip_model::plant::sensors;
 /// channel (or the first sensor).
 pub fn scenarios(model: &Model) -> Vec<Scenario> {
     let Some(plant) = &model.plant else { return Vec::new() };
-    let Some(sensor) = plant.sensors.iter().find(|s| sensors::max_count(s).is_some()).or(plant.sensors.first())
-    else {
+    let Some(sensor) = plant.sensors.iter().find(|s| sensors::max_count(s).is_some()).or(plant.sensors.first()) else {
         return Vec::new();
     };
     let full = i64::from(sensors::max_count(sensor).unwrap_or(4095));

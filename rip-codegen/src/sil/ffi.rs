@@ -56,7 +56,9 @@ fn write(buf: &mut [u8], at: usize, t: Scalar, v: i64) {
     match t {
         Scalar::Bool => buf[at] = u8::from(v != 0),
         Scalar::U16 => buf[at..at + 2].copy_from_slice(&(v.clamp(0, 0xFFFF) as u16).to_ne_bytes()),
-        Scalar::I32 => buf[at..at + 4].copy_from_slice(&(v.clamp(i32::MIN.into(), i32::MAX.into()) as i32).to_ne_bytes()),
+        Scalar::I32 => {
+            buf[at..at + 4].copy_from_slice(&(v.clamp(i32::MIN.into(), i32::MAX.into()) as i32).to_ne_bytes())
+        }
         Scalar::F32 => buf[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes()),
     }
 }
@@ -114,7 +116,8 @@ impl Core {
         };
         let init = sym(format!("{}_init", prog.name))?;
         let step = sym(format!("{}_step", prog.name))?;
-        let (inputs, outputs, state_layout) = (Layout::of(&prog.inputs), Layout::of(&prog.outputs), Layout::of(&prog.state));
+        let (inputs, outputs, state_layout) =
+            (Layout::of(&prog.inputs), Layout::of(&prog.outputs), Layout::of(&prog.state));
         let mut core = Core {
             // SAFETY: the symbols are `void NAME_init(NAME_state*)` and `void NAME_step(NAME_state*,
             // const NAME_in*, NAME_out*)`, and the buffers are at least as large as those structs.
@@ -147,7 +150,9 @@ impl Core {
             write(buf, at, t, v);
         }
         // SAFETY: see `load`.
-        unsafe { (self.step)(self.state.as_mut_ptr().cast(), self.input.as_ptr().cast(), self.output.as_mut_ptr().cast()) }
+        unsafe {
+            (self.step)(self.state.as_mut_ptr().cast(), self.input.as_ptr().cast(), self.output.as_mut_ptr().cast())
+        }
         &bytes(&self.output)[..self.outputs.size]
     }
 

@@ -41,7 +41,11 @@ impl fmt::Display for SilError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SilError::ToolMissing(t) => {
-                write!(f, "`{}` not found: SIL needs it to compile the generated code (apt-get install {})", t.name, t.package)
+                write!(
+                    f,
+                    "`{}` not found: SIL needs it to compile the generated code (apt-get install {})",
+                    t.name, t.package
+                )
             }
             SilError::Codegen(e) => write!(f, "{e}"),
             SilError::Build(m) | SilError::Load(m) => f.write_str(m),
@@ -70,7 +74,8 @@ impl Unit {
     /// [`SilError::Codegen`] when the model does not fit the target.
     pub fn generate(model: &Model, model_bytes: &[u8], kind: Kind) -> Result<Unit, SilError> {
         let target = rip_model::target::find(kind.target()).expect("a built-in target");
-        let Generated { files, program, .. } = crate::generate(model, model_bytes, target).map_err(SilError::Codegen)?;
+        let Generated { files, program, .. } =
+            crate::generate(model, model_bytes, target).map_err(SilError::Codegen)?;
         Ok(Unit { kind, files, program })
     }
 

@@ -87,11 +87,8 @@ pub fn firmware_shim(prog: &Program) -> String {
     let mut k = 0;
     for s in &prog.sensors {
         if s.adc_bits.is_some() {
-            let _ = writeln!(
-                writes,
-                "    AdcRegs.ADCRESULT{k} = (uint16_t)(((uint32_t)in[{}] & 0x0FFFu) << 4);",
-                s.field
-            );
+            let _ =
+                writeln!(writes, "    AdcRegs.ADCRESULT{k} = (uint16_t)(((uint32_t)in[{}] & 0x0FFFu) << 4);", s.field);
             k += 1;
         } else {
             let _ = writeln!(writes, "    EvaRegs.T2CNT = (uint16_t)((uint32_t)in[{}] & 0xFFFFu);", s.field);

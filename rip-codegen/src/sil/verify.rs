@@ -224,9 +224,11 @@ fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
         }
     }
     let (_, rest) = best?;
-    (1..=max).find_map(|d| {
-        [rest + d, rest - d].into_iter().find(|&c| (0..=max).contains(&c) && cmd[c as usize].abs() >= 1.0 - 1e-9)
-    }).map(|sat| (rest, sat))
+    (1..=max)
+        .find_map(|d| {
+            [rest + d, rest - d].into_iter().find(|&c| (0..=max).contains(&c) && cmd[c as usize].abs() >= 1.0 - 1e-9)
+        })
+        .map(|sat| (rest, sat))
 }
 
 /// Runs the whole verification of `model` (`model_bytes` for the file hashes) on the given codes.
@@ -258,8 +260,15 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
         closed_loop.push(closed(sc, "MIL", &run.metrics, &run));
         sequences.push((sc.name.clone(), run.trace.rows.iter().map(|r| r.counts.clone()).collect()));
         for s in &mut sides {
-            let mut shadow = Shadow { sil: &mut s.ctl, mil: ModelController::new(model).map_err(SilError::Load)?, checks: &mut s.checks, run: sc.name.clone(), k: 0 };
-            let r = rip_model::sim::report::run(model, sc, &mut shadow, false).map_err(|e| SilError::Load(e.to_string()))?;
+            let mut shadow = Shadow {
+                sil: &mut s.ctl,
+                mil: ModelController::new(model).map_err(SilError::Load)?,
+                checks: &mut s.checks,
+                run: sc.name.clone(),
+                k: 0,
+            };
+            let r = rip_model::sim::report::run(model, sc, &mut shadow, false)
+                .map_err(|e| SilError::Load(e.to_string()))?;
             closed_loop.push(closed(sc, s.kind.label(), &r.metrics, &r));
         }
     }
@@ -280,13 +289,25 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
         let base = pairs.len();
         pairs.push(Pair::new("MIL", s.kind.label(), "duty", 0.5 + period * delta, rule));
         for pin in ["pin_a", "pin_b"] {
-            pairs.push(Pair::new("MIL", s.kind.label(), pin, 0.0, format!("exact, except where |MIL command| ≤ N·ε·2 = {delta:.2e}")));
+            pairs.push(Pair::new(
+                "MIL",
+                s.kind.label(),
+                pin,
+                0.0,
+                format!("exact, except where |MIL command| ≤ N·ε·2 = {delta:.2e}"),
+            ));
         }
         idx.push((base, period, delta));
     }
     let bit_pair = sides.iter().position(|s| s.kind == Kind::C).zip(sides.iter().position(|s| s.kind == Kind::Rust));
     if bit_pair.is_some() {
-        pairs.push(Pair::new("SIL-C", "SIL-Rust", "state+outputs", 0.0, "bit-identical (every field's raw bits)".into()));
+        pairs.push(Pair::new(
+            "SIL-C",
+            "SIL-Rust",
+            "state+outputs",
+            0.0,
+            "bit-identical (every field's raw bits)".into(),
+        ));
     }
     for (name, rows) in &sequences {
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
@@ -318,7 +339,8 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
             if let Some((c, r)) = bit_pair {
                 let bits = |s: &Side| (s.ctl.state_bits().unwrap_or_default(), s.ctl.output_bits().unwrap_or_default());
                 let ((sc, oc), (sr, or)) = (bits(&sides[c]), bits(&sides[r]));
-                let diff = sc.iter().zip(&sr).filter(|(x, y)| x != y).count() + oc.iter().zip(&or).filter(|(x, y)| x != y).count()
+                let diff = sc.iter().zip(&sr).filter(|(x, y)| x != y).count()
+                    + oc.iter().zip(&or).filter(|(x, y)| x != y).count()
                     + (sc.len() != sr.len() || oc.len() != or.len()) as usize;
                 let total = (sc.len() + oc.len()).max(1) as f64;
                 pairs.last_mut().expect("the bit pair").record(diff as f64, total, name, k);
@@ -331,10 +353,20 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
     let recovery = (safety::RECOVERY_S / model.period).ceil() as usize;
     for s in &mut sides {
         safety_props.extend(s.checks.props.iter().cloned());
-        let (mut bounded, mut recovers) =
-            (Property::new(safety::PROPERTIES[4], s.kind.label()), Property::new(safety::PROPERTIES[5], s.kind.label()));
+        let (mut bounded, mut recovers) = (
+            Property::new(safety::PROPERTIES[4], s.kind.label()),
+            Property::new(safety::PROPERTIES[5], s.kind.label()),
+        );
         if let Some((rest, sat)) = rest_and_saturating(model) {
-            let integ: Vec<usize> = s.ctl.program().state.iter().enumerate().filter(|(_, f)| f.origin.kind == "pid" && f.name.ends_with("integ")).map(|(i, _)| i).collect();
+            let integ: Vec<usize> = s
+                .ctl
+                .program()
+                .state
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| f.origin.kind == "pid" && f.name.ends_with("integ"))
+                .map(|(i, _)| i)
+                .collect();
             let mut counts = vec![0; plant.sensors.len()];
             let hold = 200;
             let (mut first, mut second) = (0.0f64, 0.0f64);
@@ -342,7 +374,10 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
             counts[0] = sat;
             for k in 0..hold {
                 s.ctl.step(&counts);
-                let mag = s.ctl.state_bits().map_or(0.0, |b| integ.iter().map(|&i| f64::from(f32::from_bits(b[i]).abs())).fold(0.0, f64::max));
+                let mag = s
+                    .ctl
+                    .state_bits()
+                    .map_or(0.0, |b| integ.iter().map(|&i| f64::from(f32::from_bits(b[i]).abs())).fold(0.0, f64::max));
                 if k < hold / 2 { first = first.max(mag) } else { second = second.max(mag) }
             }
             bounded.figure = Some(first.max(second));
@@ -373,7 +408,6 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
         method: "deviations: open loop, every code fed the same recorded sensor counts (MIL closed-loop runs of every scenario, harness fault scenarios, seeded random sequences); closed-loop metrics side by side apart, since quantised closed loops diverge chaotically".into(),
     })
 }
-
 
 fn closed(sc: &Scenario, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
     ClosedLoop {
