@@ -15,8 +15,8 @@ fn unit(example: &str, kind: Kind) -> (rip_model::ir::Model, Vec<u8>, Unit) {
     (model, text.into_bytes(), u)
 }
 
-fn run(model: &rip_model::ir::Model, bytes: &[u8], units: &[Unit]) -> Report {
-    verify::verify(model, bytes, units, 500).expect("the SIL code builds and runs")
+fn run(model: &rip_model::ir::Model, units: &[Unit]) -> Report {
+    verify::verify(model, units, 500).expect("the SIL code builds and runs")
 }
 
 fn pair<'r>(r: &'r Report, b: &str, output: &str) -> &'r verify::Pair {
@@ -30,11 +30,11 @@ fn property<'r>(r: &'r Report, code: &str, name: &str) -> &'r rip_codegen::sil::
 /// The paper model's C core with `patches` applied (each must match).
 fn mutant(kind: Kind, file: &str, patches: &[(&str, &str)]) -> Option<Report> {
     tools::require_or_skip(tools::GCC)?;
-    let (model, bytes, mut u) = unit("paper-rip", kind);
+    let (model, _, mut u) = unit("paper-rip", kind);
     for (from, to) in patches {
         assert!(u.patch(file, from, to), "`{from}` not found in {file}");
     }
-    Some(run(&model, &bytes, &[u]))
+    Some(run(&model, &[u]))
 }
 
 #[test]
@@ -49,7 +49,7 @@ fn every_example_verifies_with_c_rust_and_firmware() {
             .filter_map(|k| Unit::generate(&model, &bytes, k).ok())
             .collect();
         assert!(units.len() >= 2, "{example}: C and Rust always generate");
-        let r = run(&model, &bytes, &units);
+        let r = run(&model, &units);
         for p in r.pairs.iter().filter(|p| !p.pass) {
             panic!("{example}: {p:?}");
         }

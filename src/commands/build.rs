@@ -6,9 +6,9 @@
 
 use crate::cli::BuildArgs;
 use crate::exit::Exit;
+use rip_codegen::emit;
 use rip_codegen::report::{self, ScenarioPlot};
 use rip_codegen::sil::{Kind, Unit};
-use rip_codegen::{emit, sil};
 use rip_model::summary;
 use std::path::{Path, PathBuf};
 
@@ -94,7 +94,6 @@ pub fn run(args: &BuildArgs) -> Exit {
     for (k, why) in &report.skipped {
         println!("  skipped {k}: {why}");
     }
-    let _ = sil::cache::dir;
     if requirements && report.pass { Exit::Ok } else { Exit::Failed }
 }
 

@@ -50,7 +50,7 @@ pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
             Err(e) => return Err(e),
         }
     }
-    let mut r = verify::verify(model, bytes, &units, RANDOM_STEPS)?;
+    let mut r = verify::verify(model, &units, RANDOM_STEPS)?;
     r.skipped = skipped;
     Ok(r)
 }

@@ -231,12 +231,12 @@ fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
         .map(|sat| (rest, sat))
 }
 
-/// Runs the whole verification of `model` (`model_bytes` for the file hashes) on the given codes.
+/// Runs the whole verification of `model` on the given codes (`random_steps` per random sequence).
 /// Codes whose target the model does not fit are skipped with their reason.
 ///
 /// # Errors
 /// A missing compiler or a failed build, or a run that blows up.
-pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: usize) -> Result<Report, SilError> {
+pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Report, SilError> {
     let plant = model.plant.as_ref().ok_or_else(|| SilError::Load(format!("model `{}` has no [plant]", model.name)))?;
     let mut sides = Vec::new();
     let mut float_ops_list = Vec::new();
@@ -244,7 +244,6 @@ pub fn verify(model: &Model, model_bytes: &[u8], units: &[Unit], random_steps: u
         sides.push(Side { kind: u.kind, ctl: u.load(model)?, checks: StepChecks::new(u.kind.label()) });
         float_ops_list.push((u.kind.label().to_string(), float_ops(&u.program)));
     }
-    let _ = model_bytes;
     let mut scenarios: Vec<Scenario> = model.scenarios.clone();
     if scenarios.is_empty() {
         scenarios.push(rip_model::sim::plain_scenario("default", 5.0));
