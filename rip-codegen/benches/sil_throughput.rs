@@ -27,7 +27,7 @@ fn main() {
     let base = model.scenarios.first().cloned().unwrap_or_else(|| rip_model::sim::plain_scenario("run", 60.0));
     let sc = Scenario { duration: 60.0, ..base };
     let plant = model.plant.clone().expect("a plant");
-    let mut run = |c: &mut dyn Controller| {
+    let run = |c: &mut dyn Controller| {
         let t = rip_model::sim::simulate(&plant, &sc, model.period, c).expect("runs");
         std::hint::black_box(t.rows.len());
     };

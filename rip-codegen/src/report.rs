@@ -184,8 +184,8 @@ pub fn diagram(model: &Model) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" font-family=\"sans-serif\" font-size=\"12\"><defs><marker id=\"arr\" markerWidth=\"8\" markerHeight=\"8\" refX=\"8\" refY=\"4\" orient=\"auto\"><path d=\"M0,0 L8,4 L0,8 z\" fill=\"#555\"/></marker></defs>"
     );
-    for b in 0..n {
-        for &src in &srcs[b] {
+    for (b, sources) in srcs.iter().enumerate() {
+        for &src in sources {
             let ((x0, y0), (x1, y1)) = (pos(src), pos(b));
             let _ = write!(
                 s,

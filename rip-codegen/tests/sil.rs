@@ -50,10 +50,10 @@ fn every_example_verifies_with_c_rust_and_firmware() {
             .collect();
         assert!(units.len() >= 2, "{example}: C and Rust always generate");
         let r = run(&model, &units);
-        for p in r.pairs.iter().filter(|p| !p.pass) {
+        if let Some(p) = r.pairs.iter().find(|p| !p.pass) {
             panic!("{example}: {p:?}");
         }
-        for p in r.safety.iter().filter(|p| !p.pass) {
+        if let Some(p) = r.safety.iter().find(|p| !p.pass) {
             panic!("{example}: {p:?}");
         }
         assert!(r.pass);
@@ -276,9 +276,7 @@ fn the_c_core_and_the_firmware_run_the_paper_scenarios_clean_under_asan_and_ubsa
         assert_eq!(line.trim(), expect.join(" "));
     }
     // The firmware in host mode, through the harness's driver, likewise.
-    let fw_driver = format!(
-        "#include <stdio.h>\n#include <stdint.h>\nvoid rip_sil_fw_reset(void);\nvoid rip_sil_fw_step(const int32_t *in, uint16_t *regs);\nint main(void) {{\n    int32_t in[16] = {{0}}; uint16_t regs[5]; long v;\n    rip_sil_fw_reset();\n    while (scanf(\"%ld\", &v) == 1) {{\n        in[0] = (int32_t)v;\n        rip_sil_fw_step(in, regs);\n        printf(\"%u %u\\n\", regs[0], regs[2]);\n    }}\n    return 0;\n}}\n"
-    );
+    let fw_driver = "#include <stdio.h>\n#include <stdint.h>\nvoid rip_sil_fw_reset(void);\nvoid rip_sil_fw_step(const int32_t *in, uint16_t *regs);\nint main(void) {\n    int32_t in[16] = {0}; uint16_t regs[5]; long v;\n    rip_sil_fw_reset();\n    while (scanf(\"%ld\", &v) == 1) {\n        in[0] = (int32_t)v;\n        rip_sil_fw_step(in, regs);\n        printf(\"%u %u\\n\", regs[0], regs[2]);\n    }\n    return 0;\n}\n".to_string();
     let shim_c = shim::firmware_shim(&fw.program);
     let mut sources: Vec<(String, Vec<u8>)> = fw
         .files

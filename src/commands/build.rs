@@ -40,7 +40,7 @@ pub fn run(args: &BuildArgs) -> Exit {
                     );
                     for w in &written {
                         let rel = w.path.strip_prefix(&out).unwrap_or(&w.path);
-                        files.push((rel.display().to_string(), w.bytes as usize));
+                        files.push((rel.display().to_string(), w.bytes));
                     }
                 }
                 Err(e) => {

@@ -55,10 +55,6 @@ pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
     Ok(r)
 }
 
-fn opt(v: Option<usize>) -> String {
-    v.map_or("-".into(), |v| v.to_string())
-}
-
 /// The human-readable report.
 pub fn table(r: &Report) -> String {
     use std::fmt::Write;
@@ -103,7 +99,7 @@ pub fn table(r: &Report) -> String {
             p.name,
             p.checked,
             p.violations,
-            opt(None::<usize>).replace('-', p.first.as_deref().unwrap_or("")),
+            p.first.as_deref().map_or(String::new(), |f| format!("first: {f}")),
             if p.pass { "pass" } else { "FAIL" }
         );
     }

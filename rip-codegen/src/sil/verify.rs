@@ -170,6 +170,9 @@ impl SplitMix {
     }
 }
 
+/// How a random sequence picks a reading: generator, step, sensor range.
+type Shape<'a> = dyn Fn(&mut SplitMix, usize, (i32, i32)) -> i32 + 'a;
+
 /// Seeded random sequences over every sensor's full range: uniform, steps, ramps, noise.
 pub fn random_sequences(model: &Model, steps: usize, seed: u64) -> Vec<Sequence> {
     let Some(plant) = &model.plant else { return Vec::new() };
@@ -177,7 +180,7 @@ pub fn random_sequences(model: &Model, steps: usize, seed: u64) -> Vec<Sequence>
         plant.sensors.iter().map(|s| sensors::max_count(s).map_or((-4096, 4096), |m| (0, m))).collect();
     let mut rng = SplitMix(seed);
     let mut out = Vec::new();
-    let make = |name: &str, rng: &mut SplitMix, f: &dyn Fn(&mut SplitMix, usize, (i32, i32)) -> i32| -> Sequence {
+    let make = |name: &str, rng: &mut SplitMix, f: &Shape<'_>| -> Sequence {
         let rows = (0..steps).map(|k| ranges.iter().map(|&r| f(rng, k, r).clamp(r.0, r.1)).collect()).collect();
         (name.to_string(), rows)
     };
