@@ -102,14 +102,19 @@ fn schema_prints_valid_json_schema() {
 fn build_writes_a_summary_for_a_valid_model() {
     let out = scratch("build-ok");
     let o = rip(&["build", "examples/paper-rip.toml", "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // Without a C compiler the flow stops at SIL with exit 3 (tests/verify_cli.rs checks that).
+    let full = rip_codegen::tools::GCC.find().is_some();
+    assert_eq!(o.status.code(), Some(if full { 0 } else { 3 }), "{}", text(&o.stderr));
     let summary = text(&o.stdout);
     assert!(summary.contains("schedule"), "{summary}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("model.json")).unwrap()).unwrap();
     assert_eq!(json["name"], "paper_rip");
-    let names: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(names, ["model.json"], "no temporary files left behind");
+    let mut names: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    names.sort();
+    let expect: &[&str] =
+        if full { &["c", "f2812", "model.json", "report.html", "rust"] } else { &["c", "f2812", "model.json", "rust"] };
+    assert_eq!(names, expect, "no temporary files left behind");
 }
 
 #[test]
