@@ -218,7 +218,7 @@ pub fn overlay(a: &[(f64, f64)], b: &[(f64, f64)]) -> String {
     let (w, h, m) = (900.0, 260.0, 45.0);
     let all = a.iter().chain(b);
     let t1 = all.clone().map(|p| p.0).fold(1e-9, f64::max);
-    let ymax = all.map(|p| p.1.to_degrees().abs()).filter(|v| v.is_finite()).fold(1.0, f64::max).min(200.0);
+    let ymax = all.map(|p| p.1.to_degrees().abs()).filter(|v| v.is_finite()).fold(1.0, f64::max);
     let x = |t: f64| m + (w - 2.0 * m) * t / t1;
     let y = |v: f64| h / 2.0 - (h / 2.0 - 15.0) * (v.to_degrees().clamp(-ymax, ymax) / ymax);
     let line = |pts: &[(f64, f64)], color: &str, dash: &str| {
@@ -227,7 +227,7 @@ pub fn overlay(a: &[(f64, f64)], b: &[(f64, f64)]) -> String {
         format!("<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\" {dash} points=\"{d}\"/>")
     };
     format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\"><rect width=\"{w}\" height=\"{h}\" fill=\"#fff\" stroke=\"#ccc\"/><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#999\"/><text x=\"4\" y=\"14\">+{ymax:.1}°</text><text x=\"4\" y=\"{:.0}\">−{ymax:.1}°</text><text x=\"{:.0}\" y=\"{:.0}\">{t1:.1} s</text>{}{}<text x=\"{:.0}\" y=\"14\" fill=\"#1f77b4\">MIL</text><text x=\"{:.0}\" y=\"28\" fill=\"#ff7f0e\">SIL-C</text></svg>",
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\"><rect width=\"{w}\" height=\"{h}\" fill=\"#fff\" stroke=\"#ccc\"/><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#999\"/><text x=\"4\" y=\"14\">+{ymax:.1}°</text><text x=\"4\" y=\"{:.0}\">−{ymax:.1}°</text><text x=\"{:.0}\" y=\"{:.0}\">{t1:.1} s</text>{}{}<text x=\"{:.0}\" y=\"14\" fill=\"#1f77b4\">MIL</text><text x=\"{:.0}\" y=\"30\" fill=\"#ff7f0e\">SIL-C</text></svg>",
         h / 2.0,
         w - m,
         h / 2.0,

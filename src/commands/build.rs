@@ -66,7 +66,21 @@ pub fn run(args: &BuildArgs) -> Exit {
                 Ok(mut c) => rip_model::sim::report::run(&model, sc, &mut c, false).ok(),
                 Err(e) => return super::verify::error_exit(&e),
             };
-            let tilt = |t: &rip_model::sim::Trace| t.rows.iter().map(|r| (r.t, r.tilt)).collect::<Vec<_>>();
+            // The tilt unwrapped, so that a fallen, swinging rod draws as one curve.
+            let tilt = |t: &rip_model::sim::Trace| {
+                let mut last = 0.0f64;
+                let mut acc = 0.0f64;
+                t.rows
+                    .iter()
+                    .map(|r| {
+                        let d = (r.tilt - last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                            - std::f64::consts::PI;
+                        last = r.tilt;
+                        acc += d;
+                        (r.t, acc)
+                    })
+                    .collect::<Vec<_>>()
+            };
             plots.push(ScenarioPlot {
                 name: sc.name.clone(),
                 mil: tilt(&m.trace),
