@@ -13,6 +13,10 @@
 //! 5. [`emit`]: writes the generated tree atomically, never outside the chosen folder.
 //!
 //! [`generate`] runs 1–4; the CLI's `rip gen` then calls [`emit::write_tree`].
+//!
+//! After generation: [`sil`] compiles the generated C, Rust and F2812 host firmware into cached
+//! shared libraries, runs them in the closed loop and verifies them back to back against the
+//! reference interpreter (`rip verify`); [`report`] renders `report.html` (`rip build`).
 
 pub mod backend;
 pub mod emit;
