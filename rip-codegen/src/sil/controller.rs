@@ -268,3 +268,38 @@ impl Controller for SilController {
         Probe::default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::program::{BridgeOutput, Origin};
+
+    fn bridge() -> BridgeOutput {
+        let origin = Origin { block: 0, id: "motor".into(), kind: "hbridge", line: 1, description: None };
+        BridgeOutput {
+            origin,
+            pin_a: "PWM1".into(),
+            pin_b: "PWM2".into(),
+            pin_enable: "PWM4".into(),
+            pwm_frequency: 20e3,
+            duty: 0,
+            a: 1,
+            b: 2,
+            period: 0,
+        }
+    }
+
+    #[test]
+    fn registers_decode_into_pins_and_duty() {
+        let br = bridge();
+        // PWM1 forced high, PWM4 active high with CMPR2 = 1875 - 1200: forward at 1200 counts.
+        let d = decode(&[0x0003 | (2 << 6), 1875, 675, 1875, 1875], &br);
+        assert_eq!(d, BridgeState { duty: 1200, a: true, b: false, period: 1875, compares_in_range: true });
+        // PWM2 forced high, PWM4 forced high: reverse at 100 %.
+        let d = decode(&[0x000C | (3 << 6), 1875, 0, 1875, 1875], &br);
+        assert_eq!((d.duty, d.a, d.b), (1875, false, true));
+        // Everything forced low: off, whatever CMPR2 holds; a compare beyond T1PR is flagged.
+        let d = decode(&[0, 1875, 9999, 1875, 1875], &br);
+        assert_eq!((d.duty, d.a, d.b, d.compares_in_range), (0, false, false, false));
+    }
+}

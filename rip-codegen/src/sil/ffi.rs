@@ -167,3 +167,27 @@ impl Core {
         self.state_layout.fields.iter().map(|&(at, t)| read(bytes(&self.state), at, t)).collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::program::Origin;
+
+    fn field(ty: Scalar) -> Field {
+        let origin = Origin { block: 0, id: "b".into(), kind: "pid", line: 1, description: None };
+        Field { name: "f".into(), ty, doc: String::new(), origin, init: None }
+    }
+
+    #[test]
+    fn c_layout_rules() {
+        // bool, float, float, bool → offsets 0, 4, 8, 12; size 16 (as gcc lays out paper_rip_state).
+        let l = Layout::of(&[field(Scalar::Bool), field(Scalar::F32), field(Scalar::F32), field(Scalar::Bool)]);
+        assert_eq!(l.fields.iter().map(|f| f.0).collect::<Vec<_>>(), [0, 4, 8, 12]);
+        assert_eq!(l.size, 16);
+        // uint16_t, bool, bool → 0, 2, 3; size 4.
+        let l = Layout::of(&[field(Scalar::U16), field(Scalar::Bool), field(Scalar::Bool)]);
+        assert_eq!((l.fields.iter().map(|f| f.0).collect::<Vec<_>>(), l.size), (vec![0, 2, 3], 4));
+        // Empty: the core's `uint16_t reserved;`.
+        assert_eq!(Layout::of(&[]).size, 2);
+    }
+}
