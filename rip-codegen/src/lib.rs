@@ -6,19 +6,23 @@
 //!    and output structs, named parameters and ordered assignments over a small typed expression
 //!    language, with constants folded and dead blocks left out.
 //! 2. [`target`]: what a target adds: PWM and timer arithmetic, and the firmware glue of the
-//!    F2812 (clocks, watchdog, PIE, CPU Timer 0, ADC, EV-A PWM, GPIO, SCI telemetry).
+//!    F2812 (clocks, watchdog, PIE, CPU Timer 0, ADC, EV-A PWM, GPIO, SCI telemetry), the
+//!    Cortex-M4F (start-up, FPU, SysTick, board layer) and the ATmega328P (Timer1 PWM, ADC,
+//!    Timer2).
 //! 3. [`backend`]: printers. [`backend::c`] prints the portable C99 core with askama templates
 //!    from the repository's `templates/c/`.
 //! 4. [`trace`]: `trace.json`, mapping every generated line range to its block and model line.
 //! 5. [`emit`]: writes the generated tree atomically, never outside the chosen folder.
 //!
-//! [`generate`] runs 1–4; the CLI's `rip gen` then calls [`emit::write_tree`].
+//! [`generate`] runs 1–4; the CLI's `rip gen` then calls [`emit::write_tree`]. [`pil`] builds the
+//! firmware of the emulated chips and runs it in the loop (`rip pil`).
 
 pub mod backend;
 pub mod emit;
 pub mod error;
 pub mod eval;
 pub mod lower;
+pub mod pil;
 pub mod program;
 pub mod target;
 pub mod tools;
@@ -65,8 +69,11 @@ pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Resul
         let plan = target::Plan::for_target(target)?;
         let program = lower::lower(model, plan.info().as_ref())?;
         let mut marked = backend::c::core(&program, &meta);
-        if let target::Plan::F2812(t) = plan {
-            marked.extend(target::f2812::firmware(model, &program, t, &meta)?);
+        match plan {
+            target::Plan::F2812(t) => marked.extend(target::f2812::firmware(model, &program, t, &meta)?),
+            target::Plan::CortexM4(t) => marked.extend(target::cortex_m4::firmware(&program, t, &meta)?),
+            target::Plan::Atmega328p(t) => marked.extend(target::atmega328p::firmware(&program, t, &meta)?),
+            target::Plan::Portable => {}
         }
         (program, marked)
     };

@@ -25,10 +25,21 @@ pub const AVR_GCC: Tool = Tool { name: "avr-gcc", package: "gcc-avr avr-libc" };
 pub const ARM_SIZE: Tool = Tool { name: "arm-none-eabi-size", package: "binutils-arm-none-eabi" };
 /// AVR `size`.
 pub const AVR_SIZE: Tool = Tool { name: "avr-size", package: "binutils-avr" };
+/// QEMU for Arm boards (the Cortex-M4F's `mps2-an386`).
+pub const QEMU_ARM: Tool = Tool { name: "qemu-system-arm", package: "qemu-system-arm" };
+/// simavr's library headers, for the PIL host program. A name with a `/` is a header under
+/// `/usr/include`, not an executable.
+pub const LIBSIMAVR: Tool = Tool { name: "simavr/sim_avr.h", package: "libsimavr-dev" };
 
 impl Tool {
     /// The executable on `PATH`, if any.
     pub fn find(&self) -> Option<PathBuf> {
+        if self.name.contains('/') {
+            return ["/usr/include", "/usr/local/include"]
+                .iter()
+                .map(|d| std::path::Path::new(d).join(self.name))
+                .find(|p| p.is_file());
+        }
         let path = std::env::var_os("PATH")?;
         std::env::split_paths(&path).map(|d| d.join(self.name)).find(|p| p.is_file())
     }

@@ -2,14 +2,21 @@
 //!
 //! A target description (`targets/*.toml`, loaded by [`rip_model::target`]) names the template
 //! sets that make up its output. `core` is the portable C99 controller; `f2812` adds the
-//! firmware of [`f2812`]. Targets whose templates are not written yet are refused with
-//! [`ErrorKind::NotYetSupported`](crate::ErrorKind::NotYetSupported).
+//! firmware of [`f2812`], `cortex-m4` that of [`cortex_m4`], `atmega328p` that of
+//! [`atmega328p`]. The two emulated chips also get the processor-in-the-loop build
+//! (`rip_pil.c`, see [`pil_source`] and [`crate::pil`]). Targets whose templates are not written
+//! yet are refused with [`ErrorKind::NotYetSupported`](crate::ErrorKind::NotYetSupported).
 
+pub mod atmega328p;
+pub mod cortex_m4;
 pub mod f2812;
 pub mod pwm;
 
+use crate::backend::Meta;
 use crate::error::CodegenError;
 use crate::lower::{PwmPeriod, TargetInfo};
+use crate::program::Program;
+use askama::Template;
 use rip_model::target::TargetDesc;
 
 /// PWM resolution of the portable core, in counts per period, unless the user overrides it.
@@ -40,6 +47,10 @@ pub enum Plan<'t> {
     Portable,
     /// The core and the F2812 firmware.
     F2812(&'t TargetDesc),
+    /// The core and the Cortex-M4F firmware (mps2-an386), with its PIL build.
+    CortexM4(&'t TargetDesc),
+    /// The core and the ATmega328P firmware, with its PIL build.
+    Atmega328p(&'t TargetDesc),
 }
 
 impl<'t> Plan<'t> {
@@ -48,8 +59,10 @@ impl<'t> Plan<'t> {
         match target.name.as_str() {
             "c" => Ok(Plan::Portable),
             "f2812" => Ok(Plan::F2812(target)),
+            "cortex-m4" => Ok(Plan::CortexM4(target)),
+            "atmega328p" => Ok(Plan::Atmega328p(target)),
             other => Err(CodegenError::not_yet_supported(format!(
-                "code generation for target `{other}` is not supported yet; today: f2812, c, rust"
+                "code generation for target `{other}` is not supported yet; today: f2812, cortex-m4, atmega328p, c, rust"
             ))
             .with_help("generate `--target c` and add your own glue, or wait for the release that brings it")),
         }
@@ -60,6 +73,42 @@ impl<'t> Plan<'t> {
         match self {
             Plan::Portable => Box::new(Portable),
             Plan::F2812(t) => Box::new(f2812::Info::new(t)),
+            Plan::CortexM4(t) => Box::new(cortex_m4::Info::new(t)),
+            Plan::Atmega328p(t) => Box::new(atmega328p::Info::new(t)),
         }
     }
+}
+
+struct PilInput {
+    name: String,
+    ctype: &'static str,
+}
+
+#[derive(Template)]
+#[template(path = "c/pil/rip_pil.c")]
+struct PilC<'a> {
+    name: &'a str,
+    version: &'a str,
+    input_doc: String,
+    output_doc: String,
+    inputs: Vec<PilInput>,
+    outputs: Vec<String>,
+}
+
+/// `rip_pil.c`: the processor-in-the-loop main of `prog`, the same for every chip (the chip's
+/// UART and step timer are in its `rip_pil_port.h`). The frames are documented in its header.
+pub fn pil_source(prog: &Program, meta: &Meta) -> String {
+    let inputs: Vec<PilInput> =
+        prog.inputs.iter().map(|f| PilInput { name: f.name.clone(), ctype: cortex_m4::ctype(f.ty) }).collect();
+    let outputs: Vec<String> = prog.outputs.iter().map(|f| f.name.clone()).collect();
+    let doc = |names: Vec<&str>| names.iter().map(|n| format!(" {n}")).collect::<String>();
+    let c = PilC {
+        name: &prog.name,
+        version: meta.version,
+        input_doc: format!("\"{}\"", doc(inputs.iter().map(|i| i.name.as_str()).collect())),
+        output_doc: format!("\"{}\"", doc(outputs.iter().map(String::as_str).collect())),
+        inputs,
+        outputs,
+    };
+    c.render().expect("the PIL template renders")
 }

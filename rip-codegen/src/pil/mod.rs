@@ -1,0 +1,616 @@
+//! Processor in the loop: the generated controller cross-compiled for an emulated chip, stepped
+//! in lockstep with the plant model.
+//!
+//! [`build`] writes the core of a model, lowered for the chip (its PWM period), with the chip's
+//! PIL main (`rip_pil.c`, see [`crate::target::pil_source`]) and compiles it with the flags of
+//! the generated Makefile. [`Link`] starts the emulator — QEMU `mps2-an386` for the Cortex-M4F,
+//! simavr's ATmega328P through `rip_simavr_host` — and speaks the frames over its UART, one
+//! line per period. [`PilController`] puts the link behind [`Controller`], so
+//! [`rip_model::sim::simulate`] runs the real firmware against the plant; [`run`] does that for
+//! a scenario and compares the recorded steps with SIL ([`crate::eval`], the step program in f32)
+//! and MIL (the f64 interpreter) on the same inputs.
+//!
+//! ## What "cycles" means
+//! - **atmega328p**: CPU cycles of `NAME_step`, exact, from simavr's cycle counter between the
+//!   firmware's two writes to GPIOR0 (the bracket adds 2 cycles: `LDI` + `OUT`).
+//! - **cortex-m4**: instructions executed, counted by QEMU under `-icount shift=7` (each
+//!   instruction advances virtual time by 128 ns) and read from SysTick (25 MHz: 40 ns a tick):
+//!   `instructions = round(ticks · 40 / 128)`, exact to the instruction. QEMU does not model the
+//!   M4's pipeline, so this is not clock cycles: a real M4 takes ≥ 1 cycle per instruction, more
+//!   for loads, taken branches, VDIV.F32 (14) and flash wait states.
+//!
+//! Both are deterministic: the same run gives the same figures.
+
+mod compare;
+
+pub use compare::{Deviation, compare};
+
+use crate::backend::{self, Meta};
+use crate::error::CodegenError;
+use crate::program::Program;
+use crate::target::{self, atmega328p, cortex_m4};
+use crate::tools::{self, Tool};
+use crate::{lower, sha256_hex, trace};
+use rip_model::ir::{Model, Scenario};
+use rip_model::plant::bridge::Actuation;
+use rip_model::sim::{self, Controller, Probe, SimError, Trace};
+use rip_model::target::TargetDesc;
+use std::fmt;
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::time::Instant;
+
+/// QEMU's `-icount` shift: each instruction advances virtual time by 2^7 ns.
+pub const ICOUNT_SHIFT: u32 = 7;
+/// SysTick's tick on mps2-an386, ns (25 MHz).
+const SYSTICK_NS: f64 = 40.0;
+
+/// An emulated chip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chip {
+    /// Arm Cortex-M4F on QEMU `mps2-an386`.
+    CortexM4,
+    /// ATmega328P on simavr.
+    Atmega328p,
+}
+
+impl Chip {
+    /// Both chips.
+    pub const ALL: [Chip; 2] = [Chip::CortexM4, Chip::Atmega328p];
+
+    /// The chip of target `name` (`cortex-m4`, `atmega328p`).
+    pub fn from_target(name: &str) -> Option<Chip> {
+        match name {
+            "cortex-m4" => Some(Chip::CortexM4),
+            "atmega328p" => Some(Chip::Atmega328p),
+            _ => None,
+        }
+    }
+
+    /// Its target name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Chip::CortexM4 => "cortex-m4",
+            Chip::Atmega328p => "atmega328p",
+        }
+    }
+
+    /// Its target description.
+    pub fn target(self) -> &'static TargetDesc {
+        rip_model::target::find(self.name()).expect("the chip's target is built in")
+    }
+
+    /// The external tools a PIL run needs, in the order they are used.
+    pub fn tools(self) -> &'static [Tool] {
+        match self {
+            Chip::CortexM4 => &[tools::ARM_GCC, tools::ARM_SIZE, tools::QEMU_ARM],
+            Chip::Atmega328p => &[tools::AVR_GCC, tools::AVR_SIZE, tools::GCC, tools::LIBSIMAVR],
+        }
+    }
+
+    /// The first missing tool, if any.
+    pub fn missing_tool(self) -> Option<Tool> {
+        self.tools().iter().copied().find(|t| t.find().is_none())
+    }
+
+    fn flags(self) -> (&'static [&'static str], &'static [&'static str], &'static [&'static str]) {
+        match self {
+            Chip::CortexM4 => (cortex_m4::ARCH_FLAGS, cortex_m4::CFLAGS, cortex_m4::LDFLAGS),
+            Chip::Atmega328p => (atmega328p::ARCH_FLAGS, atmega328p::CFLAGS, atmega328p::LDFLAGS),
+        }
+    }
+
+    fn compiler(self) -> Tool {
+        self.tools()[0]
+    }
+
+    fn size_tool(self) -> Tool {
+        self.tools()[1]
+    }
+}
+
+impl fmt::Display for Chip {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a PIL build or run failed.
+#[derive(Debug)]
+pub enum PilError {
+    /// A tool is not installed.
+    ToolMissing(Tool),
+    /// The model cannot be generated for the chip.
+    Codegen(CodegenError),
+    /// Compiling or linking failed (the compiler's output).
+    Build(String),
+    /// The emulator or the link misbehaved.
+    Link(String),
+    /// The closed loop failed.
+    Sim(SimError),
+}
+
+impl fmt::Display for PilError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PilError::ToolMissing(t) => write!(f, "{} missing (apt-get install {})", t.name, t.package),
+            PilError::Codegen(e) => e.fmt(f),
+            PilError::Build(m) => write!(f, "the PIL firmware does not build: {m}"),
+            PilError::Link(m) => write!(f, "PIL link: {m}"),
+            PilError::Sim(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for PilError {}
+
+impl From<CodegenError> for PilError {
+    fn from(e: CodegenError) -> Self {
+        PilError::Codegen(e)
+    }
+}
+
+/// Section sizes, bytes, as `size` reports them (Berkeley format).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Sizes {
+    /// Code and read-only data.
+    pub text: u64,
+    /// Initialised data (also stored in flash).
+    pub data: u64,
+    /// Zeroed data.
+    pub bss: u64,
+}
+
+/// A built PIL firmware.
+#[derive(Debug, Clone)]
+pub struct Firmware {
+    /// The chip.
+    pub chip: Chip,
+    /// The folder it was built in.
+    pub dir: PathBuf,
+    /// The PIL ELF.
+    pub elf: PathBuf,
+    /// The simavr host program (ATmega328P only).
+    pub host: Option<PathBuf>,
+    /// The step program compiled into it.
+    pub program: Program,
+    /// The controller core alone (`NAME.o`).
+    pub core: Sizes,
+    /// The whole PIL ELF.
+    pub image: Sizes,
+}
+
+fn run_tool(tool: Tool, dir: &Path, args: &[&str]) -> Result<String, PilError> {
+    let exe = tool.find().ok_or(PilError::ToolMissing(tool))?;
+    let out = Command::new(&exe)
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .map_err(|e| PilError::Build(format!("cannot run {}: {e}", exe.display())))?;
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        return Err(PilError::Build(format!("{} {}:\n{text}", tool.name, args.join(" "))));
+    }
+    Ok(text)
+}
+
+/// Sizes of `file` by the chip's `size`.
+pub fn sizes(chip: Chip, dir: &Path, file: &str) -> Result<Sizes, PilError> {
+    let text = run_tool(chip.size_tool(), dir, &[file])?;
+    let nums: Vec<u64> = text
+        .lines()
+        .nth(1)
+        .map(|l| l.split_whitespace().take(3).filter_map(|n| n.parse().ok()).collect())
+        .unwrap_or_default();
+    match nums[..] {
+        [text, data, bss] => Ok(Sizes { text, data, bss }),
+        _ => Err(PilError::Build(format!("cannot read the sizes of {file}: {text}"))),
+    }
+}
+
+/// Compiles `sources` (relative to `dir`) for `chip` with the generated Makefile's flags into
+/// `out`: objects with `-c`, else a linked ELF.
+pub fn compile(chip: Chip, dir: &Path, sources: &[&str], out: &str, link: bool) -> Result<(), PilError> {
+    let (arch, cflags, ldflags) = chip.flags();
+    let mut args: Vec<&str> = arch.iter().chain(cflags).copied().collect();
+    if !link {
+        args.push("-c");
+    }
+    args.extend(sources);
+    if link {
+        args.extend(ldflags);
+    }
+    args.extend(["-o", out]);
+    run_tool(chip.compiler(), dir, &args).map(drop)
+}
+
+/// The files of the PIL build of `model` for `chip`: the core lowered for the chip and its PIL
+/// main, port header and (Cortex-M4) start-up and memory map. Unlike `rip gen`, the model's
+/// channel and pin names are not checked against the chip: the PIL build reads no peripheral.
+pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, Vec<(String, String)>), CodegenError> {
+    let target = chip.target();
+    let meta = Meta { version: env!("CARGO_PKG_VERSION"), sha256: sha256_hex(model_bytes), target: target.name.clone() };
+    let plan = target::Plan::for_target(target)?;
+    let program = lower::lower(model, plan.info().as_ref())?;
+    let mut marked = backend::c::core(&program, &meta);
+    marked.push(trace::Marked { path: "rip_pil.c".into(), text: target::pil_source(&program, &meta) });
+    match chip {
+        Chip::CortexM4 => {
+            for (path, text) in [
+                ("rip_pil_port.h", cortex_m4::PIL_PORT_H),
+                ("startup.c", cortex_m4::STARTUP_C),
+                ("mps2-an386.ld", cortex_m4::LINKER),
+            ] {
+                marked.push(trace::Marked { path: path.into(), text: text.into() });
+            }
+        }
+        Chip::Atmega328p => {
+            for (path, text) in
+                [("rip_pil_port.h", atmega328p::PIL_PORT_H), ("rip_simavr_host.c", atmega328p::SIMAVR_HOST_C)]
+            {
+                marked.push(trace::Marked { path: path.into(), text: text.into() });
+            }
+        }
+    }
+    let header = trace::TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target };
+    let (files, _) = trace::collect(model, &header, marked);
+    let files = files
+        .into_iter()
+        .map(|f| (f.path, String::from_utf8(f.contents).expect("generated text is UTF-8")))
+        .collect();
+    Ok((program, files))
+}
+
+/// Writes and builds the PIL firmware of `model` for `chip` in `dir` (created; files in it are
+/// replaced).
+pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Result<Firmware, PilError> {
+    if let Some(t) = chip.missing_tool() {
+        return Err(PilError::ToolMissing(t));
+    }
+    let (program, files) = files(model, model_bytes, chip)?;
+    std::fs::create_dir_all(dir).map_err(|e| PilError::Build(format!("cannot create {}: {e}", dir.display())))?;
+    for (path, text) in &files {
+        std::fs::write(dir.join(path), text).map_err(|e| PilError::Build(format!("cannot write {path}: {e}")))?;
+    }
+    let core_c = format!("{}.c", program.name);
+    let core_o = format!("{}.o", program.name);
+    compile(chip, dir, &[&core_c], &core_o, false)?;
+    let mut sources = vec!["rip_pil.c"];
+    if chip == Chip::CortexM4 {
+        sources.push("startup.c");
+    }
+    sources.push(&core_o);
+    compile(chip, dir, &sources, "firmware-pil.elf", true)?;
+    let host = match chip {
+        Chip::CortexM4 => None,
+        Chip::Atmega328p => {
+            run_tool(tools::GCC, dir, &["-O2", "rip_simavr_host.c", "-lsimavr", "-o", "rip_simavr_host"])?;
+            Some(dir.join("rip_simavr_host"))
+        }
+    };
+    Ok(Firmware {
+        chip,
+        core: sizes(chip, dir, &core_o)?,
+        image: sizes(chip, dir, "firmware-pil.elf")?,
+        elf: dir.join("firmware-pil.elf"),
+        dir: dir.to_path_buf(),
+        host,
+        program,
+    })
+}
+
+/// A running emulator with the PIL firmware, and its frames.
+#[derive(Debug)]
+pub struct Link {
+    chip: Chip,
+    child: Child,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+    outputs: usize,
+    line: String,
+}
+
+impl Link {
+    /// Starts the emulator on `fw` and waits for the firmware's hello.
+    pub fn start(fw: &Firmware) -> Result<Link, PilError> {
+        let mut cmd = match fw.chip {
+            Chip::CortexM4 => {
+                let qemu = tools::QEMU_ARM.find().ok_or(PilError::ToolMissing(tools::QEMU_ARM))?;
+                let mut c = Command::new(qemu);
+                c.args(["-M", "mps2-an386", "-display", "none", "-monitor", "none", "-serial", "stdio"])
+                    .arg("-icount")
+                    .arg(format!("shift={ICOUNT_SHIFT}"))
+                    .arg("-kernel")
+                    .arg(&fw.elf);
+                c
+            }
+            Chip::Atmega328p => {
+                let host = fw.host.as_ref().ok_or_else(|| PilError::Link("no simavr host program".into()))?;
+                let mut c = Command::new(host);
+                c.arg(&fw.elf);
+                c
+            }
+        };
+        let mut child = cmd
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| PilError::Link(format!("cannot start the emulator: {e}")))?;
+        let stdin = child.stdin.take().expect("piped");
+        let stdout = BufReader::new(child.stdout.take().expect("piped"));
+        let mut link = Link { chip: fw.chip, child, stdin, stdout, outputs: fw.program.outputs.len(), line: String::new() };
+        let hello = link.read()?;
+        if hello != format!("H {}", fw.program.name) {
+            return Err(PilError::Link(format!("expected the firmware's hello, got {hello:?}")));
+        }
+        Ok(link)
+    }
+
+    fn read(&mut self) -> Result<String, PilError> {
+        self.line.clear();
+        let n = self.stdout.read_line(&mut self.line).map_err(|e| PilError::Link(format!("read: {e}")))?;
+        if n == 0 {
+            return Err(PilError::Link("the emulator closed the link".into()));
+        }
+        Ok(self.line.trim_end().to_string())
+    }
+
+    fn send(&mut self, frame: &str) -> Result<(), PilError> {
+        self.stdin
+            .write_all(frame.as_bytes())
+            .and_then(|()| self.stdin.flush())
+            .map_err(|e| PilError::Link(format!("write: {e}")))
+    }
+
+    fn exchange(&mut self, frame: &str, tag: char) -> Result<Vec<u64>, PilError> {
+        self.send(frame)?;
+        let reply = self.read()?;
+        let mut fields = reply.split(' ');
+        if fields.next() != Some(tag.encode_utf8(&mut [0; 4])) {
+            return Err(PilError::Link(format!("sent {:?}, got {reply:?}", frame.trim_end())));
+        }
+        fields.map(|f| f.parse().map_err(|_| PilError::Link(format!("bad field in {reply:?}")))).collect()
+    }
+
+    /// `NAME_init` on the chip.
+    pub fn init(&mut self) -> Result<(), PilError> {
+        self.exchange("I\n", 'I').map(drop)
+    }
+
+    /// One step with `raw` inputs (program order); returns the outputs (program order; bools as
+    /// 0/1) and the step's cycles (see the module docs for their meaning).
+    pub fn step(&mut self, raw: &[i64]) -> Result<(Vec<i64>, u64), PilError> {
+        let mut frame = String::from("S");
+        for r in raw {
+            frame.push_str(&format!(" {r}"));
+        }
+        frame.push('\n');
+        if frame.len() > 63 {
+            return Err(PilError::Link(format!("a frame of {} bytes exceeds the firmware's 63", frame.len())));
+        }
+        let fields = self.exchange(&frame, 'A')?;
+        if fields.len() != self.outputs + 1 {
+            return Err(PilError::Link(format!("expected {} outputs and the cycles, got {fields:?}", self.outputs)));
+        }
+        let raw_cycles = fields[self.outputs];
+        let cycles = match self.chip {
+            Chip::CortexM4 => (raw_cycles as f64 * SYSTICK_NS / f64::from(1u32 << ICOUNT_SHIFT)).round() as u64,
+            Chip::Atmega328p => raw_cycles,
+        };
+        Ok((fields[..self.outputs].iter().map(|&v| v as i64).collect(), cycles))
+    }
+
+    /// Stack bytes used since the firmware started (by painting).
+    pub fn stack_bytes(&mut self) -> Result<u64, PilError> {
+        let f = self.exchange("Q\n", 'Q')?;
+        f.first().copied().ok_or_else(|| PilError::Link("no stack figure".into()))
+    }
+}
+
+impl Drop for Link {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// One recorded PIL step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// The plant's counts (plant sensor order).
+    pub counts: Vec<i32>,
+    /// The inputs sent (program order).
+    pub raw: Vec<i64>,
+    /// The outputs received (program order).
+    pub outputs: Vec<i64>,
+    /// The step's cycles.
+    pub cycles: u64,
+}
+
+/// The PIL firmware as the plant's [`Controller`]. A link failure turns the motor off and is
+/// kept in [`PilController::error`]; check it after the run.
+#[derive(Debug)]
+pub struct PilController<'p> {
+    link: Link,
+    prog: &'p Program,
+    /// For each program input, the plant sensor wired to it.
+    order: Vec<usize>,
+    /// Every step so far.
+    pub records: Vec<Record>,
+    /// The first link failure, if any.
+    pub error: Option<PilError>,
+}
+
+/// For each input of `prog`, the index of the plant sensor on its channel.
+pub fn input_order(model: &Model, prog: &Program) -> Result<Vec<usize>, String> {
+    let plant = model.plant.as_ref().ok_or_else(|| format!("model `{}` has no [plant]", model.name))?;
+    (0..prog.inputs.len())
+        .map(|f| {
+            let s = prog.sensors.iter().find(|s| s.field == f).ok_or("an input without a sensor")?;
+            plant
+                .sensors
+                .iter()
+                .position(|p| p.channel == s.channel)
+                .ok_or_else(|| format!("no plant sensor is wired to `{}`", s.channel))
+        })
+        .collect()
+}
+
+/// The actuation of `prog`'s first bridge from its outputs (program order).
+pub fn actuation(prog: &Program, outputs: &[i64]) -> Actuation {
+    match prog.bridges.first() {
+        None => Actuation::OFF,
+        Some(b) => {
+            let period = match prog.params[b.period].value {
+                crate::program::Value::U16(n) => f64::from(n),
+                _ => 1.0,
+            };
+            Actuation { in1: outputs[b.a] != 0, in2: outputs[b.b] != 0, duty: outputs[b.duty] as f64 / period }
+        }
+    }
+}
+
+impl<'p> PilController<'p> {
+    /// The controller on `link`, running `prog`, wired to `model`'s plant.
+    pub fn new(model: &Model, prog: &'p Program, link: Link) -> Result<Self, PilError> {
+        let order = input_order(model, prog).map_err(PilError::Link)?;
+        Ok(PilController { link, prog, order, records: Vec::new(), error: None })
+    }
+
+    /// The link, for the stack figure after a run.
+    pub fn link(&mut self) -> &mut Link {
+        &mut self.link
+    }
+}
+
+impl Controller for PilController<'_> {
+    fn reset(&mut self) {
+        self.records.clear();
+        if let Err(e) = self.link.init() {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn step(&mut self, counts: &[i32]) -> Actuation {
+        if self.error.is_some() {
+            return Actuation::OFF;
+        }
+        let raw: Vec<i64> = self.order.iter().map(|&i| i64::from(counts[i])).collect();
+        match self.link.step(&raw) {
+            Ok((outputs, cycles)) => {
+                let act = actuation(self.prog, &outputs);
+                self.records.push(Record { counts: counts.to_vec(), raw, outputs, cycles });
+                act
+            }
+            Err(e) => {
+                self.error = Some(e);
+                Actuation::OFF
+            }
+        }
+    }
+
+    fn probe(&self) -> Probe {
+        Probe::default()
+    }
+}
+
+/// Cycles per step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CycleStats {
+    /// Fewest.
+    pub min: u64,
+    /// Median (the lower of the middle two).
+    pub median: u64,
+    /// Most.
+    pub max: u64,
+}
+
+impl CycleStats {
+    /// Of `cycles` (zeros when empty).
+    pub fn of(cycles: &[u64]) -> Self {
+        let mut c = cycles.to_vec();
+        c.sort_unstable();
+        if c.is_empty() {
+            return CycleStats::default();
+        }
+        CycleStats { min: c[0], median: c[(c.len() - 1) / 2], max: c[c.len() - 1] }
+    }
+}
+
+/// The result of [`run`].
+#[derive(Debug, Clone)]
+pub struct PilRun {
+    /// The chip.
+    pub chip: Chip,
+    /// The scenario's name.
+    pub scenario: String,
+    /// Steps run.
+    pub steps: usize,
+    /// Every step, in order.
+    pub records: Vec<Record>,
+    /// Cycles per step.
+    pub cycles: CycleStats,
+    /// The controller core's sections.
+    pub core: Sizes,
+    /// The PIL image's sections.
+    pub image: Sizes,
+    /// Stack high-water of the PIL firmware (its `main` included), bytes.
+    pub stack_bytes: u64,
+    /// Against SIL and MIL on the same inputs.
+    pub deviation: Deviation,
+    /// The verdict: bit-identical to SIL on the Cortex-M4F; within the tolerance of MIL on the
+    /// ATmega328P.
+    pub pass: bool,
+    /// The closed-loop trace.
+    pub trace: Trace,
+    /// Wall time of the closed loop (emulator start to stack query), s.
+    pub wall_seconds: f64,
+}
+
+/// Builds the PIL firmware of `model` for `chip` in `dir`, runs `scenario` in closed loop with
+/// the plant, and compares the steps with SIL and MIL.
+pub fn run(
+    model: &Model,
+    model_bytes: &[u8],
+    chip: Chip,
+    scenario: &Scenario,
+    dir: &Path,
+) -> Result<PilRun, PilError> {
+    let plant = model
+        .plant
+        .as_ref()
+        .ok_or_else(|| PilError::Link(format!("model `{}` has no [plant] to run against", model.name)))?;
+    let fw = build(model, model_bytes, chip, dir)?;
+    let started = Instant::now();
+    let link = Link::start(&fw)?;
+    let mut ctl = PilController::new(model, &fw.program, link)?;
+    let trace = sim::simulate(plant, scenario, model.period, &mut ctl).map_err(PilError::Sim)?;
+    if let Some(e) = ctl.error.take() {
+        return Err(e);
+    }
+    let stack_bytes = ctl.link().stack_bytes()?;
+    let wall_seconds = started.elapsed().as_secs_f64();
+    let records = std::mem::take(&mut ctl.records);
+    let deviation = compare(model, &fw.program, &records).map_err(PilError::Link)?;
+    let pass = match chip {
+        Chip::CortexM4 => deviation.sil_steps_differing == 0,
+        Chip::Atmega328p => deviation.mil_within_tolerance(),
+    };
+    let cycles = CycleStats::of(&records.iter().map(|r| r.cycles).collect::<Vec<_>>());
+    Ok(PilRun {
+        chip,
+        scenario: scenario.name.clone(),
+        steps: records.len(),
+        records,
+        cycles,
+        core: fw.core,
+        image: fw.image,
+        stack_bytes,
+        deviation,
+        pass,
+        trace,
+        wall_seconds,
+    })
+}

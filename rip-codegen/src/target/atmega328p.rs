@@ -1,0 +1,365 @@
+//! The ATmega328P firmware (Arduino Uno, 16 MHz), at register level.
+//!
+//! - **Step**: Timer2 in CTC mode (WGM21), `OCR2A + 1` counts of `f_cpu / N2` per compare
+//!   match, and a software postscaler of `m` matches per step: `period = m · (OCR2A + 1) · N2 /
+//!   f_cpu`. The search takes the fewest matches that time the period exactly, or else the
+//!   smallest error (reported).
+//! - **PWM**: Timer1 fast PWM, mode 14 (TOP = ICR1), non-inverting on OC1A (PB1, Uno pin 9) and
+//!   OC1B (PB2, pin 10): `f = f_cpu / (N1 · (ICR1 + 1))`; the core's duty is in counts of
+//!   `ICR1 + 1`, written as `OCR1x = counts − 1` (the output is high for OCR1x + 1 counts), and 0
+//!   disconnects the pin (COM1x1 = 0, low), as fast PWM cannot make 0 % otherwise.
+//! - **Direction**: two GPIO pins (`PD7`, `PB0`, … any free `Pxn`).
+//! - **ADC**: AVcc reference (REFS0), right-adjusted, prescaler 128 (125 kHz, within the
+//!   datasheet's 50–200 kHz for 10 bits), one conversion per channel per step.
+
+use super::pwm::{self, UpTiming};
+use crate::backend::text::comment;
+use crate::backend::{Meta, duration, frequency};
+use crate::error::CodegenError;
+use crate::lower::{PwmPeriod, TargetInfo};
+use crate::program::Program;
+use crate::trace::Marked;
+use askama::Template;
+use rip_model::target::TargetDesc;
+
+/// Compiler flags selecting the ATmega328P.
+pub const ARCH_FLAGS: &[&str] = &["-mmcu=atmega328p", "-DF_CPU=16000000UL"];
+/// Optimisation and strictness (DESIGN.md's warning set), shared by the Makefile, `rip pil` and
+/// the reference bench.
+pub const CFLAGS: &[&str] = &[
+    "-std=c99",
+    "-Os",
+    "-ffp-contract=off",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-Wall",
+    "-Wextra",
+    "-Wpedantic",
+    "-Wconversion",
+    "-Wshadow",
+    "-Wdouble-promotion",
+    "-Werror",
+];
+/// Link flags (after the sources).
+pub const LDFLAGS: &[&str] = &["-Wl,--gc-sections"];
+
+/// Timer1's clock dividers (CS12:0 = 1…5).
+const T1_DIVIDERS: &[u32] = &[1, 8, 64, 256, 1024];
+/// Timer2's clock dividers (CS22:0 = 1…7).
+const T2_DIVIDERS: &[u32] = &[1, 8, 32, 64, 128, 256, 1024];
+
+/// The PIL link's USART and step bracket.
+pub const PIL_PORT_H: &str = include_str!("../../../templates/c/atmega328p/rip_pil_port.h");
+/// The simavr host program of the PIL link.
+pub const SIMAVR_HOST_C: &str = include_str!("../../../templates/c/atmega328p/rip_simavr_host.c");
+
+/// What lowering needs from the ATmega328P: Timer1's TOP.
+pub struct Info<'t> {
+    target: &'t TargetDesc,
+}
+
+impl<'t> Info<'t> {
+    /// For the ATmega328P description.
+    pub fn new(target: &'t TargetDesc) -> Self {
+        Info { target }
+    }
+
+    fn clock(&self) -> f64 {
+        self.target.pwm.as_ref().map_or(self.target.cpu.clock_hz, |p| p.timer_clock_hz) as f64
+    }
+
+    fn timing(&self, f: f64) -> Result<UpTiming, String> {
+        pwm::up(self.clock(), f, T1_DIVIDERS)
+    }
+}
+
+impl TargetInfo for Info<'_> {
+    fn pwm_period(&self, f: f64) -> Result<PwmPeriod, String> {
+        let t = self.timing(f)?;
+        Ok(PwmPeriod {
+            counts: t.counts,
+            overridable: false,
+            doc: format!(
+                "Timer1 fast PWM, ICR1 = f_cpu / (N * f_pwm) - 1 = {} / ({} * {}) - 1 = {} -> {:.3} Hz ({:+.0} ppm)",
+                frequency(self.clock()),
+                t.divider,
+                frequency(f),
+                t.counts - 1,
+                t.actual_hz,
+                t.error_ppm(f)
+            ),
+        })
+    }
+}
+
+/// Timer2's set-up for one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTimer {
+    /// Clock divider N2.
+    pub divider: u32,
+    /// OCR2A.
+    pub ocr: u32,
+    /// Compare matches per step.
+    pub matches: u32,
+    /// The period this gives, s.
+    pub actual: f64,
+}
+
+/// Timer2 CTC for `period` at `clock` Hz: the fewest compare matches per step that time it
+/// exactly, else the set-up with the smallest error.
+pub fn step_timer(clock: f64, period: f64) -> Result<StepTimer, String> {
+    let mut best: Option<StepTimer> = None;
+    for matches in 1..=65535u32 {
+        for &d in T2_DIVIDERS {
+            let counts = (clock * period / (f64::from(d) * f64::from(matches))).round();
+            if !(1.0..=256.0).contains(&counts) {
+                continue;
+            }
+            let actual = f64::from(matches) * counts * f64::from(d) / clock;
+            let t = StepTimer { divider: d, ocr: counts as u32 - 1, matches, actual };
+            if (actual - period).abs() <= period * 1e-12 {
+                return Ok(t);
+            }
+            if best.is_none_or(|b| (actual - period).abs() < (b.actual - period).abs()) {
+                best = Some(t);
+            }
+        }
+    }
+    match best {
+        Some(b) if ((b.actual - period) / period).abs() <= pwm::MAX_ERROR => Ok(b),
+        _ => Err(format!("Timer2 cannot time {} within 1 %", duration(period))),
+    }
+}
+
+/// A GPIO pin `Pxn`.
+struct Gpio {
+    port: char,
+    bit: u32,
+}
+
+fn gpio(name: &str) -> Option<Gpio> {
+    match name {
+        "OC1A" => return Some(Gpio { port: 'B', bit: 1 }),
+        "OC1B" => return Some(Gpio { port: 'B', bit: 2 }),
+        _ => {}
+    }
+    let rest = name.strip_prefix('P')?;
+    let mut chars = rest.chars();
+    let port = chars.next().filter(|c| matches!(c, 'B' | 'C' | 'D'))?;
+    let bit: u32 = chars.as_str().parse().ok()?;
+    let valid = match port {
+        'B' => bit < 6,
+        'C' => bit < 6,
+        _ => bit < 8,
+    };
+    valid.then_some(Gpio { port, bit })
+}
+
+#[derive(Template)]
+#[template(path = "c/atmega328p/main.c")]
+struct MainC<'a> {
+    banner: Vec<String>,
+    name: &'a str,
+    t2_matches: u32,
+    setup: Vec<String>,
+    reads: Vec<String>,
+    writes: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "c/atmega328p/Makefile", ext = "txt")]
+struct Makefile<'a> {
+    name: &'a str,
+    version: &'a str,
+    arch_flags: String,
+    cflags: String,
+    ldflags: String,
+}
+
+#[derive(Template)]
+#[template(path = "c/atmega328p/README.md")]
+struct Readme<'a> {
+    name: &'a str,
+    title: String,
+    version: &'a str,
+    file: String,
+    sha256: &'a str,
+    facts: Vec<String>,
+}
+
+fn cs_bits(divider: u32, table: &[u32]) -> u32 {
+    table.iter().position(|&d| d == divider).map_or(0, |i| i as u32 + 1)
+}
+
+/// The firmware files for `prog`.
+pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<Marked>, CodegenError> {
+    let name = prog.name.as_str();
+    let info = Info::new(target);
+    let clock = target.cpu.clock_hz as f64;
+    let st = step_timer(target.timer.as_ref().map_or(clock, |t| t.clock_hz as f64), prog.period)
+        .map_err(CodegenError::invalid)?;
+    let err_ppm = (st.actual - prog.period) / prog.period * 1e6;
+    let mut facts = vec![format!(
+        "Step: Timer2 CTC, N2 = {}, OCR2A = {}, {} matches per step: {} * ({} + 1) * {} / {} = {} ({err_ppm:+.0} ppm)",
+        st.divider,
+        st.ocr,
+        st.matches,
+        st.matches,
+        st.ocr,
+        st.divider,
+        frequency(clock),
+        duration(st.actual)
+    )];
+    let mut setup = vec![
+        "cli();".to_string(),
+        format!("TCCR2A = (uint8_t)(1u << WGM21); /* CTC, TOP = OCR2A */"),
+        format!("OCR2A = {}u;", st.ocr),
+        format!("TCCR2B = {}u; /* CS22:0: clk / {} */", cs_bits(st.divider, T2_DIVIDERS), st.divider),
+        "TIMSK2 = (uint8_t)(1u << OCIE2A);".to_string(),
+    ];
+
+    let mut reads = Vec::new();
+    if !prog.sensors.is_empty() {
+        setup.push("ADCSRA = (uint8_t)((1u << ADEN) | 7u); /* ADC on, clk / 128 = 125 kHz */".to_string());
+    }
+    let mut didr = 0u32;
+    for s in &prog.sensors {
+        let field = &prog.inputs[s.field].name;
+        let e = |m: String| CodegenError::at_block(&s.origin.id, s.origin.line, m);
+        let Some(bits) = s.adc_bits else {
+            return Err(e(format!("`{}`: the ATmega328P firmware has no encoder input", s.channel.escape_debug()))
+                .with_help("read the encoder on another target, or use a potentiometer on ADC0..ADC5"));
+        };
+        let ch: u32 = s
+            .channel
+            .strip_prefix("ADC")
+            .and_then(|n| n.parse().ok())
+            .filter(|n| *n < 6)
+            .ok_or_else(|| e(format!("`{}` is not an ATmega328P ADC input", s.channel.escape_debug())))
+            .map_err(|e| e.with_help("use ADC0..ADC5"))?;
+        if bits != 10 {
+            return Err(e(format!("the ATmega328P ADC has 10 bits, not {bits}")).with_help("set `bits = 10`"));
+        }
+        didr |= 1 << ch;
+        reads.push(format!("inputs.{field} = rip_adc_read({ch}u); /* {}, AVcc reference */", s.channel));
+        facts.push(format!(
+            "ADC: {} (PC{ch}), AVcc reference (ADMUX = 0x{:02X}), right-adjusted, ADC clock 125 kHz: 13 ADC clocks = 104 us per conversion",
+            s.channel,
+            0x40 | ch
+        ));
+    }
+    if didr != 0 {
+        setup.push(format!("DIDR0 = 0x{didr:02X}u; /* digital input buffers off on the ADC pins */"));
+    }
+
+    let mut writes = Vec::new();
+    let mut used: Vec<(char, u32)> = Vec::new();
+    let mut timer1: Option<(f64, UpTiming)> = None;
+    let mut com_bits = Vec::new();
+    for br in &prog.bridges {
+        let err = |m: String| CodegenError::at_block(&br.origin.id, br.origin.line, m);
+        let t = info.timing(br.pwm_frequency).map_err(err)?;
+        if let Some((f, _)) = timer1 {
+            if f != br.pwm_frequency {
+                return Err(err(format!("Timer1 makes one PWM frequency: every hbridge must use {}", frequency(f))));
+            }
+        }
+        timer1 = Some((br.pwm_frequency, t));
+        let (oc, com) = match br.pin_enable.as_str() {
+            "OC1A" => ('A', "COM1A1"),
+            "OC1B" => ('B', "COM1B1"),
+            other => {
+                return Err(err(format!("`{}`: the duty must be on OC1A or OC1B (Timer1)", other.escape_debug())));
+            }
+        };
+        let mut pins = Vec::new();
+        for p in [&br.pin_a, &br.pin_b, &br.pin_enable] {
+            let g = gpio(p).ok_or_else(|| err(format!("`{}` is not an ATmega328P pin (PB0..PB5, PC0..PC5, PD2..PD7, OC1A, OC1B)", p.escape_debug())))?;
+            if (g.port == 'D' && g.bit < 2) || used.contains(&(g.port, g.bit)) {
+                return Err(err(format!("{p} is taken (used twice, or PD0/PD1 of the USART)")));
+            }
+            used.push((g.port, g.bit));
+            setup.push(format!("DDR{} |= (uint8_t)(1u << {}); /* {p}: output */", g.port, g.bit));
+            pins.push(g);
+        }
+        com_bits.push(com);
+        let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
+        for (g, o, what) in [(&pins[0], out(br.a), "forward"), (&pins[1], out(br.b), "reverse")] {
+            writes.push(format!(
+                "if ({o}) {{ PORT{p} |= (uint8_t)(1u << {b}); }} else {{ PORT{p} &= (uint8_t)~(1u << {b}); }} /* P{p}{b}: {what} */",
+                p = g.port,
+                b = g.bit
+            ));
+        }
+        let duty = out(br.duty);
+        writes.push(format!(
+            "if ({duty} == 0u) {{ TCCR1A &= (uint8_t)~(1u << {com}); }} else {{ OCR1{oc} = (uint16_t)({duty} - 1u); TCCR1A |= (uint8_t)(1u << {com}); }} /* {}: duty */",
+            br.pin_enable
+        ));
+        facts.push(format!(
+            "PWM: {}: {} forward, {} reverse (GPIO), duty on {} (Timer1 OCR1{oc} = counts - 1; 0 disconnects the pin)",
+            br.origin.id, br.pin_a, br.pin_b, br.pin_enable
+        ));
+    }
+    if let Some((f, t)) = timer1 {
+        setup.push(format!("ICR1 = {}u; /* TOP: {} */", t.counts - 1, frequency(t.actual_hz)));
+        setup.push("TCCR1A = (uint8_t)(1u << WGM11); /* fast PWM mode 14 (TOP = ICR1), pins disconnected */".into());
+        setup.push(format!(
+            "TCCR1B = (uint8_t)((1u << WGM13) | (1u << WGM12) | {}u); /* CS12:0: clk / {} */",
+            cs_bits(t.divider, T1_DIVIDERS),
+            t.divider
+        ));
+        facts.push(format!(
+            "Timer1: fast PWM mode 14, N1 = {}, ICR1 = {} -> {:.3} Hz for {} ({:+.0} ppm); duty resolution 1/{}",
+            t.divider,
+            t.counts - 1,
+            t.actual_hz,
+            frequency(f),
+            t.error_ppm(f),
+            t.counts
+        ));
+    }
+
+    let mut banner = vec![
+        format!(" main.c - ATmega328P firmware of `{name}`, generated by rip {}.", meta.version),
+        String::new(),
+        format!(" Model: {} (sha256 {})", comment(&prog.file, 90), meta.sha256),
+        String::new(),
+    ];
+    banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
+    let main = MainC { banner, name, t2_matches: st.matches, setup, reads, writes };
+    let make = Makefile {
+        name,
+        version: meta.version,
+        arch_flags: ARCH_FLAGS.join(" "),
+        cflags: CFLAGS.join(" "),
+        ldflags: LDFLAGS.join(" "),
+    };
+    let readme = Readme {
+        name,
+        title: comment(prog.description.as_deref().unwrap_or(name), 120),
+        version: meta.version,
+        file: comment(&prog.file, 90),
+        sha256: &meta.sha256,
+        facts: facts.iter().map(|f| comment(f, 200)).collect(),
+    };
+    let render = |r: Result<String, askama::Error>| r.expect("ATmega328P templates render");
+    Ok(vec![
+        Marked { path: "main.c".into(), text: render(main.render()) },
+        Marked { path: "rip_pil.c".into(), text: super::pil_source(prog, meta) },
+        Marked { path: "rip_pil_port.h".into(), text: PIL_PORT_H.to_string() },
+        Marked { path: "rip_simavr_host.c".into(), text: SIMAVR_HOST_C.to_string() },
+        Marked { path: "Makefile".into(), text: render(make.render()) },
+        Marked { path: "README.md".into(), text: render(readme.render()) },
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ten_ms_is_exact_with_five_matches() {
+        let t = super::step_timer(16e6, 0.01).unwrap();
+        assert_eq!((t.divider, t.ocr, t.matches), (128, 249, 5));
+        assert_eq!(t.actual, 0.01);
+    }
+}
