@@ -51,6 +51,14 @@ pub enum Command {
     /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
     /// it. Targets today: f2812 (core + CCS firmware project), c (portable core), rust (no_std crate).
     Gen(GenArgs),
+    /// Processor in the loop: run the generated controller on an emulated chip against the plant.
+    ///
+    /// Cross-compiles the core with its PIL main, starts QEMU (cortex-m4, mps2-an386) or simavr
+    /// (atmega328p), runs the scenario in lockstep with the plant over the chip's UART, and
+    /// compares every step with SIL (the step program in f32) and MIL (the f64 interpreter).
+    /// Exits 0 on a pass, 1 on a deviation, 2 for an invalid model or arguments, 3 when the
+    /// cross compiler or emulator is missing (naming the Debian package).
+    Pil(PilArgs),
 }
 
 /// `rip check`.
@@ -116,12 +124,36 @@ pub struct AnalyzeArgs {
     pub json: bool,
 }
 
+/// `rip pil`.
+#[derive(Debug, Args)]
+pub struct PilArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// The emulated chip: cortex-m4 or atmega328p.
+    #[arg(long, value_name = "TARGET")]
+    pub target: String,
+    /// The scenario to run [default: the model's first].
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// Run only this long instead of the scenario's duration, with a unit ("2 s").
+    #[arg(long, value_name = "T")]
+    pub duration: Option<String>,
+    /// Build folder [default: out/<model name>/pil-<target>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout: {"pass", "target", "scenario", "steps", "cycles_per_step":
+    /// {"min","median","max"}, "cycles_meaning", "text_bytes", "data_bytes", "bss_bytes" (the core),
+    /// "stack_bytes", "image", "wall_seconds", "max_dev": {"sil": {…}, "mil": {…}}}.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// `rip gen`.
 #[derive(Debug, Args)]
 pub struct GenArgs {
     /// The model file.
     pub model: PathBuf,
-    /// Target: f2812, c or rust (cortex-m4 and atmega328p are planned) [default: the model's `[target] name`].
+    /// Target: f2812, cortex-m4, atmega328p, c or rust [default: the model's `[target] name`].
     #[arg(long, value_name = "TARGET")]
     pub target: Option<String>,
     /// Output folder [default: out/<model name>/<target>].

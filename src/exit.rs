@@ -10,7 +10,6 @@ pub enum Exit {
     Failed = 1,
     /// Invalid model or arguments.
     Invalid = 2,
-    /// A needed external tool is missing. (Used once code is compiled.)
-    #[allow(dead_code)]
+    /// A needed external tool is missing.
     ToolMissing = 3,
 }

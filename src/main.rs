@@ -15,6 +15,7 @@ fn main() {
         cli::Command::Sim(a) => commands::sim::run(&a),
         cli::Command::Analyze(a) => commands::analyze::run(&a),
         cli::Command::Gen(a) => commands::r#gen::run(&a),
+        cli::Command::Pil(a) => commands::pil::run(&a),
     };
     std::process::exit(code as i32);
 }

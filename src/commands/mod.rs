@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod build;
 pub mod check;
 pub mod r#gen;
+pub mod pil;
 pub mod schema;
 pub mod sim;
 

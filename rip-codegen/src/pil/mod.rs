@@ -341,7 +341,14 @@ impl Link {
         let stdin = child.stdin.take().expect("piped");
         let stdout = BufReader::new(child.stdout.take().expect("piped"));
         let mut link = Link { chip: fw.chip, child, stdin, stdout, outputs: fw.program.outputs.len(), line: String::new() };
-        let hello = link.read()?;
+        // simavr's ELF loader prints a line or two on stdout before the firmware runs.
+        let mut hello = link.read()?;
+        for _ in 0..8 {
+            if hello.starts_with("H ") {
+                break;
+            }
+            hello = link.read()?;
+        }
         if hello != format!("H {}", fw.program.name) {
             return Err(PilError::Link(format!("expected the firmware's hello, got {hello:?}")));
         }
