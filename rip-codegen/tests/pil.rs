@@ -38,7 +38,8 @@ fn run(example: &str, chip: Chip, tag: &str) -> PilRun {
     let mut scenario = model.scenarios.first().cloned().expect("every example has a scenario");
     scenario.duration = scenario.duration.min(SECONDS);
     let dir = work_dir(&format!("{example}-{chip}-{tag}"));
-    let r = pil::run(&model, text.as_bytes(), chip, &scenario, &dir).unwrap_or_else(|e| panic!("{example} on {chip}: {e}"));
+    let r =
+        pil::run(&model, text.as_bytes(), chip, &scenario, &dir).unwrap_or_else(|e| panic!("{example} on {chip}: {e}"));
     let _ = std::fs::remove_dir_all(&dir);
     r
 }

@@ -6,6 +6,12 @@ mod common;
 
 const VERBATIM: &[&str] = &["rip_f281x_regs.h", "rip_f281x_regs.c", "F2812.cmd"];
 
+/// The emulated chips' examples, each for its own chip, and the files copied verbatim from
+/// templates/c/<target>/.
+const CHIPS: &[(&str, &str)] = &[("paper-rip-m4", "cortex-m4"), ("paper-rip-avr", "atmega328p")];
+const CHIP_VERBATIM: &[&str] =
+    &["startup.c", "mps2-an386.ld", "board.h", "board_mps2.c", "rip_pil_port.h", "rip_simavr_host.c"];
+
 fn settings() -> insta::Settings {
     let mut s = insta::Settings::clone_current();
     s.set_snapshot_path("../../tests/snapshots/codegen");
@@ -39,9 +45,27 @@ fn every_generated_file_matches_its_snapshot() {
 }
 
 #[test]
+fn every_chip_firmware_file_matches_its_snapshot() {
+    let _guard = settings().bind_to_scope();
+    for (example, target) in CHIPS {
+        let g = common::generate(example, target).unwrap_or_else(|e| panic!("{example} for {target}: {e}"));
+        for f in &g.files {
+            let text = String::from_utf8(f.contents.clone()).expect("generated text is UTF-8");
+            if CHIP_VERBATIM.contains(&f.path.as_str()) {
+                let template = common::root().join("templates/c").join(target).join(&f.path);
+                assert_eq!(text, std::fs::read_to_string(template).unwrap(), "{example}/{} is a copy", f.path);
+                continue;
+            }
+            insta::assert_snapshot!(format!("{example}-{target}__{}", f.path.replace('.', "_")), text);
+        }
+    }
+}
+
+#[test]
 fn generated_text_is_ascii_with_unix_line_ends() {
-    for example in common::EXAMPLES {
-        for target in common::TARGETS {
+    let pairs = common::EXAMPLES.iter().flat_map(|e| common::TARGETS.iter().map(move |t| (*e, *t)));
+    for (example, target) in pairs.chain(CHIPS.iter().copied()) {
+        {
             let Ok(g) = common::generate(example, target) else { continue };
             for f in &g.files {
                 assert!(f.contents.is_ascii(), "{example}/{target}/{} has non-ASCII bytes", f.path);

@@ -33,7 +33,9 @@ pub fn run(args: &PilArgs) -> Exit {
     };
     if let Some(d) = &args.duration {
         match parse_quantity(d) {
-            Ok(q) if q.dim == Dim::TIME && q.si > 0.0 && q.si <= scenario.duration.max(q.si) => scenario.duration = q.si,
+            Ok(q) if q.dim == Dim::TIME && q.si > 0.0 && q.si <= scenario.duration.max(q.si) => {
+                scenario.duration = q.si
+            }
             _ => {
                 eprintln!("error: --duration {d:?}: expected a positive time (\"2 s\")");
                 return Exit::Invalid;

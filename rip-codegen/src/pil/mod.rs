@@ -230,7 +230,8 @@ pub fn compile(chip: Chip, dir: &Path, sources: &[&str], out: &str, link: bool) 
 /// channel and pin names are not checked against the chip: the PIL build reads no peripheral.
 pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, Vec<(String, String)>), CodegenError> {
     let target = chip.target();
-    let meta = Meta { version: env!("CARGO_PKG_VERSION"), sha256: sha256_hex(model_bytes), target: target.name.clone() };
+    let meta =
+        Meta { version: env!("CARGO_PKG_VERSION"), sha256: sha256_hex(model_bytes), target: target.name.clone() };
     let plan = target::Plan::for_target(target)?;
     let program = lower::lower(model, plan.info().as_ref())?;
     let mut marked = backend::c::core(&program, &meta);
@@ -255,10 +256,8 @@ pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, 
     }
     let header = trace::TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target };
     let (files, _) = trace::collect(model, &header, marked);
-    let files = files
-        .into_iter()
-        .map(|f| (f.path, String::from_utf8(f.contents).expect("generated text is UTF-8")))
-        .collect();
+    let files =
+        files.into_iter().map(|f| (f.path, String::from_utf8(f.contents).expect("generated text is UTF-8"))).collect();
     Ok((program, files))
 }
 
@@ -340,7 +339,8 @@ impl Link {
             .map_err(|e| PilError::Link(format!("cannot start the emulator: {e}")))?;
         let stdin = child.stdin.take().expect("piped");
         let stdout = BufReader::new(child.stdout.take().expect("piped"));
-        let mut link = Link { chip: fw.chip, child, stdin, stdout, outputs: fw.program.outputs.len(), line: String::new() };
+        let mut link =
+            Link { chip: fw.chip, child, stdin, stdout, outputs: fw.program.outputs.len(), line: String::new() };
         // simavr's ELF loader prints a line or two on stdout before the firmware runs.
         let mut hello = link.read()?;
         for _ in 0..8 {
@@ -578,13 +578,7 @@ pub struct PilRun {
 
 /// Builds the PIL firmware of `model` for `chip` in `dir`, runs `scenario` in closed loop with
 /// the plant, and compares the steps with SIL and MIL.
-pub fn run(
-    model: &Model,
-    model_bytes: &[u8],
-    chip: Chip,
-    scenario: &Scenario,
-    dir: &Path,
-) -> Result<PilRun, PilError> {
+pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, dir: &Path) -> Result<PilRun, PilError> {
     let plant = model
         .plant
         .as_ref()

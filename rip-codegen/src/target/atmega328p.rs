@@ -274,7 +274,12 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         };
         let mut pins = Vec::new();
         for p in [&br.pin_a, &br.pin_b, &br.pin_enable] {
-            let g = gpio(p).ok_or_else(|| err(format!("`{}` is not an ATmega328P pin (PB0..PB5, PC0..PC5, PD2..PD7, OC1A, OC1B)", p.escape_debug())))?;
+            let g = gpio(p).ok_or_else(|| {
+                err(format!(
+                    "`{}` is not an ATmega328P pin (PB0..PB5, PC0..PC5, PD2..PD7, OC1A, OC1B)",
+                    p.escape_debug()
+                ))
+            })?;
             if (g.port == 'D' && g.bit < 2) || used.contains(&(g.port, g.bit)) {
                 return Err(err(format!("{p} is taken (used twice, or PD0/PD1 of the USART)")));
             }

@@ -163,7 +163,8 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
     let info = Info::new(target);
     let clock = target.cpu.clock_hz;
     let (systick_load, systick_doc) = systick(prog.period, clock)?;
-    let mut facts = vec![format!("Step: SysTick from the {} processor clock, LOAD = {systick_doc}", frequency(clock as f64))];
+    let mut facts =
+        vec![format!("Step: SysTick from the {} processor clock, LOAD = {systick_doc}", frequency(clock as f64))];
 
     let mut reads = Vec::new();
     for s in &prog.sensors {

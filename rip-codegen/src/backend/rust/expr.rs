@@ -103,7 +103,8 @@ impl<'a> Printer<'a> {
     fn print(&self, e: &Expr) -> (TokenStream, u8) {
         match &e.kind {
             ExprKind::Const(v) => {
-                let negative = matches!(v, Value::F32(x) if x.is_sign_negative()) || matches!(v, Value::I32(n) if *n < 0);
+                let negative =
+                    matches!(v, Value::F32(x) if x.is_sign_negative()) || matches!(v, Value::I32(n) if *n < 0);
                 (rust_value(*v), if negative { UNARY } else { PRIMARY })
             }
             ExprKind::Read(v) => (self.var(*v), PRIMARY),
