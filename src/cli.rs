@@ -49,7 +49,8 @@ pub enum Command {
     ///
     /// Writes into a temporary folder and renames it into place, so the output folder holds a
     /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
-    /// it. Targets today: f2812 (core + CCS firmware project), c (portable core), rust (no_std crate).
+    /// it. Targets today: f2812 (core + CCS firmware project), cortex-m4 (mps2-an386, STM32 board layer),
+    /// atmega328p (Arduino Uno), c (portable core), rust (no_std crate).
     Gen(GenArgs),
     /// Processor in the loop: run the generated controller on an emulated chip against the plant.
     ///

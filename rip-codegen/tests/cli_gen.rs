@@ -55,8 +55,10 @@ fn invalid_input_exits_2_and_writes_nothing() {
         assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"), "{a:?} panicked");
         assert!(!d.join("out").exists(), "{a:?} wrote something");
     }
-    let unsupported = rip(&d, &["gen", &example("paper-rip.toml"), "--target", "atmega328p"]);
-    assert!(String::from_utf8_lossy(&unsupported.stderr).contains("not supported yet"));
+    // A model written for the F2812's channels is refused for another chip, naming the channel.
+    let foreign = rip(&d, &["gen", &example("paper-rip.toml"), "--target", "atmega328p"]);
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&foreign.stderr).contains("`ADCINA0` is not an ATmega328P ADC input"));
     let _ = std::fs::remove_dir_all(&d);
 }
 

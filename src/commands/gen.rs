@@ -13,7 +13,9 @@ pub fn run(args: &GenArgs) -> Exit {
         (Some(t), _) => t.clone(),
         (None, Some(t)) => t.name.clone(),
         (None, None) => {
-            eprintln!("error: the model names no `[target]`; choose one with --target (f2812 or c)");
+            eprintln!(
+                "error: the model names no `[target]`; choose one with --target (f2812, cortex-m4, atmega328p, c or rust)"
+            );
             return Exit::Invalid;
         }
     };
