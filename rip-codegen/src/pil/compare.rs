@@ -5,8 +5,9 @@
 //! - **MIL**: the f64 interpreter ([`rip_model::sim::ModelController`]) on the same counts. The
 //!   chip's duty may differ by one PWM count (rounding to counts) plus 1e-4 (float32 against
 //!   f64, the slack of the semantics tests); the direction may differ only where the
-//!   interpreter's command is within 1e-4 of zero but not zero, where float32 rounding can flip
-//!   its sign (those steps are counted, and their duty is not compared). This is the ATmega328P's verdict.
+//!   interpreter's command is within 1e-4 of zero (f64 may cancel to exactly 0 where f32 leaves
+//!   a residue, or the other way round), where float32 rounding can flip its sign; those steps
+//!   are counted, and their duty is not compared. While MIL's gate is off, the chip must be off. This is the ATmega328P's verdict.
 
 use super::{Record, actuation};
 use crate::eval::Machine;
@@ -34,7 +35,7 @@ pub struct Deviation {
     pub mil_duty_tolerance: f64,
     /// Steps whose direction differs from MIL though the command is not near zero.
     pub mil_direction_steps: usize,
-    /// Steps where the command is within [`NEAR_ZERO`] of zero, but not zero (not compared).
+    /// Steps where the gate is on and the command within [`NEAR_ZERO`] of zero (not compared).
     pub mil_near_zero_steps: usize,
     /// The first step outside the tolerance.
     pub mil_first_step: Option<usize>,
@@ -77,9 +78,11 @@ pub fn compare(model: &Model, prog: &Program, records: &[Record]) -> Result<Devi
         d.sil_max_output = d.sil_max_output.max(worst);
 
         let m = mil.step(&r.counts);
-        let command = mil.probe().command.unwrap_or(0.0);
+        let probe = mil.probe();
+        let command = probe.command.unwrap_or(0.0);
         let ours = actuation(prog, &r.outputs);
-        if command != 0.0 && command.abs() <= NEAR_ZERO {
+        let gated_off = probe.gate == Some(false);
+        if !gated_off && command.abs() <= NEAR_ZERO {
             d.mil_near_zero_steps += 1;
             continue;
         }
