@@ -33,11 +33,14 @@ pub fn run(args: &PilArgs) -> Exit {
     };
     if let Some(d) = &args.duration {
         match parse_quantity(d) {
-            Ok(q) if q.dim == Dim::TIME && q.si > 0.0 && q.si <= scenario.duration.max(q.si) => {
-                scenario.duration = q.si
+            Ok(q)
+                if q.dim == Dim::TIME
+                    && rip_model::sim::check_length(q.si, model.period, scenario.substeps, false).is_ok() =>
+            {
+                scenario.duration = q.si;
             }
             _ => {
-                eprintln!("error: --duration {d:?}: expected a positive time (\"2 s\")");
+                eprintln!("error: --duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
                 return Exit::Invalid;
             }
         }
