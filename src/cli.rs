@@ -31,10 +31,13 @@ pub enum Command {
     /// Save it and point your editor's TOML support at it, for example with Even Better TOML:
     /// `#:schema ./rip-model.schema.json` as the model's first line.
     Schema,
-    /// Run the whole flow on a model: check it and summarise it into the output folder.
+    /// Run the whole flow: check, generate every fitting target, simulate, verify, report.html.
     ///
-    /// This is the README's main command; it grows into check, generate, simulate, verify and
-    /// report as those stages land.
+    /// Checks the model, generates the C core, the Rust crate and the F2812 firmware (each target
+    /// whose channels fit), simulates every scenario, verifies the generated code back to back
+    /// against the model, and writes a self-contained report.html into the output folder. Exits 0
+    /// when everything passes, 1 when a requirement or verification fails, 2 for an invalid model,
+    /// 3 when a needed tool (a C compiler) is missing.
     Build(BuildArgs),
     /// Simulate the model's controller against its plant, through its scenarios.
     ///
