@@ -12,3 +12,14 @@ fn ui() {
     t.compile_fail("tests/ui/*.rs");
     t.pass("tests/pass/*.rs");
 }
+
+/// The README's macro example is `tests/pass/readme_example.rs`, which the `ui` test compiles.
+#[test]
+fn readme_example_is_the_compiled_one() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let start = readme.find("```rust\n").expect("the README has a Rust example") + "```rust\n".len();
+    let end = start + readme[start..].find("```\n").expect("the example ends");
+    let compiled =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/pass/readme_example.rs")).unwrap();
+    assert_eq!(&readme[start..end], compiled, "update tests/pass/readme_example.rs with the README's example");
+}
