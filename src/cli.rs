@@ -105,6 +105,10 @@ pub struct BuildArgs {
     /// Output folder [default: out/<model name>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Skip processor-in-the-loop runs (by default they run on every emulated chip whose channels
+    /// fit the model and whose tools are installed).
+    #[arg(long)]
+    pub no_pil: bool,
 }
 
 /// `rip sim`.

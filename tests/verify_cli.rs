@@ -75,6 +75,32 @@ fn rip_build_of_the_paper_model_exits_0_and_writes_the_report() {
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 
+/// `rip build` runs PIL on the chips a model fits, lists it and puts it in the report; `--no-pil`
+/// skips it.
+#[test]
+fn rip_build_runs_pil_where_the_model_fits_and_no_pil_skips_it() {
+    for tool in [tools::GCC, tools::ARM_GCC, tools::QEMU_ARM] {
+        if tools::require_or_skip(tool).is_none() {
+            return;
+        }
+    }
+    let out_dir = tmp("build-pil");
+    let run = |extra: &[&str]| {
+        let out =
+            rip().args(["build", "examples/paper-rip-m4.toml", "--out"]).arg(&out_dir).args(extra).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{text}");
+        (text, std::fs::read_to_string(out_dir.join("report.html")).expect("report.html"))
+    };
+    let (text, html) = run(&[]);
+    assert!(text.contains("PIL cortex-m4") && text.contains("cycles/step"), "{text}");
+    assert!(text.contains("atmega328p skipped"), "the AVR does not fit a 12-bit ADC model: {text}");
+    assert!(html.contains("Processor in the loop") && html.contains("<td>cortex-m4</td>"));
+    let (text, html) = run(&["--no-pil"]);
+    assert!(!text.contains("PIL cortex-m4") && !html.contains("Processor in the loop"), "{text}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
 #[test]
 fn no_c_compiler_exits_3_naming_the_package() {
     let empty = tmp("empty-path");

@@ -8,6 +8,25 @@ use askama::Template;
 use rip_model::ir::Model;
 use std::fmt::Write;
 
+/// One processor-in-the-loop run, as the report lists it.
+#[derive(Debug, Clone)]
+pub struct PilRow {
+    /// Chip name.
+    pub chip: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Steps run.
+    pub steps: usize,
+    /// Cycles per step: min, median, max (instructions on the Cortex-M4F under QEMU).
+    pub cycles: [u64; 3],
+    /// The controller core's `.text`, `.data`, `.bss`, bytes.
+    pub core: [u64; 3],
+    /// Stack high-water, bytes.
+    pub stack: u64,
+    /// Verdict against SIL and MIL.
+    pub pass: bool,
+}
+
 /// One scenario's closed-loop tilt traces, (t s, tilt rad): MIL and SIL-C.
 #[derive(Debug, Clone)]
 pub struct ScenarioPlot {
@@ -72,12 +91,20 @@ struct Page {
     safety: Vec<SafetyView>,
     skipped: Vec<String>,
     files: Vec<(String, usize)>,
+    pil: Vec<PilRow>,
 }
 
 const METRICS: [&str; 4] = ["upright_time_s", "max_tilt_rad", "rms_tilt_rad", "duty_integral_s"];
 
 /// Renders the page. `files` are (relative link, bytes) of the generated files.
-pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot], files: &[(String, usize)]) -> String {
+pub fn render(
+    model: &Model,
+    file: &str,
+    verify: &Report,
+    plots: &[ScenarioPlot],
+    files: &[(String, usize)],
+    pil: &[PilRow],
+) -> String {
     let plots = plots
         .iter()
         .map(|p| PlotView {
@@ -144,6 +171,7 @@ pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot]
             .collect(),
         skipped: verify.skipped.iter().map(|(k, w)| format!("{k}: {w}")).collect(),
         files: files.to_vec(),
+        pil: pil.to_vec(),
     };
     page.render().expect("the report template renders")
 }

@@ -1,7 +1,8 @@
 //! `rip build MODEL [--out DIR]`: the whole flow. Check; generate every target that fits (c, rust,
 //! and f2812 when the model's channels exist on it, else a note) into `DIR/<target>/`; simulate
 //! every scenario; verify back to back (MIL vs SIL-C, SIL-Rust, SIL-firmware, with the safety
-//! properties and fault scenarios); write `DIR/report.html` and `DIR/model.json`; print a summary.
+//! properties and fault scenarios); run PIL on the emulated chips that fit (unless `--no-pil`);
+//! write `DIR/report.html` and `DIR/model.json`; print a summary.
 //! Exit 0 all good, 1 a requirement or verification failed, 2 invalid model, 3 no C compiler.
 
 use crate::cli::BuildArgs;
@@ -88,8 +89,9 @@ pub fn run(args: &BuildArgs) -> Exit {
             });
         }
     }
+    let (pil, pil_errors) = if args.no_pil { (Vec::new(), 0) } else { run_pil(&model, bytes, &out) };
     let file = args.model.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
-    let html = report::render(&model, &file, &report, &plots, &files);
+    let html = report::render(&model, &file, &report, &plots, &files, &pil);
     match write_atomically(&out, "report.html", html.as_bytes()) {
         Ok(p) => println!("\nwrote {} ({} bytes)", p.display(), html.len()),
         Err(e) => {
@@ -108,7 +110,63 @@ pub fn run(args: &BuildArgs) -> Exit {
     for (k, why) in &report.skipped {
         println!("  skipped {k}: {why}");
     }
-    if requirements && report.pass { Exit::Ok } else { Exit::Failed }
+    for r in &pil {
+        println!(
+            "  {:<28} {} (cycles/step {}/{}/{}, .text {} B, stack {} B)",
+            format!("PIL {}", r.chip),
+            verdict(r.pass),
+            r.cycles[0],
+            r.cycles[1],
+            r.cycles[2],
+            r.core[0],
+            r.stack
+        );
+    }
+    let pil_ok = pil_errors == 0 && pil.iter().all(|r| r.pass);
+    if requirements && report.pass && pil_ok { Exit::Ok } else { Exit::Failed }
+}
+
+/// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
+/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with a note.
+/// Returns the runs and the number of chips whose run failed to complete.
+fn run_pil(model: &rip_model::ir::Model, bytes: &[u8], out: &Path) -> (Vec<report::PilRow>, usize) {
+    use rip_codegen::pil::{self, Chip};
+    let Some(scenario) = model.scenarios.first() else { return (Vec::new(), 0) };
+    let (mut rows, mut errors) = (Vec::new(), 0);
+    println!(
+        "
+processor in the loop ({}):",
+        scenario.name
+    );
+    for chip in Chip::ALL {
+        if let Err(e) = rip_codegen::generate(model, bytes, chip.target()) {
+            println!("  {chip:<10} skipped: {e}");
+            continue;
+        }
+        if let Some(t) = chip.missing_tool() {
+            println!("  {chip:<10} skipped: {} missing (apt-get install {})", t.name, t.package);
+            continue;
+        }
+        match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
+            Ok(r) => {
+                println!("  {chip:<10} {} steps in {:.1} s: {}", r.steps, r.wall_seconds, verdict(r.pass));
+                rows.push(report::PilRow {
+                    chip: chip.name().to_string(),
+                    scenario: r.scenario.clone(),
+                    steps: r.steps,
+                    cycles: [r.cycles.min, r.cycles.median, r.cycles.max],
+                    core: [r.core.text, r.core.data, r.core.bss],
+                    stack: r.stack_bytes,
+                    pass: r.pass,
+                });
+            }
+            Err(e) => {
+                println!("  {chip:<10} FAIL: {e}");
+                errors += 1;
+            }
+        }
+    }
+    (rows, errors)
 }
 
 fn verdict(ok: bool) -> &'static str {
