@@ -81,9 +81,14 @@ pub struct VerifyArgs {
     /// Print one JSON object on stdout: {"pass", "model", "pairs": [{"a", "b", "output", "max_abs",
     /// "max_rel", "first_violation_step", "first_violation_run", "tolerance", "tolerance_rule", "steps",
     /// "ambiguous", "pass"}], "safety": [{"name", "code", "checked", "violations", "first", "figure", "pass"}],
-    /// "closed_loop": [{"scenario", "code", "metrics", "requirements_pass"}], "sequences", "skipped", "float_ops", "method"}.
+    /// "closed_loop": [{"scenario", "code", "metrics", "requirements_pass"}], "sequences", "skipped", "float_ops", "method",
+    /// "pil": [{"chip", "scenario", "steps", "cycles": [min, median, max], "core": [text, data, bss], "stack", "pass"}]}.
     #[arg(long)]
     pub json: bool,
+    /// Skip processor-in-the-loop runs (by default they run on every emulated chip whose channels
+    /// fit the model and whose tools are installed).
+    #[arg(long)]
+    pub no_pil: bool,
 }
 
 /// `rip check`.

@@ -101,6 +101,24 @@ fn rip_build_runs_pil_where_the_model_fits_and_no_pil_skips_it() {
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 
+/// `rip verify` includes PIL where the tools are present: the AVR model runs on simavr.
+#[test]
+fn rip_verify_includes_pil_on_the_chips_that_fit() {
+    for tool in [tools::GCC, tools::AVR_GCC, tools::LIBSIMAVR] {
+        if tools::require_or_skip(tool).is_none() {
+            return;
+        }
+    }
+    let out = rip().args(["verify", "examples/paper-rip-avr.toml", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let pil = v["pil"].as_array().expect("a pil array");
+    assert_eq!(pil.len(), 1, "{pil:?}");
+    assert_eq!(pil[0]["chip"], "atmega328p");
+    assert_eq!(pil[0]["pass"], true);
+    assert!(pil[0]["cycles"][1].as_u64().unwrap() > 0);
+}
+
 #[test]
 fn no_c_compiler_exits_3_naming_the_package() {
     let empty = tmp("empty-path");

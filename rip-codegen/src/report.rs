@@ -9,7 +9,7 @@ use rip_model::ir::Model;
 use std::fmt::Write;
 
 /// One processor-in-the-loop run, as the report lists it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct PilRow {
     /// Chip name.
     pub chip: String,

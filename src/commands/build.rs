@@ -89,7 +89,11 @@ pub fn run(args: &BuildArgs) -> Exit {
             });
         }
     }
-    let (pil, pil_errors) = if args.no_pil { (Vec::new(), 0) } else { run_pil(&model, bytes, &out) };
+    let (pil, pil_errors) = if args.no_pil {
+        (Vec::new(), 0)
+    } else {
+        super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"))
+    };
     let file = args.model.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
     let html = report::render(&model, &file, &report, &plots, &files, &pil);
     match write_atomically(&out, "report.html", html.as_bytes()) {
@@ -124,49 +128,6 @@ pub fn run(args: &BuildArgs) -> Exit {
     }
     let pil_ok = pil_errors == 0 && pil.iter().all(|r| r.pass);
     if requirements && report.pass && pil_ok { Exit::Ok } else { Exit::Failed }
-}
-
-/// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
-/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with a note.
-/// Returns the runs and the number of chips whose run failed to complete.
-fn run_pil(model: &rip_model::ir::Model, bytes: &[u8], out: &Path) -> (Vec<report::PilRow>, usize) {
-    use rip_codegen::pil::{self, Chip};
-    let Some(scenario) = model.scenarios.first() else { return (Vec::new(), 0) };
-    let (mut rows, mut errors) = (Vec::new(), 0);
-    println!(
-        "
-processor in the loop ({}):",
-        scenario.name
-    );
-    for chip in Chip::ALL {
-        if let Err(e) = rip_codegen::generate(model, bytes, chip.target()) {
-            println!("  {chip:<10} skipped: {e}");
-            continue;
-        }
-        if let Some(t) = chip.missing_tool() {
-            println!("  {chip:<10} skipped: {} missing (apt-get install {})", t.name, t.package);
-            continue;
-        }
-        match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
-            Ok(r) => {
-                println!("  {chip:<10} {} steps in {:.1} s: {}", r.steps, r.wall_seconds, verdict(r.pass));
-                rows.push(report::PilRow {
-                    chip: chip.name().to_string(),
-                    scenario: r.scenario.clone(),
-                    steps: r.steps,
-                    cycles: [r.cycles.min, r.cycles.median, r.cycles.max],
-                    core: [r.core.text, r.core.data, r.core.bss],
-                    stack: r.stack_bytes,
-                    pass: r.pass,
-                });
-            }
-            Err(e) => {
-                println!("  {chip:<10} FAIL: {e}");
-                errors += 1;
-            }
-        }
-    }
-    (rows, errors)
 }
 
 fn verdict(ok: bool) -> &'static str {

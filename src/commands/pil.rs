@@ -7,7 +7,7 @@ use crate::exit::Exit;
 use rip_codegen::pil::{self, Chip, PilError, PilRun};
 use rip_model::units::{Dim, parse_quantity};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Runs the command.
 pub fn run(args: &PilArgs) -> Exit {
@@ -124,4 +124,52 @@ fn print_table(r: &PilRun) {
         d.mil_max_duty, d.mil_duty_tolerance, d.mil_direction_steps, d.mil_near_zero_steps
     );
     println!("  verdict           {}", if r.pass { "pass" } else { "FAIL" });
+}
+
+/// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
+/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with a note.
+/// Returns the runs and the number of chips whose run failed to complete.
+pub fn run_fitting(
+    model: &rip_model::ir::Model,
+    bytes: &[u8],
+    out: &Path,
+    say: &mut dyn FnMut(String),
+) -> (Vec<rip_codegen::report::PilRow>, usize) {
+    let Some(scenario) = model.scenarios.first() else { return (Vec::new(), 0) };
+    let (mut rows, mut errors) = (Vec::new(), 0);
+    say(format!("\nprocessor in the loop ({}):", scenario.name));
+    for chip in Chip::ALL {
+        if let Err(e) = rip_codegen::generate(model, bytes, chip.target()) {
+            say(format!("  {chip:<10} skipped: {e}"));
+            continue;
+        }
+        if let Some(t) = chip.missing_tool() {
+            say(format!("  {chip:<10} skipped: {} missing (apt-get install {})", t.name, t.package));
+            continue;
+        }
+        match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
+            Ok(r) => {
+                say(format!(
+                    "  {chip:<10} {} steps in {:.1} s: {}",
+                    r.steps,
+                    r.wall_seconds,
+                    if r.pass { "pass" } else { "FAIL" }
+                ));
+                rows.push(rip_codegen::report::PilRow {
+                    chip: chip.name().to_string(),
+                    scenario: r.scenario.clone(),
+                    steps: r.steps,
+                    cycles: [r.cycles.min, r.cycles.median, r.cycles.max],
+                    core: [r.core.text, r.core.data, r.core.bss],
+                    stack: r.stack_bytes,
+                    pass: r.pass,
+                });
+            }
+            Err(e) => {
+                say(format!("  {chip:<10} FAIL: {e}"));
+                errors += 1;
+            }
+        }
+    }
+    (rows, errors)
 }

@@ -15,12 +15,29 @@ pub fn run(args: &VerifyArgs) -> Exit {
     let Some(model) = checked.model else { return Exit::Invalid };
     match run_model(&model, checked.source.text.as_bytes()) {
         Ok(report) => {
-            if args.json {
-                println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
-            } else {
+            if !args.json {
                 print!("{}", table(&report));
             }
-            if report.pass { Exit::Ok } else { Exit::Failed }
+            let (pil, pil_errors) = if args.no_pil {
+                (Vec::new(), 0)
+            } else {
+                // The firmware is built in a scratch folder: `rip verify` writes no output.
+                let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
+                let json = args.json;
+                let r = super::pil::run_fitting(&model, checked.source.text.as_bytes(), &scratch, &mut |l| {
+                    if json { eprintln!("{l}") } else { println!("{l}") }
+                });
+                let _ = std::fs::remove_dir_all(&scratch);
+                r
+            };
+            let pass = report.pass && pil_errors == 0 && pil.iter().all(|r| r.pass);
+            if args.json {
+                let mut v = serde_json::to_value(&report).expect("the report serialises");
+                v["pil"] = serde_json::to_value(&pil).expect("PIL rows serialise");
+                v["pass"] = serde_json::Value::Bool(pass);
+                println!("{}", serde_json::to_string_pretty(&v).expect("JSON prints"));
+            }
+            if pass { Exit::Ok } else { Exit::Failed }
         }
         Err(e) => error_exit(&e),
     }
