@@ -86,6 +86,7 @@ impl<'p> Machine<'p> {
             ExprKind::Read(v) => self.read(*v),
             ExprKind::Unary(op, a) => match (op, self.eval(a)) {
                 (UnaryOp::Neg, Value::F32(x)) => Value::F32(-x),
+                (UnaryOp::Neg, Value::I32(x)) => Value::I32(-x),
                 (UnaryOp::Not, Value::Bool(b)) => Value::Bool(!b),
                 (op, v) => unreachable!("{op:?} of {v:?}"),
             },
@@ -124,6 +125,15 @@ fn binary(op: BinaryOp, a: Value, b: Value) -> Value {
             Ge => Value::Bool(x >= y),
             And | Or => unreachable!("logic on floats"),
         },
+        (Value::I32(x), Value::I32(y)) => match op {
+            Add => Value::I32(x + y),
+            Sub => Value::I32(x - y),
+            Lt => Value::Bool(x < y),
+            Le => Value::Bool(x <= y),
+            Gt => Value::Bool(x > y),
+            Ge => Value::Bool(x >= y),
+            _ => unreachable!("{op:?} on i32"),
+        },
         (Value::U16(x), Value::U16(y)) => match op {
             Lt => Value::Bool(x < y),
             Le => Value::Bool(x <= y),
@@ -139,6 +149,7 @@ fn convert(v: Value, to: Scalar, rounding: Rounding) -> Value {
     match (v, to, rounding) {
         (Value::U16(n), Scalar::F32, _) => Value::F32(f32::from(n)),
         (Value::I32(n), Scalar::F32, _) => Value::F32(n as f32),
+        (Value::U16(n), Scalar::I32, Rounding::Exact) => Value::I32(i32::from(n)),
         (Value::F32(x), Scalar::U16, Rounding::NearestNonNegative) => Value::U16((x + 0.5) as u16),
         (v, t, r) => unreachable!("conversion of {v:?} to {t:?} ({r:?})"),
     }

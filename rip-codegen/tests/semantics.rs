@@ -111,6 +111,7 @@ fn generated_c_equals_the_step_program_which_follows_the_reference() {
                 let ours = match m.eval(e) {
                     Value::F32(x) => f64::from(x),
                     Value::Bool(v) => f64::from(u8::from(v)),
+                    Value::I32(n) => f64::from(n),
                     other => panic!("block value {other:?}"),
                 };
                 let theirs = reference.values()[*b];

@@ -73,7 +73,7 @@ fn every_example_verifies_with_c_rust_and_firmware() {
 #[test]
 fn mutant_pid_sign_flipped_is_caught() {
     let Some(r) =
-        mutant(Kind::C, "paper_rip.c", &[("const float pid_unsat = error +", "const float pid_unsat = -error +")])
+        mutant(Kind::C, "paper_rip.c", &[("const float pid_unsat = error_f +", "const float pid_unsat = -error_f +")])
     else {
         return;
     };
@@ -160,7 +160,7 @@ fn safety_non_finite_state_is_caught() {
     let Some(r) = mutant(
         Kind::C,
         "paper_rip.c",
-        &[("const float pid_inc = 0.1f * error;", "const float pid_inc = 0.1f * error / (error - error);")],
+        &[("const float pid_inc = 0.1f * error_f;", "const float pid_inc = 0.1f * error_f / (error_f - error_f);")],
     ) else {
         return;
     };

@@ -86,7 +86,8 @@ pub(crate) fn sensor(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Expr, CodegenE
         }
         _ => raw,
     };
-    Ok(fold::convert(counts, Scalar::F32, Rounding::Exact))
+    let ty = if cx.ints.int[b] { Scalar::I32 } else { Scalar::F32 };
+    Ok(fold::convert(counts, ty, Rounding::Exact))
 }
 
 /// The pure blocks and the simple stateful ones. Returns the block's output.
@@ -95,6 +96,19 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Option<Expr>, C
     let kind = cx.model.blocks[b].kind.clone();
     let out = match kind {
         BlockKind::Constant { value } => Expr::f32(cx.f32(b, "value", value)?),
+        BlockKind::Sum { terms } if cx.ints.int[b] => {
+            let first = cx.input_int(g, terms[0].source);
+            let mut y = if terms[0].negate { neg(first) } else { first };
+            for t in &terms[1..] {
+                let v = cx.input_int(g, t.source);
+                y = if t.negate { sub(y, v) } else { add(y, v) };
+            }
+            // A sum of constants is a constant, which readers see as a float.
+            match y.as_const() {
+                Some(Value::I32(n)) => Expr::f32(n as f32),
+                _ => y,
+            }
+        }
         BlockKind::Sum { terms } => {
             let first = cx.input(g, terms[0].source);
             let mut y = if terms[0].negate { neg(first) } else { first };
@@ -122,19 +136,25 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Option<Expr>, C
             )
         }
         BlockKind::ToleranceGate { input, limit, center, rearm, hysteresis } => {
-            let u = cx.input(g, input);
-            let e = cx.temp(g, "e", sub(u, Expr::f32(cx.f32(b, "center", center)?)));
+            let int = cx.ints.gate[b];
+            // The gate's constants, in i32 when it compares integers (they are integral then).
+            let konst = |cx: &Cx, what: &str, v: f64| -> Result<Expr, CodegenError> {
+                Ok(if int { Expr::constant(Value::I32(v as i32)) } else { Expr::f32(cx.f32(b, what, v)?) })
+            };
+            let u = if int { cx.input_int(g, input) } else { cx.input(g, input) };
+            let c = konst(cx, "center", center)?;
+            let e = cx.temp(g, "e", sub(u, c));
             let m = cx.temp(g, "m", abs(e));
             let tripped =
                 cx.state(b, "tripped", Scalar::Bool, Value::Bool(false), "outside the band; the drive is off".into());
             let was = fold::read(tripped.var(), Scalar::Bool);
             let limit_f64 = limit;
-            let limit = Expr::f32(cx.f32(b, "limit", limit)?);
+            let limit = konst(cx, "limit", limit)?;
             // `!(m <= limit)` also trips on NaN: a broken sensor never arms the drive.
             let trip = vec![Stmt::Assign(tripped, not(le(m.clone(), limit)))];
             let rearm_stmts = match rearm {
                 Rearm::Auto => {
-                    let inside = Expr::f32(cx.f32(b, "limit - hysteresis", limit_f64 - hysteresis)?);
+                    let inside = konst(cx, "limit - hysteresis", limit_f64 - hysteresis)?;
                     vec![Stmt::If(
                         lt(m, inside),
                         vec![Stmt::Assign(tripped, Expr::constant(Value::Bool(false)))],

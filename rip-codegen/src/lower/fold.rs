@@ -42,6 +42,17 @@ fn eval_binary(op: BinaryOp, x: Value, y: Value) -> Option<Value> {
             Or => Value::Bool(a || b),
             _ => return None,
         },
+        // Integer sums are bounded well inside i32 by the lowering; checked ops refuse to fold
+        // anything else.
+        (Value::I32(a), Value::I32(b)) => match op {
+            Add => Value::I32(a.checked_add(b)?),
+            Sub => Value::I32(a.checked_sub(b)?),
+            Lt => Value::Bool(a < b),
+            Le => Value::Bool(a <= b),
+            Gt => Value::Bool(a > b),
+            Ge => Value::Bool(a >= b),
+            _ => return None,
+        },
         (Value::U16(a), Value::U16(b)) => match op {
             Lt => Value::Bool(a < b),
             Le => Value::Bool(a <= b),
@@ -61,6 +72,9 @@ pub fn add(a: Expr, b: Expr) -> Expr {
 /// `a − b`; `x − 0` is `x`.
 pub fn sub(a: Expr, b: Expr) -> Expr {
     if b.as_const() == Some(Value::F32(0.0)) && a.ty == Scalar::F32 {
+        return a;
+    }
+    if b.as_const() == Some(Value::I32(0)) {
         return a;
     }
     binary(BinaryOp::Sub, a, b)
@@ -100,8 +114,10 @@ pub fn and(a: Expr, b: Expr) -> Expr {
 
 /// `−a`.
 pub fn neg(a: Expr) -> Expr {
-    if let Some(Value::F32(v)) = a.as_const() {
-        return Expr::f32(-v);
+    match a.as_const() {
+        Some(Value::F32(v)) => return Expr::f32(-v),
+        Some(Value::I32(v)) if v != i32::MIN => return Expr::constant(Value::I32(-v)),
+        _ => {}
     }
     Expr { ty: a.ty, kind: ExprKind::Unary(UnaryOp::Neg, Box::new(a)) }
 }
@@ -136,7 +152,8 @@ pub fn convert(a: Expr, ty: Scalar, rounding: Rounding) -> Expr {
 /// |x| as `x < 0 ? −x : x`, which keeps NaN a NaN. `x` should be a constant or a variable, as it
 /// is read twice.
 pub fn abs(x: Expr) -> Expr {
-    select(lt(x.clone(), Expr::f32(0.0)), neg(x.clone()), x)
+    let zero = Expr::constant(x.ty.zero());
+    select(lt(x.clone(), zero), neg(x.clone()), x)
 }
 
 /// `u < lo ? lo : (u > hi ? hi : u)` with either limit optional (the reference's `saturate`).

@@ -15,6 +15,7 @@
 mod blocks;
 mod bridge;
 pub mod fold;
+mod ints;
 mod names;
 mod pid;
 
@@ -62,7 +63,10 @@ pub fn file_name(path: &str) -> String {
 /// A block's output as later blocks read it.
 #[derive(Debug, Clone)]
 struct Output {
-    expr: Expr,
+    /// The value as float readers see it (`None`: an integer block that no float block reads).
+    expr: Option<Expr>,
+    /// The value in `i32`, for integer-valued blocks that integer readers read.
+    int: Option<Expr>,
     /// Constant blocks folded into it (itself included, when it is constant).
     folded: Vec<usize>,
 }
@@ -94,6 +98,8 @@ pub(crate) struct Cx<'m> {
     block_local: Vec<Option<String>>,
     /// The state field of each unit delay.
     pub(crate) delay_places: Vec<Option<Place>>,
+    /// Integer blocks: how each block computes in `i32`.
+    pub(crate) ints: ints::Ints,
 }
 
 impl<'m> Cx<'m> {
@@ -134,6 +140,7 @@ impl<'m> Cx<'m> {
             values: vec![None; model.blocks.len()],
             block_local,
             delay_places: vec![None; model.blocks.len()],
+            ints: ints::Ints::new(model),
         }
     }
 
@@ -165,7 +172,7 @@ impl<'m> Cx<'m> {
         }
     }
 
-    /// Reads block `src` inside group `g`.
+    /// Reads block `src` inside group `g`, as a float.
     pub(crate) fn input(&self, g: &mut GroupBuilder, src: BlockId) -> Expr {
         let out = self.values[src].as_ref().expect("the schedule puts sources first");
         for &f in &out.folded {
@@ -173,7 +180,18 @@ impl<'m> Cx<'m> {
                 g.folded.push(f);
             }
         }
-        out.expr.clone()
+        out.expr.clone().expect("float readers of an integer block get its float copy")
+    }
+
+    /// Reads block `src` inside group `g` as an `i32`; only for sources [`ints::Ints`] marks.
+    pub(crate) fn input_int(&self, g: &mut GroupBuilder, src: BlockId) -> Expr {
+        let out = self.values[src].as_ref().expect("the schedule puts sources first");
+        for &f in &out.folded {
+            if !g.folded.contains(&f) {
+                g.folded.push(f);
+            }
+        }
+        out.int.clone().expect("integer readers read integer blocks")
     }
 
     /// A new local named `{block}_{suffix}`.
@@ -262,7 +280,23 @@ impl<'m> Cx<'m> {
                 let mut folded = g.folded;
                 folded.push(b);
                 self.prog.block_values.push((b, e.clone()));
-                self.values[b] = Some(Output { expr: e, folded });
+                let int = match (self.ints.bound[b], e.as_const()) {
+                    (Some(_), Some(Value::F32(x))) => Some(Expr::constant(Value::I32(x as i32))),
+                    _ => None,
+                };
+                self.values[b] = Some(Output { expr: Some(e), int, folded });
+            }
+            // An integer block: `const int32_t y = …;`, and `const float y_f = (float)y;` once
+            // when a float block reads it.
+            Some(e) if e.ty == Scalar::I32 => {
+                let y = self.let_output(&mut g, Scalar::I32, e, false);
+                self.prog.block_values.push((b, y.clone()));
+                let expr = self.ints.float_readers[b].then(|| {
+                    let f = fold::convert(y.clone(), Scalar::F32, crate::program::Rounding::Exact);
+                    self.temp(&mut g, "f", f)
+                });
+                self.values[b] = Some(Output { expr, int: Some(y), folded: vec![] });
+                self.finish(g);
             }
             Some(e) => {
                 // Pure blocks return their value unbound; bind it to the block's local.
@@ -274,7 +308,7 @@ impl<'m> Cx<'m> {
                     }
                 };
                 self.prog.block_values.push((b, e.clone()));
-                self.values[b] = Some(Output { expr: e, folded: vec![] });
+                self.values[b] = Some(Output { expr: Some(e), int: None, folded: vec![] });
                 self.finish(g);
             }
             None => self.finish(g),
