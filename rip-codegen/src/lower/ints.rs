@@ -39,10 +39,9 @@ impl Ints {
             bound[b] = match &model.blocks[b].kind {
                 BlockKind::Adc { bits, .. } if *bits <= 16 => Some((1i64 << bits) - 1),
                 BlockKind::Constant { value } if integral(*value, MAX_CONST) => Some(value.abs() as i64),
-                BlockKind::Sum { terms } => terms
-                    .iter()
-                    .try_fold(0i64, |acc, t| bound[t.source].map(|x| acc + x))
-                    .filter(|&s| s <= MAX_BOUND),
+                BlockKind::Sum { terms } => {
+                    terms.iter().try_fold(0i64, |acc, t| bound[t.source].map(|x| acc + x)).filter(|&s| s <= MAX_BOUND)
+                }
                 _ => None,
             };
         }
