@@ -55,7 +55,7 @@ impl<'t> Info<'t> {
     }
 
     fn clock(&self) -> f64 {
-        self.target.pwm.as_ref().map_or(self.target.cpu.clock_hz, |p| p.timer_clock_hz) as f64
+        pwm::timer_clock_hz(self.target)
     }
 
     fn timing(&self, f: f64) -> Result<UpTiming, String> {

@@ -106,6 +106,11 @@ pub fn up(clock_hz: f64, pwm_hz: f64, dividers: &[u32]) -> Result<UpTiming, Stri
     Err(format!("{} is too slow for the PWM timer even with its largest prescaler", crate::backend::frequency(pwm_hz)))
 }
 
+/// The clock of a target's PWM timer, Hz: its `[pwm] timer_clock_hz`, else the CPU clock.
+pub fn timer_clock_hz(target: &rip_model::target::TargetDesc) -> f64 {
+    target.pwm.as_ref().map_or(target.cpu.clock_hz, |p| p.timer_clock_hz) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
