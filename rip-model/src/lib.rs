@@ -24,7 +24,9 @@ pub mod summary;
 pub mod syntax;
 pub mod target;
 pub mod units;
+pub mod verdict;
 
 pub use diagnostic::{Diagnostic, Diagnostics, Severity};
 pub use load::{Checked, check_file, check_source};
 pub use source::SourceFile;
+pub use verdict::{Status, Verdict, Verdicts};

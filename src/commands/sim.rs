@@ -103,13 +103,13 @@ pub fn run(args: &SimArgs) -> Exit {
             }
         }
     }
-    let passed = runs.iter().all(Run::passed);
+    let behaviour = report::behaviour(&runs);
     if args.json {
         let value = match runs.as_slice() {
             [one] => one.to_json(),
             _ => serde_json::json!({
                 "model": model.name,
-                "passed": passed,
+                "behaviour": behaviour.to_json(),
                 "scenarios": runs.iter().map(Run::to_json).collect::<Vec<_>>(),
             }),
         };
@@ -117,5 +117,5 @@ pub fn run(args: &SimArgs) -> Exit {
     } else {
         print!("{}", report::table(&runs));
     }
-    if passed { Exit::Ok } else { Exit::Failed }
+    if behaviour.is_fail() { Exit::Failed } else { Exit::Ok }
 }

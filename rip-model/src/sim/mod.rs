@@ -27,7 +27,7 @@ use events::{Events, TIME_SLACK};
 
 pub use metrics::Metrics;
 pub use model_controller::ModelController;
-pub use requirements::{RequirementResult, check_requirements};
+pub use requirements::{RequirementResult, behaviour, check_requirements};
 
 /// What a controller shows of itself after a step, for the trace: the signals that are not
 /// visible in the pins. `None` where the controller has no such signal or does not say.

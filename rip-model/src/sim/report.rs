@@ -62,13 +62,13 @@ pub fn run_all(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Re
 }
 
 impl Run {
-    /// Every requirement holds (true when there are none).
-    pub fn passed(&self) -> bool {
-        self.requirements.iter().all(|r| r.passed)
+    /// The behaviour verdict: the scenario's requirements (not checked when it declares none).
+    pub fn behaviour(&self) -> crate::verdict::Verdict {
+        crate::sim::behaviour(&self.requirements)
     }
 
     /// `{"scenario", "description", "open_loop", "duration_s", "initial_tilt_rad", "substeps",
-    /// "noise", "seed", "delay", "gate_limit_rad", "metrics": {…}, "requirements": […], "passed"}`.
+    /// "noise", "seed", "delay", "gate_limit_rad", "metrics": {…}, "requirements": […], "behaviour": verdict}` (see [`crate::verdict`]).
     pub fn to_json(&self) -> serde_json::Value {
         let sc = &self.scenario;
         serde_json::json!({
@@ -84,7 +84,7 @@ impl Run {
             "gate_limit_rad": self.gate_limit,
             "metrics": self.metrics.to_json(),
             "requirements": self.requirements.iter().map(RequirementResult::to_json).collect::<Vec<_>>(),
-            "passed": self.passed(),
+            "behaviour": self.behaviour().to_json(),
         })
     }
 
@@ -156,7 +156,7 @@ pub fn table(runs: &[Run]) -> String {
     for r in runs {
         let m = &r.metrics;
         let reqs = if r.requirements.is_empty() {
-            "none".to_string()
+            "not checked (none declared)".to_string()
         } else {
             let ok = r.requirements.iter().filter(|q| q.passed).count();
             format!("{ok}/{} pass", r.requirements.len())
@@ -181,5 +181,14 @@ pub fn table(runs: &[Run]) -> String {
             let _ = writeln!(out, "  {}: {}", r.scenario.name, q.describe());
         }
     }
+    let _ = writeln!(out, "behaviour (MIL): {}", behaviour(runs));
     out
+}
+
+/// The behaviour verdict over `runs`, one part per scenario.
+pub fn behaviour(runs: &[Run]) -> crate::verdict::Verdict {
+    crate::verdict::Verdict::combine(
+        runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())),
+        "no scenarios",
+    )
 }

@@ -2,6 +2,20 @@
 
 use crate::ir::Requirement;
 use crate::sim::Metrics;
+use crate::verdict::Verdict;
+
+/// Why a scenario without `[[scenario.require]]` has no behaviour verdict.
+pub const NO_REQUIREMENTS: &str = "no requirements declared";
+
+/// The behaviour verdict of one run: not checked without requirements, else a failure naming
+/// every requirement that did not hold (as [`RequirementResult::describe`] words it), else a pass.
+pub fn behaviour(results: &[RequirementResult]) -> Verdict {
+    if results.is_empty() {
+        return Verdict::not_checked(NO_REQUIREMENTS);
+    }
+    let failed: Vec<String> = results.iter().filter(|r| !r.passed).map(RequirementResult::brief).collect();
+    Verdict::check(failed.is_empty(), || failed.join(", "))
+}
 
 /// The verdict on one requirement.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +45,15 @@ impl RequirementResult {
         let value = self.value.map_or("never".to_string(), show);
         let verdict = if self.passed { "ok" } else { "FAILED" };
         format!("{} {} (line {}): {value}, {verdict}", r.metric, bounds.join(" and "), r.line)
+    }
+
+    /// `metric = value, needs ≥ min` (the bound that failed first), for a verdict's reason.
+    pub fn brief(&self) -> String {
+        let d = self.describe();
+        // `metric bounds (line N): value, verdict` → `metric bounds: value`
+        let (head, tail) = d.split_once(" (line ").unwrap_or((&d, ""));
+        let value = tail.split_once("): ").map_or("", |(_, v)| v).trim_end_matches(", FAILED").trim_end_matches(", ok");
+        format!("{head} (line {}): {value}", self.requirement.line)
     }
 
     /// `{"metric", "min", "max", "value", "passed", "line"}`, SI; `value` is `null` when the
@@ -105,6 +128,12 @@ mod tests {
         assert_eq!(r[3].value, None);
         assert!(r[1].describe().contains("FAILED"), "{}", r[1].describe());
         assert_eq!(r[0].to_json()["passed"], true);
+        assert_eq!(r[1].brief(), "upright_time ≥ 4.500 s (line 3): 4.000 s");
+        let v = behaviour(&r);
+        assert!(v.is_fail(), "{v}");
+        assert!(v.reason.as_deref().unwrap().starts_with("upright_time ≥ 4.500 s (line 3): 4.000 s, max_tilt"), "{v}");
+        assert!(behaviour(&r[..1]).is_pass());
+        assert_eq!(behaviour(&[]), Verdict::not_checked(NO_REQUIREMENTS));
         let fell = check_requirements(&[req("fall_time", Some(1.0), None)], &metrics(Some(0.7)));
         assert!(!fell[0].passed);
     }
