@@ -3,29 +3,12 @@
 //! back-to-back table, the safety properties and the generated files. Template:
 //! `templates/report/report.html`.
 
+use crate::pil::PilRow;
 use crate::sil::verify::Report;
 use askama::Template;
+use rip_model::verdict::{Status, Verdict};
 use rip_model::ir::Model;
 use std::fmt::Write;
-
-/// One processor-in-the-loop run, as the report lists it.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct PilRow {
-    /// Chip name.
-    pub chip: String,
-    /// Scenario name.
-    pub scenario: String,
-    /// Steps run.
-    pub steps: usize,
-    /// Cycles per step: min, median, max (instructions on the Cortex-M4F under QEMU).
-    pub cycles: [u64; 3],
-    /// The controller core's `.text`, `.data`, `.bss`, bytes.
-    pub core: [u64; 3],
-    /// Stack high-water, bytes.
-    pub stack: u64,
-    /// Verdict against SIL and MIL.
-    pub pass: bool,
-}
 
 /// One scenario's closed-loop tilt traces, (t s, tilt rad): MIL and SIL-C.
 #[derive(Debug, Clone)]
@@ -38,6 +21,30 @@ pub struct ScenarioPlot {
     pub sil: Vec<(f64, f64)>,
 }
 
+/// One of the three verdicts, as the banner shows it.
+struct VerdictView {
+    name: &'static str,
+    /// `pass`, `fail` or `not-checked` (the CSS class).
+    class: &'static str,
+    word: &'static str,
+    reason: String,
+    not_checked: Vec<String>,
+}
+
+fn verdict_view(name: &'static str, v: &Verdict) -> VerdictView {
+    VerdictView {
+        name,
+        class: match v.status {
+            Status::Pass => "pass",
+            Status::Fail => "fail",
+            Status::NotChecked => "not-checked",
+        },
+        word: v.status.word(),
+        reason: v.reason.clone().unwrap_or_default(),
+        not_checked: v.not_checked.clone(),
+    }
+}
+
 struct PlotView {
     name: String,
     svg: String,
@@ -47,7 +54,7 @@ struct PlotView {
 struct RowView {
     code: String,
     values: Vec<String>,
-    pass: bool,
+    behaviour: VerdictView,
 }
 
 struct PairView {
@@ -77,7 +84,11 @@ struct SafetyView {
 struct Page {
     name: String,
     description: String,
-    pass: bool,
+    /// All three verdicts passed: the only green banner.
+    all_pass: bool,
+    /// Some checked verdict failed: a red banner.
+    failed: bool,
+    verdicts: Vec<VerdictView>,
     file: String,
     period: String,
     blocks: usize,
@@ -103,7 +114,6 @@ pub fn render(
     verify: &Report,
     plots: &[ScenarioPlot],
     files: &[(String, usize)],
-    pil: &[PilRow],
 ) -> String {
     let plots = plots
         .iter()
@@ -120,7 +130,7 @@ pub fn render(
                         .iter()
                         .map(|m| c.metrics.get(*m).and_then(|v| v.as_f64()).map_or("-".into(), |v| format!("{v:.4}")))
                         .collect(),
-                    pass: c.requirements_pass,
+                    behaviour: verdict_view("behaviour", &c.behaviour),
                 })
                 .collect(),
         })
@@ -128,7 +138,9 @@ pub fn render(
     let page = Page {
         name: model.name.clone(),
         description: model.description.clone().unwrap_or_default(),
-        pass: verify.pass,
+        all_pass: verify.verdicts.all_pass(),
+        failed: verify.verdicts.failed(),
+        verdicts: verify.verdicts.named().iter().map(|(n, v)| verdict_view(n, v)).collect(),
         file: file.to_string(),
         period: format!("{} ms", model.period * 1e3),
         blocks: model.blocks.len(),
@@ -171,7 +183,7 @@ pub fn render(
             .collect(),
         skipped: verify.skipped.iter().map(|(k, w)| format!("{k}: {w}")).collect(),
         files: files.to_vec(),
-        pil: pil.to_vec(),
+        pil: verify.pil.clone(),
     };
     page.render().expect("the report template renders")
 }

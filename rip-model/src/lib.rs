@@ -9,6 +9,7 @@
 
 pub mod analyze;
 pub mod diagnostic;
+pub mod display;
 pub mod elaborate;
 pub mod interp;
 pub mod ir;

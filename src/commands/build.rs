@@ -1,17 +1,27 @@
 //! `rip build MODEL [--out DIR]`: the whole flow. Check; generate every target that fits (c, rust,
-//! and f2812 when the model's channels exist on it, else a note) into `DIR/<target>/`; simulate
-//! every scenario; verify back to back (MIL vs SIL-C, SIL-Rust, SIL-firmware, with the safety
-//! properties and fault scenarios); run PIL on the emulated chips that fit (unless `--no-pil`);
-//! write `DIR/report.html` and `DIR/model.json`; print a summary.
-//! Exit 0 all good, 1 a requirement or verification failed, 2 invalid model, 3 no C compiler.
+//! and each chip whose channels the model's blocks name, else a note) into `DIR/<target>/`;
+//! simulate every scenario; verify back to back (MIL vs SIL-C, SIL-Rust, SIL-firmware, with the
+//! safety properties and fault scenarios); run PIL on the emulated chips that fit (unless
+//! `--no-pil`); write `DIR/report.html` and `DIR/model.json`; print the three verdicts.
+//! A model without `[plant]` gets its code and a report whose verdicts are all not checked.
+//! Exit 0 when nothing checked failed, 1 when a checked verdict failed, 2 invalid model, 3 no C
+//! compiler.
 
 use crate::cli::BuildArgs;
 use crate::exit::Exit;
 use rip_codegen::emit;
 use rip_codegen::report::{self, ScenarioPlot};
+use rip_codegen::sil::verify::Report;
 use rip_codegen::sil::{Kind, Unit};
+use rip_model::ir::Model;
 use rip_model::summary;
 use std::path::{Path, PathBuf};
+
+/// The targets `rip build` generates, each where the model fits it.
+const TARGETS: [&str; 5] = ["c", "rust", "f2812", "cortex-m4", "atmega328p"];
+
+/// Why a model without a plant has no verdicts.
+const NO_PLANT: &str = "no [plant]: nothing to simulate the controller against";
 
 /// Runs the command.
 pub fn run(args: &BuildArgs) -> Exit {
@@ -25,17 +35,17 @@ pub fn run(args: &BuildArgs) -> Exit {
         eprintln!("error: cannot write to {}: {e}", out.display());
         return Exit::Invalid;
     }
-    // Generate every target that fits.
+    // Generate every target that fits: the portable ones and each chip whose channels exist.
     let mut files = Vec::new();
     println!("\ngenerate:");
-    for target in ["c", "rust", "f2812"] {
+    for target in TARGETS {
         let desc = rip_model::target::find(target).expect("a built-in target");
         match rip_codegen::generate(&model, bytes, desc) {
             Ok(g) => match emit::write_tree(&out.join(target), &g.files) {
                 Ok(written) => {
                     let total: u64 = written.iter().map(|w| w.bytes as u64).sum();
                     println!(
-                        "  {target:<6} {:>3} files {total:>8} bytes  {}",
+                        "  {target:<10} {:>3} files {total:>8} bytes  {}",
                         written.len(),
                         out.join(target).display()
                     );
@@ -49,11 +59,15 @@ pub fn run(args: &BuildArgs) -> Exit {
                     return Exit::Invalid;
                 }
             },
-            Err(e) => println!("  {target:<6} skipped: {e}"),
+            Err(e) => println!("  {target:<10} skipped: {e}"),
         }
     }
+    if model.plant.is_none() {
+        let report = Report::unchecked(&model, NO_PLANT);
+        return finish(args, &model, &out, &report, &[], &files);
+    }
     // Verify (this simulates every scenario in closed loop, MIL and SIL, too).
-    let report = match super::verify::run_model(&model, bytes) {
+    let mut report = match super::verify::run_model(&model, bytes) {
         Ok(r) => r,
         Err(e) => return super::verify::error_exit(&e),
     };
@@ -89,49 +103,47 @@ pub fn run(args: &BuildArgs) -> Exit {
             });
         }
     }
-    let (pil, pil_errors) = if args.no_pil {
-        (Vec::new(), 0)
-    } else {
-        super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"))
-    };
+    if !args.no_pil {
+        let found = super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"));
+        report.add_pil(found.rows, found.skipped, found.failed);
+    }
+    finish(args, &model, &out, &report, &plots, &files)
+}
+
+/// Writes the report, prints the summary and picks the exit code: 1 when a checked verdict failed.
+fn finish(
+    args: &BuildArgs,
+    model: &Model,
+    out: &Path,
+    report: &Report,
+    plots: &[ScenarioPlot],
+    files: &[(String, usize)],
+) -> Exit {
     let file = args.model.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
-    let html = report::render(&model, &file, &report, &plots, &files, &pil);
-    match write_atomically(&out, "report.html", html.as_bytes()) {
+    let html = report::render(model, &file, report, plots, files);
+    match write_atomically(out, "report.html", html.as_bytes()) {
         Ok(p) => println!("\nwrote {} ({} bytes)", p.display(), html.len()),
         Err(e) => {
             eprintln!("error: cannot write to {}: {e}", out.display());
             return Exit::Invalid;
         }
     }
-    // Summary.
-    let requirements = report.closed_loop.iter().filter(|c| c.code == "MIL").all(|c| c.requirements_pass);
-    let pairs_ok = report.pairs.iter().all(|p| p.pass);
-    let safety_ok = report.safety.iter().all(|p| p.pass);
-    println!("\nsummary:");
-    println!("  {:<28} {}", "requirements (MIL)", verdict(requirements));
-    println!("  {:<28} {} ({} pairs)", "back-to-back MIL/SIL", verdict(pairs_ok), report.pairs.len());
-    println!("  {:<28} {} ({} checks)", "safety properties", verdict(safety_ok), report.safety.len());
-    for (k, why) in &report.skipped {
-        println!("  skipped {k}: {why}");
-    }
-    for r in &pil {
+    println!();
+    for r in &report.pil {
         println!(
-            "  {:<28} {} (cycles/step {}/{}/{}, .text {} B, stack {} B)",
-            format!("PIL {}", r.chip),
-            verdict(r.pass),
+            "  PIL {:<10} {} per step {}/{}/{} (min/median/max, {} of the period at most), .text {} B, stack {} B",
+            r.chip,
+            r.cycles_unit,
             r.cycles[0],
             r.cycles[1],
             r.cycles[2],
+            rip_model::display::percent(r.period_share[1]),
             r.core[0],
             r.stack
         );
     }
-    let pil_ok = pil_errors == 0 && pil.iter().all(|r| r.pass);
-    if requirements && report.pass && pil_ok { Exit::Ok } else { Exit::Failed }
-}
-
-fn verdict(ok: bool) -> &'static str {
-    if ok { "pass" } else { "FAIL" }
+    print!("{}", report.verdicts.terminal(super::color_stdout()));
+    if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
 }
 
 /// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.

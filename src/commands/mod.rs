@@ -35,3 +35,8 @@ pub fn load(path: &Path) -> Result<Checked, Exit> {
 pub fn color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
 }
+
+/// Colour the verdict summary when stdout is a terminal and `NO_COLOR` is unset.
+pub fn color_stdout() -> bool {
+    std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+}

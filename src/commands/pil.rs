@@ -4,7 +4,8 @@
 
 use crate::cli::PilArgs;
 use crate::exit::Exit;
-use rip_codegen::pil::{self, Chip, PilError, PilRun};
+use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
+use rip_model::verdict::{Verdict, Verdicts};
 use rip_model::units::{Dim, parse_quantity};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -48,12 +49,18 @@ pub fn run(args: &PilArgs) -> Exit {
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(format!("pil-{chip}")));
     match pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, &dir) {
         Ok(r) => {
+            let verdicts = Verdicts {
+                behaviour: r.behaviour.clone(),
+                equivalence: r.equivalence.clone(),
+                safety: Verdict::not_checked("rip pil runs no fault scenarios; rip verify checks the safety properties"),
+            };
             if args.json {
-                println!("{}", to_json(&r));
+                println!("{}", to_json(&r, &verdicts, model.period));
             } else {
-                print_table(&r);
+                print_table(&r, model.period);
+                print!("\n{}", verdicts.terminal(super::color_stdout()));
             }
-            if r.pass { Exit::Ok } else { Exit::Failed }
+            if verdicts.failed() { Exit::Failed } else { Exit::Ok }
         }
         Err(PilError::ToolMissing(t)) => {
             eprintln!("error: {} missing: apt-get install {}", t.name, t.package);
@@ -71,14 +78,19 @@ pub fn run(args: &PilArgs) -> Exit {
 }
 
 /// The `--json` object.
-fn to_json(r: &PilRun) -> serde_json::Value {
+fn to_json(r: &PilRun, verdicts: &Verdicts, period: f64) -> serde_json::Value {
     let d = &r.deviation;
+    let row = r.row(period);
     json!({
-        "pass": r.pass,
+        "verdicts": verdicts.to_json(),
         "target": r.chip.name(),
         "scenario": r.scenario,
         "steps": r.steps,
         "cycles_per_step": {"min": r.cycles.min, "median": r.cycles.median, "max": r.cycles.max},
+        "clock_hz": row.clock_hz,
+        "period_share": {"median": row.period_share[0], "max": row.period_share[1]},
+        "metrics": row.metrics,
+        "requirements": row.requirements,
         "cycles_meaning": match r.chip {
             Chip::CortexM4 => "instructions executed by NAME_step (QEMU -icount, read through SysTick)",
             Chip::Atmega328p => "CPU cycles of NAME_step, exact (simavr), bracket included (2 cycles)",
@@ -106,11 +118,21 @@ fn to_json(r: &PilRun) -> serde_json::Value {
     })
 }
 
-fn print_table(r: &PilRun) {
+fn print_table(r: &PilRun, period: f64) {
     let d = &r.deviation;
+    let row = r.row(period);
     println!("PIL `{}` on {} ({} steps, {:.1} s wall):", r.scenario, r.chip, r.steps, r.wall_seconds);
-    let unit = if r.chip == Chip::CortexM4 { "instructions" } else { "cycles" };
-    println!("  {unit} per step   min {}  median {}  max {}", r.cycles.min, r.cycles.median, r.cycles.max);
+    println!(
+        "  {:<17} min {}  median {}  max {}  ({} and {} of the {} period at {})",
+        format!("{} per step", row.cycles_unit),
+        r.cycles.min,
+        r.cycles.median,
+        r.cycles.max,
+        rip_model::display::percent(row.period_share[0]),
+        rip_model::display::percent(row.period_share[1]),
+        rip_model::display::time(period),
+        rip_model::display::hz(row.clock_hz as f64),
+    );
     println!("  core              .text {} B  .data {} B  .bss {} B", r.core.text, r.core.data, r.core.bss);
     println!("  stack             {} B (painted, PIL main included)", r.stack_bytes);
     println!(
@@ -123,53 +145,74 @@ fn print_table(r: &PilRun) {
         "  vs MIL            max duty deviation {:.2e} (tolerance {:.2e}), {} direction mismatches, {} near-zero steps",
         d.mil_max_duty, d.mil_duty_tolerance, d.mil_direction_steps, d.mil_near_zero_steps
     );
-    println!("  verdict           {}", if r.pass { "pass" } else { "FAIL" });
+    let m = &r.metrics;
+    println!(
+        "  closed loop       upright {}, max tilt {}{}",
+        rip_model::display::time(m.upright_time_s),
+        rip_model::display::deg(m.max_tilt_rad),
+        m.fall_time_s.map_or(String::new(), |t| format!(", fell at {}", rip_model::display::time(t)))
+    );
+    for q in &r.requirements {
+        println!("  requirement       {}", q.describe());
+    }
+}
+
+/// What [`run_fitting`] found.
+#[derive(Debug, Default)]
+pub struct Fitting {
+    /// The runs that completed.
+    pub rows: Vec<PilRow>,
+    /// Chips not run, with the reason (`PIL cortex-m4`, "channel … not on this chip"): not checked.
+    pub skipped: Vec<(String, String)>,
+    /// Chips whose run did not complete (an emulator that crashed), with the error: failed.
+    pub failed: Vec<(String, String)>,
 }
 
 /// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
-/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with a note.
-/// Returns the runs and the number of chips whose run failed to complete.
+/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with its reason.
+/// A run that does not complete (an emulator that crashed) is listed in [`Fitting::failed`].
 pub fn run_fitting(
     model: &rip_model::ir::Model,
     bytes: &[u8],
     out: &Path,
     say: &mut dyn FnMut(String),
-) -> (Vec<rip_codegen::report::PilRow>, usize) {
-    let Some(scenario) = model.scenarios.first() else { return (Vec::new(), 0) };
-    let (mut rows, mut errors) = (Vec::new(), 0);
+) -> Fitting {
+    let mut found = Fitting::default();
+    let Some(scenario) = model.scenarios.first() else {
+        found.skipped.push(("PIL".into(), "the model declares no scenario to run".into()));
+        return found;
+    };
     say(format!("\nprocessor in the loop ({}):", scenario.name));
     for chip in Chip::ALL {
+        let label = format!("PIL {chip}");
         if let Err(e) = rip_codegen::generate(model, bytes, chip.target()) {
             say(format!("  {chip:<10} skipped: {e}"));
+            let first = e.to_string().lines().next().unwrap_or_default().to_string();
+            found.skipped.push((label, format!("target does not fit: {first}")));
             continue;
         }
         if let Some(t) = chip.missing_tool() {
             say(format!("  {chip:<10} skipped: {} missing (apt-get install {})", t.name, t.package));
+            found.skipped.push((label, format!("{} missing (apt-get install {})", t.name, t.package)));
             continue;
         }
         match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
             Ok(r) => {
+                let row = r.row(model.period);
                 say(format!(
-                    "  {chip:<10} {} steps in {:.1} s: {}",
+                    "  {chip:<10} {} steps in {:.1} s: behaviour {}, equivalence {}",
                     r.steps,
                     r.wall_seconds,
-                    if r.pass { "pass" } else { "FAIL" }
+                    row.behaviour.status.word(),
+                    row.equivalence.status.word()
                 ));
-                rows.push(rip_codegen::report::PilRow {
-                    chip: chip.name().to_string(),
-                    scenario: r.scenario.clone(),
-                    steps: r.steps,
-                    cycles: [r.cycles.min, r.cycles.median, r.cycles.max],
-                    core: [r.core.text, r.core.data, r.core.bss],
-                    stack: r.stack_bytes,
-                    pass: r.pass,
-                });
+                found.rows.push(row);
             }
             Err(e) => {
                 say(format!("  {chip:<10} FAIL: {e}"));
-                errors += 1;
+                found.failed.push((label, e.to_string()));
             }
         }
     }
-    (rows, errors)
+    found
 }

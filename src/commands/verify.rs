@@ -13,34 +13,41 @@ pub const RANDOM_STEPS: usize = 2000;
 pub fn run(args: &VerifyArgs) -> Exit {
     let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
     let Some(model) = checked.model else { return Exit::Invalid };
-    match run_model(&model, checked.source.text.as_bytes()) {
-        Ok(report) => {
-            if !args.json {
-                print!("{}", table(&report));
-            }
-            let (pil, pil_errors) = if args.no_pil {
-                (Vec::new(), 0)
-            } else {
-                // The firmware is built in a scratch folder: `rip verify` writes no output.
-                let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
-                let json = args.json;
-                let r = super::pil::run_fitting(&model, checked.source.text.as_bytes(), &scratch, &mut |l| {
-                    if json { eprintln!("{l}") } else { println!("{l}") }
-                });
-                let _ = std::fs::remove_dir_all(&scratch);
-                r
-            };
-            let pass = report.pass && pil_errors == 0 && pil.iter().all(|r| r.pass);
-            if args.json {
-                let mut v = serde_json::to_value(&report).expect("the report serialises");
-                v["pil"] = serde_json::to_value(&pil).expect("PIL rows serialise");
-                v["pass"] = serde_json::Value::Bool(pass);
-                println!("{}", serde_json::to_string_pretty(&v).expect("JSON prints"));
-            }
-            if pass { Exit::Ok } else { Exit::Failed }
+    if model.plant.is_none() {
+        let message = format!(
+            "model `{}` has no [plant]: there is nothing to run the generated code against (rip gen generates it; rip build reports it as not checked)",
+            model.name
+        );
+        if args.json {
+            println!("{}", serde_json::json!({ "error": message }));
         }
-        Err(e) => error_exit(&e),
+        eprintln!("error: {message}");
+        return Exit::Invalid;
     }
+    let bytes = checked.source.text.as_bytes();
+    let mut report = match run_model(&model, bytes) {
+        Ok(r) => r,
+        Err(e) => return error_exit(&e),
+    };
+    if !args.json {
+        print!("{}", table(&report));
+    }
+    if !args.no_pil {
+        // The firmware is built in a scratch folder: `rip verify` writes no output.
+        let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
+        let json = args.json;
+        let found = super::pil::run_fitting(&model, bytes, &scratch, &mut |l| {
+            if json { eprintln!("{l}") } else { println!("{l}") }
+        });
+        let _ = std::fs::remove_dir_all(&scratch);
+        report.add_pil(found.rows, found.skipped, found.failed);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
+    } else {
+        print!("\n{}", report.verdicts.terminal(super::color_stdout()));
+    }
+    if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
 }
 
 /// Prints `e` and picks the exit code (3 for a missing tool).
@@ -62,20 +69,22 @@ pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
         match Unit::generate(model, bytes, kind) {
             Ok(u) => units.push(u),
             Err(SilError::Codegen(e)) if kind == Kind::Firmware => {
-                skipped.push((kind.label().to_string(), e.to_string()))
+                let first = e.to_string().lines().next().unwrap_or_default().to_string();
+                skipped.push((kind.label().to_string(), format!("target does not fit: {first}")))
             }
             Err(e) => return Err(e),
         }
     }
     let mut r = verify::verify(model, &units, RANDOM_STEPS)?;
     r.skipped = skipped;
+    r.recompute();
     Ok(r)
 }
 
 /// The human-readable report.
 pub fn table(r: &Report) -> String {
     use std::fmt::Write;
-    let mut s = format!("verify `{}`: {}\n{}\n\n", r.model, if r.pass { "PASS" } else { "FAIL" }, r.method);
+    let mut s = format!("verify `{}`\n{}\n\n", r.model, r.method);
     let _ = writeln!(
         s,
         "{:<8} {:<13} {:<14} {:>10} {:>10} {:>10} {:>7} {:>16}  verdict",
@@ -123,14 +132,15 @@ pub fn table(r: &Report) -> String {
     let _ = writeln!(s, "\nclosed loop (side by side; not compared, see above):");
     for c in &r.closed_loop {
         let m = &c.metrics;
+        let f = |k: &str| m.get(k).and_then(serde_json::Value::as_f64);
         let _ = writeln!(
             s,
-            "  {:<24} {:<13} upright {:>6}s  max tilt {:>8} rad  requirements {}",
+            "  {:<24} {:<13} upright {:>8}  max tilt {:>8}  behaviour {}",
             c.scenario,
             c.code,
-            m.get("upright_time_s").map_or("-".into(), |v| v.to_string()),
-            m.get("max_tilt_rad").and_then(|v| v.as_f64()).map_or("-".into(), |v| format!("{v:.4}")),
-            if c.requirements_pass { "pass" } else { "FAIL" }
+            f("upright_time_s").map_or("-".into(), rip_model::display::time),
+            f("max_tilt_rad").map_or("-".into(), rip_model::display::deg),
+            if c.model_scenario { c.behaviour.status.word() } else { "(fault scenario: safety only)" }
         );
     }
     for (k, why) in &r.skipped {

@@ -33,7 +33,8 @@ use crate::tools::{self, Tool};
 use crate::{lower, sha256_hex, trace};
 use rip_model::ir::{Model, Scenario};
 use rip_model::plant::bridge::Actuation;
-use rip_model::sim::{self, Controller, Probe, SimError, Trace};
+use rip_model::sim::{self, Controller, Metrics, Probe, RequirementResult, SimError, Trace};
+use rip_model::verdict::Verdict;
 use rip_model::target::TargetDesc;
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
@@ -567,11 +568,17 @@ pub struct PilRun {
     pub stack_bytes: u64,
     /// Against SIL and MIL on the same inputs.
     pub deviation: Deviation,
-    /// The verdict: bit-identical to SIL on the Cortex-M4F; within the tolerance of MIL on the
-    /// ATmega328P.
-    pub pass: bool,
+    /// The equivalence verdict: bit-identical to SIL on the Cortex-M4F; within the tolerance of
+    /// MIL on the ATmega328P.
+    pub equivalence: Verdict,
     /// The closed-loop trace.
     pub trace: Trace,
+    /// The trace's metrics, computed as MIL's are.
+    pub metrics: Metrics,
+    /// The scenario's requirements against those metrics.
+    pub requirements: Vec<RequirementResult>,
+    /// The behaviour verdict of the firmware in closed loop.
+    pub behaviour: Verdict,
     /// Wall time of the closed loop (emulator start to stack query), s.
     pub wall_seconds: f64,
 }
@@ -595,10 +602,28 @@ pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, d
     let wall_seconds = started.elapsed().as_secs_f64();
     let records = std::mem::take(&mut ctl.records);
     let deviation = compare(model, &fw.program, &records).map_err(PilError::Link)?;
-    let pass = match chip {
-        Chip::CortexM4 => deviation.sil_steps_differing == 0,
-        Chip::Atmega328p => deviation.mil_within_tolerance(),
+    let equivalence = match chip {
+        Chip::CortexM4 => Verdict::check(deviation.sil_steps_differing == 0, || {
+            format!(
+                "{} of {} steps differ from SIL, first at step {}",
+                deviation.sil_steps_differing,
+                records.len(),
+                deviation.sil_first_step.unwrap_or(0)
+            )
+        }),
+        Chip::Atmega328p => Verdict::check(deviation.mil_within_tolerance(), || {
+            format!(
+                "outside the MIL tolerance from step {} (duty deviation {:.2e}, tolerance {:.2e}; {} direction mismatches)",
+                deviation.mil_first_step.unwrap_or(0),
+                deviation.mil_max_duty,
+                deviation.mil_duty_tolerance,
+                deviation.mil_direction_steps
+            )
+        }),
     };
+    let metrics = Metrics::compute(&trace, rip_model::analyze::gate_tilt_limit(model));
+    let requirements = rip_model::sim::check_requirements(&scenario.requirements, &metrics);
+    let behaviour = rip_model::sim::behaviour(&requirements);
     let cycles = CycleStats::of(&records.iter().map(|r| r.cycles).collect::<Vec<_>>());
     Ok(PilRun {
         chip,
@@ -610,8 +635,70 @@ pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, d
         image: fw.image,
         stack_bytes,
         deviation,
-        pass,
+        equivalence,
         trace,
+        metrics,
+        requirements,
+        behaviour,
         wall_seconds,
     })
+}
+
+/// One processor-in-the-loop run, as `rip verify --json`, `rip build` and the report list it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PilRow {
+    /// Chip name.
+    pub chip: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Steps run.
+    pub steps: usize,
+    /// What `cycles` counts: exact CPU cycles (ATmega328P, simavr) or executed instructions
+    /// (Cortex-M4F under QEMU, which does not model the pipeline).
+    pub cycles_unit: &'static str,
+    /// Cycles per step: min, median, max.
+    pub cycles: [u64; 3],
+    /// The chip's core clock, Hz.
+    pub clock_hz: u64,
+    /// The median and max step as a share of the control period at that clock (0.01 = 1 %;
+    /// for instructions, at one instruction per cycle, a lower bound).
+    pub period_share: [f64; 2],
+    /// The controller core's `.text`, `.data`, `.bss`, bytes.
+    pub core: [u64; 3],
+    /// Stack high-water, bytes.
+    pub stack: u64,
+    /// The run's metrics, as MIL's (`rip sim --json` keys).
+    pub metrics: serde_json::Value,
+    /// The scenario's requirements against them.
+    pub requirements: Vec<serde_json::Value>,
+    /// The behaviour verdict.
+    pub behaviour: Verdict,
+    /// The equivalence verdict (against SIL and MIL on the same inputs).
+    pub equivalence: Verdict,
+}
+
+impl PilRun {
+    /// The run as a [`PilRow`], with the share of `period` (s) that a step takes.
+    pub fn row(&self, period: f64) -> PilRow {
+        let clock_hz = self.chip.target().cpu.clock_hz;
+        let budget = clock_hz as f64 * period;
+        PilRow {
+            chip: self.chip.name().to_string(),
+            scenario: self.scenario.clone(),
+            steps: self.steps,
+            cycles_unit: match self.chip {
+                Chip::CortexM4 => "instructions",
+                Chip::Atmega328p => "cycles",
+            },
+            cycles: [self.cycles.min, self.cycles.median, self.cycles.max],
+            clock_hz,
+            period_share: [self.cycles.median as f64 / budget, self.cycles.max as f64 / budget],
+            core: [self.core.text, self.core.data, self.core.bss],
+            stack: self.stack_bytes,
+            metrics: self.metrics.to_json(),
+            requirements: self.requirements.iter().map(RequirementResult::to_json).collect(),
+            behaviour: self.behaviour.clone(),
+            equivalence: self.equivalence.clone(),
+        }
+    }
 }

@@ -26,7 +26,9 @@ use super::{SilError, Unit};
 use crate::program::{Expr, ExprKind, Program, Scalar, Stmt};
 use rip_model::ir::{Model, Scenario};
 use rip_model::plant::sensors;
-use rip_model::sim::{Controller, Metrics, ModelController};
+use rip_model::sim::{Controller, Metrics, ModelController, RequirementResult};
+use crate::pil::PilRow;
+use rip_model::verdict::{Verdict, Verdicts};
 use serde::Serialize;
 
 /// float32 unit roundoff.
@@ -98,17 +100,22 @@ pub struct ClosedLoop {
     pub scenario: String,
     /// Code (`MIL`, `SIL-C`, …).
     pub code: String,
+    /// Whether the scenario is one of the model's own (false: a fault scenario of the harness,
+    /// which carries no requirements and feeds the safety verdict, not the behaviour one).
+    pub model_scenario: bool,
     /// Its metrics.
     pub metrics: serde_json::Value,
-    /// Every requirement of the scenario held.
-    pub requirements_pass: bool,
+    /// The scenario's requirements, checked: `{"metric", "min", "max", "value", "passed", "line"}`.
+    pub requirements: Vec<serde_json::Value>,
+    /// The behaviour verdict of this code on this scenario.
+    pub behaviour: Verdict,
 }
 
 /// The whole verification.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
-    /// Overall verdict: every pair and every safety property passed.
-    pub pass: bool,
+    /// The three verdicts over everything this report holds (see [`Report::recompute`]).
+    pub verdicts: Verdicts,
     /// The model.
     pub model: String,
     /// The deviation table.
@@ -119,8 +126,14 @@ pub struct Report {
     pub closed_loop: Vec<ClosedLoop>,
     /// The input sequences of the deviation table, with their lengths.
     pub sequences: Vec<(String, usize)>,
-    /// Codes that could not run on this model, with the reason (e.g. channels the target lacks).
+    /// Codes that could not run on this model, with the reason (e.g. channels the target lacks,
+    /// a missing emulator): their behaviour and equivalence are not checked.
     pub skipped: Vec<(String, String)>,
+    /// Processor-in-the-loop runs, one per chip (added by [`Report::add_pil`]).
+    pub pil: Vec<PilRow>,
+    /// Processor-in-the-loop runs that did not complete, with the error: behaviour and
+    /// equivalence fail.
+    pub pil_errors: Vec<(String, String)>,
     /// Float operations N per step, per code (the tolerance's N).
     pub float_ops: Vec<(String, usize)>,
     /// Why the deviation table is open loop.
@@ -251,15 +264,17 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
     if scenarios.is_empty() {
         scenarios.push(rip_model::sim::plain_scenario("default", 5.0));
     }
+    let own = model.scenarios.len();
     scenarios.extend(super::faults::scenarios(model));
 
     // Closed loop: MIL and each SIL, side by side; the MIL run's counts become a sequence.
     let mut closed_loop = Vec::new();
     let mut sequences: Vec<Sequence> = Vec::new();
-    for sc in &scenarios {
+    for (i, sc) in scenarios.iter().enumerate() {
+        let own = i < own;
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
         let run = rip_model::sim::report::run(model, sc, &mut mil, false).map_err(|e| SilError::Load(e.to_string()))?;
-        closed_loop.push(closed(sc, "MIL", &run.metrics, &run));
+        closed_loop.push(closed(sc, own, "MIL", &run.metrics, &run));
         sequences.push((sc.name.clone(), run.trace.rows.iter().map(|r| r.counts.clone()).collect()));
         for s in &mut sides {
             let mut shadow = Shadow {
@@ -271,7 +286,7 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
             };
             let r = rip_model::sim::report::run(model, sc, &mut shadow, false)
                 .map_err(|e| SilError::Load(e.to_string()))?;
-            closed_loop.push(closed(sc, s.kind.label(), &r.metrics, &r));
+            closed_loop.push(closed(sc, own, s.kind.label(), &r.metrics, &r));
         }
     }
     sequences.extend(random_sequences(model, random_steps, 0x5EED));
@@ -397,26 +412,110 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
         safety_props.push(bounded);
         safety_props.push(recovers);
     }
-    let pass = pairs.iter().all(|p| p.pass) && safety_props.iter().all(|p| p.pass);
-    Ok(Report {
-        pass,
+    let mut report = Report {
+        verdicts: Verdicts::none_checked("not computed"),
         model: model.name.clone(),
         pairs,
         safety: safety_props,
         closed_loop,
         sequences: sequences.iter().map(|(n, r)| (n.clone(), r.len())).collect(),
         skipped: Vec::new(),
+        pil: Vec::new(),
+        pil_errors: Vec::new(),
         float_ops: float_ops_list,
         method: "deviations: open loop, every code fed the same recorded sensor counts (MIL closed-loop runs of every scenario, harness fault scenarios, seeded random sequences); closed-loop metrics side by side apart, since quantised closed loops diverge chaotically".into(),
+    };
+    report.recompute();
+    Ok(report)
+}
+
+fn pair_verdict(p: &Pair) -> Verdict {
+    Verdict::check(p.pass, || {
+        format!(
+            "max deviation {:.4} over tolerance {:.4}, first at {} step {}",
+            p.max_abs,
+            p.tolerance,
+            p.first_violation_run.as_deref().unwrap_or("?"),
+            p.first_violation_step.unwrap_or(0)
+        )
     })
 }
 
-fn closed(sc: &Scenario, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
+fn property_verdict(p: &Property) -> Verdict {
+    if p.checked == 0 {
+        return Verdict::not_checked("no step exercised it");
+    }
+    Verdict::check(p.pass, || {
+        format!("{} of {} checks violated, first at {}", p.violations, p.checked, p.first.as_deref().unwrap_or("?"))
+    })
+}
+
+impl Report {
+    /// A report of a model that could not be verified (no `[plant]`, say): empty tables and
+    /// three verdicts not checked, for `reason`.
+    pub fn unchecked(model: &Model, reason: &str) -> Self {
+        Report {
+            verdicts: Verdicts::none_checked(reason),
+            model: model.name.clone(),
+            pairs: Vec::new(),
+            safety: Vec::new(),
+            closed_loop: Vec::new(),
+            sequences: Vec::new(),
+            skipped: Vec::new(),
+            pil: Vec::new(),
+            pil_errors: Vec::new(),
+            float_ops: Vec::new(),
+            method: format!("not verified: {reason}"),
+        }
+    }
+
+    /// Adds processor-in-the-loop runs, chips that were skipped and runs that did not complete
+    /// (each with the reason), and recomputes the verdicts.
+    pub fn add_pil(&mut self, rows: Vec<PilRow>, skipped: Vec<(String, String)>, errors: Vec<(String, String)>) {
+        self.pil.extend(rows);
+        self.skipped.extend(skipped);
+        self.pil_errors.extend(errors);
+        self.recompute();
+    }
+
+    /// The three verdicts from the rows: behaviour over the model's own scenarios in MIL, every
+    /// SIL code and every PIL chip; equivalence over the deviation pairs and each chip's
+    /// comparison with SIL and MIL; safety over the properties. Skipped codes and chips are
+    /// listed as not checked under behaviour and equivalence.
+    pub fn recompute(&mut self) {
+        let skipped = || {
+            let not_run = self.skipped.iter().map(|(k, why)| (k.clone(), Verdict::not_checked(why.clone())));
+            not_run.chain(self.pil_errors.iter().map(|(k, e)| (k.clone(), Verdict::fail(format!("did not complete: {e}")))))
+        };
+        let behaviour = self
+            .closed_loop
+            .iter()
+            .filter(|c| c.model_scenario)
+            .map(|c| (format!("{} {}", c.scenario, c.code), c.behaviour.clone()))
+            .chain(self.pil.iter().map(|r| (format!("{} PIL {}", r.scenario, r.chip), r.behaviour.clone())));
+        let behaviour = Verdict::combine(behaviour.chain(skipped()), "no scenarios declared");
+        let equivalence = self
+            .pairs
+            .iter()
+            .map(|p| (format!("{} vs {} {}", p.a, p.b, p.output), pair_verdict(p)))
+            .chain(self.pil.iter().map(|r| (format!("PIL {} vs SIL/MIL", r.chip), r.equivalence.clone())));
+        let equivalence = Verdict::combine(equivalence.chain(skipped()), "no code to compare");
+        let safety = Verdict::combine(
+            self.safety.iter().map(|p| (format!("{} {}", p.code, p.name), property_verdict(p))),
+            "no code to check",
+        );
+        self.verdicts = Verdicts { behaviour, equivalence, safety };
+    }
+}
+
+fn closed(sc: &Scenario, model_scenario: bool, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
     ClosedLoop {
         scenario: sc.name.clone(),
         code: code.into(),
+        model_scenario,
         metrics: m.to_json(),
-        requirements_pass: run.requirements.iter().all(|r| r.passed),
+        requirements: run.requirements.iter().map(RequirementResult::to_json).collect(),
+        behaviour: run.behaviour(),
     }
 }
 

@@ -60,7 +60,21 @@ pub fn read(
         }
         let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, diags)).collect();
         let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, diags)).collect();
-        let requirements = f.sections("require").into_iter().filter_map(|d| requirement(d, line_of, diags)).collect();
+        let requirements: Vec<_> =
+            f.sections("require").into_iter().filter_map(|d| requirement(d, line_of, diags)).collect();
+        if requirements.is_empty() && f.sections("require").is_empty() {
+            diags.push(
+                Diagnostic::warning(
+                    "no-requirements",
+                    f.span_of("name"),
+                    format!("scenario `{name}` declares no requirement, so its behaviour is not checked"),
+                )
+                .with_label("nothing says what this run must achieve")
+                .with_help(
+                    "add what it must meet, e.g. `[[scenario.require]]` with `metric = \"upright_time\"` and `min = \"60 s\"`; sim, verify and build report it as `not checked` until then",
+                ),
+            );
+        }
         if diags.error_count() != before || !f.given("name") || !f.given("duration") {
             continue;
         }

@@ -29,12 +29,12 @@ pub struct RequirementResult {
 }
 
 impl RequirementResult {
-    /// One line for humans: `upright_time ≥ 60 s (line 12): 60.000 s, ok`; angles in degrees.
+    /// One line for humans: `upright_time ≥ 60 s (line 12): 8.96 s, FAILED`; angles in degrees.
     pub fn describe(&self) -> String {
         let r = &self.requirement;
         let angle =
             crate::spec::sections::METRICS.iter().any(|(m, d, _)| *m == r.metric && *d == crate::units::Dim::ANGLE);
-        let show = |v: f64| if angle { format!("{:.3}°", v.to_degrees()) } else { format!("{v:.3} s") };
+        let show = |v: f64| if angle { crate::display::deg(v) } else { crate::display::time(v) };
         let mut bounds = Vec::new();
         if let Some(min) = r.min {
             bounds.push(format!("≥ {}", show(min)));
@@ -128,10 +128,10 @@ mod tests {
         assert_eq!(r[3].value, None);
         assert!(r[1].describe().contains("FAILED"), "{}", r[1].describe());
         assert_eq!(r[0].to_json()["passed"], true);
-        assert_eq!(r[1].brief(), "upright_time ≥ 4.500 s (line 3): 4.000 s");
+        assert_eq!(r[1].brief(), "upright_time ≥ 4.5 s (line 3): 4 s");
         let v = behaviour(&r);
         assert!(v.is_fail(), "{v}");
-        assert!(v.reason.as_deref().unwrap().starts_with("upright_time ≥ 4.500 s (line 3): 4.000 s, max_tilt"), "{v}");
+        assert!(v.reason.as_deref().unwrap().starts_with("upright_time ≥ 4.5 s (line 3): 4 s, max_tilt"), "{v}");
         assert!(behaviour(&r[..1]).is_pass());
         assert_eq!(behaviour(&[]), Verdict::not_checked(NO_REQUIREMENTS));
         let fell = check_requirements(&[req("fall_time", Some(1.0), None)], &metrics(Some(0.7)));
