@@ -102,9 +102,10 @@ fn schema_prints_valid_json_schema() {
 fn build_writes_a_summary_for_a_valid_model() {
     let out = scratch("build-ok");
     let o = rip(&["build", "examples/paper-rip.toml", "--out", out.to_str().unwrap()]);
-    // Without a C compiler the flow stops at SIL with exit 3 (tests/verify_cli.rs checks that).
+    // Without a C compiler the flow stops at SIL with exit 3 (tests/verify_cli.rs checks that);
+    // with one, the paper's own claim (its requirement) fails: exit 1.
     let full = rip_codegen::tools::GCC.find().is_some();
-    assert_eq!(o.status.code(), Some(if full { 0 } else { 3 }), "{}", text(&o.stderr));
+    assert_eq!(o.status.code(), Some(if full { 1 } else { 3 }), "{}", text(&o.stderr));
     let summary = text(&o.stdout);
     assert!(summary.contains("schedule"), "{summary}");
     let json: serde_json::Value =

@@ -52,9 +52,11 @@ fn paper_rod_falls_in_0_55_to_0_85_s() {
 #[test]
 fn one_scenario_prints_one_object_with_the_documented_keys() {
     let out = rip(&["sim", "examples/paper-rip.toml", "--scenario", "tap", "--json"]);
-    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(out.status.code(), Some(1), "the paper's gains fail its claim");
     let v = json(&out);
     assert_eq!(v["scenario"], "tap");
+    assert_eq!(v["behaviour"]["status"], "fail", "{}", v["behaviour"]);
+    assert!(v["behaviour"]["reason"].as_str().unwrap().starts_with("upright_time ≥ 10 s"), "{}", v["behaviour"]);
     for key in [
         "upright_time_s",
         "fell",
@@ -76,7 +78,7 @@ fn tuned_model_balances_for_a_minute_and_passes() {
     let out = rip(&["sim", "examples/paper-rip-tuned.toml", "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
     let v = json(&out);
-    assert_eq!(v["passed"], true);
+    assert_eq!(v["behaviour"]["status"], "pass");
     let hold = runs(&v).into_iter().find(|r| r["scenario"] == "upright_hold").unwrap();
     assert_eq!(hold["metrics"]["upright_time_s"], 60.0);
     let req = &hold["requirements"][0];

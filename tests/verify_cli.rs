@@ -22,8 +22,16 @@ fn tmp(tag: &str) -> PathBuf {
     d
 }
 
+/// The examples whose requirements hold in simulation; the others carry the paper's claim, which
+/// fails (the paper's gains drop the rod).
+const BEHAVES: [&str; 3] = ["encoder-cascade.toml", "paper-rip-tuned.toml", "state-feedback.toml"];
+
+fn status<'a>(v: &'a serde_json::Value, verdict: &str) -> &'a str {
+    v["verdicts"][verdict]["status"].as_str().unwrap_or_else(|| panic!("no verdicts.{verdict}.status in {v}"))
+}
+
 #[test]
-fn rip_verify_passes_for_every_example() {
+fn rip_verify_gives_three_verdicts_for_every_example() {
     if tools::require_or_skip(tools::GCC).is_none() {
         return;
     }
@@ -35,11 +43,14 @@ fn rip_verify_passes_for_every_example() {
     names.sort();
     assert!(names.len() >= 4);
     for n in names {
-        let out = rip().args(["verify", "--json"]).arg(Path::new("examples").join(&n)).output().expect("rip runs");
+        let out = rip().args(["verify", "--json", "--no-pil"]).arg(Path::new("examples").join(&n)).output().expect("rip runs");
         let text = String::from_utf8_lossy(&out.stdout);
         let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{n}: {e}: {text}"));
-        assert_eq!(out.status.code(), Some(0), "{n}: {text}");
-        assert_eq!(v["pass"], true, "{n}");
+        assert_eq!(status(&v, "equivalence"), "pass", "{n}: {}", v["verdicts"]);
+        assert_eq!(status(&v, "safety"), "pass", "{n}: {}", v["verdicts"]);
+        let behaves = BEHAVES.contains(&n.as_str()) || n.contains("backcalc");
+        assert_eq!(status(&v, "behaviour"), if behaves { "pass" } else { "fail" }, "{n}: {}", v["verdicts"]);
+        assert_eq!(out.status.code(), Some(if behaves { 0 } else { 1 }), "{n}: exit 1 when a checked verdict fails");
         let pairs = v["pairs"].as_array().expect("pairs");
         assert!(pairs.len() >= 7, "{n}: MIL vs C and Rust, three outputs each, and C vs Rust");
         for p in pairs {
@@ -49,21 +60,45 @@ fn rip_verify_passes_for_every_example() {
         }
         assert!(pairs.iter().any(|p| p["a"] == "SIL-C" && p["b"] == "SIL-Rust" && p["max_abs"] == 0.0));
         assert_eq!(v["safety"].as_array().expect("safety").iter().filter(|p| p["pass"] != true).count(), 0, "{n}");
+        // Every model scenario's behaviour row carries its requirements.
+        for row in v["closed_loop"].as_array().expect("closed_loop") {
+            if row["model_scenario"] == true {
+                assert!(!row["requirements"].as_array().expect("requirements").is_empty(), "{n}: {row}");
+            }
+        }
     }
 }
 
+fn build(model: &Path, out_dir: &Path, extra: &[&str]) -> (Option<i32>, String, String) {
+    let out = rip().arg("build").arg(model).arg("--out").arg(out_dir).args(extra).output().expect("rip runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap_or_default();
+    (out.status.code(), text, html)
+}
+
+/// The banner's verdict row `name`: its `data-status`.
+fn banner_status<'a>(html: &'a str, name: &str) -> &'a str {
+    let key = format!("data-verdict=\"{name}\" data-status=\"");
+    let at = html.find(&key).unwrap_or_else(|| panic!("no banner row {name}")) + key.len();
+    &html[at..at + html[at..].find('"').expect("closing quote")]
+}
+
 #[test]
-fn rip_build_of_the_paper_model_exits_0_and_writes_the_report() {
+fn rip_build_of_the_paper_model_fails_behaviour_honestly_and_writes_the_report() {
     if tools::require_or_skip(tools::GCC).is_none() {
         return;
     }
     let out_dir = tmp("build");
-    let out = rip().args(["build", "examples/paper-rip.toml", "--out"]).arg(&out_dir).output().expect("rip runs");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{text}");
-    assert!(text.contains("back-to-back MIL/SIL") && text.contains("pass"), "{text}");
-    let html = std::fs::read_to_string(out_dir.join("report.html")).expect("report.html");
-    assert!(html.contains("VERIFIED: PASS") && html.contains("<svg") && html.contains("directions_exclusive"));
+    let (code, text, html) = build(Path::new("examples/paper-rip.toml"), &out_dir, &["--no-pil"]);
+    assert_eq!(code, Some(1), "a checked requirement fails: {text}");
+    assert!(text.contains("verdict: FAIL") && text.contains("behaviour    FAIL"), "{text}");
+    assert!(text.contains("equivalence  pass") && text.contains("safety       pass"), "{text}");
+    assert!(text.contains("upright_time ≥ 60 s"), "the failed requirement is named: {text}");
+    assert!(html.contains("class=\"banner fail\""), "a red banner");
+    assert_eq!(banner_status(&html, "behaviour"), "fail");
+    assert_eq!(banner_status(&html, "equivalence"), "pass");
+    assert_eq!(banner_status(&html, "safety"), "pass");
+    assert!(html.contains("<svg") && html.contains("directions_exclusive"));
     assert!(
         !html.contains("<script") && !html.contains("href=\"http") && !html.contains("<link"),
         "no network resources"
@@ -73,6 +108,90 @@ fn rip_build_of_the_paper_model_exits_0_and_writes_the_report() {
         assert!(f == "model.json" || html.contains(&format!("href=\"{f}\"")), "link to {f}");
     }
     let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+#[test]
+fn rip_build_of_the_tuned_model_is_green_on_all_three() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let out_dir = tmp("build-tuned");
+    let (code, text, html) = build(Path::new("examples/paper-rip-tuned.toml"), &out_dir, &["--no-pil"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("verdict: PASS"), "{text}");
+    assert!(html.contains("class=\"banner pass\""));
+    for v in ["behaviour", "equivalence", "safety"] {
+        assert_eq!(banner_status(&html, v), "pass", "{v}");
+    }
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// A model whose scenarios declare no requirement: amber `not checked`, never green, exit 0.
+#[test]
+fn rip_build_without_requirements_is_not_checked_never_green() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let dir = tmp("build-noreq");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tuned = std::fs::read_to_string(root().join("examples/paper-rip-tuned.toml")).unwrap();
+    // Drop every `[[scenario.require]]` table (each is three lines and a blank).
+    let mut kept = Vec::new();
+    let mut skip = 0;
+    for line in tuned.lines() {
+        if line.starts_with("[[scenario.require]]") {
+            skip = 3;
+        }
+        if skip > 0 {
+            skip -= 1;
+            continue;
+        }
+        kept.push(line);
+    }
+    let model = dir.join("noreq.toml");
+    std::fs::write(&model, kept.join("\n")).unwrap();
+    let (code, text, html) = build(&model, &dir.join("out"), &["--no-pil"]);
+    assert_eq!(code, Some(0), "nothing checked failed: {text}");
+    assert!(text.contains("warning[no-requirements]"), "rip check's warning: {text}");
+    assert!(text.contains("behaviour    not checked  no requirements declared"), "{text}");
+    assert!(html.contains("class=\"banner not-checked\""), "amber");
+    assert!(!html.contains("class=\"banner pass\""));
+    assert_eq!(banner_status(&html, "behaviour"), "not-checked");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The README's Quick-start model has no `[plant]`: it builds, its verdicts are not checked.
+#[test]
+fn rip_build_without_a_plant_generates_the_code_and_exits_0() {
+    let dir = tmp("build-noplant");
+    std::fs::create_dir_all(&dir).unwrap();
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let start = readme.find("```toml\n[model]\nname = \"balance\"").expect("the Quick-start model") + 8;
+    let model = dir.join("balance.toml");
+    std::fs::write(&model, &readme[start..start + readme[start..].find("```").unwrap()]).unwrap();
+    let (code, text, html) = build(&model, &dir.join("out"), &[]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("not checked  no [plant]"), "{text}");
+    assert!(dir.join("out/c/balance.c").is_file() && dir.join("out/f2812/main.c").is_file(), "{text}");
+    assert!(html.contains("class=\"banner not-checked\""));
+    let out = rip().args(["verify"]).arg(&model).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "verify has nothing to run against: invalid input");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A model written for the ATmega328P gets that chip's firmware folder from `rip build`.
+#[test]
+fn rip_build_writes_the_firmware_of_the_models_own_chip() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let dir = tmp("build-avr");
+    let (_, text, _) = build(Path::new("examples/paper-rip-avr.toml"), &dir, &["--no-pil"]);
+    for f in ["atmega328p/main.c", "atmega328p/Makefile", "atmega328p/README.md"] {
+        assert!(dir.join(f).is_file(), "{f}: {text}");
+    }
+    assert!(text.contains("f2812      skipped: block `pot`"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `rip build` runs PIL on the chips a model fits, lists it and puts it in the report; `--no-pil`
@@ -89,11 +208,12 @@ fn rip_build_runs_pil_where_the_model_fits_and_no_pil_skips_it() {
         let out =
             rip().args(["build", "examples/paper-rip-m4.toml", "--out"]).arg(&out_dir).args(extra).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{text}");
+        assert_eq!(out.status.code(), Some(1), "the paper's gains fail their requirement: {text}");
         (text, std::fs::read_to_string(out_dir.join("report.html")).expect("report.html"))
     };
     let (text, html) = run(&[]);
-    assert!(text.contains("PIL cortex-m4") && text.contains("cycles/step"), "{text}");
+    assert!(text.contains("PIL cortex-m4") && text.contains("instructions per step"), "{text}");
+    assert!(text.contains("upright_hold PIL cortex-m4: upright_time ≥ 60 s"), "PIL's behaviour: {text}");
     assert!(text.contains("atmega328p skipped"), "the AVR does not fit a 12-bit ADC model: {text}");
     assert!(html.contains("Processor in the loop") && html.contains("<td>cortex-m4</td>"));
     let (text, html) = run(&["--no-pil"]);
@@ -110,13 +230,19 @@ fn rip_verify_includes_pil_on_the_chips_that_fit() {
         }
     }
     let out = rip().args(["verify", "examples/paper-rip-avr.toml", "--json"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(1), "the paper's gains fail: {}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let pil = v["pil"].as_array().expect("a pil array");
     assert_eq!(pil.len(), 1, "{pil:?}");
     assert_eq!(pil[0]["chip"], "atmega328p");
-    assert_eq!(pil[0]["pass"], true);
+    assert_eq!(pil[0]["equivalence"]["status"], "pass");
+    assert_eq!(pil[0]["behaviour"]["status"], "fail", "the rod falls on the chip too");
+    assert!(pil[0]["metrics"]["upright_time_s"].as_f64().unwrap() < 60.0);
     assert!(pil[0]["cycles"][1].as_u64().unwrap() > 0);
+    let share = pil[0]["period_share"][1].as_f64().unwrap();
+    assert!(share > 0.0 && share < 1.0, "the slowest step fits the period: {share}");
+    assert_eq!(status(&v, "behaviour"), "fail");
+    assert_eq!(status(&v, "equivalence"), "pass");
 }
 
 #[test]
@@ -145,8 +271,8 @@ fn the_report_renders_in_headless_chromium() {
     }
     let Some(chromium) = tools::require_or_skip(CHROMIUM) else { return };
     let dir = tmp("chromium");
-    let out = rip().args(["build", "examples/paper-rip.toml", "--out"]).arg(&dir).output().expect("rip runs");
-    assert_eq!(out.status.code(), Some(0));
+    let out = rip().args(["build", "examples/paper-rip.toml", "--no-pil", "--out"]).arg(&dir).output().expect("rip runs");
+    assert_eq!(out.status.code(), Some(1));
     let report = dir.join("report.html");
     let profile = dir.join("profile");
     let png = dir.join("report.png");
@@ -168,7 +294,7 @@ fn the_report_renders_in_headless_chromium() {
     let dom = run(&["--dump-dom"]);
     let text = String::from_utf8_lossy(&dom.stdout);
     assert!(
-        text.contains("VERIFIED: PASS") && text.contains("integrator_recovers"),
+        text.contains("FAIL: a checked verdict failed") && text.contains("integrator_recovers"),
         "{}",
         &text[..text.len().min(500)]
     );

@@ -89,8 +89,8 @@ fn main() -> ExitCode {
             run.core.data, run.core.bss, fw.core.data, fw.core.bss, run.stack_bytes, stack
         );
         println!("  outputs       {differing} of {} steps differ (must be 0)", run.steps);
-        println!("  PIL verdict   {}", if run.pass { "pass" } else { "FAIL" });
-        ok &= differing == 0 && run.pass;
+        println!("  PIL equivalence {}", run.equivalence);
+        ok &= differing == 0 && run.equivalence.is_pass();
         let _ = std::fs::remove_dir_all(&dir);
     }
     if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }

@@ -55,7 +55,7 @@ fn pil_passes_for_every_example_on_both_chips() {
             let d = &r.deviation;
             let period = common::load(&example).0.period;
             assert_eq!(r.steps, (SECONDS / period).round() as usize, "{example} on {chip}: one record per period");
-            assert!(r.pass, "{example} on {chip}: {d:?}");
+            assert!(r.equivalence.is_pass(), "{example} on {chip}: {d:?}");
             assert!(d.mil_within_tolerance(), "{example} on {chip}: outside the MIL tolerance: {d:?}");
             if chip == Chip::CortexM4 {
                 assert_eq!(d.sil_steps_differing, 0, "{example}: the Cortex-M4F differs from SIL: {d:?}");
@@ -136,7 +136,7 @@ fn rip_pil_json_has_the_documented_keys() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["pass", "steps", "cycles_per_step", "text_bytes", "data_bytes", "bss_bytes", "stack_bytes", "max_dev"] {
+    for key in ["verdicts", "metrics", "requirements", "period_share", "steps", "cycles_per_step", "text_bytes", "data_bytes", "bss_bytes", "stack_bytes", "max_dev"] {
         assert!(v.get(key).is_some(), "no `{key}` in {v}");
     }
     for key in ["min", "median", "max"] {

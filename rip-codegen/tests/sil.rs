@@ -56,7 +56,7 @@ fn every_example_verifies_with_c_rust_and_firmware() {
         if let Some(p) = r.safety.iter().find(|p| !p.pass) {
             panic!("{example}: {p:?}");
         }
-        assert!(r.pass);
+        assert!(r.verdicts.equivalence.is_pass() && r.verdicts.safety.is_pass(), "{}", r.verdicts.terminal(false));
         let bits = pair(&r, "SIL-Rust", "state+outputs");
         assert_eq!(
             (bits.a.as_str(), bits.max_abs, bits.tolerance),
@@ -77,7 +77,7 @@ fn mutant_pid_sign_flipped_is_caught() {
     else {
         return;
     };
-    assert!(!r.pass);
+    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()));
     assert!(!pair(&r, "SIL-C", "pin_a").pass && !pair(&r, "SIL-C", "pin_b").pass, "{:?}", r.pairs);
     assert!(pair(&r, "SIL-C", "pin_a").first_violation_step.is_some());
 }
@@ -94,7 +94,7 @@ fn mutant_direction_pins_swapped_in_the_core_is_caught() {
     ) else {
         return;
     };
-    assert!(!r.pass && !pair(&r, "SIL-C", "pin_a").pass && !pair(&r, "SIL-C", "pin_b").pass);
+    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()) && !pair(&r, "SIL-C", "pin_a").pass && !pair(&r, "SIL-C", "pin_b").pass);
     assert!(pair(&r, "SIL-C", "duty").pass, "only the pins are wrong");
 }
 
@@ -111,7 +111,7 @@ fn mutant_direction_pins_swapped_in_the_firmware_is_caught() {
     ) else {
         return;
     };
-    assert!(!r.pass && !pair(&r, "SIL-firmware", "pin_a").pass);
+    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()) && !pair(&r, "SIL-firmware", "pin_a").pass);
 }
 
 #[test]
@@ -120,7 +120,7 @@ fn mutant_adc_shift_off_by_one_in_the_firmware_is_caught() {
     else {
         return;
     };
-    assert!(!r.pass);
+    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()));
     assert!(!pair(&r, "SIL-firmware", "duty").pass || !pair(&r, "SIL-firmware", "pin_a").pass, "{:?}", r.pairs);
 }
 
@@ -131,7 +131,7 @@ fn mutant_adc_plus_one_in_the_firmware_is_caught() {
     else {
         return;
     };
-    assert!(!r.pass, "{:?}", r.pairs);
+    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()), "{:?}", r.pairs);
 }
 
 #[test]
@@ -193,7 +193,7 @@ fn safety_integrator_windup_is_caught() {
     assert!(!b.pass, "{b:?}");
     assert!(!property(&r, "SIL-C", "integrator_recovers").pass);
     let good = mutant(Kind::C, "paper_rip.c", &[]).expect("gcc is there");
-    assert!(good.pass, "{:?}", good.safety);
+    assert!(good.verdicts.safety.is_pass() && good.verdicts.equivalence.is_pass(), "{:?}", good.safety);
 }
 
 /// A stdin driver for the C core: one line of raw readings per step, one line of outputs back.

@@ -39,7 +39,8 @@ pub fn run(
     let trace = simulate(plant, scenario, model.period, controller)?;
     let gate_limit = crate::analyze::gate_tilt_limit(model);
     let metrics = Metrics::compute(&trace, gate_limit);
-    let requirements = check_requirements(&scenario.requirements, &metrics);
+    // Open loop, the controller is off: its requirements do not apply.
+    let requirements = if open_loop { Vec::new() } else { check_requirements(&scenario.requirements, &metrics) };
     Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements })
 }
 
@@ -62,8 +63,12 @@ pub fn run_all(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Re
 }
 
 impl Run {
-    /// The behaviour verdict: the scenario's requirements (not checked when it declares none).
+    /// The behaviour verdict: the scenario's requirements (not checked when it declares none,
+    /// or when the run was open loop).
     pub fn behaviour(&self) -> crate::verdict::Verdict {
+        if self.open_loop {
+            return crate::verdict::Verdict::not_checked("open loop: the requirements are the controller's");
+        }
         crate::sim::behaviour(&self.requirements)
     }
 

@@ -7,14 +7,20 @@ use crate::verdict::Verdict;
 /// Why a scenario without `[[scenario.require]]` has no behaviour verdict.
 pub const NO_REQUIREMENTS: &str = "no requirements declared";
 
-/// The behaviour verdict of one run: not checked without requirements, else a failure naming
-/// every requirement that did not hold (as [`RequirementResult::describe`] words it), else a pass.
+/// The behaviour verdict of one run: not checked without requirements, else the requirements'
+/// verdicts combined (a failure names every requirement that did not hold, as
+/// [`RequirementResult::brief`] words it; one the run was too short to decide is not checked).
 pub fn behaviour(results: &[RequirementResult]) -> Verdict {
     if results.is_empty() {
         return Verdict::not_checked(NO_REQUIREMENTS);
     }
-    let failed: Vec<String> = results.iter().filter(|r| !r.passed).map(RequirementResult::brief).collect();
-    Verdict::check(failed.is_empty(), || failed.join(", "))
+    let mut v = Verdict::combine(results.iter().map(|r| (r.brief(), r.verdict.clone())), NO_REQUIREMENTS);
+    // The requirement's own words already say what failed: drop the `name: ` prefix's repeat.
+    if v.is_fail() {
+        v.reason = Some(results.iter().filter(|r| r.verdict.is_fail()).map(RequirementResult::brief).collect::<Vec<_>>().join(", "));
+        v.failed = Vec::new();
+    }
+    v
 }
 
 /// The verdict on one requirement.
@@ -26,6 +32,9 @@ pub struct RequirementResult {
     pub value: Option<f64>,
     /// Whether every bound holds.
     pub passed: bool,
+    /// The verdict: pass, fail, or not checked when the run ended before it could decide (a
+    /// time that must reach a bound beyond the run's end, and had not failed by then).
+    pub verdict: Verdict,
 }
 
 impl RequirementResult {
@@ -56,19 +65,24 @@ impl RequirementResult {
         format!("{head} (line {}): {value}", self.requirement.line)
     }
 
-    /// `{"metric", "min", "max", "value", "passed", "line"}`, SI; `value` is `null` when the
-    /// event never happened.
+    /// `{"metric", "min", "max", "value", "passed", "status", "line"}`, SI; `value` is `null`
+    /// when the event never happened; `status` is the verdict's (`pass`, `fail`, `not_checked`).
     pub fn to_json(&self) -> serde_json::Value {
         let r = &self.requirement;
         serde_json::json!({
             "metric": r.metric, "min": r.min, "max": r.max, "value": self.value,
-            "passed": self.passed, "line": r.line,
+            "passed": self.passed, "status": self.verdict.status, "line": r.line,
         })
     }
 }
 
+/// Metrics that measure a time up to the end of the run (they saturate at the run's length).
+const RUN_TIMES: [&str; 1] = ["upright_time"];
+
 /// Checks every requirement against `metrics`. A metric whose event never happened (no fall,
 /// never settled) counts as +∞: it passes any `min` and fails any `max`. An unknown metric fails.
+/// A time that must reach a `min` beyond the run's end (`upright_time ≥ 60 s` on a run shortened
+/// to 2 s) and lasted the whole run is not checked: the run could not decide it.
 pub fn check_requirements(requirements: &[Requirement], metrics: &Metrics) -> Vec<RequirementResult> {
     requirements
         .iter()
@@ -79,7 +93,30 @@ pub fn check_requirements(requirements: &[Requirement], metrics: &Metrics) -> Ve
             };
             let v = value.unwrap_or(f64::INFINITY);
             let passed = known && r.min.is_none_or(|m| v >= m) && r.max.is_none_or(|m| v <= m);
-            RequirementResult { requirement: r.clone(), value, passed }
+            let end = metrics.duration_s;
+            let undecided = !passed
+                && RUN_TIMES.contains(&r.metric.as_str())
+                && r.min.is_some_and(|m| m > end + 1e-9)
+                && v >= end - 1e-9
+                && r.max.is_none_or(|m| v <= m);
+            let verdict = if passed {
+                Verdict::pass()
+            } else if undecided {
+                Verdict::not_checked(format!(
+                    "the run ended at {}, before the bound {}",
+                    crate::display::time(end),
+                    crate::display::time(r.min.unwrap_or(end))
+                ))
+            } else if !known {
+                Verdict::fail(format!("unknown metric `{}`", r.metric))
+            } else {
+                Verdict::fail(String::new())
+            };
+            let mut result = RequirementResult { requirement: r.clone(), value, passed, verdict };
+            if result.verdict.is_fail() {
+                result.verdict.reason = Some(result.brief());
+            }
+            result
         })
         .collect()
 }
@@ -136,5 +173,13 @@ mod tests {
         assert_eq!(behaviour(&[]), Verdict::not_checked(NO_REQUIREMENTS));
         let fell = check_requirements(&[req("fall_time", Some(1.0), None)], &metrics(Some(0.7)));
         assert!(!fell[0].passed);
+        // upright the whole 10 s run, but 60 s were required: the run cannot decide.
+        let mut m = metrics(None);
+        m.upright_time_s = 10.0;
+        let short = check_requirements(&[req("upright_time", Some(60.0), None)], &m);
+        assert_eq!(short[0].verdict.status, crate::verdict::Status::NotChecked, "{:?}", short[0]);
+        assert!(behaviour(&short).reason.unwrap().contains("the run ended at 10 s"));
+        m.upright_time_s = 4.0;
+        assert!(check_requirements(&[req("upright_time", Some(60.0), None)], &m)[0].verdict.is_fail());
     }
 }
