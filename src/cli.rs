@@ -78,17 +78,18 @@ pub enum Command {
 pub struct VerifyArgs {
     /// The model file.
     pub model: PathBuf,
-    /// Print one JSON object on stdout: {"pass", "model", "pairs": [{"a", "b", "output", "max_abs",
-    /// "max_rel", "first_violation_step", "first_violation_run", "tolerance", "tolerance_rule", "steps",
-    /// "ambiguous", "pass"}], "safety": [{"name", "code", "checked", "violations", "first", "figure", "pass"}],
-    /// "closed_loop": [{"scenario", "code", "metrics", "requirements_pass"}], "sequences", "skipped", "float_ops", "method",
-    /// "pil": [{"chip", "scenario", "steps", "cycles": [min, median, max], "core": [text, data, bss], "stack", "pass"}]}.
+    /// Print one JSON object on stdout: {"verdicts": {"behaviour", "equivalence", "safety"} (each
+    /// {"status": "pass"|"fail"|"not_checked", "reason", "failed", "not_checked"}), "model", "pairs",
+    /// "safety", "closed_loop", "pil", "skipped", …}; every key is in docs/verdicts.md.
     #[arg(long)]
     pub json: bool,
     /// Skip processor-in-the-loop runs (by default they run on every emulated chip whose channels
     /// fit the model and whose tools are installed).
     #[arg(long)]
     pub no_pil: bool,
+    /// No progress display (it shows on a terminal's stderr for long runs, never with --json).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `rip check`.
@@ -114,6 +115,9 @@ pub struct BuildArgs {
     /// fit the model and whose tools are installed).
     #[arg(long)]
     pub no_pil: bool,
+    /// No progress display (it shows on a terminal's stderr for long runs, never with --json).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `rip sim`.
@@ -141,7 +145,8 @@ pub struct SimArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print one JSON object on stdout: for one scenario {"scenario", "metrics": {…},
-    /// "requirements": […], "passed", …}; for several {"model", "passed", "scenarios": [those objects]}.
+    /// "requirements": […], "behaviour": verdict, …}; for several {"model", "behaviour",
+    /// "scenarios": [those objects]} (docs/verdicts.md).
     #[arg(long)]
     pub json: bool,
 }
@@ -175,11 +180,15 @@ pub struct PilArgs {
     /// Build folder [default: out/<model name>/pil-<target>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print one JSON object on stdout: {"pass", "target", "scenario", "steps", "cycles_per_step":
-    /// {"min","median","max"}, "cycles_meaning", "text_bytes", "data_bytes", "bss_bytes" (the core),
-    /// "stack_bytes", "image", "wall_seconds", "max_dev": {"sil": {…}, "mil": {…}}}.
+    /// Print one JSON object on stdout: {"verdicts", "target", "scenario", "steps", "cycles_per_step":
+    /// {"min","median","max"}, "cycles_meaning", "clock_hz", "period_share": {"median","max"},
+    /// "metrics", "requirements", "text_bytes", "data_bytes", "bss_bytes" (the core), "stack_bytes",
+    /// "image", "wall_seconds", "max_dev": {"sil": {…}, "mil": {…}}} (docs/verdicts.md).
     #[arg(long)]
     pub json: bool,
+    /// No progress display (it shows on a terminal's stderr for long runs, never with --json).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `rip gen`.

@@ -226,7 +226,8 @@ impl Verdicts {
             // A reason on the line itself only where no list below says it part by part.
             let listed = match v.status {
                 Status::Fail => !v.failed.is_empty(),
-                _ => v.not_checked.len() > 1,
+                // One reason for every part says it all; several are listed part by part.
+                _ => v.not_checked.len() > 1 && v.reason.as_deref().is_some_and(|r| r.contains("; ")),
             };
             let reason = match &v.reason {
                 Some(r) if !listed && v.status != Status::Pass => format!("{pad}  {r}"),

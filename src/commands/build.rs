@@ -9,6 +9,7 @@
 
 use crate::cli::BuildArgs;
 use crate::exit::Exit;
+use crate::progress::Progress;
 use rip_codegen::emit;
 use rip_codegen::report::{self, ScenarioPlot};
 use rip_codegen::sil::verify::Report;
@@ -67,7 +68,8 @@ pub fn run(args: &BuildArgs) -> Exit {
         return finish(args, &model, &out, &report, &[], &files);
     }
     // Verify (this simulates every scenario in closed loop, MIL and SIL, too).
-    let mut report = match super::verify::run_model(&model, bytes) {
+    let progress = Progress::new(args.quiet);
+    let mut report = match super::verify::run_model(&model, bytes, &progress) {
         Ok(r) => r,
         Err(e) => return super::verify::error_exit(&e),
     };
@@ -104,9 +106,10 @@ pub fn run(args: &BuildArgs) -> Exit {
         }
     }
     if !args.no_pil {
-        let found = super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"));
+        let found = super::pil::run_fitting(&model, bytes, &out, &progress, &mut |l| progress.say(&l));
         report.add_pil(found.rows, found.skipped, found.failed);
     }
+    drop(progress);
     finish(args, &model, &out, &report, &plots, &files)
 }
 

@@ -4,6 +4,7 @@
 
 use crate::cli::PilArgs;
 use crate::exit::Exit;
+use crate::progress::Progress;
 use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
 use rip_model::verdict::{Verdict, Verdicts};
 use rip_model::units::{Dim, parse_quantity};
@@ -47,7 +48,11 @@ pub fn run(args: &PilArgs) -> Exit {
         }
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(format!("pil-{chip}")));
-    match pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, &dir) {
+    let progress = Progress::new(args.quiet || args.json);
+    progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
+    let result = pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, &dir);
+    drop(progress);
+    match result {
         Ok(r) => {
             let verdicts = Verdicts {
                 behaviour: r.behaviour.clone(),
@@ -175,6 +180,7 @@ pub fn run_fitting(
     model: &rip_model::ir::Model,
     bytes: &[u8],
     out: &Path,
+    progress: &Progress,
     say: &mut dyn FnMut(String),
 ) -> Fitting {
     let mut found = Fitting::default();
@@ -196,6 +202,7 @@ pub fn run_fitting(
             found.skipped.push((label, format!("{} missing (apt-get install {})", t.name, t.package)));
             continue;
         }
+        progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
         match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
             Ok(r) => {
                 let row = r.row(model.period);

@@ -2,6 +2,7 @@
 
 use crate::cli::VerifyArgs;
 use crate::exit::Exit;
+use crate::progress::Progress;
 use rip_codegen::sil::verify::{self, Report};
 use rip_codegen::sil::{Kind, SilError, Unit};
 use rip_model::ir::Model;
@@ -25,7 +26,8 @@ pub fn run(args: &VerifyArgs) -> Exit {
         return Exit::Invalid;
     }
     let bytes = checked.source.text.as_bytes();
-    let mut report = match run_model(&model, bytes) {
+    let progress = Progress::new(args.quiet || args.json);
+    let mut report = match run_model(&model, bytes, &progress) {
         Ok(r) => r,
         Err(e) => return error_exit(&e),
     };
@@ -36,12 +38,13 @@ pub fn run(args: &VerifyArgs) -> Exit {
         // The firmware is built in a scratch folder: `rip verify` writes no output.
         let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
         let json = args.json;
-        let found = super::pil::run_fitting(&model, bytes, &scratch, &mut |l| {
-            if json { eprintln!("{l}") } else { println!("{l}") }
+        let found = super::pil::run_fitting(&model, bytes, &scratch, &progress, &mut |l| {
+            if json { progress.note(&l) } else { progress.say(&l) }
         });
         let _ = std::fs::remove_dir_all(&scratch);
         report.add_pil(found.rows, found.skipped, found.failed);
     }
+    drop(progress);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
     } else {
@@ -62,10 +65,11 @@ pub fn error_exit(e: &SilError) -> Exit {
 
 /// Generates every SIL code that fits the model (skipping, with the reason, targets whose channels
 /// the model's blocks do not fit) and verifies them.
-pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
+pub fn run_model(model: &Model, bytes: &[u8], progress: &Progress) -> Result<Report, SilError> {
     let mut units = Vec::new();
     let mut skipped = Vec::new();
     for kind in [Kind::C, Kind::Rust, Kind::Firmware] {
+        progress.stage(format!("verify: compiling {}", kind.label()));
         match Unit::generate(model, bytes, kind) {
             Ok(u) => units.push(u),
             Err(SilError::Codegen(e)) if kind == Kind::Firmware => {
@@ -75,7 +79,7 @@ pub fn run_model(model: &Model, bytes: &[u8]) -> Result<Report, SilError> {
             Err(e) => return Err(e),
         }
     }
-    let mut r = verify::verify(model, &units, RANDOM_STEPS)?;
+    let mut r = verify::verify_with(model, &units, RANDOM_STEPS, &mut |s| progress.stage(s))?;
     r.skipped = skipped;
     r.recompute();
     Ok(r)

@@ -253,6 +253,19 @@ fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
 /// # Errors
 /// A missing compiler or a failed build, or a run that blows up.
 pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Report, SilError> {
+    verify_with(model, units, random_steps, &mut |_| {})
+}
+
+/// [`verify`], naming each stage to `progress` as it starts (for a progress display).
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_with(
+    model: &Model,
+    units: &[Unit],
+    random_steps: usize,
+    progress: &mut dyn FnMut(String),
+) -> Result<Report, SilError> {
     let plant = model.plant.as_ref().ok_or_else(|| SilError::Load(format!("model `{}` has no [plant]", model.name)))?;
     let mut sides = Vec::new();
     let mut float_ops_list = Vec::new();
@@ -271,6 +284,7 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
     let mut closed_loop = Vec::new();
     let mut sequences: Vec<Sequence> = Vec::new();
     for (i, sc) in scenarios.iter().enumerate() {
+        progress(format!("verify: closed loop, scenario {} of {} ({})", i + 1, scenarios.len(), sc.name));
         let own = i < own;
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
         let run = rip_model::sim::report::run(model, sc, &mut mil, false).map_err(|e| SilError::Load(e.to_string()))?;
@@ -326,7 +340,8 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
             "bit-identical (every field's raw bits)".into(),
         ));
     }
-    for (name, rows) in &sequences {
+    for (i, (name, rows)) in sequences.iter().enumerate() {
+        progress(format!("verify: deviation table, sequence {} of {} ({name})", i + 1, sequences.len()));
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
         mil.reset();
         for s in &mut sides {
@@ -487,12 +502,22 @@ impl Report {
             let not_run = self.skipped.iter().map(|(k, why)| (k.clone(), Verdict::not_checked(why.clone())));
             not_run.chain(self.pil_errors.iter().map(|(k, e)| (k.clone(), Verdict::fail(format!("did not complete: {e}")))))
         };
-        let behaviour = self
-            .closed_loop
-            .iter()
-            .filter(|c| c.model_scenario)
-            .map(|c| (format!("{} {}", c.scenario, c.code), c.behaviour.clone()))
-            .chain(self.pil.iter().map(|r| (format!("{} PIL {}", r.scenario, r.chip), r.behaviour.clone())));
+        // Scenario by scenario: MIL, each SIL code, then each chip.
+        let mut behaviour: Vec<(String, Verdict)> = Vec::new();
+        for c in self.closed_loop.iter().filter(|c| c.model_scenario) {
+            behaviour.push((format!("{} {}", c.scenario, c.code), c.behaviour.clone()));
+            let last_of_scenario =
+                self.closed_loop.iter().filter(|d| d.scenario == c.scenario).last().is_some_and(|d| std::ptr::eq(c, d));
+            if last_of_scenario {
+                behaviour.extend(
+                    self.pil
+                        .iter()
+                        .filter(|r| r.scenario == c.scenario)
+                        .map(|r| (format!("{} PIL {}", r.scenario, r.chip), r.behaviour.clone())),
+                );
+            }
+        }
+        let behaviour = behaviour.into_iter();
         let behaviour = Verdict::combine(behaviour.chain(skipped()), "no scenarios declared");
         let equivalence = self
             .pairs
