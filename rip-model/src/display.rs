@@ -21,7 +21,11 @@ pub fn sig(v: f64) -> String {
 /// A duration: `60 s`, `9.13 s`, `12.5 ms`, `340 µs`.
 pub fn time(s: f64) -> String {
     let a = s.abs();
-    if a >= 1.0 || a == 0.0 {
+    // Below half a microsecond is rounding noise of a sum of periods, not a duration.
+    if a < 5e-7 {
+        return "0 s".into();
+    }
+    if a >= 1.0 {
         format!("{} s", sig(s))
     } else if a >= 1e-3 {
         format!("{} ms", sig(s * 1e3))
@@ -63,6 +67,7 @@ mod tests {
         assert_eq!(time(0.0125), "12.5 ms");
         assert_eq!(time(0.01), "10 ms");
         assert_eq!(time(3.4e-4), "340 µs");
+        assert_eq!(time(3.77e-16), "0 s");
         assert_eq!(deg(10f64.to_radians()), "10°");
         assert_eq!(deg(0.05), "2.86°");
         assert_eq!(hz(16e6), "16 MHz");

@@ -49,9 +49,16 @@ pub fn text(m: &Model) -> String {
         let _ = writeln!(
             s,
             "  motor     Ra = {} Ω, Kt = {} N·m/A, gear {}:1",
-            p.motor.resistance, p.motor.torque_constant, p.motor.gear_ratio
+            crate::display::sig(p.motor.resistance),
+            crate::display::sig(p.motor.torque_constant),
+            crate::display::sig(p.motor.gear_ratio)
         );
-        let _ = writeln!(s, "  bridge    {} V supply, limit {} A", p.bridge.supply_voltage, p.bridge.current_limit);
+        let _ = writeln!(
+            s,
+            "  bridge    {} V supply, limit {} A",
+            crate::display::sig(p.bridge.supply_voltage),
+            crate::display::sig(p.bridge.current_limit)
+        );
         for sensor in &p.sensors {
             let what = match sensor.kind {
                 SensorKind::Potentiometer { bits, .. } => format!("potentiometer, {bits}-bit ADC"),
@@ -107,5 +114,5 @@ fn signal(t: SignalType) -> String {
 }
 
 fn fmt_time(t: f64) -> String {
-    if t >= 1.0 { format!("{t} s") } else { format!("{} ms", (t * 1e6).round() / 1e3) }
+    crate::display::time(t)
 }

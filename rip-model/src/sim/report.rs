@@ -138,7 +138,7 @@ impl Run {
 }
 
 fn secs(v: Option<f64>) -> String {
-    v.map_or("never".to_string(), |v| format!("{v:.3} s"))
+    v.map_or("never".to_string(), crate::display::time)
 }
 
 /// The terminal table: one row per run, then one line per requirement.
@@ -171,14 +171,14 @@ pub fn table(runs: &[Run]) -> String {
             "{:<16} {:<6} {:>9} {:>9} {:>9} {:>8.2}° {:>9.3}° {:>8.1}° {:>10} {:>9}  {reqs}",
             r.scenario.name,
             if r.open_loop { "open" } else { "closed" },
-            format!("{:.2} s", m.duration_s),
-            format!("{:.3} s", m.upright_time_s),
+            crate::display::time(m.duration_s),
+            crate::display::time(m.upright_time_s),
             secs(m.fall_time_s),
             m.max_tilt_rad.to_degrees(),
             m.rms_tilt_rad.to_degrees(),
             m.arm_drift_rad.to_degrees(),
             secs(m.settling_time_s),
-            format!("{:.2} s", m.saturation_time_s),
+            crate::display::time(m.saturation_time_s),
         );
     }
     for r in runs {
