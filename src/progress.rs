@@ -17,9 +17,7 @@ impl Progress {
             ProgressBar::hidden()
         } else {
             let bar = ProgressBar::new_spinner();
-            bar.set_style(
-                ProgressStyle::with_template("{spinner} {elapsed:>3} {msg}").expect("a valid template"),
-            );
+            bar.set_style(ProgressStyle::with_template("{spinner} {elapsed:>3} {msg}").expect("a valid template"));
             // Only runs over about a second need it: the first tick comes late.
             bar.enable_steady_tick(Duration::from_millis(120));
             bar

@@ -43,7 +43,11 @@ fn rip_verify_gives_three_verdicts_for_every_example() {
     names.sort();
     assert!(names.len() >= 4);
     for n in names {
-        let out = rip().args(["verify", "--json", "--no-pil"]).arg(Path::new("examples").join(&n)).output().expect("rip runs");
+        let out = rip()
+            .args(["verify", "--json", "--no-pil"])
+            .arg(Path::new("examples").join(&n))
+            .output()
+            .expect("rip runs");
         let text = String::from_utf8_lossy(&out.stdout);
         let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{n}: {e}: {text}"));
         assert_eq!(status(&v, "equivalence"), "pass", "{n}: {}", v["verdicts"]);
@@ -271,7 +275,8 @@ fn the_report_renders_in_headless_chromium() {
     }
     let Some(chromium) = tools::require_or_skip(CHROMIUM) else { return };
     let dir = tmp("chromium");
-    let out = rip().args(["build", "examples/paper-rip.toml", "--no-pil", "--out"]).arg(&dir).output().expect("rip runs");
+    let out =
+        rip().args(["build", "examples/paper-rip.toml", "--no-pil", "--out"]).arg(&dir).output().expect("rip runs");
     assert_eq!(out.status.code(), Some(1));
     let report = dir.join("report.html");
     let profile = dir.join("profile");

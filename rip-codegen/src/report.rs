@@ -6,8 +6,8 @@
 use crate::pil::PilRow;
 use crate::sil::verify::Report;
 use askama::Template;
-use rip_model::verdict::{Status, Verdict};
 use rip_model::ir::Model;
+use rip_model::verdict::{Status, Verdict};
 use std::fmt::Write;
 
 /// One scenario's closed-loop tilt traces, (t s, tilt rad): MIL and SIL-C.
@@ -108,13 +108,7 @@ struct Page {
 const METRICS: [&str; 4] = ["upright_time_s", "max_tilt_rad", "rms_tilt_rad", "duty_integral_s"];
 
 /// Renders the page. `files` are (relative link, bytes) of the generated files.
-pub fn render(
-    model: &Model,
-    file: &str,
-    verify: &Report,
-    plots: &[ScenarioPlot],
-    files: &[(String, usize)],
-) -> String {
+pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot], files: &[(String, usize)]) -> String {
     let plots = plots
         .iter()
         .map(|p| PlotView {

@@ -136,7 +136,19 @@ fn rip_pil_json_has_the_documented_keys() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["verdicts", "metrics", "requirements", "period_share", "steps", "cycles_per_step", "text_bytes", "data_bytes", "bss_bytes", "stack_bytes", "max_dev"] {
+    for key in [
+        "verdicts",
+        "metrics",
+        "requirements",
+        "period_share",
+        "steps",
+        "cycles_per_step",
+        "text_bytes",
+        "data_bytes",
+        "bss_bytes",
+        "stack_bytes",
+        "max_dev",
+    ] {
         assert!(v.get(key).is_some(), "no `{key}` in {v}");
     }
     for key in ["min", "median", "max"] {

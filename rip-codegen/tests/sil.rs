@@ -94,7 +94,11 @@ fn mutant_direction_pins_swapped_in_the_core_is_caught() {
     ) else {
         return;
     };
-    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()) && !pair(&r, "SIL-C", "pin_a").pass && !pair(&r, "SIL-C", "pin_b").pass);
+    assert!(
+        (r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail())
+            && !pair(&r, "SIL-C", "pin_a").pass
+            && !pair(&r, "SIL-C", "pin_b").pass
+    );
     assert!(pair(&r, "SIL-C", "duty").pass, "only the pins are wrong");
 }
 
@@ -111,7 +115,9 @@ fn mutant_direction_pins_swapped_in_the_firmware_is_caught() {
     ) else {
         return;
     };
-    assert!((r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()) && !pair(&r, "SIL-firmware", "pin_a").pass);
+    assert!(
+        (r.verdicts.equivalence.is_fail() || r.verdicts.safety.is_fail()) && !pair(&r, "SIL-firmware", "pin_a").pass
+    );
 }
 
 #[test]

@@ -6,8 +6,8 @@ use crate::cli::PilArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
 use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
-use rip_model::verdict::{Verdict, Verdicts};
 use rip_model::units::{Dim, parse_quantity};
+use rip_model::verdict::{Verdict, Verdicts};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -57,7 +57,9 @@ pub fn run(args: &PilArgs) -> Exit {
             let verdicts = Verdicts {
                 behaviour: r.behaviour.clone(),
                 equivalence: r.equivalence.clone(),
-                safety: Verdict::not_checked("rip pil runs no fault scenarios; rip verify checks the safety properties"),
+                safety: Verdict::not_checked(
+                    "rip pil runs no fault scenarios; rip verify checks the safety properties",
+                ),
             };
             if args.json {
                 println!("{}", to_json(&r, &verdicts, model.period));

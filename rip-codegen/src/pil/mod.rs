@@ -34,8 +34,8 @@ use crate::{lower, sha256_hex, trace};
 use rip_model::ir::{Model, Scenario};
 use rip_model::plant::bridge::Actuation;
 use rip_model::sim::{self, Controller, Metrics, Probe, RequirementResult, SimError, Trace};
-use rip_model::verdict::Verdict;
 use rip_model::target::TargetDesc;
+use rip_model::verdict::Verdict;
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -623,7 +623,7 @@ pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, d
     };
     let metrics = Metrics::compute(&trace, rip_model::analyze::gate_tilt_limit(model));
     let requirements = rip_model::sim::check_requirements(&scenario.requirements, &metrics);
-    let behaviour = rip_model::sim::behaviour(&requirements);
+    let behaviour = rip_model::sim::behaviour_of(&metrics, &requirements);
     let cycles = CycleStats::of(&records.iter().map(|r| r.cycles).collect::<Vec<_>>());
     Ok(PilRun {
         chip,

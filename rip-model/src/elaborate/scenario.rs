@@ -11,6 +11,9 @@ use crate::units::Dim;
 pub const MAX_DURATION: f64 = 24.0 * 3600.0;
 /// Most plant steps accepted without `force = true`.
 pub const MAX_STEPS: f64 = 1e9;
+/// Most control periods in one run, even with `force`: the trace keeps a row per period in
+/// memory (about 150 bytes each, so 1.5 GB at this limit).
+pub const MAX_PERIODS: f64 = 1e7;
 
 /// Reads every scenario. `channels` lists the model's sensor channels; `line_of` maps spans to lines.
 pub fn read(
@@ -39,6 +42,19 @@ pub fn read(
         let force = f.bool("force").unwrap_or(false);
         if f.given("duration") && duration <= 0.0 {
             diags.push(Diagnostic::error("out-of-range", f.span_of("duration"), "`duration` must be positive"));
+        } else if duration / period > MAX_PERIODS {
+            diags.push(
+                Diagnostic::error(
+                    "too-long",
+                    f.span_of("duration"),
+                    format!(
+                        "{:.2e} control periods is more than the {MAX_PERIODS:.0e} a run can hold, even with `force`",
+                        duration / period
+                    ),
+                )
+                .with_label("the trace keeps one row per period in memory")
+                .with_help("shorten the scenario, or split it into several"),
+            );
         } else if !force && duration > MAX_DURATION {
             diags.push(
                 Diagnostic::error(

@@ -65,7 +65,13 @@ impl Bridge {
     #[inline]
     pub fn limit_voltage(&self, va: f64, back_emf: f64, resistance: f64) -> f64 {
         let span = self.current_limit * resistance;
-        va.clamp(back_emf - span, back_emf + span)
+        let (lo, hi) = (back_emf - span, back_emf + span);
+        // NaN anywhere (a state that blew up) stays NaN for the integrator to report, never a
+        // panic of `f64::clamp`.
+        if !(lo <= hi) || va.is_nan() {
+            return f64::NAN;
+        }
+        va.max(lo).min(hi)
     }
 }
 
@@ -118,5 +124,9 @@ mod tests {
         assert_eq!(b.limit_voltage(0.0, 15.0, 2.0), 5.0);
         // Within the limit: unchanged.
         assert_eq!(b.limit_voltage(3.0, 1.0, 2.0), 3.0);
+        // A state that blew up gives NaN, never a panic.
+        assert!(b.limit_voltage(3.0, f64::NAN, 2.0).is_nan());
+        assert!(b.limit_voltage(f64::NAN, 1.0, 2.0).is_nan());
+        assert!(!b.limit_voltage(3.0, f64::INFINITY, 2.0).is_finite());
     }
 }

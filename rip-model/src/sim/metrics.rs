@@ -36,6 +36,8 @@ pub struct Metrics {
     pub settling_time_s: Option<f64>,
     /// Control effort `∫ Va² dt` of the held bridge voltage (exact for the zero-order hold), V²·s.
     pub effort_v2s: f64,
+    /// When the plant blew up and the run stopped, s; `None` for a run that completed.
+    pub diverged_s: Option<f64>,
     /// `∫ duty dt` over periods in which the bridge drives (IN1 ≠ IN2), duty clamped to [0, 1], s.
     pub duty_integral_s: f64,
     /// Time spent driving at duty ≥ 1 (saturated), s.
@@ -88,6 +90,7 @@ impl Metrics {
             arm_drift_rad: (trace.final_state[0] - arm0).abs(),
             settling_time_s,
             effort_v2s: 0.0,
+            diverged_s: trace.diverged.as_ref().map(|_| trace.final_time),
             duty_integral_s: 0.0,
             saturation_time_s: 0.0,
             shoot_through_periods: 0,
@@ -126,7 +129,8 @@ impl Metrics {
     }
 
     /// The metrics as a JSON object with stable keys, SI, each key ending in its unit
-    /// (`_s`, `_rad`, `_v2s`); `null` where the event never happened.
+    /// (`_s`, `_rad`, `_v2s`); `null` where the event never happened (`diverged_s` is `null`
+    /// for a run that completed).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "duration_s": self.duration_s,
@@ -138,6 +142,7 @@ impl Metrics {
             "arm_drift_rad": self.arm_drift_rad,
             "settling_time_s": self.settling_time_s,
             "effort_v2s": self.effort_v2s,
+            "diverged_s": self.diverged_s,
             "duty_integral_s": self.duty_integral_s,
             "saturation_time_s": self.saturation_time_s,
             "shoot_through_periods": self.shoot_through_periods,
@@ -177,6 +182,7 @@ mod tests {
             final_time: rows.len() as f64 * 0.1,
             final_state: [0.0, 0.0, PI + last.to_radians(), 0.0, 0.0],
             rows,
+            diverged: None,
         }
     }
 

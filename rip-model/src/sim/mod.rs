@@ -27,7 +27,7 @@ use events::{Events, TIME_SLACK};
 
 pub use metrics::Metrics;
 pub use model_controller::ModelController;
-pub use requirements::{RequirementResult, behaviour, check_requirements};
+pub use requirements::{RequirementResult, behaviour, behaviour_of, check_requirements};
 
 /// What a controller shows of itself after a step, for the trace: the signals that are not
 /// visible in the pins. `None` where the controller has no such signal or does not say.
@@ -104,8 +104,11 @@ pub struct Trace {
     pub rows: Vec<TraceRow>,
     /// Time at the end of the run, s.
     pub final_time: f64,
-    /// Plant state at the end of the run.
+    /// Plant state at the end of the run (the last finite one, if it diverged).
     pub final_state: State,
+    /// The plant blew up (a state variable became NaN or infinite): when and which. The run
+    /// stopped at the start of that control period; its rows end there.
+    pub diverged: Option<NonFinite>,
 }
 
 /// Why a run could not complete.
@@ -140,20 +143,23 @@ impl From<NonFinite> for SimError {
 /// # Errors
 /// A message saying which limit is exceeded and how to force it.
 pub fn check_length(duration: f64, period: f64, substeps: u32, force: bool) -> Result<(), String> {
-    use crate::elaborate::scenario::{MAX_DURATION, MAX_STEPS};
+    use crate::elaborate::scenario::{MAX_DURATION, MAX_PERIODS, MAX_STEPS};
     if !(duration.is_finite() && duration > 0.0) {
         return Err(format!("the duration must be positive and finite, not {duration} s"));
     }
     let steps = duration / period * f64::from(substeps);
-    if force {
-        Ok(())
-    } else if duration > MAX_DURATION {
+    if !force && duration > MAX_DURATION {
         Err(format!(
             "{:.1} h of simulated time is more than the 24 h limit (force it to run anyway)",
             duration / 3600.0
         ))
-    } else if steps > MAX_STEPS {
+    } else if !force && steps > MAX_STEPS {
         Err(format!("{steps:.2e} plant steps is more than the 1e9 limit (force it to run anyway)"))
+    } else if duration / period > MAX_PERIODS {
+        Err(format!(
+            "{:.2e} control periods is more than the {MAX_PERIODS:.0e} one run can hold in memory, even forced",
+            duration / period
+        ))
     } else {
         Ok(())
     }
@@ -166,6 +172,8 @@ fn validate(sc: &Scenario, period: f64) -> Result<(), String> {
     if !(sc.duration >= 0.0 && sc.duration.is_finite()) {
         return Err(format!("scenario `{}`: the duration must be ≥ 0, not {} s", sc.name, sc.duration));
     }
+    check_length(sc.duration.max(period), period, sc.substeps.max(1), true)
+        .map_err(|e| format!("scenario `{}`: {e}", sc.name))?;
     if sc.substeps == 0 {
         return Err(format!("scenario `{}`: substeps must be at least 1", sc.name));
     }
@@ -182,8 +190,8 @@ fn validate(sc: &Scenario, period: f64) -> Result<(), String> {
 /// duration is rounded to whole control periods.
 ///
 /// # Errors
-/// [`SimError::Invalid`] for an unusable scenario or period, [`SimError::NonFinite`] if the
-/// plant state blows up (naming the time and the state variable).
+/// [`SimError::Invalid`] for an unusable scenario or period. A plant that blows up is not an
+/// error: the run stops there, and [`Trace::diverged`] says when and which state variable.
 pub fn simulate(
     p: &PlantParams,
     scenario: &Scenario,
@@ -205,9 +213,12 @@ pub fn simulate(
     let mut pending = Actuation::OFF;
     let mut counts = Vec::with_capacity(p.sensors.len());
     let mut burst = Vec::with_capacity(p.sensors.len());
-    let mut rows = Vec::with_capacity(periods);
-    for k in 0..periods {
+    let mut rows = Vec::with_capacity(periods.min(1 << 16));
+    let mut diverged = None;
+    let mut final_time = periods as f64 * period;
+    'periods: for k in 0..periods {
         let t = k as f64 * period;
+        let start = x;
         events.burst_noise_at(t, &mut burst);
         bank.sample(&p.sensors, &x, sc.noise, &burst, &mut counts);
         events.corrupt_counts(t, &mut counts);
@@ -251,7 +262,10 @@ pub fn simulate(
             if quiet {
                 // No torques, stalls or sags: the drive is the held voltage alone.
                 let drive = Drive { voltage: out.voltage, ..Drive::default() };
-                integrate::step(&plant, p.arm_stops, &mut x, ts, h, &|_| drive)?;
+                if let Err(e) = integrate::step(&plant, p.arm_stops, &mut x, ts, h, &|_| drive) {
+                    (diverged, x, final_time) = (Some(e), start, t);
+                    break 'periods;
+                }
                 continue;
             }
             let arm_locked = events.arm_locked_at(ts);
@@ -263,10 +277,13 @@ pub fn simulate(
                 let [arm_torque, pendulum_torque] = events.torque_at(tt);
                 Drive { voltage, arm_torque, pendulum_torque, arm_locked }
             };
-            integrate::step(&plant, p.arm_stops, &mut x, ts, h, &drive)?;
+            if let Err(e) = integrate::step(&plant, p.arm_stops, &mut x, ts, h, &drive) {
+                (diverged, x, final_time) = (Some(e), start, t);
+                break 'periods;
+            }
         }
     }
-    Ok(Trace { period, rows, final_time: periods as f64 * period, final_state: x })
+    Ok(Trace { period, rows, final_time, final_state: x, diverged })
 }
 
 /// Runs the plant open loop (motor off: both direction pins low) through `scenario`.
@@ -457,14 +474,16 @@ mod tests {
     }
 
     #[test]
-    fn a_blow_up_names_time_and_state() {
+    fn a_blow_up_stops_the_run_naming_time_and_state() {
         let mut p = paper();
         p.motor.inductance = Some(0.0); // dI/dt = 0/0 on the first evaluation
-        let err = open_loop(&p, &plain_scenario("x", 1.0), 0.01).unwrap_err();
-        let SimError::NonFinite(e) = &err else { panic!("{err}") };
+        let trace = open_loop(&p, &plain_scenario("x", 1.0), 0.01).expect("a diverged run is a result");
+        let e = trace.diverged.as_ref().expect("it diverged");
         assert_eq!(e.variable, STATE_NAMES[e.index]);
         assert!(e.value.is_nan());
-        let msg = err.to_string();
+        assert!(trace.final_state.iter().all(|v| v.is_finite()), "the last finite state is kept");
+        assert_eq!((trace.rows.len(), trace.final_time), (1, 0.0));
+        let msg = e.to_string();
         assert!(msg.contains("t = 0.001000 s") && msg.contains(e.variable), "{msg}");
     }
 
@@ -473,6 +492,11 @@ mod tests {
         assert!(check_length(60.0, 0.01, 10, false).is_ok());
         assert!(check_length(25.0 * 3600.0, 0.01, 10, false).unwrap_err().contains("24 h"));
         assert!(check_length(25.0 * 3600.0, 0.01, 10, true).is_ok());
+        // Forced or not, a run's trace must fit in memory.
+        assert!(check_length(1e9, 0.01, 10, true).unwrap_err().contains("in memory"));
+        assert!(check_length(1e300, 0.01, 10, true).is_err());
+        let sc = Scenario { duration: 1e300, ..plain_scenario("long", 1.0) };
+        assert!(matches!(open_loop(&paper(), &sc, 0.01), Err(SimError::Invalid(_))));
         assert!(check_length(20.0 * 3600.0, 1e-4, 10, false).unwrap_err().contains("1e9"));
         assert!(check_length(f64::INFINITY, 0.01, 10, true).is_err());
     }

@@ -69,7 +69,7 @@ impl Run {
         if self.open_loop {
             return crate::verdict::Verdict::not_checked("open loop: the requirements are the controller's");
         }
-        crate::sim::behaviour(&self.requirements)
+        crate::sim::behaviour_of(&self.metrics, &self.requirements)
     }
 
     /// `{"scenario", "description", "open_loop", "duration_s", "initial_tilt_rad", "substeps",
@@ -192,8 +192,5 @@ pub fn table(runs: &[Run]) -> String {
 
 /// The behaviour verdict over `runs`, one part per scenario.
 pub fn behaviour(runs: &[Run]) -> crate::verdict::Verdict {
-    crate::verdict::Verdict::combine(
-        runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())),
-        "no scenarios",
-    )
+    crate::verdict::Verdict::combine(runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())), "no scenarios")
 }

@@ -7,7 +7,16 @@ use crate::verdict::Verdict;
 /// Why a scenario without `[[scenario.require]]` has no behaviour verdict.
 pub const NO_REQUIREMENTS: &str = "no requirements declared";
 
-/// The behaviour verdict of one run: not checked without requirements, else the requirements'
+/// The behaviour verdict of a run with `metrics`: a failure when the plant diverged (whatever the
+/// requirements), else [`behaviour`] of its requirements.
+pub fn behaviour_of(metrics: &Metrics, results: &[RequirementResult]) -> Verdict {
+    match metrics.diverged_s {
+        Some(t) => Verdict::fail(format!("the plant diverged at {} and the run stopped", crate::display::time(t))),
+        None => behaviour(results),
+    }
+}
+
+/// The behaviour verdict of one run's requirements: not checked without requirements, else the requirements'
 /// verdicts combined (a failure names every requirement that did not hold, as
 /// [`RequirementResult::brief`] words it; one the run was too short to decide is not checked).
 pub fn behaviour(results: &[RequirementResult]) -> Verdict {
@@ -17,7 +26,9 @@ pub fn behaviour(results: &[RequirementResult]) -> Verdict {
     let mut v = Verdict::combine(results.iter().map(|r| (r.brief(), r.verdict.clone())), NO_REQUIREMENTS);
     // The requirement's own words already say what failed: drop the `name: ` prefix's repeat.
     if v.is_fail() {
-        v.reason = Some(results.iter().filter(|r| r.verdict.is_fail()).map(RequirementResult::brief).collect::<Vec<_>>().join(", "));
+        v.reason = Some(
+            results.iter().filter(|r| r.verdict.is_fail()).map(RequirementResult::brief).collect::<Vec<_>>().join(", "),
+        );
         v.failed = Vec::new();
     }
     v
@@ -139,6 +150,7 @@ mod tests {
             duty_integral_s: 0.0,
             saturation_time_s: 0.0,
             shoot_through_periods: 0,
+            diverged_s: None,
         }
     }
 
@@ -181,5 +193,9 @@ mod tests {
         assert!(behaviour(&short).reason.unwrap().contains("the run ended at 10 s"));
         m.upright_time_s = 4.0;
         assert!(check_requirements(&[req("upright_time", Some(60.0), None)], &m)[0].verdict.is_fail());
+        // A run that blew up fails, requirements or not.
+        m.diverged_s = Some(1.5);
+        let v = behaviour_of(&m, &[]);
+        assert!(v.is_fail() && v.reason.unwrap().contains("diverged at 1.5 s"));
     }
 }
