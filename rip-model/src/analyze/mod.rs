@@ -8,7 +8,9 @@
 //!   bridge's gain in V per unit command: the closed-loop poles in z and a stability verdict;
 //! - plain-language warnings about the design, each computed from the model.
 
+pub mod advice;
 pub mod controller;
+pub mod signs;
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -21,7 +23,9 @@ use crate::plant::motor::MotorModel;
 use crate::plant::params::{Measured, PlantParams};
 use crate::plant::sensors;
 use crate::sim::metrics::FALL_TILT;
+use advice::{GainEffect, SignCheck};
 use controller::LinearController;
+use signs::SignConventions;
 
 /// The names of the linear model's state variables, for reports.
 pub const STATE: [&str; 4] =
@@ -73,6 +77,8 @@ pub struct ClosedLoop {
     pub poles: Vec<Complex<f64>>,
     /// Largest |z|.
     pub spectral_radius: f64,
+    /// Largest |z| leaving out the poles fixed at z = 1 ([`moving_radius`]): what the gains can move.
+    pub moving_radius: f64,
     /// The verdict.
     pub verdict: Verdict,
     /// Controller states in the loop.
@@ -112,6 +118,12 @@ pub struct Analysis {
     pub closed_loop: Option<ClosedLoop>,
     /// Why there is no closed loop, when there is none.
     pub closed_loop_missing: Option<String>,
+    /// The loop closed again with the controller's sign reversed, when there is a loop.
+    pub sign_check: Option<SignCheck>,
+    /// What each PID gain does to the loop (none when the sign is reversed or there is no loop).
+    pub gain_effects: Vec<GainEffect>,
+    /// The plant's sign conventions.
+    pub sign_conventions: SignConventions,
     /// Warnings, in a fixed order.
     pub warnings: Vec<Warning>,
 }
@@ -128,6 +140,67 @@ pub fn zoh(a: &Matrix4<f64>, b: &Vector4<f64>, t: f64) -> (Matrix4<f64>, Vector4
     }
     let e = m.exp();
     (Matrix4::from_fn(|i, j| e[(i, j)]), Vector4::from_fn(|i, _| e[(i, 4)]))
+}
+
+/// Poles closer than this to z = 1 are the ones no gain of the controller moves: the free arm
+/// angle when nothing reads the arm (an integrator the loop never sees), and with it, when the
+/// controller integrates the tilt, the arm turning at a steady speed with the integrator holding
+/// the voltage that balances the back-EMF. Both are exact equilibria of the discrete loop, so
+/// their poles sit at 1 up to rounding (a double pole there splits by about √ε).
+pub const FIXED_AT_ONE: f64 = 1e-6;
+
+/// The largest |z| among `poles`, leaving out the poles at z = 1 ([`FIXED_AT_ONE`]).
+pub fn moving_radius(poles: &[Complex<f64>]) -> f64 {
+    poles.iter().filter(|z| (*z - Complex::new(1.0, 0.0)).norm() > FIXED_AT_ONE).map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// The plant side of the discrete loop, ready to be closed with any linearised controller: the
+/// ZOH plant, the drive's gain and the sensor rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantLoop {
+    /// Discretised plant: Ad (4×4).
+    pub ad: Matrix4<f64>,
+    /// Discretised plant: Bd (4×1), per volt.
+    pub bd: Vector4<f64>,
+    /// Bridge gain, V per unit command.
+    pub kb: f64,
+    /// Sensor rows: counts per state (pendulum sensors read δ, arm sensors θ1).
+    pub cy: DMatrix<f64>,
+}
+
+impl PlantLoop {
+    /// The loop of `model` about upright, from the continuous `a`, `b` and the drive's gain `kb`.
+    pub fn new(model: &Model, plant: &PlantParams, a: &Matrix4<f64>, b: &Vector4<f64>, kb: f64) -> Self {
+        let (ad, bd) = zoh(a, b, model.period);
+        let cy = DMatrix::from_fn(plant.sensors.len(), 4, |i, j| {
+            let s = &plant.sensors[i];
+            let at = if s.measures == Measured::Pendulum { 2 } else { 0 };
+            if j == at { sensors::counts_per_rad(s) } else { 0.0 }
+        });
+        Self { ad, bd, kb, cy }
+    }
+
+    /// The closed-loop state matrix over `[x; s]` with the controller's output multiplied by
+    /// `sign` (1 as modelled, −1 with the feedback sign reversed).
+    pub fn matrix(&self, ctl: &LinearController, sign: f64) -> DMatrix<f64> {
+        let ns = ctl.states();
+        let n = 4 + ns;
+        let adyn = DMatrix::from_fn(4, 4, |i, j| self.ad[(i, j)]);
+        let bdyn = DMatrix::from_fn(4, 1, |i, _| self.bd[i] * self.kb * sign);
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        m.view_mut((0, 0), (4, 4)).copy_from(&(&adyn + &bdyn * &ctl.d * &self.cy));
+        m.view_mut((0, 4), (4, ns)).copy_from(&(&bdyn * &ctl.c));
+        m.view_mut((4, 0), (ns, 4)).copy_from(&(&ctl.b * &self.cy));
+        m.view_mut((4, 4), (ns, ns)).copy_from(&ctl.a);
+        m
+    }
+
+    /// The closed-loop poles in z, largest modulus first.
+    pub fn poles(&self, ctl: &LinearController, sign: f64) -> Vec<Complex<f64>> {
+        let mut z: Vec<Complex<f64>> = self.matrix(ctl, sign).complex_eigenvalues().iter().copied().collect();
+        z.sort_by(|x, y| y.norm().total_cmp(&x.norm()).then(x.re.total_cmp(&y.re)).then(x.im.total_cmp(&y.im)));
+        z
+    }
 }
 
 /// The drive's slope about zero command, V per unit command, and the voltage step it makes as
@@ -183,31 +256,11 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
     let (kb, relay_step) = bridge_gain(model, plant);
     let sensor_gains: Vec<f64> = plant.sensors.iter().map(sensors::counts_per_rad).collect();
 
+    let plant_loop = PlantLoop::new(model, plant, &lin.a, &lin.b, kb);
     let (closed_loop, closed_loop_missing) = if !ctl.enabled {
         (None, Some("the driver is not enabled with the pendulum upright, so there is no loop to close".to_string()))
     } else {
-        let (ad, bd) = zoh(&lin.a, &lin.b, model.period);
-        // y = C x: pendulum sensors read the tilt δ, arm sensors θ1.
-        let ny = plant.sensors.len();
-        let cy = DMatrix::from_fn(ny, 4, |i, j| {
-            let s = &plant.sensors[i];
-            let at = if s.measures == Measured::Pendulum { 2 } else { 0 };
-            if j == at { sensor_gains[i] } else { 0.0 }
-        });
-        let ns = ctl.states();
-        let n = 4 + ns;
-        let adyn = DMatrix::from_fn(4, 4, |i, j| ad[(i, j)]);
-        let bdyn = DMatrix::from_fn(4, 1, |i, _| bd[i] * kb);
-        let mut m = DMatrix::<f64>::zeros(n, n);
-        let top_left = &adyn + &bdyn * &ctl.d * &cy;
-        let top_right = &bdyn * &ctl.c;
-        let bottom_left = &ctl.b * &cy;
-        m.view_mut((0, 0), (4, 4)).copy_from(&top_left);
-        m.view_mut((0, 4), (4, ns)).copy_from(&top_right);
-        m.view_mut((4, 0), (ns, 4)).copy_from(&bottom_left);
-        m.view_mut((4, 4), (ns, ns)).copy_from(&ctl.a);
-        let mut z: Vec<Complex<f64>> = m.complex_eigenvalues().iter().copied().collect();
-        z.sort_by(|x, y| y.norm().total_cmp(&x.norm()).then(x.re.total_cmp(&y.re)).then(x.im.total_cmp(&y.im)));
+        let z = plant_loop.poles(&ctl, 1.0);
         let rho = z.first().map_or(0.0, |p| p.norm());
         let verdict = if rho > 1.0 + MARGINAL {
             Verdict::Unstable
@@ -217,17 +270,27 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
             Verdict::Stable
         };
         let cl = ClosedLoop {
+            moving_radius: moving_radius(&z),
             poles: z,
             spectral_radius: rho,
             verdict,
-            controller_states: ns,
+            controller_states: ctl.states(),
             sensor_gains: sensor_gains.clone(),
             bridge_gain: kb,
-            ad,
-            bd,
+            ad: plant_loop.ad,
+            bd: plant_loop.bd,
         };
         (Some(cl), None)
     };
+
+    let rate = fall_rate(&poles).unwrap_or(1.0 / model.period);
+    let sign_check = closed_loop.as_ref().map(|cl| advice::sign_check(&plant_loop, &ctl, cl.moving_radius));
+    let gain_effects = match (&closed_loop, &sign_check) {
+        (Some(cl), Some(sc)) if !sc.reversed => advice::gain_effects(model, plant, &plant_loop, rate, cl.moving_radius),
+        _ => Vec::new(),
+    };
+    let feedthrough: Vec<f64> = if ctl.enabled { ctl.d.row(0).iter().copied().collect() } else { Vec::new() };
+    let sign_conventions = SignConventions::of(model, plant, &lin.b, &feedthrough);
 
     let mut analysis = Analysis {
         model: model.name.clone(),
@@ -241,6 +304,9 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
         open_loop_poles: poles,
         closed_loop,
         closed_loop_missing,
+        sign_check,
+        gain_effects,
+        sign_conventions,
         warnings: Vec::new(),
     };
     analysis.warnings = warnings(model, plant, &ctl, &analysis, kb, relay_step);
@@ -294,13 +360,16 @@ fn warnings(
                 code: "derivative-negligible",
                 block: Some(b.id.clone()),
                 message: format!(
-                    "pid `{}`: kd is effectively zero. At the rod's fall rate of {rate:.2} rad/s the derivative term is \
-                     {:.1e} of the proportional one, and per sample kd/T = {:.1e} against kp = {kp:.3e} (SI). \
-                     The loop has no damping from D; kd would need to be about kp/{rate:.1} = {:.3e} to matter",
+                    "pid `{}`: kd is effectively zero. Its derivative time Td = kd/kp = {} is {:.1e} of the rod's fall \
+                     time constant, {} (open-loop pole at +{}/s), so D adds no damping; Td would need to be near {} \
+                     (kd ≈ kp × {} s) to matter",
                     b.id,
+                    advice::duration(kd / kp),
                     (kd * rate / kp).abs(),
-                    kd / t,
-                    kp / rate,
+                    advice::duration(1.0 / rate),
+                    advice::sig(rate, 3),
+                    advice::duration(1.0 / rate),
+                    advice::sig(1.0 / rate, 2),
                 ),
             });
         }
@@ -318,13 +387,15 @@ fn warnings(
                 message: format!(
                     "pid `{}`: one count of error already drives the output to its limit (kp × 1 count = {:.3} ≥ {limit}): \
                      the loop acts as a relay (bang-bang) on the sensor's least significant bit, with a proportional band \
-                     of {:.3} counts ({:.4}° of tilt)",
+                     of {} counts ({} deg of tilt)",
                     b.id,
                     (kp * per_count).abs(),
-                    limit / (kp * per_count).abs(),
-                    (limit / (kp * per_count).abs()
-                        / plant.sensors.first().map_or(1.0, sensors::counts_per_rad))
-                    .to_degrees(),
+                    advice::sig(limit / (kp * per_count).abs(), 3),
+                    advice::sig(
+                        (limit / (kp * per_count).abs() / plant.sensors.first().map_or(1.0, sensors::counts_per_rad))
+                            .to_degrees(),
+                        2
+                    ),
                 ),
             });
         }
@@ -333,9 +404,10 @@ fn warnings(
                 code: "offset-at-upright",
                 block: Some(b.id.clone()),
                 message: format!(
-                    "pid `{}`: its error is {v} (SI), not 0, with the pendulum exactly upright; it will hold the rod off \
-                     vertical. Check the setpoint against the sensor's upright reading",
-                    b.id
+                    "pid `{}`: its error is {} (in its input's SI unit), not 0, with the pendulum exactly upright; it will \
+                     hold the rod off vertical. Check the setpoint against the sensor's upright reading",
+                    b.id,
+                    advice::sig(v, 4)
                 ),
             });
         }
@@ -391,16 +463,38 @@ fn warnings(
         });
     }
 
-    if let Some(cl) = &an.closed_loop {
+    if let (Some(cl), Some(sc)) = (&an.closed_loop, &an.sign_check) {
+        if sc.reversed {
+            w.push(advice::reversed_sign_warning(model, sc, &an.sign_conventions));
+        }
         if cl.verdict == Verdict::Unstable {
+            let what = if sc.reversed {
+                "the cause is the feedback sign (see reversed-feedback-sign): fix it before touching the gains"
+                    .to_string()
+            } else {
+                let clear: Vec<String> = an
+                    .gain_effects
+                    .iter()
+                    .filter(|e| matches!(e.direction, Some(advice::Direction::Raise | advice::Direction::Lower)))
+                    .filter_map(|e| Some(format!("pid `{}` {}", e.block, e.advice()?)))
+                    .collect();
+                if clear.is_empty() {
+                    "retune the controller (no single PID gain moves it clearly by ±10 %) or shorten the period"
+                        .to_string()
+                } else {
+                    format!("of its gains, alone: {}", clear.join("; "))
+                }
+            };
             w.push(Warning {
                 code: "closed-loop-unstable",
                 block: None,
                 message: format!(
-                    "the linearised closed loop is unstable: its largest pole has |z| = {:.4} at T = {} s. The controller \
-                     cannot hold the rod even without friction, quantisation or noise; retune the gains (a smaller kp, a \
-                     real kd) or shorten the period",
-                    cl.spectral_radius, model.period
+                    "the linearised closed loop is unstable: its largest pole has |z| = {:.4} at T = {}, so a deviation \
+                     doubles every {}. The controller cannot hold the rod even without friction, quantisation or noise; \
+                     {what}",
+                    cl.spectral_radius,
+                    advice::duration(model.period),
+                    advice::duration(model.period * std::f64::consts::LN_2 / cl.spectral_radius.ln()),
                 ),
             });
         }
@@ -426,8 +520,12 @@ impl Analysis {
     /// "jacobian_check": {"A_relative_gap", "B_relative_gap", "tolerance", "ok"}, "open_loop_poles":
     /// [{"re","im","abs"}], "closed_loop": {"poles", "spectral_radius", "verdict", "controller_states",
     /// "sensor_gains_counts_per_rad", "bridge_gain_v_per_command", "Ad", "Bd"} or null,
-    /// "closed_loop_missing": reason or null, "warnings": [{"code","block","message"}]}`. A, B, Ad
-    /// and Bd are row-major arrays of rows.
+    /// "closed_loop_missing": reason or null, "sign_check": {"moving_spectral_radius",
+    /// "flipped_moving_spectral_radius", "reversed"} or null, "gain_advice": [{"block", "gain",
+    /// "value_si", "probe", "raised_value_si", "lowered_value_si", "moving_spectral_radius", "raised",
+    /// "lowered", "direction", "advice"}], "sign_conventions": {…} (see [`SignConventions::to_json`]),
+    /// "warnings": [{"code","block","message"}]}`. A, B, Ad and Bd are row-major arrays of rows;
+    /// "moving_spectral_radius" leaves out the poles fixed at z = 1 ([`FIXED_AT_ONE`]).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "model": self.model,
@@ -446,6 +544,7 @@ impl Analysis {
             "closed_loop": self.closed_loop.as_ref().map(|c| serde_json::json!({
                 "poles": c.poles.iter().map(complex_json).collect::<Vec<_>>(),
                 "spectral_radius": c.spectral_radius,
+                "moving_spectral_radius": c.moving_radius,
                 "verdict": c.verdict.name(),
                 "controller_states": c.controller_states,
                 "sensor_gains_counts_per_rad": c.sensor_gains,
@@ -454,6 +553,25 @@ impl Analysis {
                 "Bd": rows(&c.bd),
             })),
             "closed_loop_missing": self.closed_loop_missing,
+            "sign_check": self.sign_check.as_ref().map(|c| serde_json::json!({
+                "moving_spectral_radius": c.radius,
+                "flipped_moving_spectral_radius": c.flipped_radius,
+                "reversed": c.reversed,
+            })),
+            "gain_advice": self.gain_effects.iter().map(|e| serde_json::json!({
+                "block": e.block,
+                "gain": e.gain,
+                "value_si": e.value,
+                "probe": if e.absolute { "absolute" } else { "relative" },
+                "raised_value_si": e.raised_value,
+                "lowered_value_si": e.lowered.map(|_| e.value * (1.0 - advice::STEP)),
+                "moving_spectral_radius": e.radius,
+                "raised": e.raised,
+                "lowered": e.lowered,
+                "direction": e.direction.map(advice::Direction::name),
+                "advice": e.advice(),
+            })).collect::<Vec<_>>(),
+            "sign_conventions": self.sign_conventions.to_json(),
             "warnings": self.warnings.iter().map(|w| serde_json::json!({
                 "code": w.code, "block": w.block, "message": w.message,
             })).collect::<Vec<_>>(),
@@ -463,7 +581,8 @@ impl Analysis {
     /// The report for the terminal.
     pub fn text(&self) -> String {
         let mut o = String::new();
-        let _ = writeln!(o, "model `{}`, linearised about upright (period {} s)", self.model, self.period);
+        let _ =
+            writeln!(o, "model `{}`, linearised about upright (period {})", self.model, advice::duration(self.period));
         let _ = writeln!(o, "state x = [{}], input Va (V)", STATE.join(", "));
         let _ = writeln!(o, "\nA =");
         for r in rows(&self.a) {
@@ -501,12 +620,46 @@ impl Analysis {
                     let _ = writeln!(o, "  {:<28} |z| = {:.6}", fmt(z), z.norm());
                 }
                 let _ = writeln!(o, "verdict: {} (largest |z| = {:.6})", c.verdict.name(), c.spectral_radius);
+                if (c.moving_radius - c.spectral_radius).abs() > FIXED_AT_ONE {
+                    let _ = writeln!(o, "  leaving out the poles fixed at z = 1: largest |z| = {:.4}", c.moving_radius);
+                }
+                if let Some(sc) = &self.sign_check {
+                    let _ = writeln!(
+                        o,
+                        "  with the controller's sign reversed: largest |z| = {:.4} ({})",
+                        sc.flipped_radius,
+                        if sc.reversed {
+                            "the sign is REVERSED: see the warnings"
+                        } else if sc.flipped_radius > sc.radius {
+                            "worse: the sign as modelled is right"
+                        } else {
+                            "not clearly better: the sign is not the problem"
+                        }
+                    );
+                }
+                if !self.gain_effects.is_empty() {
+                    let _ = writeln!(
+                        o,
+                        "\nwhat each PID gain does, alone (largest |z| leaving out z = 1: {:.4}):",
+                        c.moving_radius
+                    );
+                    for e in &self.gain_effects {
+                        let _ = writeln!(o, "  - {}", e.line());
+                    }
+                }
             }
             (None, Some(why)) => {
                 let _ = writeln!(o, "closed loop: not analysed: {why}");
             }
             (None, None) => {}
         }
+        let sc = &self.sign_conventions;
+        let _ = writeln!(o, "\nsign conventions (docs/model-format.md, \"Sign conventions\"):");
+        for line in [sc.positive_command(), sc.positive_arm(), sc.positive_tilt()].into_iter().chain(sc.sensor_lines())
+        {
+            let _ = writeln!(o, "  - {line}");
+        }
+        let _ = writeln!(o, "  - {}", sc.balance());
         if !self.warnings.is_empty() {
             let _ = writeln!(o, "\nwarnings:");
             for w in &self.warnings {
