@@ -153,7 +153,8 @@ pub struct AnalyzeArgs {
     pub model: PathBuf,
     /// Print one JSON object on stdout: {"model", "period_s", "state", "A", "B" (row-major),
     /// "jacobian_check", "open_loop_poles", "closed_loop" {"poles", "spectral_radius", "verdict", …},
-    /// "warnings": [{"code", "block", "message"}]}.
+    /// "sign_check" {"reversed", …}, "gain_advice" [{"block", "gain", "direction", "advice", …}],
+    /// "sign_conventions" {…}, "warnings": [{"code", "block", "message"}]}.
     #[arg(long)]
     pub json: bool,
 }

@@ -1,0 +1,158 @@
+//! End-to-end tests of `rip analyze`'s advice: a reversed feedback sign is named as such (and only
+//! then), gain directions come with their figures, and the sign conventions are in the JSON.
+//!
+//! The wrong-sign and small-kd models are generated from `examples/paper-rip-tuned.toml`, so the
+//! example stays the one source of the hardware.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const TUNED: &str = "examples/paper-rip-tuned.toml";
+const SUM: &str = r#"inputs = ["setpoint", "-pot"]"#;
+const WRONG_SUM: &str = r#"inputs = ["pot", "-setpoint"]"#;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rip(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).current_dir(root()).output().expect("rip runs")
+}
+
+fn analyze_json(model: &str) -> Value {
+    let out = rip(&["analyze", model, "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+fn analyze_text(model: &str) -> String {
+    let out = rip(&["analyze", model]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// `examples/paper-rip-tuned.toml` with `from` replaced by `to`, written to a scratch file.
+fn tuned_copy(name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join(TUNED)).unwrap();
+    assert!(text.contains(from), "{TUNED} no longer contains `{from}`");
+    let dir = std::env::temp_dir().join(format!("rip-analyze-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text.replace(from, to)).unwrap();
+    path
+}
+
+fn codes(v: &Value) -> Vec<String> {
+    v["warnings"].as_array().unwrap().iter().map(|w| w["code"].as_str().unwrap().to_string()).collect()
+}
+
+fn warning<'a>(v: &'a Value, code: &str) -> &'a Value {
+    v["warnings"].as_array().unwrap().iter().find(|w| w["code"] == code).unwrap_or_else(|| panic!("no {code}: {v}"))
+}
+
+#[test]
+fn wrong_sign_copy_of_the_tuned_model_is_diagnosed_as_reversed() {
+    let path = tuned_copy("wrong-sign", SUM, WRONG_SUM);
+    let p = path.to_str().unwrap();
+    let v = analyze_json(p);
+    assert_eq!(v["closed_loop"]["verdict"], "unstable");
+    assert_eq!(v["sign_check"]["reversed"], true);
+    let (normal, flipped) = (
+        v["sign_check"]["moving_spectral_radius"].as_f64().unwrap(),
+        v["sign_check"]["flipped_moving_spectral_radius"].as_f64().unwrap(),
+    );
+    assert!(normal > 1.0 && flipped < 1.0, "{normal} vs {flipped}");
+    let w = warning(&v, "reversed-feedback-sign");
+    assert_eq!(w["block"], "error");
+    // It names the line of the sum and the fix, and the other causes.
+    let line = std::fs::read_to_string(&path).unwrap().lines().position(|l| l.contains(WRONG_SUM)).unwrap() + 1;
+    let m = w["message"].as_str().unwrap();
+    assert!(m.contains(&format!("{p}:{line}")), "{m}");
+    assert!(m.contains(SUM) && m.contains("pin_a") && m.contains("sensitivity"), "{m}");
+    // Instead of "retune".
+    let unstable = warning(&v, "closed-loop-unstable")["message"].as_str().unwrap();
+    assert!(!unstable.contains("retune") && unstable.contains("reversed-feedback-sign"), "{unstable}");
+    assert_eq!(v["gain_advice"].as_array().unwrap().len(), 0);
+    // The terminal report says it too.
+    let text = analyze_text(p);
+    assert!(text.contains("[reversed-feedback-sign]") && text.contains("the sign is REVERSED"), "{text}");
+    assert!(text.contains("the WRONG sign"), "{text}");
+}
+
+#[test]
+fn correctly_signed_models_get_no_false_alarm() {
+    for model in [TUNED, "examples/paper-rip.toml", "examples/encoder-cascade.toml", "examples/state-feedback.toml"] {
+        let v = analyze_json(model);
+        assert_eq!(v["sign_check"]["reversed"], false, "{model}");
+        assert!(!codes(&v).iter().any(|c| c == "reversed-feedback-sign"), "{model}: {:?}", codes(&v));
+    }
+    let v = analyze_json(TUNED);
+    assert!(
+        v["sign_check"]["flipped_moving_spectral_radius"].as_f64().unwrap()
+            > v["sign_check"]["moving_spectral_radius"].as_f64().unwrap()
+    );
+    assert!(analyze_text(TUNED).contains("the sign as modelled is right"));
+}
+
+fn advice<'a>(v: &'a Value, gain: &str) -> &'a Value {
+    v["gain_advice"].as_array().unwrap().iter().find(|a| a["gain"] == gain).unwrap_or_else(|| panic!("no {gain}: {v}"))
+}
+
+#[test]
+fn paper_model_is_told_to_lower_kp_with_the_figure() {
+    let v = analyze_json("examples/paper-rip.toml");
+    let kp = advice(&v, "kp");
+    assert_eq!(kp["direction"], "lower");
+    assert!(kp["lowered"].as_f64().unwrap() < kp["moving_spectral_radius"].as_f64().unwrap());
+    assert!(kp["advice"].as_str().unwrap().starts_with("lower kp: −10 % takes the largest |z| from 2.1745 to 2.0980"));
+    // kd ≈ 0, yet with kp this large adding a derivative makes the loop worse: no "raise kd".
+    assert_ne!(advice(&v, "kd")["direction"], "raise");
+    let unstable = warning(&v, "closed-loop-unstable")["message"].as_str().unwrap();
+    assert!(unstable.contains("lower kp") && !unstable.contains("retune"), "{unstable}");
+}
+
+#[test]
+fn negligible_kd_with_sane_gains_is_told_to_raise_kd() {
+    let path = tuned_copy("small-kd", "kp = 1, ki = 10, kd = 0.05", "kp = 1, ki = 10, kd = 8e-8");
+    let v = analyze_json(path.to_str().unwrap());
+    assert_eq!(v["closed_loop"]["verdict"], "unstable");
+    let kd = advice(&v, "kd");
+    assert_eq!((kd["direction"].as_str(), kd["probe"].as_str()), (Some("raise"), Some("absolute")));
+    assert!(kd["raised"].as_f64().unwrap() < 1.0, "{kd}");
+    let text = analyze_text(path.to_str().unwrap());
+    assert!(text.contains("raise kd: Td = kd/kp = 13 ms"), "{text}");
+}
+
+#[test]
+fn sign_conventions_are_in_the_json_and_the_report() {
+    let v = analyze_json(TUNED);
+    let s = &v["sign_conventions"];
+    for key in ["positive_command", "positive_arm_angle", "positive_tilt", "balance"] {
+        assert!(s[key].as_str().is_some_and(|t| !t.is_empty()), "{key}: {s}");
+    }
+    assert_eq!(s["forward_pin"], "PWM1");
+    assert_eq!(s["reverse_pin"], "PWM2");
+    assert!(s["tilt_accel_per_volt_rad_s2"].as_f64().unwrap() > 0.0);
+    assert!(s["arm_accel_per_volt_rad_s2"].as_f64().unwrap() > 0.0);
+    assert_eq!(s["command_sign_for_positive_tilt"], -1.0);
+    let pot = &s["sensors"][0];
+    assert_eq!((pot["channel"].as_str(), pot["rises_with"].as_str()), (Some("ADCINA0"), Some("+tilt")));
+    assert!(pot["command_per_count"].as_f64().unwrap() < 0.0);
+    let text = analyze_text(TUNED);
+    assert!(text.contains("sign conventions") && text.contains("leans the rod's top towards −θ1"), "{text}");
+}
+
+#[test]
+fn human_numbers_are_rounded_with_units() {
+    let text = analyze_text("examples/paper-rip.toml");
+    assert!(text.contains("(period 10 ms)") && text.contains("at T = 10 ms"), "{text}");
+    // No raw floats with a dozen digits in the prose (the matrices and poles are tables).
+    let prose: Vec<&str> = text.lines().filter(|l| l.trim_start().starts_with("- ")).collect();
+    for l in prose {
+        let long = l.split(|c: char| !(c.is_ascii_digit() || c == '.')).any(|w| w.len() > 8);
+        assert!(!long, "unrounded number in: {l}");
+    }
+}
