@@ -594,3 +594,74 @@ mod convergence {
         }
     }
 }
+
+/// Nothing a user can write crashes the simulator: arbitrary finite plant parameters, start
+/// states, impulses and periods give a trace (perhaps diverged) or an error, never a panic.
+#[cfg(test)]
+mod hostile {
+    use super::*;
+    use crate::ir::{Disturbance, DisturbanceKind};
+    use crate::source::SourceFile;
+    use proptest::prelude::*;
+
+    fn paper_model() -> crate::ir::Model {
+        let path = format!("{}/../examples/paper-rip.toml", env!("CARGO_MANIFEST_DIR"));
+        crate::check_source(SourceFile::new(path.clone(), std::fs::read_to_string(&path).unwrap()))
+            .model
+            .expect("the paper model")
+    }
+
+    /// Any finite value, from tiny to huge, of either sign, and the edges.
+    fn finite() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            Just(0.0),
+            Just(f64::MAX),
+            Just(-f64::MAX),
+            Just(f64::MIN_POSITIVE),
+            (-300i32..300, -9.99f64..9.99).prop_map(|(e, m)| m * 10f64.powi(e)),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(11), ..ProptestConfig::default() })]
+
+        #[test]
+        fn sim_never_panics(
+            which in 0usize..14,
+            value in finite(),
+            tilt in finite(),
+            impulse in finite(),
+            period in prop_oneof![Just(0.01), Just(2.0), Just(1e-4)],
+        ) {
+            let model = paper_model();
+            let mut p = model.plant.clone().expect("a plant");
+            let slot: &mut f64 = match which {
+                0 => &mut p.gravity,
+                1 => &mut p.arm.mass,
+                2 => &mut p.arm.length,
+                3 => &mut p.pendulum.mass,
+                4 => &mut p.pendulum.com,
+                5 => &mut p.pendulum.damping,
+                6 => &mut p.arm.damping,
+                7 => &mut p.motor.torque_constant,
+                8 => &mut p.motor.resistance,
+                9 => &mut p.motor.gear_ratio,
+                10 => &mut p.motor.breakaway_torque,
+                11 => &mut p.bridge.supply_voltage,
+                12 => &mut p.bridge.current_limit,
+                _ => &mut p.pendulum.inertia[2],
+            };
+            *slot = value;
+            let sc = Scenario {
+                initial_tilt: tilt,
+                disturbances: vec![Disturbance { joint: Joint::Pendulum, at: 0.1, kind: DisturbanceKind::Impulse { impulse } }],
+                ..plain_scenario("hostile", 0.3)
+            };
+            let mut ctl = crate::sim::ModelController::new(&model).expect("a controller");
+            if let Ok(trace) = simulate(&p, &sc, period, &mut ctl) {
+                let m = crate::sim::Metrics::compute(&trace, 0.17);
+                prop_assert!(m.diverged_s.is_some() == trace.diverged.is_some());
+            }
+        }
+    }
+}
