@@ -176,3 +176,41 @@ proptest! {
         check_both(&bytes, &scratch("mutated"));
     }
 }
+
+/// A FIFO or a device as the model file is refused at once (never opened, never read to the end
+/// of memory), with exit 2 and one line naming the file.
+#[test]
+fn special_files_are_refused_without_blocking() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("robustness-special-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("model.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success());
+    let mut paths = vec![PathBuf::from("/dev/zero")];
+    if made {
+        paths.push(fifo);
+    }
+    for path in paths {
+        let started = Instant::now();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rip"))
+            .arg("check")
+            .arg(&path)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        while child.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if child.try_wait().unwrap().is_none() {
+            let _ = child.kill();
+            panic!("rip check {} hangs", path.display());
+        }
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", path.display());
+        assert!(err.contains("is not a regular file"), "{err}");
+    }
+}

@@ -36,6 +36,9 @@ pub enum LoadError {
     NotFound(String),
     /// The path is a directory.
     IsDirectory(String),
+    /// The path is not a regular file (a FIFO, a device, a socket): reading it could block or
+    /// never end.
+    NotRegular(String),
     /// Any other I/O failure.
     Io(String, String),
 }
@@ -45,6 +48,9 @@ impl fmt::Display for LoadError {
         match self {
             LoadError::NotFound(p) => write!(f, "{p}: no such file"),
             LoadError::IsDirectory(p) => write!(f, "{p}: is a directory, not a model file"),
+            LoadError::NotRegular(p) => {
+                write!(f, "{p}: is not a regular file (a pipe, device or socket); rip reads model files only")
+            }
             LoadError::Io(p, e) => write!(f, "{p}: {e}"),
         }
     }
@@ -62,6 +68,9 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
     if meta.is_dir() {
         return Err(LoadError::IsDirectory(name));
     }
+    if !meta.is_file() {
+        return Err(LoadError::NotRegular(name));
+    }
     if meta.len() > MAX_FILE_BYTES {
         let d = Diagnostic::file_error(
             "file-too-large",
@@ -74,7 +83,25 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
         .with_help("is this really a model file? rip models are usually a few kilobytes");
         return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
     }
-    let bytes = std::fs::read(path).map_err(|e| LoadError::Io(name.clone(), e.to_string()))?;
+    // Never read past the limit, whatever the size said: the file may grow (or lie, on /proc).
+    let bytes = {
+        use std::io::Read;
+        let io = |e: std::io::Error| LoadError::Io(name.clone(), e.to_string());
+        let file = std::fs::File::open(path).map_err(io)?;
+        if !file.metadata().map_err(io)?.is_file() {
+            return Err(LoadError::NotRegular(name));
+        }
+        let mut bytes = Vec::with_capacity(meta.len() as usize);
+        file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            let d = Diagnostic::file_error(
+                "file-too-large",
+                format!("{name} is over {} MiB; model files are limited to that", MAX_FILE_BYTES / (1024 * 1024)),
+            );
+            return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
+        }
+        bytes
+    };
     match String::from_utf8(bytes) {
         Ok(text) => Ok(check_source(SourceFile::new(name, text))),
         Err(e) => {
