@@ -8,6 +8,7 @@ mod progress;
 use clap::Parser;
 
 fn main() {
+    quiet_on_closed_output();
     let cli = cli::Cli::parse();
     let code = match cli.command {
         cli::Command::Check(a) => commands::check::run(&a),
@@ -19,5 +20,42 @@ fn main() {
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),
     };
+    // Buffered output that cannot be written at the end is the same write error as above.
+    if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(exit::Exit::Invalid as i32);
+    }
     std::process::exit(code as i32);
+}
+
+/// Output that cannot be written is not a crash. `print!` panics with "failed printing to stdout:
+/// <error>" when a write fails: a reader that went away (`rip schema | head -1`, EPIPE) ends rip
+/// quietly with the shell's SIGPIPE status, 141; any other write error (a full disk) prints one
+/// clear line and exits 2. Every other panic keeps the default report.
+fn quiet_on_closed_output() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if let Some(rest) =
+            message.strip_prefix("failed printing to stdout: ").or_else(|| message.strip_prefix("failed printing to stderr: "))
+        {
+            if rest.contains("Broken pipe") || rest.contains("os error 32") {
+                std::process::exit(141);
+            }
+            let stream = if message.contains("stdout") { "standard output" } else { "standard error" };
+            // stderr may be the stream that failed: a best-effort line, then exit 2.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "error: cannot write to {stream}: {rest}");
+            std::process::exit(exit::Exit::Invalid as i32);
+        }
+        default(info);
+    }));
 }

@@ -149,3 +149,29 @@ fn bad_arguments_exit_2() {
         assert_no_panic(&o);
     }
 }
+
+/// A closed pipe ends rip quietly (no panic, no message); a full disk is one clear line, exit 2.
+#[test]
+fn write_errors_are_errors_not_panics() {
+    use std::process::{Command, Stdio};
+    for args in [&["schema"][..], &["check", "--json", "examples/paper-rip.toml"], &["sim", "examples/paper-rip.toml"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rip"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away before rip writes
+        let out = child.wait_with_output().unwrap();
+        let err = text(&out.stderr);
+        assert!(!err.contains("panicked") && !err.contains("failed printing"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");
+    }
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_rip")).arg("schema").stdout(full).output().unwrap();
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.starts_with("error: cannot write to standard output: No space left"), "{err}");
+    }
+}
