@@ -9,7 +9,19 @@ use clap::Parser;
 
 fn main() {
     quiet_on_closed_output();
-    let cli = cli::Cli::parse();
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        // `--help` and `--version` are not errors; a usage error with `--json` is one JSON object.
+        Err(e) if e.use_stderr() && std::env::args().any(|a| a == "--json") => {
+            let detail = e.render().to_string();
+            let first = detail.lines().next().unwrap_or_default();
+            let message = first.strip_prefix("error: ").unwrap_or(first).to_string();
+            println!("{}", serde_json::json!({ "ok": false, "error": message, "usage": detail.trim_end() }));
+            eprint!("{detail}");
+            std::process::exit(exit::Exit::Invalid as i32);
+        }
+        Err(e) => e.exit(),
+    };
     let code = match cli.command {
         cli::Command::Check(a) => commands::check::run(&a),
         cli::Command::Schema => commands::schema::run(),
@@ -44,8 +56,9 @@ fn quiet_on_closed_output() {
             .map(String::as_str)
             .or_else(|| info.payload().downcast_ref::<&str>().copied())
             .unwrap_or("");
-        if let Some(rest) =
-            message.strip_prefix("failed printing to stdout: ").or_else(|| message.strip_prefix("failed printing to stderr: "))
+        if let Some(rest) = message
+            .strip_prefix("failed printing to stdout: ")
+            .or_else(|| message.strip_prefix("failed printing to stderr: "))
         {
             if rest.contains("Broken pipe") || rest.contains("os error 32") {
                 std::process::exit(141);

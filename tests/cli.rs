@@ -154,7 +154,8 @@ fn bad_arguments_exit_2() {
 #[test]
 fn write_errors_are_errors_not_panics() {
     use std::process::{Command, Stdio};
-    for args in [&["schema"][..], &["check", "--json", "examples/paper-rip.toml"], &["sim", "examples/paper-rip.toml"]] {
+    for args in [&["schema"][..], &["check", "--json", "examples/paper-rip.toml"], &["sim", "examples/paper-rip.toml"]]
+    {
         let mut child = Command::new(env!("CARGO_BIN_EXE_rip"))
             .args(args)
             .stdout(Stdio::piped())
@@ -173,5 +174,47 @@ fn write_errors_are_errors_not_panics() {
         let err = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.starts_with("error: cannot write to standard output: No space left"), "{err}");
+    }
+}
+
+/// With `--json`, every outcome is one JSON object on stdout: usage errors, unreadable files,
+/// invalid models, a model without a plant, a bad option value.
+#[test]
+fn json_is_one_object_for_every_outcome() {
+    let cases: &[&[&str]] = &[
+        &["sim", "--json", "--bogus", "examples/paper-rip.toml"],
+        &["sim", "--json", "no-such-file.toml"],
+        &["sim", "--json", "tests/bad/algebraic-loop.toml"],
+        &["sim", "--json", "examples/paper-rip.toml", "--duration", "ten seconds"],
+        &["analyze", "--json", "tests/bad/algebraic-loop.toml"],
+        &["verify", "--json", "tests/bad/algebraic-loop.toml"],
+        &["pil", "--json", "--target", "z80", "examples/paper-rip.toml"],
+        &["pil", "--json", "--target", "atmega328p", "no-such-file.toml"],
+    ];
+    for args in cases {
+        let o = rip(args);
+        let out = text(&o.stdout);
+        let v: serde_json::Value =
+            serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not one JSON object ({e}): {out:?}"));
+        assert_eq!(v["ok"], false, "{args:?}: {v}");
+        assert!(v["error"].as_str().is_some_and(|e| !e.is_empty()), "{args:?}: {v}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+    }
+    // A model without a plant: verify and pil have nothing to run against (exit 2, as sim).
+    let dir = scratch("json-noplant");
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("m.toml");
+    std::fs::write(
+        &model,
+        "[model]\nname = \"m\"\nperiod = \"10 ms\"\n[blocks]\npot = { kind = \"adc\", channel = \"ADCINA0\" }\n\
+         k = { kind = \"gain\", input = \"pot\", k = 0.001, unit = \"%\" }\nmotor = { kind = \"hbridge\", input = \"k\" }\n",
+    )
+    .unwrap();
+    let m = model.to_str().unwrap();
+    for args in [&["verify", "--json", m][..], &["pil", "--json", "--target", "cortex-m4", m], &["sim", "--json", m]] {
+        let o = rip(args);
+        let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).expect("one JSON object");
+        assert!(v["error"].as_str().unwrap().contains("no [plant]"), "{args:?}: {v}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }

@@ -6,8 +6,10 @@ use crate::exit::Exit;
 /// Runs the command. Exits 0 with a report (whatever its verdict), 2 for an invalid model or one
 /// without a plant.
 pub fn run(args: &AnalyzeArgs) -> Exit {
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (_, model) = match super::load_model(&args.model, args.json) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     match rip_model::analyze::analyze(&model) {
         Ok(a) if args.json => {
             println!("{}", serde_json::to_string_pretty(&a.to_json()).expect("a JSON value serialises"));

@@ -26,8 +26,10 @@ const NO_PLANT: &str = "no [plant]: nothing to simulate the controller against";
 
 /// Runs the command.
 pub fn run(args: &BuildArgs) -> Exit {
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (checked, model) = match super::load_model(&args.model, false) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let bytes = checked.source.text.as_bytes();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name));
     print!("{}", summary::text(&model));

@@ -7,8 +7,10 @@ use std::path::PathBuf;
 
 /// Runs the command.
 pub fn run(args: &GenArgs) -> Exit {
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (checked, model) = match super::load_model(&args.model, false) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let name = match (&args.target, &model.target) {
         (Some(t), _) => t.clone(),
         (None, Some(t)) => t.name.clone(),

@@ -31,6 +31,47 @@ pub fn load(path: &Path) -> Result<Checked, Exit> {
     }
 }
 
+/// Loads, checks and elaborates `path` for a command that reads a model: the text and the model.
+/// On failure the diagnostics go to stderr and, with `json`, one JSON object to stdout
+/// (`{"ok": false, "error", "file", "diagnostics": [...]}`); the caller exits with the code.
+pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Model), Exit> {
+    match rip_model::check_file(path) {
+        Ok(mut c) => {
+            if !c.diagnostics.is_empty() {
+                eprint!("{}", render::render_all(&c.diagnostics, &c.source, color()));
+            }
+            match c.model.take() {
+                Some(m) => Ok((c, m)),
+                None => {
+                    if json {
+                        let diagnostics: Vec<_> = c.diagnostics.iter().map(|d| d.to_json(&c.source)).collect();
+                        let out = serde_json::json!({
+                            "ok": false,
+                            "error": format!("{} is not a valid model: {} error(s)", c.source.name, c.error_count()),
+                            "file": c.source.name,
+                            "diagnostics": diagnostics,
+                        });
+                        println!("{out}");
+                    }
+                    Err(Exit::Invalid)
+                }
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            json_error(json, &e.to_string());
+            Err(Exit::Invalid)
+        }
+    }
+}
+
+/// With `--json`, an error is one JSON object on stdout too: `{"ok": false, "error": message}`.
+pub fn json_error(json: bool, message: &str) {
+    if json {
+        println!("{}", serde_json::json!({ "ok": false, "error": message }));
+    }
+}
+
 /// Colour diagnostics when stderr is a terminal and `NO_COLOR` is unset.
 pub fn color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()

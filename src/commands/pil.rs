@@ -14,20 +14,32 @@ use std::path::{Path, PathBuf};
 /// Runs the command.
 pub fn run(args: &PilArgs) -> Exit {
     let Some(chip) = Chip::from_target(&args.target) else {
-        eprintln!(
-            "error: `rip pil` runs on an emulated chip: --target cortex-m4 or atmega328p, not `{}`",
+        let message = format!(
+            "`rip pil` runs on an emulated chip: --target cortex-m4 or atmega328p, not `{}`",
             args.target.escape_debug()
         );
+        super::json_error(args.json, &message);
+        eprintln!("error: {message}");
         return Exit::Invalid;
     };
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (checked, model) = match super::load_model(&args.model, args.json) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    if model.plant.is_none() {
+        let message = format!("model `{}` has no [plant]: there is nothing to run the firmware against", model.name);
+        super::json_error(args.json, &message);
+        eprintln!("error: {message}");
+        return Exit::Invalid;
+    }
     let mut scenario = match &args.scenario {
         Some(name) => match model.scenario(name) {
             Some(s) => s.clone(),
             None => {
                 let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
-                eprintln!("error: model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
+                let message = format!("model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
+                super::json_error(args.json, &message);
+                eprintln!("error: {message}");
                 return Exit::Invalid;
             }
         },
@@ -42,7 +54,9 @@ pub fn run(args: &PilArgs) -> Exit {
                 scenario.duration = q.si;
             }
             _ => {
-                eprintln!("error: --duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
+                let message = format!("--duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
+                super::json_error(args.json, &message);
+                eprintln!("error: {message}");
                 return Exit::Invalid;
             }
         }
@@ -70,14 +84,18 @@ pub fn run(args: &PilArgs) -> Exit {
             if verdicts.failed() { Exit::Failed } else { Exit::Ok }
         }
         Err(PilError::ToolMissing(t)) => {
-            eprintln!("error: {} missing: apt-get install {}", t.name, t.package);
+            let message = format!("{} missing: apt-get install {}", t.name, t.package);
+            super::json_error(args.json, &message);
+            eprintln!("error: {message}");
             Exit::ToolMissing
         }
         Err(e @ PilError::Codegen(_)) => {
+            super::json_error(args.json, &e.to_string());
             eprintln!("error: {}: {e}", args.model.display());
             Exit::Invalid
         }
         Err(e) => {
+            super::json_error(args.json, &e.to_string());
             eprintln!("error: {e}");
             Exit::Failed
         }

@@ -69,17 +69,17 @@ fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {
 }
 
 fn fail(json: bool, message: &str) -> Exit {
-    if json {
-        println!("{}", serde_json::json!({ "error": message }));
-    }
+    super::json_error(json, message);
     eprintln!("error: {message}");
     Exit::Invalid
 }
 
 /// Runs the command.
 pub fn run(args: &SimArgs) -> Exit {
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (_, model) = match super::load_model(&args.model, args.json) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     let Some(plant) = &model.plant else {
         return fail(args.json, &format!("model `{}` has no [plant] to simulate", model.name));
     };

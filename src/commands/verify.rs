@@ -12,16 +12,16 @@ pub const RANDOM_STEPS: usize = 2000;
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> Exit {
-    let Ok(checked) = super::load(&args.model) else { return Exit::Invalid };
-    let Some(model) = checked.model else { return Exit::Invalid };
+    let (checked, model) = match super::load_model(&args.model, args.json) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
     if model.plant.is_none() {
         let message = format!(
             "model `{}` has no [plant]: there is nothing to run the generated code against (rip gen generates it; rip build reports it as not checked)",
             model.name
         );
-        if args.json {
-            println!("{}", serde_json::json!({ "error": message }));
-        }
+        super::json_error(args.json, &message);
         eprintln!("error: {message}");
         return Exit::Invalid;
     }
@@ -29,7 +29,10 @@ pub fn run(args: &VerifyArgs) -> Exit {
     let progress = Progress::new(args.quiet || args.json);
     let mut report = match run_model(&model, bytes, &progress) {
         Ok(r) => r,
-        Err(e) => return error_exit(&e),
+        Err(e) => {
+            super::json_error(args.json, &e.to_string());
+            return error_exit(&e);
+        }
     };
     if !args.json {
         print!("{}", table(&report));
