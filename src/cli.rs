@@ -108,9 +108,13 @@ pub struct CheckArgs {
 pub struct BuildArgs {
     /// The model file.
     pub model: PathBuf,
-    /// Output folder [default: out/<model name>].
+    /// Output folder [default: out/<model name>]. It is replaced whole, at once, when the build
+    /// ends; an existing folder rip did not make is refused unless --force.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Replace the output folder even if rip did not make it.
+    #[arg(long)]
+    pub force: bool,
     /// Skip processor-in-the-loop runs (by default they run on every emulated chip whose channels
     /// fit the model and whose tools are installed).
     #[arg(long)]

@@ -9,6 +9,12 @@ use clap::Parser;
 
 fn main() {
     quiet_on_closed_output();
+    // Interrupted or terminated: no emulator left running, no scratch folder left behind.
+    let _ = ctrlc::set_handler(|| {
+        rip_codegen::cleanup::on_exit();
+        eprintln!("rip: interrupted; emulators stopped and scratch folders removed");
+        std::process::exit(130);
+    });
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         // `--help` and `--version` are not errors; a usage error with `--json` is one JSON object.

@@ -305,3 +305,48 @@ fn the_report_renders_in_headless_chromium() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The processes whose command line mentions `needle`.
+fn processes_mentioning(needle: &str) -> Vec<u32> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            if String::from_utf8_lossy(&cmd).contains(needle) {
+                found.push(pid);
+            }
+        }
+    }
+    found
+}
+
+/// SIGINT to `rip pil` stops the emulator with it and leaves no scratch folder.
+#[test]
+fn an_interrupted_pil_run_leaves_no_emulator_running() {
+    for tool in [tools::ARM_GCC, tools::QEMU_ARM] {
+        if tools::require_or_skip(tool).is_none() {
+            return;
+        }
+    }
+    let dir = tmp("sigint");
+    let mut child = rip()
+        .args(["pil", "examples/paper-rip-m4.toml", "--target", "cortex-m4", "--quiet", "--out"])
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let elf = dir.join("firmware-pil.elf").display().to_string();
+    let started = std::time::Instant::now();
+    while processes_mentioning(&elf).is_empty() && started.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(!processes_mentioning(&elf).is_empty(), "the emulator started");
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(processes_mentioning(&elf), Vec::<u32>::new(), "no emulator left running");
+    let _ = std::fs::remove_dir_all(&dir);
+}

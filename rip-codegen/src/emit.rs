@@ -5,8 +5,9 @@
 //! leaves the old tree (if any) as it was and removes the temporary folder. Paths of generated
 //! files are checked first: relative, no `..`, no hidden or empty components, plain characters,
 //! so nothing is ever written outside the destination. An existing destination is replaced only
-//! if it is empty or was itself made by `rip gen` (it holds a `trace.json` with
-//! `"generator": "rip"`), so a mistyped `--out` cannot delete someone's files.
+//! if it is empty or was itself made by rip (it holds a `trace.json` or `model.json` with
+//! `"generator": "rip"`), so a mistyped `--out` cannot delete someone's files; `force` lifts that
+//! for a folder the user names on purpose. The root, `.` and `..` are never a destination.
 
 use crate::error::CodegenError;
 use std::path::{Path, PathBuf};
@@ -53,28 +54,36 @@ pub fn check_relative_path(path: &str) -> Result<(), CodegenError> {
     Ok(())
 }
 
-/// True if `dir` may be replaced: it is empty, or `rip gen` made it.
+/// The marker a rip-made folder carries: `"generator": "rip"` in this file.
+const MARKERS: [&str; 2] = ["trace.json", "model.json"];
+
+/// True if `dir` may be replaced: it is empty, or rip made it.
 fn replaceable(dir: &Path) -> std::io::Result<bool> {
     if std::fs::read_dir(dir)?.next().is_none() {
         return Ok(true);
     }
-    let trace = dir.join("trace.json");
-    let Ok(text) = std::fs::read_to_string(trace) else { return Ok(false) };
-    Ok(serde_json::from_str::<serde_json::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("generator").and_then(|g| g.as_str()).map(|g| g == "rip"))
-        .unwrap_or(false))
+    Ok(MARKERS.iter().any(|m| {
+        std::fs::read_to_string(dir.join(m))
+            .ok()
+            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+            .and_then(|v| v.get("generator").and_then(|g| g.as_str()).map(|g| g == "rip"))
+            .unwrap_or(false)
+    }))
 }
 
-/// Writes `files` as the whole content of `dest`, atomically.
-pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, CodegenError> {
-    for f in files {
-        check_relative_path(&f.path)?;
-    }
+/// Checks that `dest` may receive a tree: it names a folder (not the root, `.` or `..`), and if
+/// it exists it is a folder that is empty or made by rip (or `force`). `(name, parent, exists)`.
+///
+/// # Errors
+/// Why `dest` is refused, with what to do instead.
+pub fn check_destination(dest: &Path, force: bool) -> Result<(String, PathBuf, bool), CodegenError> {
     let io = |what: &str, p: &Path, e: std::io::Error| CodegenError::io(format!("cannot {what} {}: {e}", p.display()));
     let name = dest
         .file_name()
-        .ok_or_else(|| CodegenError::io(format!("`{}` does not name a folder", dest.display())))?
+        .ok_or_else(|| {
+            CodegenError::io(format!("`{}` does not name a folder of its own", dest.display()))
+                .with_help("name a new folder for the output, e.g. `--out out/my_model`")
+        })?
         .to_string_lossy()
         .into_owned();
     let parent = match dest.parent() {
@@ -86,13 +95,41 @@ pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, 
         Ok(_) => return Err(CodegenError::io(format!("{} exists and is not a folder", dest.display()))),
         Err(_) => false,
     };
-    if exists && !replaceable(dest).map_err(|e| io("read", dest, e))? {
+    // The working folder or one above it would be replaced whole.
+    if exists {
+        if let (Ok(d), Ok(cwd)) = (std::fs::canonicalize(dest), std::env::current_dir().and_then(std::fs::canonicalize))
+        {
+            if cwd.starts_with(&d) {
+                return Err(CodegenError::io(format!(
+                    "{} holds the working folder; refusing to replace it",
+                    dest.display()
+                ))
+                .with_help("name a new folder for the output, e.g. `--out out/my_model`"));
+            }
+        }
+    }
+    if exists && !force && !replaceable(dest).map_err(|e| io("read", dest, e))? {
         return Err(CodegenError::io(format!(
-            "{} exists and was not made by `rip gen`; refusing to replace it",
+            "{} exists and was not made by rip; refusing to replace it",
             dest.display()
         ))
-        .with_help("choose another --out folder, or remove that one first"));
+        .with_help("choose another --out folder, remove that one first, or pass --force to replace it"));
     }
+    Ok((name, parent, exists))
+}
+
+/// Writes `files` as the whole content of `dest`, atomically.
+pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, CodegenError> {
+    write_tree_with(dest, files, false)
+}
+
+/// [`write_tree`], replacing a folder rip did not make when `force`.
+pub fn write_tree_with(dest: &Path, files: &[GeneratedFile], force: bool) -> Result<Vec<Written>, CodegenError> {
+    for f in files {
+        check_relative_path(&f.path)?;
+    }
+    let io = |what: &str, p: &Path, e: std::io::Error| CodegenError::io(format!("cannot {what} {}: {e}", p.display()));
+    let (name, parent, exists) = check_destination(dest, force)?;
     std::fs::create_dir_all(&parent).map_err(|e| io("create", &parent, e))?;
 
     static COUNTER: AtomicU32 = AtomicU32::new(0);
@@ -100,6 +137,7 @@ pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, 
     let tmp = parent.join(format!(".{name}.rip-new-{unique}"));
     let old = parent.join(format!(".{name}.rip-old-{unique}"));
 
+    crate::cleanup::register_dir(&tmp);
     let result = (|| -> Result<Vec<Written>, CodegenError> {
         std::fs::create_dir(&tmp).map_err(|e| io("create", &tmp, e))?;
         let mut written = Vec::with_capacity(files.len());
@@ -129,6 +167,7 @@ pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, 
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&tmp);
     }
+    crate::cleanup::unregister_dir(&tmp);
     result
 }
 

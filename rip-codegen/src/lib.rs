@@ -22,6 +22,7 @@
 //! [`pil`] builds the firmware of the emulated chips and runs it in the loop (`rip pil`).
 
 pub mod backend;
+pub mod cleanup;
 pub mod emit;
 pub mod error;
 pub mod eval;

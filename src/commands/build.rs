@@ -10,7 +10,7 @@
 use crate::cli::BuildArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
-use rip_codegen::emit;
+use rip_codegen::emit::{self, GeneratedFile};
 use rip_codegen::report::{self, ScenarioPlot};
 use rip_codegen::sil::verify::Report;
 use rip_codegen::sil::{Kind, Unit};
@@ -32,42 +32,42 @@ pub fn run(args: &BuildArgs) -> Exit {
     };
     let bytes = checked.source.text.as_bytes();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name));
-    print!("{}", summary::text(&model));
-    let json = serde_json::to_string_pretty(&summary::json(&model)).expect("a JSON value serialises") + "\n";
-    if let Err(e) = write_atomically(&out, "model.json", json.as_bytes()) {
-        eprintln!("error: cannot write to {}: {e}", out.display());
+    // Refuse a destination before any work, and hold it: one build at a time writes there.
+    if let Err(e) = emit::check_destination(&out, args.force) {
+        eprintln!("error: {e}");
         return Exit::Invalid;
     }
+    let _lock = match OutputLock::take(&out) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Exit::Invalid;
+        }
+    };
+    print!("{}", summary::text(&model));
+    // The whole tree is built in memory (and PIL in a private scratch folder), then written at
+    // once: a reader, an interrupted build or a failed one never leaves a mix of two builds.
+    let mut tree = Vec::new();
+    let mut summary = summary::json(&model);
+    summary["generator"] = "rip".into();
+    let json = serde_json::to_string_pretty(&summary).expect("a JSON value serialises") + "\n";
+    tree.push(GeneratedFile { path: "model.json".into(), contents: json.into_bytes() });
     // Generate every target that fits: the portable ones and each chip whose channels exist.
-    let mut files = Vec::new();
     println!("\ngenerate:");
     for target in TARGETS {
         let desc = rip_model::target::find(target).expect("a built-in target");
         match rip_codegen::generate(&model, bytes, desc) {
-            Ok(g) => match emit::write_tree(&out.join(target), &g.files) {
-                Ok(written) => {
-                    let total: u64 = written.iter().map(|w| w.bytes as u64).sum();
-                    println!(
-                        "  {target:<10} {:>3} files {total:>8} bytes  {}",
-                        written.len(),
-                        out.join(target).display()
-                    );
-                    for w in &written {
-                        let rel = w.path.strip_prefix(&out).unwrap_or(&w.path);
-                        files.push((rel.display().to_string(), w.bytes));
-                    }
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return Exit::Invalid;
-                }
-            },
+            Ok(g) => {
+                let total: usize = g.files.iter().map(|f| f.contents.len()).sum();
+                println!("  {target:<10} {:>3} files {total:>8} bytes  {}", g.files.len(), out.join(target).display());
+                tree.extend(g.files.into_iter().map(|f| GeneratedFile { path: format!("{target}/{}", f.path), ..f }));
+            }
             Err(e) => println!("  {target:<10} skipped: {e}"),
         }
     }
     if model.plant.is_none() {
         let report = Report::unchecked(&model, NO_PLANT);
-        return finish(args, &model, &out, &report, &[], &files);
+        return finish(args, &model, &out, &report, &[], tree);
     }
     // Verify (this simulates every scenario in closed loop, MIL and SIL, too).
     let progress = Progress::new(args.quiet);
@@ -108,11 +108,78 @@ pub fn run(args: &BuildArgs) -> Exit {
         }
     }
     if !args.no_pil {
-        let found = super::pil::run_fitting(&model, bytes, &out, &progress, &mut |l| progress.say(&l));
+        let scratch = match tempfile::Builder::new().prefix("rip-build-pil-").tempdir() {
+            Ok(d) => d,
+            Err(e) => {
+                eprintln!("error: cannot make a scratch folder for PIL: {e}");
+                return Exit::Invalid;
+            }
+        };
+        rip_codegen::cleanup::register_dir(scratch.path());
+        let found = super::pil::run_fitting(&model, bytes, scratch.path(), &progress, &mut |l| progress.say(&l));
         report.add_pil(found.rows, found.skipped, found.failed);
+        // The PIL build folders (firmware ELF, sources) join the output tree.
+        let collected = collect(scratch.path(), "", &mut tree);
+        rip_codegen::cleanup::unregister_dir(scratch.path());
+        if let Err(e) = collected {
+            eprintln!("error: cannot read the PIL build folder: {e}");
+            return Exit::Invalid;
+        }
     }
     drop(progress);
-    finish(args, &model, &out, &report, &plots, &files)
+    finish(args, &model, &out, &report, &plots, tree)
+}
+
+/// Adds every regular file under `dir` to `tree`, at `prefix`/its path (symlinks are skipped).
+fn collect(dir: &Path, prefix: &str, tree: &mut Vec<GeneratedFile>) -> std::io::Result<()> {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)?.collect::<Result<_, _>>()?;
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let path = if prefix.is_empty() { name } else { format!("{prefix}/{name}") };
+        let kind = e.file_type()?;
+        if kind.is_dir() {
+            collect(&e.path(), &path, tree)?;
+        } else if kind.is_file() {
+            tree.push(GeneratedFile { path, contents: std::fs::read(e.path())? });
+        }
+    }
+    Ok(())
+}
+
+/// An exclusive lock on an output folder, held while a build writes it: a lock file beside it,
+/// removed when the build ends.
+struct OutputLock {
+    path: PathBuf,
+    _file: std::fs::File,
+}
+
+impl OutputLock {
+    fn take(out: &Path) -> Result<Self, String> {
+        let name = out.file_name().map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+        let path = parent.join(format!(".{name}.rip-lock"));
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| format!("cannot create the lock {}: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => Ok(OutputLock { path, _file: file }),
+            Err(std::fs::TryLockError::WouldBlock) => {
+                Err(format!("another rip build is writing {} now; wait for it, or choose another --out", out.display()))
+            }
+            Err(std::fs::TryLockError::Error(e)) => Err(format!("cannot lock {}: {e}", path.display())),
+        }
+    }
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 /// Writes the report, prints the summary and picks the exit code: 1 when a checked verdict failed.
@@ -122,14 +189,26 @@ fn finish(
     out: &Path,
     report: &Report,
     plots: &[ScenarioPlot],
-    files: &[(String, usize)],
+    mut tree: Vec<GeneratedFile>,
 ) -> Exit {
     let file = args.model.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
-    let html = report::render(model, &file, report, plots, files);
-    match write_atomically(out, "report.html", html.as_bytes()) {
-        Ok(p) => println!("\nwrote {} ({} bytes)", p.display(), html.len()),
+    let files: Vec<(String, usize)> = tree
+        .iter()
+        .filter(|f| f.path != "model.json" && !f.path.starts_with("pil-"))
+        .map(|f| (f.path.clone(), f.contents.len()))
+        .collect();
+    let html = report::render(model, &file, report, plots, &files);
+    let size = html.len();
+    tree.push(GeneratedFile { path: "report.html".into(), contents: html.into_bytes() });
+    match emit::write_tree_with(out, &tree, args.force) {
+        Ok(written) => println!(
+            "\nwrote {} files into {}; open {} ({size} bytes)",
+            written.len(),
+            out.display(),
+            out.join("report.html").display()
+        ),
         Err(e) => {
-            eprintln!("error: cannot write to {}: {e}", out.display());
+            eprintln!("error: {e}");
             return Exit::Invalid;
         }
     }
@@ -149,14 +228,4 @@ fn finish(
     }
     print!("{}", report.verdicts.terminal(super::color_stdout()));
     if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
-}
-
-/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.
-fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<PathBuf> {
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)?;
-    let dest = dir.join(name);
-    std::fs::rename(&tmp, &dest)?;
-    Ok(dest)
 }

@@ -39,7 +39,7 @@ use rip_model::verdict::Verdict;
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::process::{Child, ChildStdin, Command, Stdio};
 use std::time::Instant;
 
 /// QEMU's `-icount` shift: each instruction advances virtual time by 2^7 ns.
@@ -306,10 +306,14 @@ pub struct Link {
     chip: Chip,
     child: Child,
     stdin: ChildStdin,
-    stdout: BufReader<ChildStdout>,
+    /// Lines from the emulator, read on a thread of their own so that a read can time out.
+    lines: std::sync::mpsc::Receiver<std::io::Result<String>>,
     outputs: usize,
-    line: String,
 }
+
+/// How long one frame may take to come back: a step takes microseconds to milliseconds of
+/// emulated time; an emulator silent this long has hung.
+pub const LINK_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(20);
 
 impl Link {
     /// Starts the emulator on `fw` and waits for the firmware's hello.
@@ -332,16 +336,37 @@ impl Link {
                 c
             }
         };
+        // A group of its own, so that stopping rip stops the emulator and anything it started.
+        use std::os::unix::process::CommandExt;
         let mut child = cmd
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
+            .process_group(0)
             .spawn()
             .map_err(|e| PilError::Link(format!("cannot start the emulator: {e}")))?;
+        crate::cleanup::register_group(child.id());
         let stdin = child.stdin.take().expect("piped");
-        let stdout = BufReader::new(child.stdout.take().expect("piped"));
-        let mut link =
-            Link { chip: fw.chip, child, stdin, stdout, outputs: fw.program.outputs.len(), line: String::new() };
+        let mut stdout = BufReader::new(child.stdout.take().expect("piped"));
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            loop {
+                let mut line = String::new();
+                match stdout.read_line(&mut line) {
+                    Ok(0) => break,
+                    Ok(_) => {
+                        if tx.send(Ok(line)).is_err() {
+                            break;
+                        }
+                    }
+                    Err(e) => {
+                        let _ = tx.send(Err(e));
+                        break;
+                    }
+                }
+            }
+        });
+        let mut link = Link { chip: fw.chip, child, stdin, lines, outputs: fw.program.outputs.len() };
         // simavr's ELF loader prints a line or two on stdout before the firmware runs.
         let mut hello = link.read()?;
         for _ in 0..8 {
@@ -357,12 +382,16 @@ impl Link {
     }
 
     fn read(&mut self) -> Result<String, PilError> {
-        self.line.clear();
-        let n = self.stdout.read_line(&mut self.line).map_err(|e| PilError::Link(format!("read: {e}")))?;
-        if n == 0 {
-            return Err(PilError::Link("the emulator closed the link".into()));
+        use std::sync::mpsc::RecvTimeoutError;
+        match self.lines.recv_timeout(LINK_TIMEOUT) {
+            Ok(Ok(line)) => Ok(line.trim_end().to_string()),
+            Ok(Err(e)) => Err(PilError::Link(format!("read: {e}"))),
+            Err(RecvTimeoutError::Disconnected) => Err(PilError::Link("the emulator closed the link".into())),
+            Err(RecvTimeoutError::Timeout) => Err(PilError::Link(format!(
+                "the emulator did not answer within {} s; it was stopped",
+                LINK_TIMEOUT.as_secs()
+            ))),
         }
-        Ok(self.line.trim_end().to_string())
     }
 
     fn send(&mut self, frame: &str) -> Result<(), PilError> {
@@ -419,8 +448,10 @@ impl Link {
 
 impl Drop for Link {
     fn drop(&mut self) {
+        crate::cleanup::kill_group(self.child.id());
         let _ = self.child.kill();
         let _ = self.child.wait();
+        crate::cleanup::unregister_group(self.child.id());
     }
 }
 

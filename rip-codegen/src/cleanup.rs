@@ -1,0 +1,73 @@
+//! What must not outlive rip: emulator processes and scratch folders. Each is registered while it
+//! lives; [`on_exit`] (called by the CLI's SIGINT/SIGTERM handler) kills every registered
+//! process group and removes every registered folder, so an interrupted `rip verify` leaves no
+//! `qemu-system-arm` spinning under init and no half-written folder behind.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+static GROUPS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+static DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Kills the process group `pgid` (a child started with `process_group(0)`, so its pid).
+pub fn kill_group(pgid: u32) {
+    let Ok(pgid) = i32::try_from(pgid) else { return };
+    if pgid > 0 {
+        // SAFETY: kill(2) with a negative pid signals a process group; it has no memory effects.
+        unsafe {
+            libc::kill(-pgid, libc::SIGKILL);
+        }
+    }
+}
+
+/// Registers a child's process group for [`on_exit`].
+pub fn register_group(pgid: u32) {
+    GROUPS.lock().unwrap_or_else(|e| e.into_inner()).push(pgid);
+}
+
+/// Forgets a process group that has ended.
+pub fn unregister_group(pgid: u32) {
+    GROUPS.lock().unwrap_or_else(|e| e.into_inner()).retain(|&g| g != pgid);
+}
+
+/// Registers a scratch folder for [`on_exit`]; it stays registered until [`unregister_dir`].
+pub fn register_dir(dir: &Path) {
+    DIRS.lock().unwrap_or_else(|e| e.into_inner()).push(dir.to_path_buf());
+}
+
+/// Forgets a folder that was removed or renamed into place.
+pub fn unregister_dir(dir: &Path) {
+    DIRS.lock().unwrap_or_else(|e| e.into_inner()).retain(|d| d != dir);
+}
+
+/// Kills every registered process group and removes every registered folder.
+pub fn on_exit() {
+    let groups = std::mem::take(&mut *GROUPS.lock().unwrap_or_else(|e| e.into_inner()));
+    for g in groups {
+        kill_group(g);
+    }
+    let dirs = std::mem::take(&mut *DIRS.lock().unwrap_or_else(|e| e.into_inner()));
+    for d in dirs {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn on_exit_kills_groups_and_removes_folders() {
+        use std::os::unix::process::CommandExt;
+        let child = std::process::Command::new("sleep").arg("30").process_group(0).spawn();
+        let Ok(mut child) = child else { return };
+        register_group(child.id());
+        let dir = std::env::temp_dir().join(format!("rip-cleanup-test-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        register_dir(&dir);
+        on_exit();
+        let status = child.wait().unwrap();
+        assert!(!status.success(), "killed: {status:?}");
+        assert!(!dir.exists());
+    }
+}
