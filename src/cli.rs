@@ -80,7 +80,7 @@ pub struct VerifyArgs {
     pub model: PathBuf,
     /// Print one JSON object on stdout: {"pass", "model", "pairs": [{"a", "b", "output", "max_abs",
     /// "max_rel", "first_violation_step", "first_violation_run", "tolerance", "tolerance_rule", "steps",
-    /// "ambiguous", "pass"}], "safety": [{"name", "code", "checked", "violations", "first", "figure", "pass"}],
+    /// "ambiguous", "pass"}], "safety": [{"name", "code", "checked", "violations", "first", "figure", "bound", "rule", "pass"}],
     /// "closed_loop": [{"scenario", "code", "metrics", "requirements_pass"}], "sequences", "skipped", "float_ops", "method",
     /// "pil": [{"chip", "scenario", "steps", "cycles": [min, median, max], "core": [text, data, bss], "stack", "pass"}]}.
     #[arg(long)]

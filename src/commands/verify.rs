@@ -108,7 +108,12 @@ pub fn table(r: &Report) -> String {
     }
     let _ = writeln!(s, "\nsafety properties:");
     for p in &r.safety {
-        let fig = p.figure.map_or(String::new(), |f| format!(" ({f:.4})"));
+        let fig = match (p.figure, p.bound) {
+            (Some(f), Some(b)) => format!(" ({f:.4} ≤ {b:.4})"),
+            (Some(f), None) => format!(" ({f:.4})"),
+            (None, Some(b)) => format!(" (bound {b:.4})"),
+            (None, None) => String::new(),
+        };
         let _ = writeln!(
             s,
             "  {:<13} {:<22} {:>8} checks {:>5} violations {}{fig}  {}",
@@ -119,6 +124,15 @@ pub fn table(r: &Report) -> String {
             p.first.as_deref().map_or(String::new(), |f| format!("first: {f}")),
             if p.pass { "pass" } else { "FAIL" }
         );
+    }
+    let mut rules: Vec<(&str, &str)> = r.safety.iter().filter_map(|p| Some((p.name, p.rule.as_deref()?))).collect();
+    rules.sort();
+    rules.dedup();
+    if !rules.is_empty() {
+        let _ = writeln!(s, "\nsafety bounds:");
+        for (name, rule) in rules {
+            let _ = writeln!(s, "  {name}: {rule}");
+        }
     }
     let _ = writeln!(s, "\nclosed loop (side by side; not compared, see above):");
     for c in &r.closed_loop {

@@ -15,6 +15,7 @@ pub mod ffi;
 pub mod safety;
 pub mod shim;
 pub mod verify;
+pub mod windup;
 
 use crate::emit::GeneratedFile;
 use crate::tools::Tool;

@@ -6,8 +6,8 @@
 //! | `off_when_tripped` | duty 0 and both pins low on every step where the tolerance gate is tripped (the gate as the reference interpreter computes it on the same counts: integer comparisons, exact in both) |
 //! | `outputs_finite` | no float in the state or outputs is NaN or infinite (cores; the firmware's outputs are integer registers) |
 //! | `compare_in_period` | every duty and every compare register lies within the PWM period |
-//! | `integrator_bounded` | under a sustained saturating error the integrator stops growing: its largest magnitude over the second half of a 2 s hold is no larger than over the first half |
-//! | `integrator_recovers` | after the saturating error ends (the reading returns to the controller's rest value), the outputs leave their saturated value (full drive in the saturated direction) within [`RECOVERY_S`] |
+//! | `integrator_bounded` | under a sustained saturating error (a 2 s hold), every PID accumulator stays, on every step, within the magnitude bound derived from its block's parameters and the hold's error e: clamp, that of L − kp·e − D (L the limit e drives towards, D the derivative term); back-calculation, that of the fixed point L − kp·e − D + ki·e·(1/kb − T); no anti-windup, ki·T·e_max·N after N steps; velocity form, the larger output limit; plus a stated float32 slack (derivations in [`super::windup`]) |
+//! | `integrator_recovers` | after the hold the error reverses (the reading mirrored about rest), and the outputs leave their saturated value (full drive in the saturated direction) within max([`RECOVERY_S`], the unwinding time derived from the bound) |
 
 use super::controller::BridgeState;
 use serde::Serialize;
@@ -40,6 +40,11 @@ pub struct Property {
     pub first: Option<String>,
     /// A measured figure (integrator: largest magnitude; recovery: periods).
     pub figure: Option<f64>,
+    /// The derived bound the figure is held to (integrator: magnitude, without the float32 slack
+    /// the rule states; recovery: periods allowed).
+    pub bound: Option<f64>,
+    /// How the bound was derived, with the figures it came from.
+    pub rule: Option<String>,
     /// Verdict.
     pub pass: bool,
 }
@@ -47,7 +52,17 @@ pub struct Property {
 impl Property {
     /// An empty record.
     pub fn new(name: &'static str, code: &str) -> Self {
-        Property { name, code: code.to_string(), checked: 0, violations: 0, first: None, figure: None, pass: true }
+        Property {
+            name,
+            code: code.to_string(),
+            checked: 0,
+            violations: 0,
+            first: None,
+            figure: None,
+            bound: None,
+            rule: None,
+            pass: true,
+        }
     }
 
     /// Records one check.

@@ -22,6 +22,7 @@
 
 use super::controller::{BridgeState, Kind, SilController};
 use super::safety::{self, Property, StepChecks};
+use super::windup;
 use super::{SilError, Unit};
 use crate::program::{Expr, ExprKind, Program, Scalar, Stmt};
 use rip_model::ir::{Model, Scenario};
@@ -207,9 +208,11 @@ struct Side {
     checks: StepChecks,
 }
 
-fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
+fn rest_and_saturating(model: &Model) -> Option<(i32, i32, i32)> {
     // The reading of the first sensor at which the fresh controller's command is smallest (rest),
-    // and the nearest one at which it saturates with the gate armed, others at mid/zero.
+    // the nearest one at which it saturates with the gate armed, others at mid/zero, and the
+    // saturating reading mirrored about rest (the error reversed; rest itself when the mirror is
+    // out of range or trips the gate).
     let plant = model.plant.as_ref()?;
     let max = sensors::max_count(plant.sensors.first()?)?;
     let mut best: Option<(f64, i32)> = None;
@@ -227,11 +230,38 @@ fn rest_and_saturating(model: &Model) -> Option<(i32, i32)> {
         }
     }
     let (_, rest) = best?;
-    (1..=max)
-        .find_map(|d| {
-            [rest + d, rest - d].into_iter().find(|&c| (0..=max).contains(&c) && cmd[c as usize].abs() >= 1.0 - 1e-9)
+    let first = (1..=max).find_map(|d| {
+        [rest + d, rest - d].into_iter().find(|&c| (0..=max).contains(&c) && cmd[c as usize].abs() >= 1.0 - 1e-9)
+    });
+    // When no reading saturates the first command (integral action only, as in the velocity form),
+    // the nearest one whose hold saturates it within half the hold, the gate armed throughout.
+    let sat = first.or_else(|| {
+        let mut m = ModelController::new(model).ok()?;
+        let mut counts = vec![0; plant.sensors.len()];
+        (1..=max).find_map(|d| {
+            [rest + d, rest - d].into_iter().find(|&c| {
+                if !(0..=max).contains(&c) || !cmd[c as usize].is_finite() {
+                    return false;
+                }
+                m.reset();
+                counts[0] = c;
+                for _ in 0..windup::HOLD_STEPS / 2 {
+                    let _ = m.step(&counts);
+                    let p = m.probe();
+                    if p.gate == Some(false) {
+                        return false;
+                    }
+                    if p.command.is_some_and(|v| v.abs() >= 1.0 - 1e-9) {
+                        return true;
+                    }
+                }
+                false
+            })
         })
-        .map(|sat| (rest, sat))
+    })?;
+    let mirror = 2 * rest - sat;
+    let back = if (0..=max).contains(&mirror) && cmd[mirror as usize].is_finite() { mirror } else { rest };
+    Some((rest, sat, back))
 }
 
 /// Runs the whole verification of `model` on the given codes (`random_steps` per random sequence).
@@ -350,50 +380,19 @@ pub fn verify(model: &Model, units: &[Unit], random_steps: usize) -> Result<Repo
         }
     }
 
-    // Saturation: integrator bounded, and recovery.
+    // Saturation: integrator bounded, and recovery (the derivations are in `windup`).
     let mut safety_props: Vec<Property> = Vec::new();
     let recovery = (safety::RECOVERY_S / model.period).ceil() as usize;
+    let readings = rest_and_saturating(model);
     for s in &mut sides {
         safety_props.extend(s.checks.props.iter().cloned());
-        let (mut bounded, mut recovers) = (
-            Property::new(safety::PROPERTIES[4], s.kind.label()),
-            Property::new(safety::PROPERTIES[5], s.kind.label()),
-        );
-        if let Some((rest, sat)) = rest_and_saturating(model) {
-            let integ: Vec<usize> = s
-                .ctl
-                .program()
-                .state
-                .iter()
-                .enumerate()
-                .filter(|(_, f)| f.origin.kind == "pid" && f.name.ends_with("integ"))
-                .map(|(i, _)| i)
-                .collect();
-            let mut counts = vec![0; plant.sensors.len()];
-            let hold = 200;
-            let (mut first, mut second) = (0.0f64, 0.0f64);
-            s.ctl.reset();
-            counts[0] = sat;
-            for k in 0..hold {
-                s.ctl.step(&counts);
-                let mag = s
-                    .ctl
-                    .state_bits()
-                    .map_or(0.0, |b| integ.iter().map(|&i| f64::from(f32::from_bits(b[i]).abs())).fold(0.0, f64::max));
-                if k < hold / 2 { first = first.max(mag) } else { second = second.max(mag) }
-            }
-            bounded.figure = Some(first.max(second));
-            bounded.check(second <= first && second.is_finite(), "saturation hold", hold);
-            // Recovery: back at the rest reading, the outputs must leave the saturated value (full
-            // drive in the saturated direction) within the stated time; a wound-up integrator keeps
-            // them there.
-            let saturated = s.ctl.step(&counts);
-            counts[0] = rest;
-            let horizon = 4 * recovery;
-            let recovered = (0..horizon).find(|_| s.ctl.step(&counts) != saturated);
-            recovers.figure = recovered.map(|r| r as f64);
-            recovers.check(recovered.is_some_and(|r| r <= recovery), "after saturation", recovered.unwrap_or(horizon));
-        }
+        let (bounded, recovers) = match readings {
+            Some(r) => windup::check(model, &mut s.ctl, s.kind.label(), plant.sensors.len(), r, recovery),
+            None => (
+                Property::new(safety::PROPERTIES[4], s.kind.label()),
+                Property::new(safety::PROPERTIES[5], s.kind.label()),
+            ),
+        };
         safety_props.push(bounded);
         safety_props.push(recovers);
     }
