@@ -205,7 +205,7 @@ impl Integrator {
             _ if !limited => Law::Free("no output limits"),
             (_, AntiWindup::None) => Law::Free("no anti-windup"),
             (_, AntiWindup::Clamp) => Law::Clamp,
-            (_, AntiWindup::BackCalculation { kb }) if kb == 0.0 => Law::Free("back-calculation with kb = 0"),
+            (_, AntiWindup::BackCalculation { kb: 0.0 }) => Law::Free("back-calculation with kb = 0"),
             (_, AntiWindup::BackCalculation { kb }) => {
                 let g = kb * p.sample_time;
                 if g > 0.0 && g < 2.0 { Law::BackCalc(kb) } else { Law::Diverging(kb) }
@@ -215,7 +215,7 @@ impl Integrator {
             field,
             name: name.to_string(),
             block,
-            p: p.clone(),
+            p: *p,
             law,
             lo: p.out_min.unwrap_or(f64::NEG_INFINITY),
             hi: p.out_max.unwrap_or(f64::INFINITY),
@@ -256,7 +256,7 @@ impl Integrator {
 
     /// Advances the derivation by one step of the reference.
     pub fn advance(&mut self, sig: Signals) {
-        let p = self.p.clone();
+        let p = self.p;
         let t = p.sample_time;
         self.steps += 1;
         if !sig.enabled {
