@@ -28,7 +28,8 @@
 //!   steps add inc and stop at L − P − D ≤ I\*. So I stays between 0 and I\*: **|I| ≤ max |I\*|**.
 //!   (Clamp is the case kb·T = 1.) With 1 < kb·T < 2 the approach alternates and
 //!   |I| ≤ (|1 − kb·T|·|inc| + kb·T·M)/(2 − kb·T), M = max|L| + |P| + Dm. With kb·T ≥ 2 or kb < 0
-//!   the recursion diverges: no bound exists, and the one of no anti-windup is stated as a yardstick.
+//!   a saturated step is no contraction (a large excess grows), no fixed-point bound is derived,
+//!   and the bound of no anti-windup is stated as a yardstick.
 //! - *none* (or no limits, or kb = 0): **|I| ≤ |ki·T|·e_max·N** after N steps. A step that drives
 //!   towards a limit the block does not have widens the clamp and back-calculation bounds to this.
 //!
@@ -50,7 +51,10 @@
 //! - back-calculation: x − x\* shrinks by |1 − kb·T| per step towards x\* = h − p + i·(1/(kb·T) − 1);
 //!   out once |x₀ − x\*|·|1 − kb·T|ⁿ < θ − x\* − |d₀|·kb·T·min(1/(1 − |1 − kb·T|), 1/α) (the
 //!   kick's effect on I, decaying; α = T/(Tf + T), 1 without a filter);
-//! - velocity: the first reversed increment moves u off the limit: 0 steps.
+//! - velocity: the first reversed increment moves u off the limit: 0 steps;
+//! - a positional PID not at its own limit when the hold ends (the error drove it towards a limit
+//!   it lacks, or back-calculation with kb·T ≥ 2 chatters at the limit): I moves back linearly, as
+//!   above with h = 0, until the output crosses 0, by when it has left any saturation downstream.
 //!
 //! The outputs must then leave their saturated value within max([`RECOVERY_S`], the largest
 //! derived unwinding + 1 period for the duty to round off full drive).
@@ -136,7 +140,7 @@ enum Law {
     Clamp,
     /// Back-calculation with 0 < kb·T < 2.
     BackCalc(f64),
-    /// Back-calculation with kb·T outside (0, 2): it diverges.
+    /// Back-calculation with kb·T outside (0, 2): no contraction.
     Diverging(f64),
     /// No anti-windup acts; why.
     Free(&'static str),
@@ -352,7 +356,10 @@ impl Integrator {
     /// The rule, with the hold's figures.
     pub fn rule(&self) -> String {
         let (kb_t, b) = (|kb: f64| kb * self.p.sample_time, self.bound());
-        let (e, l, pr) = self.at.unwrap_or((self.e_max, self.hi, self.p_max));
+        let hold = match self.at {
+            Some((e, l, pr)) => format!("e = {}, L = {}, kp·e = {}, |D| ≤ {}", g(e), g(l), g(pr), g(self.dm)),
+            None => format!("|e| ≤ {}, |D| ≤ {}", g(self.e_max), g(self.dm)),
+        };
         let slack = format!("float32 slack N·ε·S·G = {:.2e} (N = {} ops)", self.slack(), self.ops);
         let missing = if self.toward_missing {
             format!("; the error drove towards a missing limit: at least |ki·T|·e_max·N = {}", g(self.free()))
@@ -361,21 +368,13 @@ impl Integrator {
         };
         let body = match self.law {
             Law::Clamp => format!(
-                "clamp (conditional integration): an integrating step stops, or lands I where the output meets its limit (I = L − kp·e − D), so I stays between 0 and L − kp·e − D; hold: e = {}, L = {}, kp·e = {}, |D| ≤ {}{missing}: |I| ≤ {}",
-                g(e),
-                g(l),
-                g(pr),
-                g(self.dm),
+                "clamp (conditional integration): an integrating step stops, or lands I where the output meets its limit (I = L − kp·e − D), so I stays between 0 and L − kp·e − D; hold: {hold}{missing}: |I| ≤ {}",
                 g(b)
             ),
             Law::BackCalc(kb) if kb_t(kb) <= 1.0 => format!(
-                "back-calculation, kb = {} /s (kb·T = {}): saturated, I ← (1 − kb·T)(I + ki·T·e) + kb·T·(L − kp·e − D), whose fixed point I* = L − kp·e − D + ki·e·(1/kb − T) it approaches monotonically from 0; hold: e = {}, L = {}, kp·e = {}, |D| ≤ {}{missing}: |I| ≤ |I*| = {}",
+                "back-calculation, kb = {} /s (kb·T = {}): saturated, I ← (1 − kb·T)(I + ki·T·e) + kb·T·(L − kp·e − D), whose fixed point I* = L − kp·e − D + ki·e·(1/kb − T) it approaches monotonically from 0; hold: {hold}{missing}: |I| ≤ {}",
                 g(kb),
                 g(kb_t(kb)),
-                g(e),
-                g(l),
-                g(pr),
-                g(self.dm),
                 g(b)
             ),
             Law::BackCalc(kb) => format!(
@@ -385,7 +384,7 @@ impl Integrator {
                 g(b)
             ),
             Law::Diverging(kb) => format!(
-                "back-calculation with kb·T = {} outside (0, 2): the recursion diverges and has no bound; stated against no anti-windup's |ki·T|·e_max·N = {}·{}·{} = {}",
+                "back-calculation with kb·T = {} outside (0, 2): saturated steps are no contraction (each overshoots the limit by (kb·T − 1) times the excess, and a large excess grows), so no fixed-point bound is derived; held to no anti-windup's |ki·T|·e_max·N = {}·{}·{} = {} as a yardstick",
                 g(kb_t(kb)),
                 g(self.p.ki * self.p.sample_time),
                 g(self.e_max),
@@ -419,17 +418,24 @@ impl Integrator {
     pub fn unwind(&self, end: Signals, rec: Signals) -> Result<(usize, String), String> {
         let p = &self.p;
         let t = p.sample_time;
-        let s = if self.hi.is_finite() && end.out >= self.hi {
-            1.0
-        } else if self.lo.is_finite() && end.out <= self.lo {
-            -1.0
-        } else {
-            return Ok((0, "not saturated at the end of the hold".into()));
-        };
         if !rec.enabled {
             return Ok((0, "disabled at the reversed reading (output 0)".into()));
         }
-        let h = if s > 0.0 { self.hi } else { -self.lo };
+        // At its own limit the output must come off it; otherwise (a limit it lacks, or a
+        // chattering back-calculation) it moves linearly and must cross 0, by which time it has
+        // left any saturation downstream.
+        let (s, h) = if self.hi.is_finite() && end.out >= self.hi {
+            (1.0, self.hi)
+        } else if self.lo.is_finite() && end.out <= self.lo {
+            (-1.0, -self.lo)
+        } else if end.out == 0.0 {
+            return Ok((0, "output 0 at the end of the hold".into()));
+        } else if self.law == Law::Velocity {
+            return Err("velocity form off its limits at the end of the hold".into());
+        } else {
+            (end.out.signum(), 0.0)
+        };
+        let at_limit = h != 0.0;
         let kick = s * p.kd / t * (rec.ds - end.ds);
         if self.law == Law::Velocity {
             let du = s * (p.kp * (rec.e - end.e) + p.ki * t * rec.e) + kick;
@@ -449,6 +455,7 @@ impl Integrator {
         let x0 = if self.toward_missing { x0.max(self.free()) } else { x0 } + self.slack();
         let (pm, im) = (s * p.kp * rec.e, s * p.ki * t * rec.e);
         let theta = h - pm - im - kick.max(0.0) - residual;
+        let past = if at_limit { "L − kp·e − ki·T·e" } else { "−kp·e − ki·T·e (the output crosses 0)" };
         let start = format!("from the bound's end I = {} with the reversed e = {}", g(s * x0), g(rec.e));
         if x0 < theta {
             return Ok((0, format!("{start}, out of saturation at once (kp·e + I + ki·T·e inside the limit)")));
@@ -457,7 +464,20 @@ impl Integrator {
             return Err(format!("{start}: ki·T·e does not unwind the integrator"));
         }
         match self.law {
-            Law::Diverging(_) => Err("back-calculation diverges (kb·T outside (0, 2)): no unwinding time".into()),
+            Law::BackCalc(_) | Law::Diverging(_) if !at_limit => {
+                let n = ((x0 - theta) / -im).floor() as usize + 1;
+                Ok((
+                    n,
+                    format!(
+                        "{start}, off its limits (back-calculation idle), I moves back by |ki·T·e| = {} per step; out once past {past} = {}: {n} periods",
+                        g(-im),
+                        g(s * theta)
+                    ),
+                ))
+            }
+            Law::Diverging(_) => {
+                Err("back-calculation with kb·T outside (0, 2) is no contraction: no unwinding time".into())
+            }
             Law::BackCalc(kb) => {
                 let gain = kb * t;
                 let a = (1.0 - gain).abs();
@@ -492,7 +512,7 @@ impl Integrator {
                 Ok((
                     n,
                     format!(
-                        "{start}, I moves back by |ki·T·e| = {} per step; out once past L − kp·e − ki·T·e = {}: {n} periods",
+                        "{start}, I moves back by |ki·T·e| = {} per step; out once past {past} = {}: {n} periods",
                         g(-im),
                         g(s * theta)
                     ),
@@ -669,6 +689,22 @@ mod tests {
         let weak = hold(&pid(AntiWindup::BackCalculation { kb: 0.5 }), 91.0, 201);
         let n = weak.unwind(end, rec).expect("derived").0;
         assert!(n > 50 && n < 200, "{n}");
+    }
+
+    #[test]
+    fn a_missing_limit_widens_the_bound_and_the_unwinding() {
+        let mut p = pid(AntiWindup::Clamp);
+        p.out_min = None;
+        let mut it = Integrator::new(0, "pid_integ", 0, &p, 24.0);
+        for _ in 0..201 {
+            it.advance(Signals { e: -91.0, ds: -91.0, enabled: true, out: -1.0 });
+        }
+        assert!((it.bound() - 0.001 * 91.0 * 201.0).abs() < 1e-9, "{}", it.bound());
+        let end = Signals { e: -91.0, ds: -91.0, enabled: true, out: -0.91 - 0.091 - 18.291 };
+        let rec = Signals { e: 91.0, ds: 91.0, enabled: true, out: 0.0 };
+        // 18.29 back by 0.091 per step until kp·e + I + ki·T·e crosses 0.
+        let n = it.unwind(end, rec).expect("derived").0;
+        assert!((189..=192).contains(&n), "{n}");
     }
 
     #[test]
