@@ -570,12 +570,13 @@ pub fn check(
             }
         }
     }
-    let mut rules: Vec<String> = integ.iter().map(Integrator::rule).collect();
-    if integ.is_empty() {
-        rules.push("no PID accumulator in this code: nothing to bound".into());
+    let rules: Vec<String> = if integ.is_empty() {
+        vec!["no PID accumulator in this code: nothing to bound".into()]
     } else if !observable {
-        rules.push("not checked: this code's state is not observable (firmware)".into());
-    }
+        vec!["not checked: this code's state is not observable (firmware); `bound` is derived as for the cores".into()]
+    } else {
+        integ.iter().map(Integrator::rule).collect()
+    };
     if let Some(tight) = integ.iter().filter(|_| observable).min_by(|a, b| a.headroom.total_cmp(&b.headroom)) {
         bounded.figure = Some(tight.measured);
         bounded.bound = Some(tight.bound());
