@@ -457,7 +457,7 @@ fn pair_verdict(p: &Pair) -> Verdict {
 
 fn property_verdict(p: &Property) -> Verdict {
     if p.checked == 0 {
-        return Verdict::not_checked("no step exercised it");
+        return Verdict::not_checked(p.rule.clone().unwrap_or_else(|| "no step exercised it".into()));
     }
     Verdict::check(p.pass, || {
         format!("{} of {} checks violated, first at {}", p.violations, p.checked, p.first.as_deref().unwrap_or("?"))
