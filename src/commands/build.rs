@@ -227,5 +227,6 @@ fn finish(
         );
     }
     print!("{}", report.verdicts.terminal(super::color_stdout()));
+    super::explain_failure(model, &args.model, &report.verdicts.behaviour);
     if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
 }

@@ -72,6 +72,29 @@ pub fn json_error(json: bool, message: &str) {
     }
 }
 
+/// When `behaviour` failed, prints the likely cause from the linear analysis (one paragraph,
+/// wrapped), and where to look further.
+pub fn explain_failure(model: &rip_model::ir::Model, file: &Path, behaviour: &rip_model::Verdict) {
+    if !behaviour.is_fail() {
+        return;
+    }
+    let Ok(analysis) = rip_model::analyze::analyze(model) else { return };
+    if let Some(why) = rip_model::analyze::explain::why_behaviour_fails(&analysis) {
+        println!("\nwhy the behaviour fails:");
+        let mut line = String::from(" ");
+        for word in why.split(' ') {
+            if line.len() + word.len() > 98 {
+                println!("{line}");
+                line = String::from(" ");
+            }
+            line.push(' ');
+            line.push_str(word);
+        }
+        println!("{line}");
+        println!("  (`rip analyze {}` shows the figures and which way each gain should move)", file.display());
+    }
+}
+
 /// Colour diagnostics when stderr is a terminal and `NO_COLOR` is unset.
 pub fn color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()

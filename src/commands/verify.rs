@@ -52,6 +52,7 @@ pub fn run(args: &VerifyArgs) -> Exit {
         println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
     } else {
         print!("\n{}", report.verdicts.terminal(super::color_stdout()));
+        super::explain_failure(&model, &args.model, &report.verdicts.behaviour);
     }
     if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
 }

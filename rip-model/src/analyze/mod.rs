@@ -10,6 +10,7 @@
 
 pub mod advice;
 pub mod controller;
+pub mod explain;
 pub mod signs;
 
 use std::f64::consts::PI;
