@@ -218,3 +218,47 @@ fn json_is_one_object_for_every_outcome() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
+
+/// `rip build` never writes into a folder it did not make (unless --force), never into `/`, `.`
+/// or `..`, and never while another build holds the same folder.
+#[test]
+fn build_refuses_foreign_folders_and_concurrent_builds() {
+    let base = scratch("build-dest");
+    std::fs::create_dir_all(&base).unwrap();
+    // A folder of the user's, with a file in it.
+    let mine = base.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(mine.join("notes.txt"), "keep me").unwrap();
+    let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", mine.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("was not made by rip") && text(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(mine.join("notes.txt")).unwrap(), "keep me");
+    for dest in ["/", ".", ".."] {
+        let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", dest]);
+        assert_eq!(o.status.code(), Some(2), "{dest}: {}", text(&o.stderr));
+    }
+    // Another build holds the folder: refused at once, the holder's folder untouched.
+    let held = base.join("held");
+    let lock = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(base.join(".held.rip-lock")).unwrap();
+    lock.try_lock().unwrap();
+    let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("another rip build is writing"), "{}", text(&o.stderr));
+    assert!(!held.exists());
+    drop(lock);
+    // A successful build leaves no scratch folder or lock beside its output.
+    if rip_codegen::tools::GCC.find().is_some() {
+        let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+        let mut names: Vec<String> =
+            std::fs::read_dir(&base).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        assert_eq!(names, ["held", "mine"], "nothing else beside the output");
+        // Its own folder is replaced by the next build; --force replaces a foreign one.
+        let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+        let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--force", "--out", mine.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+        assert!(mine.join("report.html").is_file() && !mine.join("notes.txt").exists());
+    }
+}

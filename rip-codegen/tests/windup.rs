@@ -78,7 +78,7 @@ fn clamp_passes_with_the_limit_less_the_proportional_term() {
         let b = passes(&r, code, 1.0 - 0.01 * E);
         assert!(b.rule.as_deref().unwrap().contains("clamp"), "{b:?}");
     }
-    assert!(r.pass, "{:?}", r.safety);
+    assert!(r.verdicts.safety.is_pass() && r.verdicts.equivalence.is_pass(), "{:?}", r.safety);
 }
 
 #[test]
@@ -105,7 +105,7 @@ fn back_calculation_passes_for_weak_medium_and_strong_kb() {
             let expect = fixed * (1.0 - (1.0 - kb * T).powf(k));
             assert!((measured - expect).abs() < 0.01 * fixed, "kb {kb}: {measured} vs {expect}");
         }
-        assert!(r.pass, "kb {kb}: {:?}", r.safety);
+        assert!(r.verdicts.safety.is_pass() && r.verdicts.equivalence.is_pass(), "kb {kb}: {:?}", r.safety);
         if kb == 0.5 {
             // Weak back-calculation unwinds more slowly than the fixed 0.5 s; the deadline is derived.
             let rec = property(&r, "SIL-C", "integrator_recovers");
@@ -120,7 +120,7 @@ fn no_anti_windup_passes_under_a_bounded_error() {
     // |I| ≤ |ki·T|·e_max·N over the 201 steps of the hold, and correct code meets it.
     let b = passes(&r, "SIL-C", 0.1 * T * E * 201.0);
     assert!(b.figure.unwrap() >= b.bound.unwrap() * 0.999, "{b:?}");
-    assert!(r.pass, "{:?}", r.safety);
+    assert!(r.verdicts.safety.is_pass() && r.verdicts.equivalence.is_pass(), "{:?}", r.safety);
 }
 
 #[test]
@@ -130,7 +130,7 @@ fn velocity_form_passes_within_the_output_limits() {
         let b = passes(&r, code, 1.0);
         assert_eq!(b.figure, Some(1.0), "the accumulator sits on the limit: {b:?}");
     }
-    assert!(r.pass, "{:?}", r.safety);
+    assert!(r.verdicts.safety.is_pass() && r.verdicts.equivalence.is_pass(), "{:?}", r.safety);
 }
 
 #[test]

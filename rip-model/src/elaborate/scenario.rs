@@ -42,19 +42,6 @@ pub fn read(
         let force = f.bool("force").unwrap_or(false);
         if f.given("duration") && duration <= 0.0 {
             diags.push(Diagnostic::error("out-of-range", f.span_of("duration"), "`duration` must be positive"));
-        } else if duration / period > MAX_PERIODS {
-            diags.push(
-                Diagnostic::error(
-                    "too-long",
-                    f.span_of("duration"),
-                    format!(
-                        "{:.2e} control periods is more than the {MAX_PERIODS:.0e} a run can hold, even with `force`",
-                        duration / period
-                    ),
-                )
-                .with_label("the trace keeps one row per period in memory")
-                .with_help("shorten the scenario, or split it into several"),
-            );
         } else if !force && duration > MAX_DURATION {
             diags.push(
                 Diagnostic::error(
@@ -72,6 +59,19 @@ pub fn read(
                     format!("{:.2e} plant steps is more than the 1e9 limit", duration / period * substeps),
                 )
                 .with_help("shorten the scenario, lower `substeps`, or add `force = true`"),
+            );
+        } else if duration / period > MAX_PERIODS {
+            diags.push(
+                Diagnostic::error(
+                    "too-long",
+                    f.span_of("duration"),
+                    format!(
+                        "{:.2e} control periods is more than the {MAX_PERIODS:.0e} a run can hold, even with `force`",
+                        duration / period
+                    ),
+                )
+                .with_label("the trace keeps one row per period in memory")
+                .with_help("shorten the scenario, or split it into several"),
             );
         }
         let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, diags)).collect();
