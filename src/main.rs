@@ -18,5 +18,7 @@ fn main() {
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),
     };
+    // The private SIL build folder of this run, if there was no private cache folder.
+    rip_codegen::sil::cache::cleanup();
     std::process::exit(code as i32);
 }

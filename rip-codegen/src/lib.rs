@@ -27,6 +27,7 @@ pub mod error;
 pub mod eval;
 pub mod lower;
 pub mod pil;
+pub mod private;
 pub mod program;
 pub mod report;
 pub mod sil;

@@ -21,14 +21,20 @@ pub fn run(args: &VerifyArgs) -> Exit {
             let (pil, pil_errors) = if args.no_pil {
                 (Vec::new(), 0)
             } else {
-                // The firmware is built in a scratch folder: `rip verify` writes no output.
-                let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
+                // The firmware is built in a private scratch folder (random name, mode 0700,
+                // removed when dropped): `rip verify` writes no output.
                 let json = args.json;
-                let r = super::pil::run_fitting(&model, checked.source.text.as_bytes(), &scratch, &mut |l| {
-                    if json { eprintln!("{l}") } else { println!("{l}") }
-                });
-                let _ = std::fs::remove_dir_all(&scratch);
-                r
+                match rip_codegen::private::temp_dir("rip-verify-pil-") {
+                    Ok(scratch) => {
+                        super::pil::run_fitting(&model, checked.source.text.as_bytes(), scratch.path(), &mut |l| {
+                            if json { eprintln!("{l}") } else { println!("{l}") }
+                        })
+                    }
+                    Err(e) => {
+                        eprintln!("error: cannot create a private folder for the PIL builds: {e}");
+                        (Vec::new(), 1)
+                    }
+                }
             };
             let pass = report.pass && pil_errors == 0 && pil.iter().all(|r| r.pass);
             if args.json {
@@ -48,7 +54,7 @@ pub fn error_exit(e: &SilError) -> Exit {
     eprintln!("error: {e}");
     match e {
         SilError::ToolMissing(_) => Exit::ToolMissing,
-        SilError::Codegen(_) => Exit::Invalid,
+        SilError::Codegen(_) | SilError::Cache(_) => Exit::Invalid,
         _ => Exit::Failed,
     }
 }

@@ -27,6 +27,7 @@ pub use compare::{Deviation, compare};
 
 use crate::backend::{self, Meta};
 use crate::error::CodegenError;
+use crate::private;
 use crate::program::Program;
 use crate::target::{self, atmega328p, cortex_m4};
 use crate::tools::{self, Tool};
@@ -262,7 +263,8 @@ pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, 
 }
 
 /// Writes and builds the PIL firmware of `model` for `chip` in `dir` (created; files in it are
-/// replaced).
+/// replaced). A file or link already at a name it writes, the compilers' outputs included, is
+/// removed first, never written through ([`private::replace_file`]).
 pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Result<Firmware, PilError> {
     if let Some(t) = chip.missing_tool() {
         return Err(PilError::ToolMissing(t));
@@ -270,10 +272,16 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
     let (program, files) = files(model, model_bytes, chip)?;
     std::fs::create_dir_all(dir).map_err(|e| PilError::Build(format!("cannot create {}: {e}", dir.display())))?;
     for (path, text) in &files {
-        std::fs::write(dir.join(path), text).map_err(|e| PilError::Build(format!("cannot write {path}: {e}")))?;
+        crate::emit::check_relative_path(path)?;
+        private::replace_file(&dir.join(path), text.as_bytes())
+            .map_err(|e| PilError::Build(format!("cannot write {path}: {e}")))?;
     }
     let core_c = format!("{}.c", program.name);
     let core_o = format!("{}.o", program.name);
+    // The compilers and the linker open their outputs without O_EXCL: clear the way first.
+    for out in [core_o.as_str(), "firmware-pil.elf", "rip_simavr_host"] {
+        private::remove_entry(&dir.join(out)).map_err(|e| PilError::Build(format!("cannot replace {out}: {e}")))?;
+    }
     compile(chip, dir, &[&core_c], &core_o, false)?;
     let mut sources = vec!["rip_pil.c"];
     if chip == Chip::CortexM4 {

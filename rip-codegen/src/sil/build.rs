@@ -12,6 +12,7 @@
 use super::SilError;
 use super::cache;
 use crate::emit::GeneratedFile;
+use crate::private;
 use crate::tools::{self, Tool};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -86,26 +87,24 @@ fn run(cmd: &mut Command) -> Result<(), SilError> {
 pub fn c_library(kind: &str, sources: &[(&str, &[u8])], extra: &[&str]) -> Result<PathBuf, SilError> {
     let cc = c_compiler()?;
     let flags: Vec<&str> = C_FLAGS.iter().chain(extra).copied().collect();
-    let name = format!("{kind}-{}.so", cache::key(kind, &cc, &flags, sources));
-    let dest = cache::dir().join(&name);
-    if dest.is_file() {
-        return Ok(dest);
+    let key = cache::key(kind, &cc, &flags, sources);
+    if let Some(lib) = cache::find(kind, &key)? {
+        return Ok(lib);
     }
-    let dir = cache::scratch(kind).map_err(|e| SilError::Build(format!("cache {}: {e}", cache::dir().display())))?;
+    let scratch = cache::scratch(kind)?;
+    let dir = scratch.path();
     for (n, s) in sources {
-        std::fs::write(dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;
+        private::write_new(&dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;
     }
     let out = dir.join("lib.so");
-    let result = run(Command::new(&cc)
-        .current_dir(&dir)
+    run(Command::new(&cc)
+        .current_dir(dir)
         .args(&flags)
         .args(sources.iter().map(|(n, _)| *n).filter(|n| n.ends_with(".c")))
         .arg("-o")
         .arg(&out)
-        .arg("-lm"))
-    .and_then(|()| cache::install(&out, &name).map_err(|e| SilError::Build(format!("cannot install {name}: {e}"))));
-    let _ = std::fs::remove_dir_all(&dir);
-    result
+        .arg("-lm"))?;
+    cache::install(&out, kind, &key)
 }
 
 /// The C core of `name` from generated `files` (target `c` or `f2812`).
@@ -155,25 +154,23 @@ pub fn rust_core(files: &[GeneratedFile], shim: &str) -> Result<PathBuf, SilErro
         .collect();
     let root = format!("{body}\n{shim}");
     let sources: [(&str, &[u8]); 1] = [("lib.rs", root.as_bytes())];
-    let name = format!("rust-{}.so", cache::key("rust", &rustc, RUSTC_FLAGS, &sources));
-    let dest = cache::dir().join(&name);
-    if dest.is_file() {
-        return Ok(dest);
+    let key = cache::key("rust", &rustc, RUSTC_FLAGS, &sources);
+    if let Some(lib) = cache::find("rust", &key)? {
+        return Ok(lib);
     }
-    let dir = cache::scratch("rust").map_err(|e| SilError::Build(format!("cache {}: {e}", cache::dir().display())))?;
+    let scratch = cache::scratch("rust")?;
+    let dir = scratch.path();
     let src = dir.join("lib.rs");
-    std::fs::write(&src, &root).map_err(|e| SilError::Build(format!("cannot write lib.rs: {e}")))?;
+    private::write_new(&src, root.as_bytes()).map_err(|e| SilError::Build(format!("cannot write lib.rs: {e}")))?;
     let out = dir.join("lib.so");
-    let result = run(Command::new(&rustc)
-        .current_dir(&dir)
+    run(Command::new(&rustc)
+        .current_dir(dir)
         .args(RUSTC_FLAGS)
         .args(["--crate-name", "rip_sil_core"])
         .arg(&src)
         .arg("-o")
-        .arg(&out))
-    .and_then(|()| cache::install(&out, &name).map_err(|e| SilError::Build(format!("cannot install {name}: {e}"))));
-    let _ = std::fs::remove_dir_all(&dir);
-    result
+        .arg(&out))?;
+    cache::install(&out, "rust", &key)
 }
 
 /// Compiles `sources` with sanitizers into an executable `exe` (for the sanitizer test: an ASan
@@ -197,7 +194,7 @@ pub fn sanitized_executable_with(
 ) -> Result<(), SilError> {
     let cc = c_compiler()?;
     for (n, s) in sources {
-        std::fs::write(dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;
+        private::replace_file(&dir.join(n), s).map_err(|e| SilError::Build(format!("cannot write {n}: {e}")))?;
     }
     run(Command::new(&cc)
         .current_dir(dir)

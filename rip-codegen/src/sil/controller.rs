@@ -113,11 +113,7 @@ impl SilController {
             Kind::C | Kind::Rust => Engine::Core(Core::load(lib, prog).map_err(SilError::Load)?),
             Kind::Firmware => {
                 // The firmware keeps its state in globals: one private copy per controller.
-                let copy = super::cache::private_copy(lib).map_err(|e| SilError::Load(e.to_string()))?;
-                // SAFETY: a library we built; its initialisers do nothing.
-                let l = unsafe { Library::new(&copy) };
-                let _ = std::fs::remove_file(&copy);
-                let l = l.map_err(|e| SilError::Load(format!("cannot load {}: {e}", lib.display())))?;
+                let l = super::cache::load_private_copy(lib).map_err(SilError::Load)?;
                 // SAFETY: the driver's functions have exactly these signatures (see `shim`).
                 let (reset, step) = unsafe {
                     let r = *l

@@ -106,8 +106,8 @@ impl Core {
     /// # Errors
     /// The loader's message when the library or a symbol is missing.
     pub fn load(lib: &Path, prog: &Program) -> Result<Core, String> {
-        // SAFETY: the library is one we just built from generated code; its initialisers do nothing.
-        let library = unsafe { Library::new(lib) }.map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
+        // Checked first: a private file in a private folder, with the bytes it was built with.
+        let library = super::cache::load(lib)?;
         let sym = |name: String| -> Result<*const (), String> {
             // SAFETY: the symbol is a function of the signature the C header declares.
             unsafe { library.get::<*const ()>(name.as_bytes()) }

@@ -35,6 +35,9 @@ pub enum SilError {
     Build(String),
     /// The library does not load.
     Load(String),
+    /// The cache folder cannot be used: `$RIP_CACHE_DIR` is not private (exit code 2, an invalid
+    /// setting), or no private folder can be made.
+    Cache(String),
 }
 
 impl fmt::Display for SilError {
@@ -48,7 +51,7 @@ impl fmt::Display for SilError {
                 )
             }
             SilError::Codegen(e) => write!(f, "{e}"),
-            SilError::Build(m) | SilError::Load(m) => f.write_str(m),
+            SilError::Build(m) | SilError::Load(m) | SilError::Cache(m) => f.write_str(m),
         }
     }
 }

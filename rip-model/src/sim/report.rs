@@ -187,8 +187,5 @@ pub fn table(runs: &[Run]) -> String {
 
 /// The behaviour verdict over `runs`, one part per scenario.
 pub fn behaviour(runs: &[Run]) -> crate::verdict::Verdict {
-    crate::verdict::Verdict::combine(
-        runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())),
-        "no scenarios",
-    )
+    crate::verdict::Verdict::combine(runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())), "no scenarios")
 }

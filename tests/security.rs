@@ -1,0 +1,253 @@
+//! Local security (issue 11): what another user of the machine can plant must not run inside or be
+//! written by a `rip` they do not own, and model text must not act on the terminal.
+//!
+//! Where the tests run as root (as CI does), the attacker's part runs as `nobody` through
+//! `setpriv`, as it would on a shared machine; otherwise it runs as the same user, and the planted
+//! folders are world-writable instead.
+
+use rip_codegen::sil::{self, Kind, Unit};
+use rip_codegen::tools::{self, Tool};
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SETPRIV: Tool = Tool { name: "setpriv", package: "util-linux" };
+/// The attacker's uid and gid when the tests run as root.
+const NOBODY: u32 = 65534;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rip() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rip"));
+    c.current_dir(root()).env("NO_COLOR", "1");
+    c
+}
+
+fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
+}
+
+/// A fresh folder that every user may write into, like `/tmp` (mode 1777).
+fn shared_tmp() -> tempfile::TempDir {
+    let d = tempfile::Builder::new().prefix("rip-security-").tempdir().expect("a temporary folder");
+    std::fs::set_permissions(d.path(), std::fs::Permissions::from_mode(0o1777)).unwrap();
+    d
+}
+
+fn running_as_root(probe_dir: &Path) -> bool {
+    let probe = probe_dir.join(".whoami");
+    std::fs::write(&probe, b"").unwrap();
+    let uid = std::fs::metadata(&probe).unwrap().uid();
+    std::fs::remove_file(&probe).unwrap();
+    uid == 0
+}
+
+/// Runs `script` with `sh` as the attacker: `nobody` when we are root, else ourselves.
+fn as_attacker(dir: &Path, script: &str) {
+    let mut cmd = if running_as_root(dir) {
+        let setpriv = tools::require_or_skip(SETPRIV).expect("setpriv (util-linux) to drop privileges");
+        let mut c = Command::new(setpriv);
+        c.args(["--reuid", &NOBODY.to_string(), "--regid", &NOBODY.to_string(), "--clear-groups", "sh", "-c"]);
+        c
+    } else {
+        let mut c = Command::new("sh");
+        c.arg("-c");
+        c
+    };
+    let out = cmd.arg(script).current_dir(dir).output().expect("the attacker's shell runs");
+    assert!(out.status.success(), "planting failed: {}", text(&out));
+}
+
+/// A shared library whose constructor writes `marker`: it proves it ran if the marker appears.
+fn evil_library(dir: &Path, marker: &Path) -> PathBuf {
+    let cc = sil::build::c_compiler().expect("a C compiler");
+    let src = dir.join("evil.c");
+    std::fs::write(
+        &src,
+        format!(
+            "#include <stdio.h>\n__attribute__((constructor)) static void planted(void) {{\n  FILE *f = fopen(\"{}\", \"w\");\n  if (f) {{ fputs(\"pwned\\n\", f); fclose(f); }}\n}}\n",
+            marker.display()
+        ),
+    )
+    .unwrap();
+    let lib = dir.join("evil.so");
+    let out = Command::new(cc).args(["-shared", "-fPIC", "-o"]).arg(&lib).arg(&src).output().unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    std::fs::set_permissions(&lib, std::fs::Permissions::from_mode(0o755)).unwrap();
+    lib
+}
+
+/// The model the cache tests verify, and the cache key its C core is built under.
+fn model_and_key(file: &str) -> (PathBuf, String) {
+    let path = root().join(file);
+    let checked = rip_model::check_file(&path).unwrap();
+    let model = checked.model.expect("a valid example");
+    let unit = Unit::generate(&model, checked.source.text.as_bytes(), Kind::C).unwrap();
+    let name = &unit.program.name;
+    let find = |p: &str| unit.files.iter().find(|f| f.path == p).unwrap();
+    let (c, h) = (find(&format!("{name}.c")), find(&format!("{name}.h")));
+    let cc = sil::build::c_compiler().unwrap();
+    let key = sil::cache::key(
+        "core",
+        &cc,
+        sil::build::C_FLAGS,
+        &[(c.path.as_str(), c.contents.as_slice()), (h.path.as_str(), h.contents.as_slice())],
+    );
+    (path, key)
+}
+
+/// Shell commands that plant `lib` in `dir` under every name the cache could look `key` up by.
+fn plant_script(dir: &Path, lib: &Path, key: &str, content_hash: &str) -> String {
+    let d = dir.display();
+    let l = lib.display();
+    format!(
+        "mkdir -p {d} && {{ chmod 777 {d} 2>/dev/null || true; }} && cp {l} {d}/core-{key}.so && cp {l} {d}/core-{key}-{content_hash}.so && chmod 777 {d}/*.so"
+    )
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    rip_codegen::sha256_hex(bytes)
+}
+
+/// With `HOME` and `XDG_CACHE_HOME` unset, rip used to fall back to a shared `<tmp>/rip-cache/sil`
+/// and load whatever library it found there under the expected name.
+#[test]
+fn a_library_planted_in_the_shared_fallback_cache_never_runs() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let tmp = shared_tmp();
+    let marker = tmp.path().join("marker");
+    let lib = evil_library(tmp.path(), &marker);
+    let (model, key) = model_and_key("examples/paper-rip-m4.toml");
+    let hash = sha256_hex(&std::fs::read(&lib).unwrap());
+    let fallback = tmp.path().join("rip-cache/sil");
+    as_attacker(tmp.path(), &plant_script(&fallback, &lib, &key, &hash));
+    let out = rip()
+        .args(["verify", "--no-pil", "--json"])
+        .arg(&model)
+        .env_remove("HOME")
+        .env_remove("XDG_CACHE_HOME")
+        .env_remove("RIP_CACHE_DIR")
+        .env("TMPDIR", tmp.path())
+        .output()
+        .unwrap();
+    assert!(!marker.exists(), "rip loaded a library another user planted in {}:\n{}", fallback.display(), text(&out));
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().filter(|l| l.starts_with("note:") && l.contains("cache")).count(), 1, "{err}");
+}
+
+/// An explicit `RIP_CACHE_DIR` that other users can write to is an invalid argument.
+#[test]
+fn a_world_writable_rip_cache_dir_is_refused_with_exit_2() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let tmp = shared_tmp();
+    let marker = tmp.path().join("marker");
+    let lib = evil_library(tmp.path(), &marker);
+    let (model, key) = model_and_key("examples/paper-rip-m4.toml");
+    let hash = sha256_hex(&std::fs::read(&lib).unwrap());
+    // The user's own folder, left writable by everyone.
+    let cache = tmp.path().join("cache");
+    std::fs::create_dir(&cache).unwrap();
+    std::fs::set_permissions(&cache, std::fs::Permissions::from_mode(0o777)).unwrap();
+    as_attacker(tmp.path(), &plant_script(&cache, &lib, &key, &hash));
+    let out = rip().args(["verify", "--no-pil"]).arg(&model).env("RIP_CACHE_DIR", &cache).output().unwrap();
+    assert!(!marker.exists(), "rip loaded a library from a world-writable RIP_CACHE_DIR:\n{}", text(&out));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("RIP_CACHE_DIR") && err.contains("writable by other users (mode 0777)"), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line, with the reason: {err}");
+    // A folder of another user is refused too, whatever its mode.
+    if running_as_root(tmp.path()) {
+        let theirs = tmp.path().join("theirs");
+        as_attacker(tmp.path(), &format!("mkdir -m 755 {}", theirs.display()));
+        let out = rip().args(["verify", "--no-pil"]).arg(&model).env("RIP_CACHE_DIR", &theirs).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("belongs to uid 65534"), "{err}");
+    }
+}
+
+/// In the user's own cache folder, a file under the expected name whose content is not what was
+/// built (planted, copied in, or corrupted) is rebuilt, never loaded.
+#[test]
+fn a_cached_library_whose_content_does_not_match_is_rebuilt_not_loaded() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let marker = tmp.path().join("marker");
+    let lib = evil_library(tmp.path(), &marker);
+    let (model, key) = model_and_key("examples/paper-rip-m4.toml");
+    let cache = tmp.path().join("cache");
+    std::fs::create_dir(&cache).unwrap();
+    std::fs::set_permissions(&cache, std::fs::Permissions::from_mode(0o700)).unwrap();
+    // The right names, the wrong content: the name's hash is not the file's.
+    std::fs::copy(&lib, cache.join(format!("core-{key}.so"))).unwrap();
+    std::fs::copy(&lib, cache.join(format!("core-{key}-{}.so", "0".repeat(64)))).unwrap();
+    let out = rip().args(["verify", "--no-pil", "--json"]).arg(&model).env("RIP_CACHE_DIR", &cache).output().unwrap();
+    assert!(!marker.exists(), "rip loaded a cached library whose content was not the one it built:\n{}", text(&out));
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+}
+
+/// `rip verify` built its PIL firmware in a predictable `<tmp>/rip-verify-pil-<pid>/` and wrote
+/// through whatever it found there: symbolic links planted by another user pointed its writes at
+/// a victim file.
+#[test]
+fn verify_does_not_write_through_links_planted_in_its_scratch_folder() {
+    for tool in rip_codegen::pil::Chip::CortexM4.tools() {
+        if tools::require_or_skip(*tool).is_none() {
+            return;
+        }
+    }
+    let tmp = shared_tmp();
+    let victim = tmp.path().join("victim.txt");
+    std::fs::write(&victim, "precious\n").unwrap();
+    std::fs::set_permissions(&victim, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let model = root().join("examples/paper-rip-m4.toml");
+    let checked = rip_model::check_file(&model).unwrap();
+    let m = checked.model.expect("a valid example");
+    let chip = rip_codegen::pil::Chip::CortexM4;
+    let (program, files) = rip_codegen::pil::files(&m, checked.source.text.as_bytes(), chip).unwrap();
+    let mut names: Vec<String> = files.into_iter().map(|(p, _)| p).collect();
+    names.extend([format!("{}.o", program.name), "firmware-pil.elf".into()]);
+    // rip waits for the go-ahead, so its pid is known before it runs (`exec` keeps the pid).
+    let go = tmp.path().join("go");
+    let child = Command::new("sh")
+        .arg("-c")
+        .arg("while [ ! -e \"$GO\" ]; do sleep 0.01; done; exec \"$RIP\" verify --json \"$MODEL\"")
+        .env("GO", &go)
+        .env("RIP", env!("CARGO_BIN_EXE_rip"))
+        .env("MODEL", &model)
+        .env("TMPDIR", tmp.path())
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let scratch = tmp.path().join(format!("rip-verify-pil-{}", child.id()));
+    let mut script = String::new();
+    for chip in rip_codegen::pil::Chip::ALL {
+        let d = scratch.join(format!("pil-{chip}"));
+        script.push_str(&format!("mkdir -p {} && ", d.display()));
+        for n in &names {
+            script.push_str(&format!("ln -s {} {}/{n} && ", victim.display(), d.display()));
+        }
+    }
+    script.push_str(&format!("chmod -R 777 {}", scratch.display()));
+    as_attacker(tmp.path(), &script);
+    std::fs::write(&go, b"").unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&victim).unwrap(),
+        "precious\n",
+        "rip wrote through a planted link into the victim file:\n{}",
+        text(&out)
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+}
