@@ -28,10 +28,8 @@ fn runs(v: &Value) -> Vec<Value> {
 
 /// A scratch directory for one test, emptied first.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rip-sim-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    // A private folder with a random name, never a predictable one in the shared /tmp.
+    rip_codegen::private::temp_dir(&format!("rip-sim-cli-{name}-")).expect("a private folder").keep()
 }
 
 #[test]

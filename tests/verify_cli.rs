@@ -17,9 +17,8 @@ fn rip() -> Command {
 }
 
 fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rip-verify-cli-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    // A private folder with a random name, never a predictable one in the shared /tmp.
+    rip_codegen::private::temp_dir(&format!("rip-verify-cli-{tag}-")).expect("a private folder").keep()
 }
 
 #[test]

@@ -32,7 +32,7 @@ fn main() -> ExitCode {
         if let Some(s) = seconds {
             scenario.duration = s;
         }
-        let dir = std::env::temp_dir().join(format!("rip-pil-reference-{}-{chip}", std::process::id()));
+        let dir = rip_codegen::private::temp_dir(&format!("rip-pil-reference-{chip}-")).expect("a folder").keep();
         let gen_dir = dir.join("generated");
         let run = pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, &gen_dir).expect("PIL runs");
 

@@ -7,10 +7,17 @@
 //! so nothing is ever written outside the destination. An existing destination is replaced only
 //! if it is empty or was itself made by `rip gen` (it holds a `trace.json` with
 //! `"generator": "rip"`), so a mistyped `--out` cannot delete someone's files.
+//!
+//! The temporary folders have random names ([`tempfile`]), and files and folders inside are
+//! created with `O_EXCL` ([`crate::private`]): nothing planted beside the destination, a
+//! symbolic link included, is ever written through. [`write_file`] does the same for one file.
 
 use crate::error::CodegenError;
+use crate::private;
+use std::fs::Permissions;
+use std::io::Write;
+use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// One file of a generated tree.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -95,34 +102,47 @@ pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, 
     }
     std::fs::create_dir_all(&parent).map_err(|e| io("create", &parent, e))?;
 
-    static COUNTER: AtomicU32 = AtomicU32::new(0);
-    let unique = format!("{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-    let tmp = parent.join(format!(".{name}.rip-new-{unique}"));
-    let old = parent.join(format!(".{name}.rip-old-{unique}"));
-
+    // Folders with random names beside the destination (mode 0777 less the umask, as
+    // `create_dir` gives): the new tree, and an empty one the old tree is renamed onto.
+    let fresh = |tag: &str| {
+        tempfile::Builder::new()
+            .prefix(&format!(".{name}.rip-{tag}-"))
+            .permissions(Permissions::from_mode(0o777))
+            .tempdir_in(&parent)
+            .map(tempfile::TempDir::keep)
+            .map_err(|e| io("create a folder in", &parent, e))
+    };
+    let tmp = fresh("new")?;
     let result = (|| -> Result<Vec<Written>, CodegenError> {
-        std::fs::create_dir(&tmp).map_err(|e| io("create", &tmp, e))?;
         let mut written = Vec::with_capacity(files.len());
         for f in files {
-            let p = tmp.join(&f.path);
-            if let Some(dir) = p.parent() {
-                std::fs::create_dir_all(dir).map_err(|e| io("create", dir, e))?;
+            let parts: Vec<&str> = f.path.split('/').collect();
+            let mut dir = tmp.clone();
+            for part in &parts[..parts.len() - 1] {
+                dir.push(part);
+                private::create_dir_new(&dir).map_err(|e| io("create", &dir, e))?;
             }
-            std::fs::write(&p, &f.contents).map_err(|e| io("write", &p, e))?;
+            let p = tmp.join(&f.path);
+            private::write_new(&p, &f.contents).map_err(|e| io("write", &p, e))?;
             written.push(Written { path: dest.join(&f.path), bytes: f.contents.len() });
         }
-        if exists {
-            std::fs::rename(dest, &old).map_err(|e| io("move aside", dest, e))?;
+        let old = if exists { Some(fresh("old")?) } else { None };
+        if let Some(old) = &old {
+            // Renaming a folder onto an empty one replaces it.
+            if let Err(e) = std::fs::rename(dest, old) {
+                let _ = std::fs::remove_dir(old);
+                return Err(io("move aside", dest, e));
+            }
         }
         if let Err(e) = std::fs::rename(&tmp, dest) {
-            if exists {
+            if let Some(old) = &old {
                 // Put the old tree back; the new one is discarded below.
-                let _ = std::fs::rename(&old, dest);
+                let _ = std::fs::rename(old, dest);
             }
             return Err(io("rename into", dest, e));
         }
-        if exists {
-            let _ = std::fs::remove_dir_all(&old);
+        if let Some(old) = &old {
+            let _ = std::fs::remove_dir_all(old);
         }
         Ok(written)
     })();
@@ -132,9 +152,62 @@ pub fn write_tree(dest: &Path, files: &[GeneratedFile]) -> Result<Vec<Written>, 
     result
 }
 
+/// Writes `bytes` as `dir/name` (creating `dir`) through a new temporary file with a random name
+/// in `dir` and a rename, so a reader never sees half a file and nothing already at either name,
+/// a link included, is written through. The file gets mode 0666 less the umask.
+///
+/// # Errors
+/// I/O errors.
+pub fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<PathBuf> {
+    std::fs::create_dir_all(dir)?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".tmp")
+        .permissions(Permissions::from_mode(0o666))
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    let dest = dir.join(name);
+    tmp.persist(&dest).map_err(|e| e.error)?;
+    Ok(dest)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn writes_never_follow_links_planted_beside_or_at_the_destination() {
+        let t = crate::private::temp_dir("rip-emit-test-").unwrap();
+        let victim = t.path().join("victim");
+        std::fs::write(&victim, b"precious").unwrap();
+        // The old predictable names of the temporary folders, planted as links.
+        for n in [".out.rip-new-1-0", ".out.rip-old-1-0", ".report.html.tmp"] {
+            std::os::unix::fs::symlink(&victim, t.path().join(n)).unwrap();
+        }
+        let files = vec![
+            GeneratedFile { path: "a.c".into(), contents: b"int a;".to_vec() },
+            GeneratedFile { path: "src/lib.rs".into(), contents: b"//".to_vec() },
+            GeneratedFile { path: "trace.json".into(), contents: br#"{"generator":"rip"}"#.to_vec() },
+        ];
+        let dest = t.path().join("out");
+        // Written, then replaced twice (the old tree moved aside and removed).
+        for _ in 0..3 {
+            write_tree(&dest, &files).unwrap();
+        }
+        assert_eq!(std::fs::read(dest.join("src/lib.rs")).unwrap(), b"//");
+        // One file: a link at its name is replaced, not written through.
+        std::os::unix::fs::symlink(&victim, t.path().join("report.html")).unwrap();
+        let p = write_file(t.path(), "report.html", b"<html>").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"<html>");
+        assert!(std::fs::symlink_metadata(&p).unwrap().file_type().is_file());
+        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+        let left: Vec<String> = std::fs::read_dir(t.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".rip-") || n.ends_with(".tmp"))
+            .collect();
+        assert_eq!(left.len(), 3, "only the planted links are left: {left:?}");
+    }
 
     #[test]
     fn paths_outside_the_folder_are_refused() {

@@ -10,10 +10,7 @@ fn rip(dir: &Path, args: &[&str]) -> Output {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rip-cli-gen-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    rip_codegen::private::temp_dir(&format!("rip-cli-gen-{tag}-")).expect("a private folder").keep()
 }
 
 fn example(name: &str) -> String {

@@ -30,7 +30,7 @@ fn examples() -> Vec<String> {
 }
 
 fn work_dir(tag: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("rip-pil-test-{}-{tag}", std::process::id()))
+    rip_codegen::private::temp_dir(&format!("rip-pil-test-{tag}-")).expect("a private folder").keep()
 }
 
 fn run(example: &str, chip: Chip, tag: &str) -> PilRun {
@@ -118,6 +118,7 @@ fn rip_pil_exits_3_naming_the_package_when_a_tool_is_missing() {
     assert_eq!(out.status.code(), Some(3), "{out:?}");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("apt-get install gcc-arm-none-eabi"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -15,10 +15,7 @@ fn rustc() -> String {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rip-rust-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    rip_codegen::private::temp_dir(&format!("rip-rust-test-{tag}-")).expect("a private folder").keep()
 }
 
 #[test]

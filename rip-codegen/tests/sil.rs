@@ -233,9 +233,7 @@ fn the_c_core_and_the_firmware_run_the_paper_scenarios_clean_under_asan_and_ubsa
             input.push('\n');
         }
     }
-    let dir = std::env::temp_dir().join(format!("rip-sil-asan-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = rip_codegen::private::temp_dir("rip-sil-asan-").expect("a private folder").keep();
     let src = |u: &Unit, p: &str| u.files.iter().find(|f| f.path == p).expect(p).contents.clone();
     let name = core.program.name.clone();
     let (c, h) = (src(&core, &format!("{name}.c")), src(&core, &format!("{name}.h")));

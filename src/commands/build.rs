@@ -134,12 +134,8 @@ fn verdict(ok: bool) -> &'static str {
     if ok { "pass" } else { "FAIL" }
 }
 
-/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.
+/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file
+/// (and never through a link planted there: [`emit::write_file`]).
 fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<PathBuf> {
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)?;
-    let dest = dir.join(name);
-    std::fs::rename(&tmp, &dest)?;
-    Ok(dest)
+    emit::write_file(dir, name, bytes)
 }

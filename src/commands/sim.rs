@@ -50,12 +50,10 @@ fn scenarios(args: &SimArgs, model: &rip_model::ir::Model) -> Result<Vec<Scenari
     Ok(list)
 }
 
-/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.
+/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file
+/// (and never through a link planted there: `rip_codegen::emit::write_file`).
 fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, dir.join(name))
+    rip_codegen::emit::write_file(dir, name, bytes).map(drop)
 }
 
 fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {

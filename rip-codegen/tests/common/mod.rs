@@ -48,8 +48,8 @@ pub fn generate(example: &str, target: &str) -> Result<Generated, rip_codegen::C
 
 /// Writes a generated tree into a fresh temporary folder and returns it.
 pub fn write_temp(g: &Generated, tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rip-codegen-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // A private folder with a random name, never a predictable one in the shared /tmp.
+    let dir = rip_codegen::private::temp_dir(&format!("rip-codegen-test-{tag}-")).expect("a private folder").keep();
     rip_codegen::emit::write_tree(&dir, &g.files).expect("the tree writes");
     dir
 }
