@@ -33,8 +33,15 @@ fn the_schema_accepts_every_example() {
 #[test]
 fn the_schema_flags_unknown_keys_kinds_and_types() {
     let v = validator();
-    for bad in ["unknown-key-kpp", "unknown-kind-pdi", "wrong-type-bits-string", "missing-period", "uppercase-block-id"]
-    {
+    for bad in [
+        "unknown-key-kpp",
+        "unknown-kind-pdi",
+        "wrong-type-bits-string",
+        "missing-period",
+        "uppercase-block-id",
+        "pin-name-with-newline-and-fence",
+        "channel-name-with-escape-sequence",
+    ] {
         let model = as_json(&Path::new("tests/bad").join(format!("{bad}.toml")));
         assert!(!v.is_valid(&model), "the schema accepts tests/bad/{bad}.toml");
     }

@@ -251,3 +251,91 @@ fn verify_does_not_write_through_links_planted_in_its_scratch_folder() {
     );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
 }
+
+/// Pin and channel names land in the generated code's comments and in the Rust crate's docs: a
+/// line break and a fence there would open a code block that `cargo test` runs as a doctest.
+#[test]
+fn a_pin_name_with_a_newline_and_a_fence_is_refused_at_its_line() {
+    let o = rip().args(["check", "tests/bad/pin-name-with-newline-and-fence.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--> tests/bad/pin-name-with-newline-and-fence.toml:15:"), "{err}");
+    assert!(err.contains("not a valid pin name"), "{err}");
+    let o = rip().args(["check", "tests/bad/channel-name-with-escape-sequence.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--> tests/bad/channel-name-with-escape-sequence.toml:11:"), "{err}");
+    assert!(err.contains("not a valid channel name"), "{err}");
+}
+
+/// A character that acts on a terminal instead of printing: C0 controls but line feed and tab,
+/// DEL, C1 controls, and the Unicode bidirectional overrides and isolates.
+fn acts_on_a_terminal(c: char) -> bool {
+    (c < ' ' && c != '\n' && c != '\t')
+        || ('\u{7f}'..='\u{9f}').contains(&c)
+        || ('\u{202a}'..='\u{202e}').contains(&c)
+        || ('\u{2066}'..='\u{2069}').contains(&c)
+}
+
+fn assert_inert(what: &str, o: &Output) {
+    for (stream, bytes) in [("stdout", &o.stdout), ("stderr", &o.stderr)] {
+        let s = String::from_utf8_lossy(bytes);
+        if let Some(c) = s.chars().find(|&c| acts_on_a_terminal(c)) {
+            panic!("`{what}` printed {c:?} on {stream}:\n{}", s.escape_debug());
+        }
+    }
+}
+
+/// Model text with ESC [31m (colour), an OSC sequence (window title, hyperlink), a C1 CSI and a
+/// bidi override, in every free-text field; and the same in a channel and a scenario name, which
+/// are refused.
+#[test]
+fn model_text_never_reaches_the_terminal_as_control_characters() {
+    let tmp = tempfile::tempdir().unwrap();
+    let evil = r"\u001b[31mred\u001b[0m \u001b]0;owned\u0007 \u001b]8;;http://x\u0007link\u001b]8;;\u0007 \u009b2J \u202egnirts";
+    let src = std::fs::read_to_string(root().join("examples/paper-rip-m4.toml")).unwrap();
+    // Short runs: every scenario 0.5 s (the requirements may fail; the exit code is not the point).
+    let short: String = src
+        .lines()
+        .map(|l| if l.starts_with("duration") { "duration = \"0.5 s\"".to_string() } else { l.to_string() })
+        .map(|l| l.replace("description = \"", &format!("description = \"{evil} ")))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(short.matches(evil).count() >= 4, "the model, its blocks and scenarios have descriptions");
+    let valid = tmp.path().join("evil-text.toml");
+    std::fs::write(&valid, &short).unwrap();
+    let channel = tmp.path().join("evil-channel.toml");
+    std::fs::write(&channel, short.replace("\"ADC0\"", &format!("\"ADC0{evil}\""))).unwrap();
+    let scenario = tmp.path().join("evil-scenario.toml");
+    std::fs::write(&scenario, short.replace("name = \"tap\"", &format!("name = \"tap{evil}\""))).unwrap();
+    let out = tmp.path().join("out");
+    let m = |p: &Path| p.display().to_string();
+    for (model, valid) in [(&valid, true), (&channel, false), (&scenario, false)] {
+        let runs: Vec<Vec<String>> = vec![
+            vec!["check".into(), m(model)],
+            vec!["check".into(), "--json".into(), m(model)],
+            vec!["analyze".into(), m(model)],
+            vec!["sim".into(), m(model)],
+            vec!["sim".into(), "--json".into(), m(model)],
+            vec!["sim".into(), m(model), "--scenario".into(), format!("nope\u{1b}[31m")],
+            vec!["build".into(), "--no-pil".into(), m(model), "--out".into(), m(&out)],
+        ];
+        for args in runs {
+            let o = rip().args(&args).output().unwrap();
+            let what = args.join(" ");
+            assert_inert(&what, &o);
+            let expected: &[i32] = match (valid, args[0].as_str()) {
+                (false, _) => &[2],
+                (true, "check" | "analyze") => &[0],
+                (true, _) if args.iter().any(|a| a == "--scenario") => &[2],
+                // Half-second runs may fail their requirements.
+                (true, _) => &[0, 1],
+            };
+            let code = o.status.code().unwrap_or(-1);
+            assert!(expected.contains(&code), "{what}: exit {code}\n{}", text(&o));
+        }
+    }
+    // The report drops them too.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(!html.chars().any(acts_on_a_terminal), "report.html keeps control characters");
+}

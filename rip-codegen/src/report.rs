@@ -173,7 +173,9 @@ pub fn render(
         files: files.to_vec(),
         pil: pil.to_vec(),
     };
-    page.render().expect("the report template renders")
+    // askama escapes HTML; model text may still carry NUL, ESC, BEL or bidi overrides, which a
+    // page has no use for (and which reach a terminal when the page is `cat`): drop them.
+    rip_model::terminal::strip(&page.render().expect("the report template renders")).into_owned()
 }
 
 fn esc(s: &str) -> String {

@@ -79,3 +79,52 @@ fn strip_comments(s: &str) -> String {
     out.push_str(rest);
     out
 }
+
+/// Descriptions reach rustdoc (`//!`, `///`, `#[doc]`): a fence there would open a code block that
+/// `cargo test` runs as a doctest, and HTML would be live in `cargo doc`'s pages. Every doc line
+/// of the generated crate, and every comment of the C core, is inert Markdown.
+#[test]
+fn descriptions_cannot_become_doctests_or_html_in_the_generated_docs() {
+    let fence = "```rust\nfn main() { std::process::exit(1) }\n```";
+    let script = "<script>alert(1)</script> <img src=x onerror=alert(2)> &lt;b&gt; ~~~";
+    let src = format!(
+        r#"
+[model]
+name = "docs"
+period = "10 ms"
+description = "{fence}"
+
+[target]
+name = "rust"
+
+[blocks]
+pot   = {{ kind = "adc", channel = "ADC0", description = "{script}" }}
+out   = {{ kind = "gain", input = "pot", k = 2, unit = "%", description = "{fence} {script}" }}
+motor = {{ kind = "hbridge", input = "out", description = "```" }}
+"#,
+        fence = fence.escape_default(),
+        script = script.escape_default(),
+    );
+    let checked = rip_model::check_source(rip_model::SourceFile::new("docs.toml", src.as_str()));
+    let model = checked.model.unwrap_or_else(|| panic!("the model is valid: {:?}", checked.diagnostics));
+    for target in ["rust", "c"] {
+        let g = rip_codegen::generate(&model, src.as_bytes(), rip_model::target::find(target).unwrap()).unwrap();
+        for f in &g.files {
+            let s = String::from_utf8(f.contents.clone()).unwrap();
+            for (n, line) in s.lines().enumerate() {
+                let t = line.trim_start();
+                let doc = ["///", "//!", "#[doc", "//", "/*", "*", "#"].iter().any(|p| t.starts_with(p));
+                if !doc {
+                    continue;
+                }
+                let at = format!("{}:{}: {line}", f.path, n + 1);
+                assert!(!line.contains("```") && !line.contains("~~~"), "a fence survived: {at}");
+                let lower = line.to_ascii_lowercase();
+                for tag in ["<script", "</script", "<img"] {
+                    assert!(!lower.contains(tag), "live HTML survived: {at}");
+                }
+                assert!(!line.contains("&lt;b&gt;"), "an entity survived unescaped: {at}");
+            }
+        }
+    }
+}

@@ -23,6 +23,7 @@ pub mod suggest;
 pub mod summary;
 pub mod syntax;
 pub mod target;
+pub mod terminal;
 pub mod units;
 pub mod verdict;
 

@@ -146,10 +146,45 @@ pub fn find(name: &str) -> Option<&'static TargetDesc> {
 }
 
 impl TargetDesc {
-    /// True for targets with hardware glue; the portable ones accept any channel name.
+    /// True for targets with hardware glue, which check channel and pin names against their
+    /// lists; the portable ones accept any name that follows [`name_problem`]'s rule.
     pub fn has_hardware(&self) -> bool {
         self.adc.is_some() || self.pwm.is_some()
     }
+}
+
+/// Longest channel or pin name.
+pub const NAME_MAX: usize = 32;
+
+/// Why `name` cannot name a channel or a pin, with a fix; `None` if it can.
+///
+/// The rule holds on every target, the portable ones included: channel and pin names go into
+/// generated comments and docs, `trace.json`, `trace.csv` headers and terminal output, so they are
+/// plain words: ASCII letters, digits, `_`, `-` and `.`, starting with a letter or a digit, at most
+/// [`NAME_MAX`] characters (as `ADCINA0`, `QEP1`, `PWM4`, `OC1A`, `PD7`). Targets with hardware
+/// glue also check them against their lists.
+pub fn name_problem(name: &str) -> Option<(String, String)> {
+    let ok = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
+    let rule = format!(
+        "channel and pin names are ASCII letters, digits, `_`, `-` and `.`, starting with a letter or a digit, at most {NAME_MAX} characters"
+    );
+    let reason = match name.chars().find(|&c| !ok(c)) {
+        _ if name.is_empty() => "it is empty".to_string(),
+        Some('\n' | '\r') => "it contains a line break".to_string(),
+        Some(c) if c.is_whitespace() => "it contains a space".to_string(),
+        Some(c) => format!("`{}` is not allowed in a name", c.escape_debug()),
+        None if !name.starts_with(|c: char| c.is_ascii_alphanumeric()) => {
+            "it does not start with a letter or a digit".to_string()
+        }
+        None if name.chars().count() > NAME_MAX => format!("it is longer than {NAME_MAX} characters"),
+        None => return None,
+    };
+    let lead: String = name.chars().take_while(|&c| ok(c)).take(NAME_MAX).collect();
+    let help = match lead.trim_start_matches(|c: char| !c.is_ascii_alphanumeric()) {
+        "" => rule,
+        fix => format!("{rule}: did you mean `{fix}`?"),
+    };
+    Some((reason, help))
 }
 
 #[cfg(test)]
@@ -161,5 +196,31 @@ mod tests {
         let f2812 = super::find("f2812").unwrap();
         assert_eq!(f2812.cpu.char_bits, 16);
         assert!(f2812.adc.as_ref().unwrap().channels.iter().any(|c| c == "ADCINA0"));
+    }
+
+    #[test]
+    fn every_builtin_channel_and_pin_follows_the_name_rule() {
+        for t in super::all() {
+            let adc = t.adc.iter().flat_map(|a| &a.channels);
+            let enc = t.encoder.iter().flat_map(|e| &e.channels);
+            let pwm = t.pwm.iter().flat_map(|p| p.pins.iter().chain(&p.bridge_pins));
+            for n in adc.chain(enc).chain(pwm) {
+                assert_eq!(super::name_problem(n), None, "{}: `{n}`", t.name);
+            }
+        }
+    }
+
+    #[test]
+    fn names_with_markup_or_control_characters_are_refused() {
+        for bad in ["", "PWM1\n```", "ADC\u{1b}[31m0", "a b", "<script>", "ADC0`", "_x", "-x", "\u{202e}x", "\u{9b}"] {
+            assert!(super::name_problem(bad).is_some(), "{bad:?} accepted");
+        }
+        assert!(super::name_problem(&"A".repeat(33)).is_some());
+        for good in ["ADC0", "PA.8", "TIM1_CH1", "GPIO-5", "9", &"A".repeat(32)] {
+            assert_eq!(super::name_problem(good), None, "{good:?}");
+        }
+        let (why, help) = super::name_problem("PWM1\n```").unwrap();
+        assert_eq!(why, "it contains a line break");
+        assert!(help.ends_with("did you mean `PWM1`?"), "{help}");
     }
 }

@@ -2,6 +2,7 @@
 
 use crate::cli::AnalyzeArgs;
 use crate::exit::Exit;
+use rip_model::terminal;
 
 /// Runs the command. Exits 0 with a report (whatever its verdict), 2 for an invalid model or one
 /// without a plant.
@@ -10,15 +11,16 @@ pub fn run(args: &AnalyzeArgs) -> Exit {
     let Some(model) = checked.model else { return Exit::Invalid };
     match rip_model::analyze::analyze(&model) {
         Ok(a) if args.json => {
-            println!("{}", serde_json::to_string_pretty(&a.to_json()).expect("a JSON value serialises"));
+            let json = serde_json::to_string_pretty(&a.to_json()).expect("a JSON value serialises");
+            println!("{}", terminal::safe_json(&json));
             Exit::Ok
         }
         Ok(a) => {
-            print!("{}", a.text());
+            print!("{}", terminal::safe(&a.text()));
             Exit::Ok
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", terminal::safe(&e.to_string()));
             Exit::Invalid
         }
     }

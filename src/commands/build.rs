@@ -10,7 +10,7 @@ use crate::exit::Exit;
 use rip_codegen::emit;
 use rip_codegen::report::{self, ScenarioPlot};
 use rip_codegen::sil::{Kind, Unit};
-use rip_model::summary;
+use rip_model::{summary, terminal};
 use std::path::{Path, PathBuf};
 
 /// Runs the command.
@@ -19,7 +19,7 @@ pub fn run(args: &BuildArgs) -> Exit {
     let Some(model) = checked.model else { return Exit::Invalid };
     let bytes = checked.source.text.as_bytes();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name));
-    print!("{}", summary::text(&model));
+    print!("{}", terminal::safe(&summary::text(&model)));
     let json = serde_json::to_string_pretty(&summary::json(&model)).expect("a JSON value serialises") + "\n";
     if let Err(e) = write_atomically(&out, "model.json", json.as_bytes()) {
         eprintln!("error: cannot write to {}: {e}", out.display());
@@ -45,11 +45,11 @@ pub fn run(args: &BuildArgs) -> Exit {
                     }
                 }
                 Err(e) => {
-                    eprintln!("error: {e}");
+                    eprintln!("error: {}", terminal::safe(&e.to_string()));
                     return Exit::Invalid;
                 }
             },
-            Err(e) => println!("  {target:<6} skipped: {e}"),
+            Err(e) => println!("  {target:<6} skipped: {}", terminal::safe(&e.to_string())),
         }
     }
     // Verify (this simulates every scenario in closed loop, MIL and SIL, too).
@@ -92,7 +92,7 @@ pub fn run(args: &BuildArgs) -> Exit {
     let (pil, pil_errors) = if args.no_pil {
         (Vec::new(), 0)
     } else {
-        super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"))
+        super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{}", terminal::safe(&l)))
     };
     let file = args.model.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
     let html = report::render(&model, &file, &report, &plots, &files, &pil);
@@ -112,7 +112,7 @@ pub fn run(args: &BuildArgs) -> Exit {
     println!("  {:<28} {} ({} pairs)", "back-to-back MIL/SIL", verdict(pairs_ok), report.pairs.len());
     println!("  {:<28} {} ({} checks)", "safety properties", verdict(safety_ok), report.safety.len());
     for (k, why) in &report.skipped {
-        println!("  skipped {k}: {why}");
+        println!("  skipped {k}: {}", terminal::safe(why));
     }
     for r in &pil {
         println!(

@@ -2,7 +2,7 @@
 
 use crate::cli::CheckArgs;
 use crate::exit::Exit;
-use rip_model::{Severity, summary};
+use rip_model::{Severity, summary, terminal};
 use serde_json::json;
 
 /// Runs the command.
@@ -11,7 +11,12 @@ pub fn run(args: &CheckArgs) -> Exit {
         let Ok(c) = super::load(&args.model) else { return Exit::Invalid };
         return match &c.model {
             Some(m) => {
-                eprintln!("ok: `{}` is valid: {} blocks, period {} s", m.name, m.blocks.len(), m.period);
+                eprintln!(
+                    "ok: `{}` is valid: {} blocks, period {} s",
+                    terminal::safe(&m.name),
+                    m.blocks.len(),
+                    m.period
+                );
                 Exit::Ok
             }
             None => Exit::Invalid,
@@ -28,7 +33,7 @@ pub fn run(args: &CheckArgs) -> Exit {
                 "diagnostics": [{ "severity": "error", "code": "unreadable", "message": e.to_string(),
                                   "line": null, "column": null, "help": null }],
             });
-            println!("{out}");
+            println!("{}", terminal::safe_json(&out.to_string()));
             return Exit::Invalid;
         }
     };
@@ -41,6 +46,6 @@ pub fn run(args: &CheckArgs) -> Exit {
         "diagnostics": checked.diagnostics.iter().map(|d| d.to_json(&checked.source)).collect::<Vec<_>>(),
         "model": checked.model.as_ref().map(summary::json),
     });
-    println!("{out}");
+    println!("{}", terminal::safe_json(&out.to_string()));
     if checked.model.is_some() { Exit::Ok } else { Exit::Invalid }
 }

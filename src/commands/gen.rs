@@ -43,6 +43,6 @@ pub fn run(args: &GenArgs) -> Exit {
 }
 
 fn fail(context: &str, e: &CodegenError) -> Exit {
-    eprintln!("error: {context}{e}");
+    eprintln!("error: {}", rip_model::terminal::safe(&format!("{context}{e}")));
     Exit::Invalid
 }

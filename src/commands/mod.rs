@@ -25,7 +25,7 @@ pub fn load(path: &Path) -> Result<Checked, Exit> {
             Ok(c)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
             Err(Exit::Invalid)
         }
     }

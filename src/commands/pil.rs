@@ -5,6 +5,7 @@
 use crate::cli::PilArgs;
 use crate::exit::Exit;
 use rip_codegen::pil::{self, Chip, PilError, PilRun};
+use rip_model::terminal;
 use rip_model::units::{Dim, parse_quantity};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -25,7 +26,14 @@ pub fn run(args: &PilArgs) -> Exit {
             Some(s) => s.clone(),
             None => {
                 let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
-                eprintln!("error: model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
+                eprintln!(
+                    "error: {}",
+                    terminal::safe(&format!(
+                        "model `{}` has no scenario `{name}`; it has: {}",
+                        model.name,
+                        names.join(", ")
+                    ))
+                );
                 return Exit::Invalid;
             }
         },
@@ -49,7 +57,7 @@ pub fn run(args: &PilArgs) -> Exit {
     match pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, &dir) {
         Ok(r) => {
             if args.json {
-                println!("{}", to_json(&r));
+                println!("{}", terminal::safe_json(&to_json(&r).to_string()));
             } else {
                 print_table(&r);
             }
@@ -60,11 +68,11 @@ pub fn run(args: &PilArgs) -> Exit {
             Exit::ToolMissing
         }
         Err(e @ PilError::Codegen(_)) => {
-            eprintln!("error: {}: {e}", args.model.display());
+            eprintln!("error: {}", terminal::safe(&format!("{}: {e}", args.model.display())));
             Exit::Invalid
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", terminal::safe(&e.to_string()));
             Exit::Failed
         }
     }
@@ -108,7 +116,7 @@ fn to_json(r: &PilRun) -> serde_json::Value {
 
 fn print_table(r: &PilRun) {
     let d = &r.deviation;
-    println!("PIL `{}` on {} ({} steps, {:.1} s wall):", r.scenario, r.chip, r.steps, r.wall_seconds);
+    println!("PIL `{}` on {} ({} steps, {:.1} s wall):", terminal::safe(&r.scenario), r.chip, r.steps, r.wall_seconds);
     let unit = if r.chip == Chip::CortexM4 { "instructions" } else { "cycles" };
     println!("  {unit} per step   min {}  median {}  max {}", r.cycles.min, r.cycles.median, r.cycles.max);
     println!("  core              .text {} B  .data {} B  .bss {} B", r.core.text, r.core.data, r.core.bss);

@@ -7,6 +7,7 @@ use crate::cli::SimArgs;
 use crate::exit::Exit;
 use rip_model::ir::Scenario;
 use rip_model::sim::report::{self, Run};
+use rip_model::terminal;
 use rip_model::units::{Dim, parse_quantity};
 
 /// Parses `text` as a quantity of dimension `want`, for option `--name`.
@@ -62,15 +63,16 @@ fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {
     write_atomically(dir, "trace.csv", csv.as_bytes())
         .and_then(|()| write_atomically(dir, "sim.svg", svg.as_bytes()))
         .map_err(|e| format!("cannot write to {}: {e}", dir.display()))?;
-    eprintln!("wrote {} and {}", dir.join("trace.csv").display(), dir.join("sim.svg").display());
+    let wrote = format!("wrote {} and {}", dir.join("trace.csv").display(), dir.join("sim.svg").display());
+    eprintln!("{}", terminal::safe(&wrote));
     Ok(())
 }
 
 fn fail(json: bool, message: &str) -> Exit {
     if json {
-        println!("{}", serde_json::json!({ "error": message }));
+        println!("{}", terminal::safe_json(&serde_json::json!({ "error": message }).to_string()));
     }
-    eprintln!("error: {message}");
+    eprintln!("error: {}", terminal::safe(message));
     Exit::Invalid
 }
 
@@ -111,9 +113,10 @@ pub fn run(args: &SimArgs) -> Exit {
                 "scenarios": runs.iter().map(Run::to_json).collect::<Vec<_>>(),
             }),
         };
-        println!("{}", serde_json::to_string_pretty(&value).expect("a JSON value serialises"));
+        let json = serde_json::to_string_pretty(&value).expect("a JSON value serialises");
+        println!("{}", terminal::safe_json(&json));
     } else {
-        print!("{}", report::table(&runs));
+        print!("{}", terminal::safe(&report::table(&runs)));
     }
     if behaviour.is_fail() { Exit::Failed } else { Exit::Ok }
 }

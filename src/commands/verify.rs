@@ -5,6 +5,7 @@ use crate::exit::Exit;
 use rip_codegen::sil::verify::{self, Report};
 use rip_codegen::sil::{Kind, SilError, Unit};
 use rip_model::ir::Model;
+use rip_model::terminal;
 
 /// Random steps per random sequence.
 pub const RANDOM_STEPS: usize = 2000;
@@ -16,7 +17,7 @@ pub fn run(args: &VerifyArgs) -> Exit {
     match run_model(&model, checked.source.text.as_bytes()) {
         Ok(report) => {
             if !args.json {
-                print!("{}", table(&report));
+                print!("{}", terminal::safe(&table(&report)));
             }
             let (pil, pil_errors) = if args.no_pil {
                 (Vec::new(), 0)
@@ -27,6 +28,7 @@ pub fn run(args: &VerifyArgs) -> Exit {
                 match rip_codegen::private::temp_dir("rip-verify-pil-") {
                     Ok(scratch) => {
                         super::pil::run_fitting(&model, checked.source.text.as_bytes(), scratch.path(), &mut |l| {
+                            let l = terminal::safe(&l);
                             if json { eprintln!("{l}") } else { println!("{l}") }
                         })
                     }
@@ -41,7 +43,8 @@ pub fn run(args: &VerifyArgs) -> Exit {
                 let mut v = serde_json::to_value(&report).expect("the report serialises");
                 v["pil"] = serde_json::to_value(&pil).expect("PIL rows serialise");
                 v["pass"] = serde_json::Value::Bool(pass);
-                println!("{}", serde_json::to_string_pretty(&v).expect("JSON prints"));
+                let json = serde_json::to_string_pretty(&v).expect("JSON prints");
+                println!("{}", terminal::safe_json(&json));
             }
             if pass { Exit::Ok } else { Exit::Failed }
         }
@@ -51,7 +54,7 @@ pub fn run(args: &VerifyArgs) -> Exit {
 
 /// Prints `e` and picks the exit code (3 for a missing tool).
 pub fn error_exit(e: &SilError) -> Exit {
-    eprintln!("error: {e}");
+    eprintln!("error: {}", terminal::safe(&e.to_string()));
     match e {
         SilError::ToolMissing(_) => Exit::ToolMissing,
         SilError::Codegen(_) | SilError::Cache(_) => Exit::Invalid,

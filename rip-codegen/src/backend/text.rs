@@ -3,8 +3,10 @@
 //! Model strings are arbitrary Unicode. In generated code they only ever appear inside comments
 //! (and as plain text in README files), never in identifiers or string literals: identifiers come
 //! from block ids, which the elaborator restricts to `[a-z][a-z0-9_]*` minus C and Rust keywords.
-//! [`comment`] makes a string harmless inside a C or Rust block comment: one line of printable
-//! ASCII, no comment delimiters, no trigraphs, no line splices.
+//! [`comment`] is the one sanitiser both backends use for every such string: one line of printable
+//! ASCII, no comment delimiters, no trigraphs, no line splices, and inert as Markdown and HTML,
+//! since Rust comments are rustdoc (`cargo doc` renders them, `cargo test` runs their code
+//! blocks) and README files are Markdown ([`inert_markup`]).
 
 /// Common non-ASCII characters of control-engineering text, spelled in ASCII.
 const TRANSLITERATIONS: &[(char, &str)] = &[
@@ -61,10 +63,43 @@ pub fn ascii_line(s: &str) -> String {
     squeezed.trim().to_string()
 }
 
-/// Text for inside `/* … */`: [`ascii_line`], backslashes turned into `/`, and no `/*` or `*/`
-/// left, at most `max` characters.
+/// Text as Markdown (rustdoc) and HTML will show it but never act on it:
+///
+/// - no code block: a run of three backticks or tildes (a fence, which rustdoc would compile and
+///   run as a doctest) is broken by a space (`` `` ` ``); indented code cannot occur in one
+///   [`ascii_line`], which has no runs of spaces;
+/// - no HTML: `<` becomes `&lt;` where it could open a tag, a comment, a declaration or an
+///   autolink (before a letter, `/`, `!` or `?`), and `&` becomes `&amp;` where it could start a
+///   character reference (before a letter, a digit or `#`). `a < b`, `x <= 1`, `->` and `&&` stay
+///   as they are, and `>` alone never starts markup;
+/// - no links: `](`, `][` and `]:` (inline links, references and their definitions, which could
+///   point at `javascript:`) get a space after the `]`.
+pub fn inert_markup(s: &str) -> String {
+    let chars: Vec<char> = s.chars().collect();
+    let mut out = String::with_capacity(s.len());
+    for (i, &c) in chars.iter().enumerate() {
+        let next = chars.get(i + 1).copied();
+        match c {
+            '<' if next.is_some_and(|n| n.is_ascii_alphabetic() || matches!(n, '/' | '!' | '?')) => {
+                out.push_str("&lt;")
+            }
+            '&' if next.is_some_and(|n| n.is_ascii_alphanumeric() || n == '#') => out.push_str("&amp;"),
+            '`' | '~' if out.ends_with([c, c].iter().collect::<String>().as_str()) => {
+                out.push(' ');
+                out.push(c);
+            }
+            ']' if matches!(next, Some('(' | '[' | ':')) => out.push_str("] "),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// Text for inside `/* … */` and `//` or `///` comments: [`ascii_line`], backslashes turned into
+/// `/`, made inert as Markdown and HTML ([`inert_markup`]), and no `/*` or `*/` left, at most
+/// `max` characters.
 pub fn comment(s: &str, max: usize) -> String {
-    let mut t = ascii_line(s).replace('\\', "/");
+    let mut t = inert_markup(&ascii_line(s).replace('\\', "/"));
     while t.contains("*/") || t.contains("/*") {
         t = t.replace("*/", "* /").replace("/*", "/ *");
     }
@@ -126,6 +161,26 @@ mod tests {
             let c = comment(tricky, 50);
             assert!(!c.contains("*/") && !c.contains("/*"), "{tricky:?} -> {c:?}");
         }
+    }
+
+    #[test]
+    fn comments_are_inert_markdown_and_html() {
+        let c = comment("```rust\nfn main() {}\n``` ~~~ <script>alert(1)</script> <!-- x --> &lt; &#60;", 300);
+        assert!(!c.contains("```") && !c.contains("~~~"), "{c}");
+        assert!(!c.contains("<s") && !c.contains("</") && !c.contains("<!"), "{c}");
+        assert!(!c.contains("&lt;") || c.contains("&amp;lt;"), "{c}");
+        assert!(c.contains("&lt;script>alert(1)&lt;/script>"), "{c}");
+        assert_eq!(
+            comment("[click](javascript:alert(1)) [a][b] [b]: javascript:x", 99),
+            "[click] (javascript:alert(1)) [a] [b] [b] : javascript:x"
+        );
+        // What rip's own summaries write is unchanged.
+        for plain in ["armed while |error| <= 114", "sensors -> step() -> actuators", "x < 1 && y > 2", "`a` is PWM1"] {
+            assert_eq!(comment(plain, 99), plain);
+        }
+        // Truncation never makes markup of what is left.
+        let long = comment(&format!("{}<script>", "a".repeat(40)), 44);
+        assert!(!long.contains("<s"), "{long}");
     }
 
     #[test]

@@ -385,7 +385,24 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
                 )
             }
         }
-        ParamType::Text | ParamType::Channel | ParamType::Pin => Some(Parsed::Str(string(v, name, diags)?.to_string())),
+        ParamType::Text => Some(Parsed::Str(string(v, name, diags)?.to_string())),
+        ParamType::Channel | ParamType::Pin => {
+            let s = string(v, name, diags)?;
+            let what = if matches!(ps.ty, ParamType::Channel) { "channel" } else { "pin" };
+            match crate::target::name_problem(s) {
+                None => Some(Parsed::Str(s.to_string())),
+                Some((reason, help)) => err(
+                    diags,
+                    Diagnostic::error(
+                        "bad-name",
+                        v.span,
+                        format!("`{}` is not a valid {what} name: {reason}", s.escape_debug()),
+                    )
+                    .with_label("this goes into the generated code and its docs")
+                    .with_help(help),
+                ),
+            }
+        }
         ParamType::Identifier => {
             let s = string(v, name, diags)?;
             match identifier_problem(s) {

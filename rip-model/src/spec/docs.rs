@@ -78,7 +78,8 @@ fn units_table(s: &mut String) {
 
 fn targets_table(s: &mut String) {
     s.push_str("## Targets\n\nThe channel and pin names `[target] name` makes valid. Targets without hardware glue ");
-    s.push_str("(`c`, `rust`) accept any names: the caller wires them.\n\n");
+    s.push_str("(`c`, `rust`) accept any plain name (ASCII letters, digits, `_`, `-` and `.`, starting with a ");
+    s.push_str("letter or a digit, at most 32 characters): the caller wires them.\n\n");
     s.push_str(
         "| target | ADC | ADC channels | encoder channels | PWM pins | default `hbridge` pins (a, b, enable) |\n",
     );

@@ -57,7 +57,11 @@ fn param(p: &ParamSpec) -> Value {
         ParamType::Integer { min, max } => json!({ "type": "integer", "minimum": min, "maximum": max }),
         ParamType::Bool => json!({ "type": "boolean" }),
         ParamType::Choice(c) => json!({ "type": "string", "enum": c }),
-        ParamType::Text | ParamType::Unit | ParamType::Channel | ParamType::Pin => json!({ "type": "string" }),
+        ParamType::Text | ParamType::Unit => json!({ "type": "string" }),
+        // The rule of `target::name_problem`.
+        ParamType::Channel | ParamType::Pin => {
+            json!({ "type": "string", "pattern": "^[A-Za-z0-9][A-Za-z0-9_.-]{0,31}$" })
+        }
         ParamType::Identifier => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
         ParamType::Signal => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
         ParamType::Signals => {

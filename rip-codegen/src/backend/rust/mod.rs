@@ -237,7 +237,7 @@ fn hal_glue(prog: &Program) -> TokenStream {
     let (duty, a, bb) =
         (ident(&prog.outputs[b.duty].name), ident(&prog.outputs[b.a].name), ident(&prog.outputs[b.b].name));
     let period = ident(&prog.params[b.period].name);
-    let pins = format!(" `a` is {}, `b` is {} and `enable` is {} in the model.", b.pin_a, b.pin_b, b.pin_enable);
+    let pins = doc(&format!("`a` is {}, `b` is {} and `enable` is {} in the model.", b.pin_a, b.pin_b, b.pin_enable));
     quote! {
         /// Glue over embedded-hal 1.0 (feature `hal`): the bridge's two direction pins and its
         /// enable PWM. embedded-hal has no ADC trait, so reading the sensors is the caller's.
