@@ -339,3 +339,78 @@ fn model_text_never_reaches_the_terminal_as_control_characters() {
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(!html.chars().any(acts_on_a_terminal), "report.html keeps control characters");
 }
+
+/// A victim file and a folder everyone may write to (as a shared `--out` under `/tmp`), where the
+/// attacker plants links to the victim under `names`.
+fn planted_out_folder(tmp: &Path, names: &[String]) -> (PathBuf, PathBuf) {
+    let victim = tmp.join("victim.txt");
+    std::fs::write(&victim, "precious\n").unwrap();
+    std::fs::set_permissions(&victim, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let out = tmp.join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let links: Vec<String> =
+        names.iter().map(|n| format!("ln -s {} {}/{n}", victim.display(), out.display())).collect();
+    as_attacker(tmp, &links.join(" && "));
+    (victim, out)
+}
+
+/// `rip pil --out DIR` writes its sources and the compilers' outputs by name into DIR: a link
+/// planted at one of those names is replaced, not written through.
+#[test]
+fn pil_replaces_links_planted_in_its_output_folder() {
+    for tool in rip_codegen::pil::Chip::CortexM4.tools() {
+        if tools::require_or_skip(*tool).is_none() {
+            return;
+        }
+    }
+    let tmp = shared_tmp();
+    let model = root().join("examples/paper-rip-m4.toml");
+    let checked = rip_model::check_file(&model).unwrap();
+    let m = checked.model.expect("a valid example");
+    let chip = rip_codegen::pil::Chip::CortexM4;
+    let (program, files) = rip_codegen::pil::files(&m, checked.source.text.as_bytes(), chip).unwrap();
+    let mut names: Vec<String> = files.into_iter().map(|(p, _)| p).collect();
+    names.extend([format!("{}.o", program.name), "firmware-pil.elf".into()]);
+    let (victim, out) = planted_out_folder(tmp.path(), &names);
+    let o = rip()
+        .args(["pil", "--target", "cortex-m4", "--duration", "0.2 s", "--json"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n", "written through a link:\n{}", text(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    for n in &names {
+        assert!(std::fs::symlink_metadata(out.join(n)).unwrap().file_type().is_file(), "{n} is a plain file now");
+    }
+}
+
+/// `rip sim --out DIR` and `rip build --out DIR` wrote `DIR/.NAME.tmp` and renamed it: a link
+/// planted under that predictable name pointed the write at a victim file.
+#[test]
+fn sim_and_build_outputs_are_not_written_through_planted_links() {
+    let tmp = shared_tmp();
+    let names: Vec<String> =
+        [".trace.csv.tmp", ".sim.svg.tmp", ".model.json.tmp", ".report.html.tmp"].map(String::from).to_vec();
+    let (victim, out) = planted_out_folder(tmp.path(), &names);
+    let o = rip()
+        .args(["sim", "examples/paper-rip-m4.toml", "--scenario", "tap", "--duration", "0.5 s", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(out.join("trace.csv").is_file(), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n", "rip sim wrote through a link:\n{}", text(&o));
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let o = rip().args(["build", "--no-pil", "examples/paper-rip-m4.toml", "--out"]).arg(&out).output().unwrap();
+    assert!(out.join("report.html").is_file(), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_to_string(&victim).unwrap(),
+        "precious\n",
+        "rip build wrote through a link:\n{}",
+        text(&o)
+    );
+}
