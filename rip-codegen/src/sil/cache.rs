@@ -67,7 +67,7 @@ fn resolve() -> Result<PathBuf, String> {
     let why = match &default {
         Some(d) => match prepare(d) {
             Ok(p) => return Ok(p),
-            Err(why) => format!("the cache folder is not private ({why})"),
+            Err(why) => format!("the cache folder cannot be used ({why})"),
         },
         None => "neither HOME nor XDG_CACHE_HOME is set".to_string(),
     };
