@@ -44,17 +44,25 @@ fn running_as_root(probe_dir: &Path) -> bool {
     uid == 0
 }
 
-/// Runs `script` with `sh` as the attacker: `nobody` when we are root, else ourselves.
+/// `setpriv`, when we are root and can become `nobody` with it.
+fn drop_privileges(dir: &Path) -> Option<PathBuf> {
+    if running_as_root(dir) { tools::require_or_skip(SETPRIV) } else { None }
+}
+
+/// Runs `script` with `sh` as the attacker: `nobody` when we are root (and have `setpriv`), else
+/// ourselves, planting into world-writable folders.
 fn as_attacker(dir: &Path, script: &str) {
-    let mut cmd = if running_as_root(dir) {
-        let setpriv = tools::require_or_skip(SETPRIV).expect("setpriv (util-linux) to drop privileges");
-        let mut c = Command::new(setpriv);
-        c.args(["--reuid", &NOBODY.to_string(), "--regid", &NOBODY.to_string(), "--clear-groups", "sh", "-c"]);
-        c
-    } else {
-        let mut c = Command::new("sh");
-        c.arg("-c");
-        c
+    let mut cmd = match drop_privileges(dir) {
+        Some(setpriv) => {
+            let mut c = Command::new(setpriv);
+            c.args(["--reuid", &NOBODY.to_string(), "--regid", &NOBODY.to_string(), "--clear-groups", "sh", "-c"]);
+            c
+        }
+        None => {
+            let mut c = Command::new("sh");
+            c.arg("-c");
+            c
+        }
     };
     let out = cmd.arg(script).current_dir(dir).output().expect("the attacker's shell runs");
     assert!(out.status.success(), "planting failed: {}", text(&out));
@@ -163,7 +171,7 @@ fn a_world_writable_rip_cache_dir_is_refused_with_exit_2() {
     assert!(err.contains("RIP_CACHE_DIR") && err.contains("writable by other users (mode 0777)"), "{err}");
     assert_eq!(err.lines().count(), 1, "one line, with the reason: {err}");
     // A folder of another user is refused too, whatever its mode.
-    if running_as_root(tmp.path()) {
+    if drop_privileges(tmp.path()).is_some() {
         let theirs = tmp.path().join("theirs");
         as_attacker(tmp.path(), &format!("mkdir -m 755 {}", theirs.display()));
         let out = rip().args(["verify", "--no-pil"]).arg(&model).env("RIP_CACHE_DIR", &theirs).output().unwrap();
@@ -310,6 +318,7 @@ fn model_text_never_reaches_the_terminal_as_control_characters() {
     std::fs::write(&scenario, short.replace("name = \"tap\"", &format!("name = \"tap{evil}\""))).unwrap();
     let out = tmp.path().join("out");
     let m = |p: &Path| p.display().to_string();
+    let cc = tools::require_or_skip(tools::GCC).is_some();
     for (model, valid) in [(&valid, true), (&channel, false), (&scenario, false)] {
         let runs: Vec<Vec<String>> = vec![
             vec!["check".into(), m(model)],
@@ -321,6 +330,9 @@ fn model_text_never_reaches_the_terminal_as_control_characters() {
             vec!["build".into(), "--no-pil".into(), m(model), "--out".into(), m(&out)],
         ];
         for args in runs {
+            if args[0] == "build" && !cc {
+                continue;
+            }
             let o = rip().args(&args).output().unwrap();
             let what = args.join(" ");
             assert_inert(&what, &o);
@@ -336,6 +348,9 @@ fn model_text_never_reaches_the_terminal_as_control_characters() {
         }
     }
     // The report drops them too.
+    if !cc {
+        return;
+    }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(!html.chars().any(acts_on_a_terminal), "report.html keeps control characters");
 }
