@@ -18,8 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// The effective user id of this process.
 pub fn euid() -> u32 {
-    // SAFETY: geteuid has no preconditions and cannot fail.
-    unsafe { libc::geteuid() }
+    rustix::process::geteuid().as_raw()
 }
 
 /// Group- or other-writable.
@@ -124,7 +123,11 @@ pub fn temp_dir_in(parent: &Path, prefix: &str) -> io::Result<tempfile::TempDir>
 /// # Errors
 /// [`io::ErrorKind::AlreadyExists`] when the entry exists; other I/O errors.
 pub fn write_new(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let mut f = OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path)?;
+    let mut f = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32)
+        .open(path)?;
     f.write_all(bytes)
 }
 
