@@ -12,6 +12,7 @@ fn main() {
     // Interrupted or terminated: no emulator left running, no scratch folder left behind.
     let _ = ctrlc::set_handler(|| {
         rip_codegen::cleanup::on_exit();
+        rip_codegen::sil::cache::cleanup();
         eprintln!("rip: interrupted; emulators stopped and scratch folders removed");
         std::process::exit(130);
     });
@@ -38,12 +39,16 @@ fn main() {
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),
     };
+    // The private SIL build folder of this run, if there was no private cache folder.
+    rip_codegen::sil::cache::cleanup();
     // Buffered output that cannot be written at the end is the same write error as above.
     if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
+            rip_codegen::sil::cache::cleanup();
             std::process::exit(141);
         }
         eprintln!("error: cannot write to standard output: {e}");
+        rip_codegen::sil::cache::cleanup();
         std::process::exit(exit::Exit::Invalid as i32);
     }
     std::process::exit(code as i32);

@@ -239,7 +239,8 @@ fn build_refuses_foreign_folders_and_concurrent_builds() {
     }
     // Another build holds the folder: refused at once, the holder's folder untouched.
     let held = base.join("held");
-    let lock = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(base.join(".held.rip-lock")).unwrap();
+    let lock =
+        std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(base.join(".held.rip-lock")).unwrap();
     lock.try_lock().unwrap();
     let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));

@@ -11,13 +11,8 @@ static DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 /// Kills the process group `pgid` (a child started with `process_group(0)`, so its pid).
 pub fn kill_group(pgid: u32) {
-    let Ok(pgid) = i32::try_from(pgid) else { return };
-    if pgid > 0 {
-        // SAFETY: kill(2) with a negative pid signals a process group; it has no memory effects.
-        unsafe {
-            libc::kill(-pgid, libc::SIGKILL);
-        }
-    }
+    let Some(pid) = i32::try_from(pgid).ok().and_then(rustix::process::Pid::from_raw) else { return };
+    let _ = rustix::process::kill_process_group(pid, rustix::process::Signal::KILL);
 }
 
 /// Registers a child's process group for [`on_exit`].

@@ -15,7 +15,7 @@ use rip_codegen::report::{self, ScenarioPlot};
 use rip_codegen::sil::verify::Report;
 use rip_codegen::sil::{Kind, Unit};
 use rip_model::ir::Model;
-use rip_model::summary;
+use rip_model::{summary, terminal};
 use std::path::{Path, PathBuf};
 
 /// The targets `rip build` generates, each where the model fits it.
@@ -44,7 +44,7 @@ pub fn run(args: &BuildArgs) -> Exit {
             return Exit::Invalid;
         }
     };
-    print!("{}", summary::text(&model));
+    print!("{}", terminal::safe(&summary::text(&model)));
     // The whole tree is built in memory (and PIL in a private scratch folder), then written at
     // once: a reader, an interrupted build or a failed one never leaves a mix of two builds.
     let mut tree = Vec::new();
@@ -62,7 +62,7 @@ pub fn run(args: &BuildArgs) -> Exit {
                 println!("  {target:<10} {:>3} files {total:>8} bytes  {}", g.files.len(), out.join(target).display());
                 tree.extend(g.files.into_iter().map(|f| GeneratedFile { path: format!("{target}/{}", f.path), ..f }));
             }
-            Err(e) => println!("  {target:<10} skipped: {e}"),
+            Err(e) => println!("  {target:<10} skipped: {}", terminal::safe(&e.to_string())),
         }
     }
     if model.plant.is_none() {
@@ -116,7 +116,9 @@ pub fn run(args: &BuildArgs) -> Exit {
             }
         };
         rip_codegen::cleanup::register_dir(scratch.path());
-        let found = super::pil::run_fitting(&model, bytes, scratch.path(), &progress, &mut |l| progress.say(&l));
+        let found = super::pil::run_fitting(&model, bytes, scratch.path(), &progress, &mut |l| {
+            progress.say(&terminal::safe(&l))
+        });
         report.add_pil(found.rows, found.skipped, found.failed);
         // The PIL build folders (firmware ELF, sources) join the output tree.
         let collected = collect(scratch.path(), "", &mut tree);

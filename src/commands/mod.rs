@@ -25,7 +25,7 @@ pub fn load(path: &Path) -> Result<Checked, Exit> {
             Ok(c)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
             Err(Exit::Invalid)
         }
     }
@@ -51,7 +51,7 @@ pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Mo
                             "file": c.source.name,
                             "diagnostics": diagnostics,
                         });
-                        println!("{out}");
+                        println!("{}", rip_model::terminal::safe_json(&out.to_string()));
                     }
                     Err(Exit::Invalid)
                 }
@@ -68,7 +68,8 @@ pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Mo
 /// With `--json`, an error is one JSON object on stdout too: `{"ok": false, "error": message}`.
 pub fn json_error(json: bool, message: &str) {
     if json {
-        println!("{}", serde_json::json!({ "ok": false, "error": message }));
+        let out = serde_json::json!({ "ok": false, "error": message }).to_string();
+        println!("{}", rip_model::terminal::safe_json(&out));
     }
 }
 

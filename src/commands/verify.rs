@@ -6,6 +6,7 @@ use crate::progress::Progress;
 use rip_codegen::sil::verify::{self, Report};
 use rip_codegen::sil::{Kind, SilError, Unit};
 use rip_model::ir::Model;
+use rip_model::terminal;
 
 /// Random steps per random sequence.
 pub const RANDOM_STEPS: usize = 2000;
@@ -35,21 +36,34 @@ pub fn run(args: &VerifyArgs) -> Exit {
         }
     };
     if !args.json {
-        print!("{}", table(&report));
+        print!("{}", rip_model::terminal::safe(&table(&report)));
     }
     if !args.no_pil {
-        // The firmware is built in a scratch folder: `rip verify` writes no output.
-        let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
+        // The firmware is built in a private scratch folder (random name, mode 0700, removed
+        // when dropped or on a signal): `rip verify` writes no output.
+        let scratch = match rip_codegen::private::temp_dir("rip-verify-pil-") {
+            Ok(d) => d,
+            Err(e) => {
+                let message = format!("cannot create a private folder for the PIL builds: {e}");
+                super::json_error(args.json, &message);
+                eprintln!("error: {message}");
+                return Exit::Invalid;
+            }
+        };
+        rip_codegen::cleanup::register_dir(scratch.path());
         let json = args.json;
-        let found = super::pil::run_fitting(&model, bytes, &scratch, &progress, &mut |l| {
+        let found = super::pil::run_fitting(&model, bytes, scratch.path(), &progress, &mut |l| {
+            let l = rip_model::terminal::safe(&l);
             if json { progress.note(&l) } else { progress.say(&l) }
         });
-        let _ = std::fs::remove_dir_all(&scratch);
+        rip_codegen::cleanup::unregister_dir(scratch.path());
+        drop(scratch);
         report.add_pil(found.rows, found.skipped, found.failed);
     }
     drop(progress);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
+        let json = serde_json::to_string_pretty(&report).expect("the report serialises");
+        println!("{}", rip_model::terminal::safe_json(&json));
     } else {
         print!("\n{}", report.verdicts.terminal(super::color_stdout()));
         super::explain_failure(&model, &args.model, &report.verdicts.behaviour);
@@ -59,10 +73,10 @@ pub fn run(args: &VerifyArgs) -> Exit {
 
 /// Prints `e` and picks the exit code (3 for a missing tool).
 pub fn error_exit(e: &SilError) -> Exit {
-    eprintln!("error: {e}");
+    eprintln!("error: {}", terminal::safe(&e.to_string()));
     match e {
         SilError::ToolMissing(_) => Exit::ToolMissing,
-        SilError::Codegen(_) => Exit::Invalid,
+        SilError::Codegen(_) | SilError::Cache(_) => Exit::Invalid,
         _ => Exit::Failed,
     }
 }
