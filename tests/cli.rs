@@ -241,7 +241,7 @@ fn build_refuses_foreign_folders_and_concurrent_builds() {
     let held = base.join("held");
     let lock =
         std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(base.join(".held.rip-lock")).unwrap();
-    lock.try_lock().unwrap();
+    rustix::fs::flock(&lock, rustix::fs::FlockOperation::NonBlockingLockExclusive).unwrap();
     let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("another rip build is writing"), "{}", text(&o.stderr));

@@ -168,12 +168,12 @@ impl OutputLock {
             .write(true)
             .open(&path)
             .map_err(|e| format!("cannot create the lock {}: {e}", path.display()))?;
-        match file.try_lock() {
+        match rustix::fs::flock(&file, rustix::fs::FlockOperation::NonBlockingLockExclusive) {
             Ok(()) => Ok(OutputLock { path, _file: file }),
-            Err(std::fs::TryLockError::WouldBlock) => {
+            Err(rustix::io::Errno::WOULDBLOCK) => {
                 Err(format!("another rip build is writing {} now; wait for it, or choose another --out", out.display()))
             }
-            Err(std::fs::TryLockError::Error(e)) => Err(format!("cannot lock {}: {e}", path.display())),
+            Err(e) => Err(format!("cannot lock {}: {e}", path.display())),
         }
     }
 }

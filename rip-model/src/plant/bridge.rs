@@ -68,7 +68,7 @@ impl Bridge {
         let (lo, hi) = (back_emf - span, back_emf + span);
         // NaN anywhere (a state that blew up) stays NaN for the integrator to report, never a
         // panic of `f64::clamp`.
-        if !(lo <= hi) || va.is_nan() {
+        if lo.is_nan() || hi.is_nan() || lo > hi || va.is_nan() {
             return f64::NAN;
         }
         va.max(lo).min(hi)
