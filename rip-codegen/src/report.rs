@@ -1,24 +1,66 @@
-//! `report.html`: one self-contained page (inline SVG and CSS, no network resources) with the
-//! model summary, a block diagram drawn from the graph, closed-loop plots of MIL and SIL, the
-//! back-to-back table, the safety properties and the generated files. Template:
-//! `templates/report/report.html`.
+//! `report.html`: one self-contained page (inline SVG and CSS, no script, no network resources).
+//! Template: `templates/report/report.html`.
+//!
+//! What it shows, top to bottom:
+//! - the banner: the three verdicts (behaviour, equivalence, safety), green only when all three
+//!   pass, red when a checked one failed, amber otherwise;
+//! - the model, and its block diagram (laid out in layers, wrapped into bands of at most
+//!   [`LAYERS_PER_BAND`] layers, drawn in a `viewBox` that scales to any width);
+//! - per model scenario: the tilt, arm angle, command and duty over time with MIL, SIL-C and PIL
+//!   overlaid where they ran, the scenario's requirements drawn on them, a plot per block logged
+//!   with `log = true` (MIL: only the reference interpreter records internal signals), and a table
+//!   of every requirement with its measured value and verdict per code (MIL, SIL-C, SIL-Rust,
+//!   SIL-firmware, PIL per chip), then the other metrics;
+//! - the analysis of `rip analyze` ([`rip_model::analyze::analyze`]): closed-loop poles on the
+//!   unit circle, open-loop poles, warnings;
+//! - back-to-back deviations, safety properties, PIL (cycles with their unit, share of the control
+//!   period, code and stack sizes per chip), and the generated files.
+//!
+//! Plots come from [`rip_model::sim::svg`] (plotters' SVG backend), the same code as `rip sim`'s
+//! `sim.svg`; long traces are thinned to two points per pixel column there.
 
 use crate::pil::PilRow;
 use crate::sil::verify::Report;
 use askama::Template;
+use rip_model::display;
+use rip_model::ir::{BlockKind, Model, Scenario, SignalType};
+use rip_model::sim::svg::{self, Signal, Style};
+use rip_model::sim::{self, Trace};
+use rip_model::spec::sections::METRICS;
+use rip_model::units::Dim;
 use rip_model::verdict::{Status, Verdict};
-use rip_model::ir::Model;
 use std::fmt::Write;
 
-/// One scenario's closed-loop tilt traces, (t s, tilt rad): MIL and SIL-C.
+/// One scenario's closed-loop runs for the plots: (code, trace), MIL first (`MIL`, `SIL-C`,
+/// `PIL atmega328p`, …). MIL's trace also carries the blocks logged with `log = true`.
 #[derive(Debug, Clone)]
 pub struct ScenarioPlot {
     /// Scenario name.
     pub name: String,
-    /// MIL trace.
-    pub mil: Vec<(f64, f64)>,
-    /// SIL trace.
-    pub sil: Vec<(f64, f64)>,
+    /// The traces, one per code.
+    pub traces: Vec<(String, Trace)>,
+}
+
+/// Plot size in the SVG's own pixels; the page scales it to the column width.
+const PLOT_W: u32 = 600;
+const PLOT_H: u32 = 230;
+/// Pole map size.
+const POLES: u32 = 340;
+
+/// The stroke of a code's trace: MIL wide and light underneath, SIL-C thinner, PIL thinnest on
+/// top, so that agreement shows as a thin line inside a wider one.
+fn style(code: &str) -> Style {
+    match code {
+        "MIL" => Style { color: (31, 119, 180), width: 4, opacity: 0.45 },
+        "SIL-C" => Style { color: (230, 110, 0), width: 2, opacity: 0.9 },
+        c if c.contains("cortex") => Style::solid((148, 60, 190), 1),
+        c if c.starts_with("PIL") => Style::solid((20, 150, 40), 1),
+        _ => Style::solid((90, 90, 90), 1),
+    }
+}
+
+fn css(s: &Style) -> String {
+    format!("rgba({},{},{},{})", s.color.0, s.color.1, s.color.2, s.opacity)
 }
 
 /// One of the three verdicts, as the banner shows it.
@@ -31,30 +73,83 @@ struct VerdictView {
     not_checked: Vec<String>,
 }
 
+fn class(s: Status) -> &'static str {
+    match s {
+        Status::Pass => "pass",
+        Status::Fail => "fail",
+        Status::NotChecked => "not-checked",
+    }
+}
+
 fn verdict_view(name: &'static str, v: &Verdict) -> VerdictView {
     VerdictView {
         name,
-        class: match v.status {
-            Status::Pass => "pass",
-            Status::Fail => "fail",
-            Status::NotChecked => "not-checked",
-        },
+        class: class(v.status),
         word: v.status.word(),
         reason: v.reason.clone().unwrap_or_default(),
         not_checked: v.not_checked.clone(),
     }
 }
 
-struct PlotView {
-    name: String,
+struct FigureView {
+    signal: String,
+    caption: String,
     svg: String,
-    rows: Vec<RowView>,
+}
+
+struct LegendView {
+    code: String,
+    color: String,
+    width: u32,
+}
+
+struct CellView {
+    text: String,
+    class: &'static str,
 }
 
 struct RowView {
+    label: String,
+    cells: Vec<CellView>,
+}
+
+struct ScenarioView {
+    name: String,
+    description: String,
+    setup: String,
+    legend: Vec<LegendView>,
+    figures: Vec<FigureView>,
+    notes: Vec<String>,
+    codes: Vec<String>,
+    requirements: Vec<RowView>,
+    behaviour: Vec<CellView>,
+    metrics: Vec<RowView>,
+}
+
+struct PoleView {
+    z: String,
+    abs: String,
+    tau: String,
+    class: &'static str,
+}
+
+struct WarningView {
     code: String,
-    values: Vec<String>,
-    behaviour: VerdictView,
+    block: String,
+    message: String,
+}
+
+struct AnalysisView {
+    /// Why there is no analysis (no plant), else empty.
+    missing: String,
+    open_loop: String,
+    closed_missing: String,
+    verdict: String,
+    verdict_class: &'static str,
+    radius: String,
+    svg: String,
+    poles: Vec<PoleView>,
+    warnings: Vec<WarningView>,
 }
 
 struct PairView {
@@ -79,6 +174,30 @@ struct SafetyView {
     pass: bool,
 }
 
+struct PilView {
+    chip: String,
+    scenario: String,
+    steps: usize,
+    unit: &'static str,
+    cycles: [u64; 3],
+    clock: String,
+    share_median: String,
+    share_max: String,
+    /// Width of the share bar, % of its track (the max share, at least 1 px wide in effect).
+    bar: String,
+    text: u64,
+    data: u64,
+    bss: u64,
+    stack: u64,
+    behaviour: CellView,
+    equivalence: CellView,
+}
+
+struct BlockNote {
+    id: String,
+    line: usize,
+}
+
 #[derive(Template)]
 #[template(path = "report/report.html")]
 struct Page {
@@ -91,23 +210,25 @@ struct Page {
     verdicts: Vec<VerdictView>,
     file: String,
     period: String,
+    rate: String,
     blocks: usize,
-    scenarios: usize,
+    scenario_count: usize,
     version: &'static str,
     diagram: String,
-    plots: Vec<PlotView>,
-    metric_names: Vec<&'static str>,
+    logged: Vec<BlockNote>,
+    scenarios: Vec<ScenarioView>,
+    analysis: AnalysisView,
     method: String,
     pairs: Vec<PairView>,
     safety: Vec<SafetyView>,
     skipped: Vec<String>,
     files: Vec<(String, usize)>,
-    pil: Vec<PilRow>,
+    pil: Vec<PilView>,
+    pil_errors: Vec<String>,
 }
 
-const METRICS: [&str; 4] = ["upright_time_s", "max_tilt_rad", "rms_tilt_rad", "duty_integral_s"];
-
-/// Renders the page. `files` are (relative link, bytes) of the generated files.
+/// Renders the page. `plots` are the closed-loop traces per scenario; `files` are (relative
+/// link, bytes) of the generated files.
 pub fn render(
     model: &Model,
     file: &str,
@@ -115,25 +236,10 @@ pub fn render(
     plots: &[ScenarioPlot],
     files: &[(String, usize)],
 ) -> String {
-    let plots = plots
+    let scenarios = model
+        .scenarios
         .iter()
-        .map(|p| PlotView {
-            name: p.name.clone(),
-            svg: overlay(&p.mil, &p.sil),
-            rows: verify
-                .closed_loop
-                .iter()
-                .filter(|c| c.scenario == p.name)
-                .map(|c| RowView {
-                    code: c.code.clone(),
-                    values: METRICS
-                        .iter()
-                        .map(|m| c.metrics.get(*m).and_then(|v| v.as_f64()).map_or("-".into(), |v| format!("{v:.4}")))
-                        .collect(),
-                    behaviour: verdict_view("behaviour", &c.behaviour),
-                })
-                .collect(),
-        })
+        .map(|sc| scenario_view(model, sc, verify, plots.iter().find(|p| p.name == sc.name)))
         .collect();
     let page = Page {
         name: model.name.clone(),
@@ -142,13 +248,15 @@ pub fn render(
         failed: verify.verdicts.failed(),
         verdicts: verify.verdicts.named().iter().map(|(n, v)| verdict_view(n, v)).collect(),
         file: file.to_string(),
-        period: format!("{} ms", model.period * 1e3),
+        period: display::time(model.period),
+        rate: display::hz(1.0 / model.period),
         blocks: model.blocks.len(),
-        scenarios: model.scenarios.len(),
+        scenario_count: model.scenarios.len(),
         version: env!("CARGO_PKG_VERSION"),
         diagram: diagram(model),
-        plots,
-        metric_names: METRICS.to_vec(),
+        logged: model.logged().iter().map(|&b| BlockNote { id: model.blocks[b].id.clone(), line: model.blocks[b].line }).collect(),
+        scenarios,
+        analysis: analysis_view(model),
         method: verify.method.clone(),
         pairs: verify
             .pairs
@@ -157,9 +265,9 @@ pub fn render(
                 a: p.a.clone(),
                 b: p.b.clone(),
                 output: p.output.clone(),
-                max_abs: format!("{:.4}", p.max_abs),
-                max_rel: format!("{:.2e}", p.max_rel),
-                tolerance: format!("{:.4}", p.tolerance),
+                max_abs: display::sig(p.max_abs),
+                max_rel: display::sig(p.max_rel),
+                tolerance: display::sig(p.tolerance),
                 rule: p.tolerance_rule.clone(),
                 first: match (&p.first_violation_run, p.first_violation_step) {
                     (Some(r), Some(k)) => format!("{r} @ {k}"),
@@ -183,16 +291,336 @@ pub fn render(
             .collect(),
         skipped: verify.skipped.iter().map(|(k, w)| format!("{k}: {w}")).collect(),
         files: files.to_vec(),
-        pil: verify.pil.clone(),
+        pil: verify.pil.iter().map(pil_view).collect(),
+        pil_errors: verify.pil_errors.iter().map(|(k, e)| format!("{k}: {e}")).collect(),
     };
     page.render().expect("the report template renders")
+}
+
+/// An SVG document from plotters, made to scale with the page: its fixed `width`/`height` go
+/// (the `viewBox` stays), and it gets `attrs` (class, data-…).
+fn responsive(svg: &str, attrs: &str) -> String {
+    let Some(end) = svg.find('>') else { return svg.to_string() };
+    let head = &svg[..end];
+    let mut kept = String::new();
+    for part in head.trim_start_matches("<svg").split(' ').filter(|p| !p.is_empty()) {
+        if !(part.starts_with("width=") || part.starts_with("height=")) {
+            kept.push(' ');
+            kept.push_str(part);
+        }
+    }
+    format!("<svg{kept} {attrs}>{}", &svg[end + 1..])
+}
+
+fn figure(signal: &str, caption: String, chart: &svg::Chart, scenario: &str) -> FigureView {
+    let svg = svg::chart(chart, PLOT_W, PLOT_H).unwrap_or_else(|e| format!("<p>{}</p>", esc(&e)));
+    let attrs = format!(
+        "class=\"plot\" data-scenario=\"{}\" data-signal=\"{}\" role=\"img\" aria-label=\"{}\"",
+        esc(scenario),
+        esc(signal),
+        esc(&caption)
+    );
+    FigureView { signal: signal.to_string(), caption, svg: responsive(&svg, &attrs) }
+}
+
+/// A metric's value for people, in its unit: angles in degrees, times in s/ms; `null` is `never`.
+fn metric_text(metric: &str, v: &serde_json::Value) -> String {
+    let dim = METRICS.iter().find(|(m, _, _)| *m == metric).map(|(_, d, _)| *d);
+    match v.as_f64().map(tidy) {
+        None => "never".into(),
+        Some(x) if dim == Some(Dim::ANGLE) => display::deg(x),
+        Some(x) => display::time(x),
+    }
+}
+
+fn bounds_text(metric: &str, min: &serde_json::Value, max: &serde_json::Value) -> String {
+    let mut b = Vec::new();
+    if !min.is_null() {
+        b.push(format!("≥ {}", metric_text(metric, min)));
+    }
+    if !max.is_null() {
+        b.push(format!("≤ {}", metric_text(metric, max)));
+    }
+    b.join(" and ")
+}
+
+/// The other metrics, (label, JSON key, how to show it).
+const METRIC_ROWS: [(&str, &str); 9] = [
+    ("upright time", "upright_time_s"),
+    ("fall time (90°)", "fall_time_s"),
+    ("max |tilt|", "max_tilt_rad"),
+    ("rms tilt", "rms_tilt_rad"),
+    ("arm drift", "arm_drift_rad"),
+    ("settling time (±2°)", "settling_time_s"),
+    ("∫ duty dt", "duty_integral_s"),
+    ("time at full duty", "saturation_time_s"),
+    ("effort ∫ Va² dt", "effort_v2s"),
+];
+
+/// `v`, with the round-off dust of an interpolation or a cancellation (|v| < 1e-9) shown as 0.
+fn tidy(v: f64) -> f64 {
+    if v.abs() < 1e-9 { 0.0 } else { v }
+}
+
+fn metric_cell(key: &str, m: &serde_json::Value) -> String {
+    let v = &m[key];
+    match (key, v.as_f64().map(tidy)) {
+        (_, None) if key == "settling_time_s" => "not settled".into(),
+        (_, None) => "never".into(),
+        (k, Some(x)) if k.ends_with("_rad") => display::deg(x),
+        ("effort_v2s", Some(x)) => format!("{} V²·s", display::sig(x)),
+        (_, Some(x)) => display::time(x),
+    }
+}
+
+fn scenario_view(model: &Model, sc: &Scenario, verify: &Report, plot: Option<&ScenarioPlot>) -> ScenarioView {
+    // The codes that ran this scenario, in order: MIL and the SILs, then PIL per chip.
+    struct Code<'a> {
+        name: String,
+        metrics: &'a serde_json::Value,
+        requirements: &'a [serde_json::Value],
+        behaviour: &'a Verdict,
+    }
+    let mut codes: Vec<Code<'_>> = verify
+        .closed_loop
+        .iter()
+        .filter(|c| c.scenario == sc.name && c.model_scenario)
+        .map(|c| Code { name: c.code.clone(), metrics: &c.metrics, requirements: &c.requirements, behaviour: &c.behaviour })
+        .collect();
+    codes.extend(verify.pil.iter().filter(|r| r.scenario == sc.name).map(|r| Code {
+        name: format!("PIL {}", r.chip),
+        metrics: &r.metrics,
+        requirements: &r.requirements,
+        behaviour: &r.behaviour,
+    }));
+    let requirements = sc
+        .requirements
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let min = r.min.map_or(serde_json::Value::Null, serde_json::Value::from);
+            let max = r.max.map_or(serde_json::Value::Null, serde_json::Value::from);
+            RowView {
+                label: format!("{} {} (line {})", r.metric, bounds_text(&r.metric, &min, &max), r.line),
+                cells: codes
+                    .iter()
+                    .map(|c| match c.requirements.get(i).filter(|q| q["metric"] == r.metric.as_str()) {
+                        Some(q) => {
+                            let passed = q["passed"] == true;
+                            CellView {
+                                text: format!(
+                                    "{} {}",
+                                    metric_text(&r.metric, &q["value"]),
+                                    if passed { "pass" } else { "FAIL" }
+                                ),
+                                class: if passed { "pass" } else { "fail" },
+                            }
+                        }
+                        None => CellView { text: "not checked".into(), class: "not-checked" },
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    let behaviour = codes
+        .iter()
+        .map(|c| CellView { text: c.behaviour.status.word().to_string(), class: class(c.behaviour.status) })
+        .collect();
+    let metrics = METRIC_ROWS
+        .iter()
+        .map(|(label, key)| RowView {
+            label: label.to_string(),
+            cells: codes.iter().map(|c| CellView { text: metric_cell(key, c.metrics), class: "" }).collect(),
+        })
+        .collect();
+
+    let mut figures = Vec::new();
+    let mut notes = Vec::new();
+    let mut legend = Vec::new();
+    if let Some(p) = plot {
+        let traces: Vec<(&str, Style, &Trace)> = p.traces.iter().map(|(c, t)| (c.as_str(), style(c), t)).collect();
+        legend = traces
+            .iter()
+            .map(|(c, s, _)| LegendView { code: c.to_string(), color: css(s), width: s.width.max(2) })
+            .collect();
+        let gate = rip_model::analyze::gate_tilt_limit(model);
+        let names: Vec<&str> = traces.iter().map(|t| t.0).collect();
+        for signal in Signal::ALL {
+            let chart = svg::signal_chart(signal, sc, gate, &traces);
+            let shown: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
+            let caption = format!("{} — {}", signal.axis(), shown.join(", "));
+            if signal == Signal::Command && shown.len() < names.len() {
+                notes.push(format!(
+                    "command: {} only; the generated code does not report its internal command (duty and pins are compared instead)",
+                    shown.join(", ")
+                ));
+            }
+            figures.push(figure(signal.name(), caption, &chart, &sc.name));
+        }
+        let logged = sim::logged(model);
+        if let Some((_, mil)) = p.traces.iter().find(|(c, _)| c == "MIL") {
+            for (i, l) in logged.iter().enumerate() {
+                let values = mil.rows.iter().filter_map(|r| r.probe.logged.get(i).map(|v| (r.t, *v))).collect();
+                let chart = svg::logged_chart(&l.id, l.dim, mil.final_time, vec![("MIL".into(), style("MIL"), values)]);
+                let caption = format!("{} — MIL (logged with log = true)", chart.y_label);
+                figures.push(figure(&format!("log_{}", l.id), caption, &chart, &sc.name));
+            }
+            if !logged.is_empty() {
+                notes.push(
+                    "logged blocks (log = true) are recorded by the reference interpreter, so their plots show MIL only"
+                        .into(),
+                );
+            }
+        }
+    } else {
+        notes.push("not simulated: no traces for this scenario".into());
+    }
+    let mut setup = vec![
+        format!("{} from {} tilt", display::time(sc.duration), display::deg(sc.initial_tilt)),
+        if sc.noise { format!("sensor noise on (seed {})", sc.seed) } else { "no sensor noise".into() },
+    ];
+    if !sc.disturbances.is_empty() {
+        setup.push(format!("{} disturbance(s)", sc.disturbances.len()));
+    }
+    if !sc.faults.is_empty() {
+        setup.push(format!("{} fault(s)", sc.faults.len()));
+    }
+    if sc.delay {
+        setup.push("one-period computation delay".into());
+    }
+    ScenarioView {
+        name: sc.name.clone(),
+        description: sc.description.clone().unwrap_or_default(),
+        setup: setup.join(", "),
+        legend,
+        figures,
+        notes,
+        codes: codes.iter().map(|c| c.name.clone()).collect(),
+        requirements,
+        behaviour,
+        metrics,
+    }
+}
+
+fn analysis_view(model: &Model) -> AnalysisView {
+    let mut v = AnalysisView {
+        missing: String::new(),
+        open_loop: String::new(),
+        closed_missing: String::new(),
+        verdict: String::new(),
+        verdict_class: "not-checked",
+        radius: String::new(),
+        svg: String::new(),
+        poles: Vec::new(),
+        warnings: Vec::new(),
+    };
+    let a = match rip_model::analyze::analyze(model) {
+        Ok(a) => a,
+        Err(e) => {
+            v.missing = e;
+            return v;
+        }
+    };
+    let fmt = |re: f64, im: f64| {
+        let (re, im) = (tidy(re), tidy(im));
+        if im == 0.0 {
+            display::sig(re)
+        } else {
+            format!("{} {} {}i", display::sig(re), if im < 0.0 { "−" } else { "+" }, display::sig(im.abs()))
+        }
+    };
+    v.open_loop = a.open_loop_poles.iter().map(|z| fmt(z.re, z.im)).collect::<Vec<_>>().join(", ");
+    match &a.closed_loop {
+        Some(c) => {
+            v.verdict = c.verdict.name().to_string();
+            v.verdict_class = match c.verdict {
+                rip_model::analyze::Verdict::Stable => "pass",
+                rip_model::analyze::Verdict::Marginal => "not-checked",
+                rip_model::analyze::Verdict::Unstable => "fail",
+            };
+            v.radius = display::sig(c.spectral_radius);
+            let pts: Vec<(f64, f64)> = c.poles.iter().map(|z| (z.re, z.im)).collect();
+            v.svg = match svg::pole_map(&pts, POLES) {
+                Ok(s) => responsive(&s, "class=\"poles\" role=\"img\" aria-label=\"closed-loop poles in the z plane\""),
+                Err(e) => format!("<p>{}</p>", esc(&e)),
+            };
+            v.poles = c
+                .poles
+                .iter()
+                .map(|z| {
+                    let r = z.norm();
+                    let marginal = (r - 1.0).abs() < rip_model::analyze::MARGINAL;
+                    // Time constant of the mode, −T / ln|z|: none on or outside the circle, none
+                    // for a pole at the origin (gone after one step).
+                    let tau = if r > 1e-6 && r < 1.0 && !marginal {
+                        display::time(-model.period / r.ln())
+                    } else {
+                        "—".into()
+                    };
+                    PoleView {
+                        z: fmt(z.re, z.im),
+                        abs: display::sig(tidy(r)),
+                        tau,
+                        class: if marginal {
+                            "not-checked"
+                        } else if r > 1.0 {
+                            "fail"
+                        } else {
+                            ""
+                        },
+                    }
+                })
+                .collect();
+        }
+        None => v.closed_missing = a.closed_loop_missing.clone().unwrap_or_else(|| "not analysed".into()),
+    }
+    v.warnings = a
+        .warnings
+        .iter()
+        .map(|w| WarningView { code: w.code.to_string(), block: w.block.clone().unwrap_or_default(), message: w.message.clone() })
+        .collect();
+    v
+}
+
+fn pil_view(r: &PilRow) -> PilView {
+    let cell = |v: &Verdict| CellView {
+        text: match &v.reason {
+            Some(why) if v.status != Status::Pass => format!("{}: {why}", v.status.word()),
+            _ => v.status.word().to_string(),
+        },
+        class: class(v.status),
+    };
+    PilView {
+        chip: r.chip.clone(),
+        scenario: r.scenario.clone(),
+        steps: r.steps,
+        unit: r.cycles_unit,
+        cycles: r.cycles,
+        clock: display::hz(r.clock_hz as f64),
+        share_median: display::percent(r.period_share[0]),
+        share_max: display::percent(r.period_share[1]),
+        bar: format!("{:.1}", (r.period_share[1] * 100.0).clamp(0.5, 100.0)),
+        text: r.core[0],
+        data: r.core[1],
+        bss: r.core[2],
+        stack: r.stack,
+        behaviour: cell(&r.behaviour),
+        equivalence: cell(&r.equivalence),
+    }
 }
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// The block diagram: blocks in layers by their longest path from a source, wires as lines.
+/// Layers per band of the block diagram: a longer chain wraps into the next band, so the drawing
+/// stays readable in a narrow window.
+pub const LAYERS_PER_BAND: usize = 5;
+
+/// The block diagram: blocks in layers by their longest path from a source, layers wrapped into
+/// bands of at most [`LAYERS_PER_BAND`], wires as curves (dashed for logic signals such as a
+/// gate's enable, `−` at a subtracted `sum` input). Logged blocks carry a `log` tag; hovering a
+/// block shows its description. The SVG has a `viewBox` and scales to its container.
 pub fn diagram(model: &Model) -> String {
     let n = model.blocks.len();
     let srcs: Vec<Vec<usize>> = model.blocks.iter().map(|b| b.kind.sources()).collect();
@@ -211,72 +639,274 @@ pub fn diagram(model: &Model) -> String {
             break;
         }
     }
+    let layers = layer.iter().max().map_or(1, |m| m + 1);
+    let bands = layers.div_ceil(LAYERS_PER_BAND);
+    let per_band = layers.div_ceil(bands);
+    let band_of = |b: usize| layer[b] / per_band;
     let mut row = vec![0usize; n];
-    let mut count = vec![0usize; n + 1];
+    let mut count = vec![0usize; layers];
     for b in 0..n {
         row[b] = count[layer[b]];
         count[layer[b]] += 1;
     }
-    let (bw, bh, gx, gy) = (130.0, 44.0, 60.0, 20.0);
-    let pos = |b: usize| (10.0 + layer[b] as f64 * (bw + gx), 10.0 + row[b] as f64 * (bh + gy));
-    let width = 20.0 + (layer.iter().max().copied().unwrap_or(0) + 1) as f64 * (bw + gx);
-    let height = 20.0 + count.iter().max().copied().unwrap_or(1) as f64 * (bh + gy);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" font-family=\"sans-serif\" font-size=\"12\"><defs><marker id=\"arr\" markerWidth=\"8\" markerHeight=\"8\" refX=\"8\" refY=\"4\" orient=\"auto\"><path d=\"M0,0 L8,4 L0,8 z\" fill=\"#555\"/></marker></defs>"
-    );
+    // The wires, each one of: to the next layer of the same band (a curve); over a layer or more
+    // of the same band (along a lane above the band); to another band or backwards (along a lane
+    // in the channel under the source's band).
+    #[derive(Clone, Copy, PartialEq)]
+    enum Route {
+        Next,
+        Over(usize),
+        Under(usize),
+    }
+    let (mut over, mut under) = (vec![0usize; bands], vec![0usize; bands]);
+    let mut wires = Vec::new();
     for (b, sources) in srcs.iter().enumerate() {
-        for &src in sources {
-            let ((x0, y0), (x1, y1)) = (pos(src), pos(b));
+        for (port, &src) in sources.iter().enumerate() {
+            let k = band_of(src);
+            let route = if k == band_of(b) && layer[b] == layer[src] + 1 {
+                Route::Next
+            } else if k == band_of(b) && layer[b] > layer[src] {
+                over[k] += 1;
+                Route::Over(over[k] - 1)
+            } else {
+                under[k] += 1;
+                Route::Under(under[k] - 1)
+            };
+            wires.push((src, b, port, sources.len(), route));
+        }
+    }
+    let (bw, bh, gx, gy, pad, lane) = (124.0, 46.0, 44.0, 14.0, 10.0, 5.0);
+    let band_rows: Vec<usize> =
+        (0..bands).map(|k| (0..layers).filter(|l| l / per_band == k).map(|l| count[l]).max().unwrap_or(1)).collect();
+    let lanes = |c: usize| if c == 0 { 0.0 } else { 6.0 + lane * c.min(6) as f64 };
+    let mut band_top = Vec::with_capacity(bands);
+    let mut y = pad;
+    for k in 0..bands {
+        y += lanes(over[k]);
+        band_top.push(y);
+        y += band_rows[k] as f64 * (bh + gy) - gy + lanes(under[k]).max(if k + 1 < bands { 18.0 } else { 0.0 }) + 8.0;
+    }
+    let height = y - 8.0 + pad;
+    let left = pad + 14.0;
+    let pos = |b: usize| (left + (layer[b] % per_band) as f64 * (bw + gx), band_top[band_of(b)] + row[b] as f64 * (bh + gy));
+    let width = left + per_band as f64 * (bw + gx) - gx + 14.0 + pad;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"diagram\" viewBox=\"0 0 {width:.0} {height:.0}\" \
+         style=\"max-width:{width:.0}px\" font-family=\"sans-serif\" font-size=\"14\" role=\"img\" \
+         aria-label=\"block diagram of {}\"><defs><marker id=\"arr\" markerWidth=\"8\" markerHeight=\"8\" refX=\"8\" \
+         refY=\"4\" orient=\"auto\"><path d=\"M0,0 L8,4 L0,8 z\" fill=\"#555\"/></marker></defs>",
+        esc(&model.name)
+    );
+    for &(src, b, port, ports, route) in &wires {
+        let ((x0, y0), (x1, y1)) = (pos(src), pos(b));
+        let (x0, y0) = (x0 + bw, y0 + bh / 2.0);
+        // Spread the inputs of one block over its left edge.
+        let y1 = y1 + bh * (port as f64 + 1.0) / (ports as f64 + 1.0);
+        let (xa, xb) = (x0 + gx / 3.0, x1 - gx / 3.0);
+        let d = match route {
+            Route::Next => {
+                let mid = (x0 + x1) / 2.0;
+                format!("M{x0:.0},{y0:.0} C{mid:.0},{y0:.0} {mid:.0},{y1:.0} {x1:.0},{y1:.0}")
+            }
+            Route::Over(i) => {
+                let ly = band_top[band_of(src)] - 6.0 - lane * (i % 6) as f64;
+                let xb = xb - 3.0 * (i % 3) as f64;
+                format!("M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}")
+            }
+            Route::Under(i) => {
+                let k = band_of(src);
+                let ly = band_top[k] + band_rows[k] as f64 * (bh + gy) - gy + 8.0 + lane * (i % 6) as f64;
+                let xb = xb - 3.0 * (i % 3) as f64;
+                format!("M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}")
+            }
+        };
+        let logic = model.blocks[src].output == SignalType::Logic;
+        let _ = write!(
+            s,
+            "<path d=\"{d}\" fill=\"none\" stroke=\"#555\" stroke-width=\"1.3\"{} marker-end=\"url(#arr)\"/>",
+            if logic { " stroke-dasharray=\"5 3\"" } else { "" }
+        );
+        let negated = match &model.blocks[b].kind {
+            BlockKind::Sum { terms } => terms.get(port).is_some_and(|t| t.negate && t.source == src),
+            _ => false,
+        };
+        if negated {
             let _ = write!(
                 s,
-                "<line x1=\"{:.0}\" y1=\"{:.0}\" x2=\"{:.0}\" y2=\"{:.0}\" stroke=\"#555\" marker-end=\"url(#arr)\"/>",
-                x0 + bw,
-                y0 + bh / 2.0,
-                x1,
-                y1 + bh / 2.0
+                "<text x=\"{:.0}\" y=\"{:.0}\" font-size=\"16\" font-weight=\"bold\" fill=\"#b00\">−</text>",
+                x1 - 13.0,
+                y1 + 14.0
             );
         }
     }
     for (b, blk) in model.blocks.iter().enumerate() {
         let (x, y) = pos(b);
+        let title = match &blk.description {
+            Some(d) => format!("{} (line {}): {}", blk.id, blk.line, d),
+            None => format!("{} (line {})", blk.id, blk.line),
+        };
+        let (fill, stroke) = if blk.live { ("#eef4ff", "#336") } else { ("#f4f4f4", "#999") };
         let _ = write!(
             s,
-            "<rect x=\"{x:.0}\" y=\"{y:.0}\" width=\"{bw}\" height=\"{bh}\" rx=\"5\" fill=\"#eef4ff\" stroke=\"#336\"/><text x=\"{:.0}\" y=\"{:.0}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text><text x=\"{:.0}\" y=\"{:.0}\" text-anchor=\"middle\" fill=\"#555\">{}</text>",
+            "<g><title>{}</title><rect x=\"{x:.0}\" y=\"{y:.0}\" width=\"{bw}\" height=\"{bh}\" rx=\"5\" fill=\"{fill}\" \
+             stroke=\"{stroke}\"/><text x=\"{:.0}\" y=\"{:.0}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>\
+             <text x=\"{:.0}\" y=\"{:.0}\" text-anchor=\"middle\" fill=\"#555\" font-size=\"12\">{}</text>",
+            esc(&title),
             x + bw / 2.0,
-            y + 18.0,
-            esc(&blk.id),
+            y + 19.0,
+            // A long id gets a smaller font, so it stays inside its box.
+            if blk.id.chars().count() > 13 {
+                format!("<tspan font-size=\"{:.1}\">{}</tspan>", 14.0 * 13.0 / blk.id.chars().count() as f64, esc(&blk.id))
+            } else {
+                esc(&blk.id)
+            },
             x + bw / 2.0,
-            y + 34.0,
+            y + 36.0,
             blk.kind.name()
         );
+        if blk.log {
+            let _ = write!(
+                s,
+                "<rect x=\"{:.0}\" y=\"{:.0}\" width=\"26\" height=\"14\" rx=\"3\" fill=\"#1f77b4\"/><text x=\"{:.0}\" \
+                 y=\"{:.0}\" text-anchor=\"middle\" font-size=\"10\" fill=\"#fff\">log</text>",
+                x + bw - 28.0,
+                y - 7.0,
+                x + bw - 15.0,
+                y + 3.5
+            );
+        }
+        s.push_str("</g>");
     }
     s + "</svg>"
 }
 
-/// Two traces (t, rad) overlaid, degrees.
-pub fn overlay(a: &[(f64, f64)], b: &[(f64, f64)]) -> String {
-    let (w, h, m) = (900.0, 260.0, 45.0);
-    let all = a.iter().chain(b);
-    let t1 = all.clone().map(|p| p.0).fold(1e-9, f64::max);
-    let ymax = all.map(|p| p.1.to_degrees().abs()).filter(|v| v.is_finite()).fold(1.0, f64::max);
-    let x = |t: f64| m + (w - 2.0 * m) * t / t1;
-    let y = |v: f64| h / 2.0 - (h / 2.0 - 15.0) * (v.to_degrees().clamp(-ymax, ymax) / ymax);
-    let line = |pts: &[(f64, f64)], color: &str, dash: &str| {
-        let step = (pts.len() / 1500).max(1);
-        let d: String = pts.iter().step_by(step).map(|&(t, v)| format!("{:.1},{:.1} ", x(t), y(v))).collect();
-        format!("<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\" {dash} points=\"{d}\"/>")
-    };
-    format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\"><rect width=\"{w}\" height=\"{h}\" fill=\"#fff\" stroke=\"#ccc\"/><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#999\"/><text x=\"4\" y=\"14\">+{ymax:.1}°</text><text x=\"4\" y=\"{:.0}\">−{ymax:.1}°</text><text x=\"{:.0}\" y=\"{:.0}\">{t1:.1} s</text>{}{}<text x=\"{:.0}\" y=\"14\" fill=\"#1f77b4\">MIL</text><text x=\"{:.0}\" y=\"30\" fill=\"#ff7f0e\">SIL-C</text></svg>",
-        h / 2.0,
-        w - m,
-        h / 2.0,
-        h - 4.0,
-        w - m - 20.0,
-        h - 4.0,
-        line(a, "#1f77b4", ""),
-        line(b, "#ff7f0e", "stroke-dasharray=\"4 3\""),
-        w - 90.0,
-        w - 90.0
-    )
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rip_model::source::SourceFile;
+
+    fn model(text: &str) -> Model {
+        let c = rip_model::check_source(SourceFile::new("t.toml", text));
+        c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+    }
+
+    fn paper(extra: &str) -> Model {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        // Keep the blocks and the plant; replace the scenarios with `extra`.
+        let cut = text.find("[[scenario]]").expect("the paper model has scenarios");
+        model(&format!("{}{extra}", &text[..cut]))
+    }
+
+    /// A report of MIL alone (no C compiler needed): the verdicts from MIL's rows; equivalence and
+    /// safety are not checked.
+    fn mil_report(m: &Model) -> (Report, Vec<ScenarioPlot>) {
+        let mut report = Report::unchecked(m, "MIL only in this test");
+        let mut plots = Vec::new();
+        for sc in &m.scenarios {
+            let mut c = rip_model::sim::ModelController::new(m).unwrap();
+            let run = rip_model::sim::report::run(m, sc, &mut c, false).unwrap();
+            report.closed_loop.push(crate::sil::verify::ClosedLoop {
+                scenario: sc.name.clone(),
+                code: "MIL".into(),
+                model_scenario: true,
+                metrics: run.metrics.to_json(),
+                requirements: run.requirements.iter().map(|r| r.to_json()).collect(),
+                behaviour: run.behaviour(),
+            });
+            plots.push(ScenarioPlot { name: sc.name.clone(), traces: vec![("MIL".into(), run.trace)] });
+        }
+        report.recompute();
+        (report, plots)
+    }
+
+    fn status_of<'a>(html: &'a str, verdict: &str) -> &'a str {
+        let key = format!("data-verdict=\"{verdict}\" data-status=\"");
+        let at = html.find(&key).unwrap_or_else(|| panic!("no {verdict} row")) + key.len();
+        &html[at..at + html[at..].find('"').unwrap()]
+    }
+
+    #[test]
+    fn failing_requirements_make_a_red_banner() {
+        let m = paper(
+            "[[scenario]]\nname = \"hold\"\nduration = \"20 s\"\ninitial_tilt = \"2 deg\"\n\n\
+             [[scenario.require]]\nmetric = \"upright_time\"\nmin = \"20 s\"\n\n\
+             [[scenario.require]]\nmetric = \"max_tilt\"\nmax = \"5 deg\"\n",
+        );
+        let (report, plots) = mil_report(&m);
+        let html = render(&m, "t.toml", &report, &plots, &[]);
+        assert_eq!(status_of(&html, "behaviour"), "fail");
+        assert!(html.contains("class=\"banner fail\""), "red banner");
+        assert!(!html.contains("class=\"banner pass\""));
+        // The requirement table: each requirement with MIL's value and verdict.
+        assert!(html.contains("class=\"requirements\" data-scenario=\"hold\""));
+        assert!(html.contains("upright_time ≥ 20 s (line"), "requirement label");
+        assert!(html.contains("FAIL</td>"), "the failing cell");
+        // Plots: four signals, the requirement band and marker on the tilt.
+        for s in ["tilt", "arm", "command", "duty"] {
+            assert!(html.contains(&format!("data-signal=\"{s}\"")), "{s} plot");
+        }
+        assert!(html.contains("max_tilt ≤ 5°") && html.contains("upright_time ≥ 20 s"), "drawn requirements");
+        assert!(html.contains("tilt from upright (°)") && html.contains("time (s)"), "axis labels");
+        for bad in ["<script", "src=\"http", "href=\"http", "<link", "url(http"] {
+            assert!(!html.contains(bad), "offline, no script: {bad}");
+        }
+    }
+
+    #[test]
+    fn a_model_without_requirements_is_amber_never_green() {
+        let m = paper("[[scenario]]\nname = \"free\"\nduration = \"2 s\"\n");
+        let (report, plots) = mil_report(&m);
+        let html = render(&m, "t.toml", &report, &plots, &[]);
+        assert_eq!(status_of(&html, "behaviour"), "not-checked");
+        assert!(html.contains("class=\"banner not-checked\""), "amber banner");
+        assert!(!html.contains("class=\"banner pass\"") && !html.contains("data-status=\"pass\""), "never green");
+        assert!(html.contains("no requirements declared"));
+    }
+
+    #[test]
+    fn a_model_without_a_plant_renders_with_nothing_checked() {
+        let m = model(
+            "[model]\nname = \"bare\"\nperiod = \"10 ms\"\n[blocks]\npot = { kind = \"adc\", channel = \"A0\" }\n\
+             k = { kind = \"gain\", input = \"pot\", k = 0.001, unit = \"%\" }\nmotor = { kind = \"hbridge\", input = \"k\" }\n",
+        );
+        let report = Report::unchecked(&m, "no [plant]");
+        let html = render(&m, "t.toml", &report, &[], &[]);
+        assert!(html.contains("class=\"banner not-checked\""));
+        assert_eq!(html.matches("class=\"verdict-row\"").count(), 3);
+        assert!(html.contains("class=\"diagram\""));
+    }
+
+    #[test]
+    fn the_diagram_scales_and_wraps_long_chains() {
+        let mut blocks = String::from("a0 = { kind = \"adc\", channel = \"A0\" }\n");
+        for k in 1..12 {
+            let _ = writeln!(blocks, "a{k} = {{ kind = \"gain\", input = \"a{}\", k = 2 }}", k - 1);
+        }
+        blocks.push_str("k = { kind = \"gain\", input = \"a11\", k = 0.001, unit = \"%\" }\n");
+        blocks.push_str("motor = { kind = \"hbridge\", input = \"k\" }\n");
+        let m = model(&format!("[model]\nname = \"chain\"\nperiod = \"10 ms\"\n[blocks]\n{blocks}"));
+        let svg = diagram(&m);
+        let vb = svg.split("viewBox=\"0 0 ").nth(1).unwrap();
+        let w: f64 = vb.split(' ').next().unwrap().parse().unwrap();
+        assert!(w < 1000.0, "13 layers wrap into bands: {w} px wide");
+        let head = &svg[..svg.find('>').unwrap()];
+        assert!(!head.contains(" width=") && head.contains("max-width"), "no fixed width: {head}");
+    }
+
+    #[test]
+    fn logged_blocks_are_plotted_from_mil() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip-tuned.toml");
+        let m = model(&std::fs::read_to_string(path).unwrap());
+        assert_eq!(sim::logged(&m).len(), 1, "the tuned example logs its pid");
+        let mut m = m;
+        for sc in &mut m.scenarios {
+            sc.duration = 1.0;
+        }
+        let (report, plots) = mil_report(&m);
+        let html = render(&m, "t.toml", &report, &plots, &[]);
+        assert!(html.contains("data-signal=\"log_pid\""), "a plot of the logged pid");
+        assert!(html.contains("pid (%)"), "in percent");
+        assert!(html.contains(">log</text>"), "the diagram marks it");
+    }
 }

@@ -52,6 +52,9 @@ pub struct Block {
     pub output: SignalType,
     /// False when its output reaches no actuator: code generation leaves it out.
     pub live: bool,
+    /// `log = true`: simulation records its output (MIL trace, `rip sim --out` CSV, the report).
+    /// Generated code does not depend on it.
+    pub log: bool,
 }
 
 /// The type of a signal.
@@ -482,5 +485,10 @@ impl Model {
     /// The scenario named `name`.
     pub fn scenario(&self, name: &str) -> Option<&Scenario> {
         self.scenarios.iter().find(|s| s.name == name)
+    }
+
+    /// The blocks with `log = true`, in declaration order: the signals simulation records.
+    pub fn logged(&self) -> Vec<BlockId> {
+        self.blocks.iter().enumerate().filter(|(_, b)| b.log).map(|(i, _)| i).collect()
     }
 }

@@ -71,40 +71,31 @@ pub fn run(args: &BuildArgs) -> Exit {
         Ok(r) => r,
         Err(e) => return super::verify::error_exit(&e),
     };
-    // Plots: MIL and SIL-C tilt per model scenario.
+    // Plots: MIL (with the logged blocks) and SIL-C per model scenario, PIL where it ran.
     let mut plots = Vec::new();
     if let Ok(unit) = Unit::generate(&model, bytes, Kind::C) {
         for sc in &model.scenarios {
             let Ok(mut mil) = rip_model::sim::ModelController::new(&model) else { break };
             let Ok(m) = rip_model::sim::report::run(&model, sc, &mut mil, false) else { continue };
-            let s = match unit.load(&model) {
-                Ok(mut c) => rip_model::sim::report::run(&model, sc, &mut c, false).ok(),
+            let mut traces = vec![("MIL".to_string(), m.trace)];
+            match unit.load(&model) {
+                Ok(mut c) => {
+                    if let Ok(r) = rip_model::sim::report::run(&model, sc, &mut c, false) {
+                        traces.push(("SIL-C".to_string(), r.trace));
+                    }
+                }
                 Err(e) => return super::verify::error_exit(&e),
-            };
-            // The tilt unwrapped, so that a fallen, swinging rod draws as one curve.
-            let tilt = |t: &rip_model::sim::Trace| {
-                let mut last = 0.0f64;
-                let mut acc = 0.0f64;
-                t.rows
-                    .iter()
-                    .map(|r| {
-                        let d = (r.tilt - last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                            - std::f64::consts::PI;
-                        last = r.tilt;
-                        acc += d;
-                        (r.t, acc)
-                    })
-                    .collect::<Vec<_>>()
-            };
-            plots.push(ScenarioPlot {
-                name: sc.name.clone(),
-                mil: tilt(&m.trace),
-                sil: s.map(|r| tilt(&r.trace)).unwrap_or_default(),
-            });
+            }
+            plots.push(ScenarioPlot { name: sc.name.clone(), traces });
         }
     }
     if !args.no_pil {
         let found = super::pil::run_fitting(&model, bytes, &out, &mut |l| println!("{l}"));
+        for (chip, scenario, trace) in found.traces {
+            if let Some(p) = plots.iter_mut().find(|p| p.name == scenario) {
+                p.traces.push((format!("PIL {chip}"), trace));
+            }
+        }
         report.add_pil(found.rows, found.skipped, found.failed);
     }
     finish(args, &model, &out, &report, &plots, &files)

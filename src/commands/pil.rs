@@ -166,6 +166,8 @@ pub struct Fitting {
     pub skipped: Vec<(String, String)>,
     /// Chips whose run did not complete (an emulator that crashed), with the error: failed.
     pub failed: Vec<(String, String)>,
+    /// The closed-loop trace of each completed run, (chip, scenario, trace), for the report's plots.
+    pub traces: Vec<(String, String, rip_model::sim::Trace)>,
 }
 
 /// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
@@ -207,6 +209,7 @@ pub fn run_fitting(
                     row.equivalence.status.word()
                 ));
                 found.rows.push(row);
+                found.traces.push((chip.name().to_string(), r.scenario, r.trace));
             }
             Err(e) => {
                 say(format!("  {chip:<10} FAIL: {e}"));

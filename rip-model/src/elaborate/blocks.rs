@@ -25,6 +25,8 @@ pub struct RawBlock<'v> {
     pub fields: Fields<'v>,
     /// Its description.
     pub description: Option<String>,
+    /// Whether simulation records its output (`log = true`).
+    pub log: bool,
     /// Resolved inputs: (port, reference, source).
     pub inputs: Vec<(&'static str, SignalRef, BlockId)>,
 }
@@ -108,21 +110,46 @@ fn read_one<'v>(entry: &'v Entry, diags: &mut Diagnostics) -> Option<RawBlock<'v
         );
         return None;
     };
-    let fields = reader::read(&entry.value, &kind.section, &what, &["kind", "description"], diags)?;
+    let mut extra = vec!["kind"];
+    extra.extend(spec::blocks::COMMON.iter().map(|c| c.name));
+    let fields = reader::read(&entry.value, &kind.section, &what, &extra, diags)?;
+    let mut ok = true;
     let description = match table.get("description").map(|e| &e.value) {
         Some(Value { kind: ValueKind::String(s), .. }) => Some(s.clone()),
         Some(v) => {
             diags.push(reader::wrong_type(v.span, "`description`", "a string", &v.kind));
-            return None;
+            ok = false;
+            None
         }
         None => None,
     };
-    Some(RawBlock { id: entry.key.clone(), span: entry.key_span, kind, fields, description, inputs: Vec::new() })
+    let log = match table.get("log").map(|e| &e.value) {
+        Some(Value { kind: ValueKind::Bool(b), .. }) => *b,
+        Some(v) => {
+            diags.push(
+                reader::wrong_type(v.span, "`log`", "a boolean", &v.kind)
+                    .with_help("write `log = true` to record this block's output in simulation"),
+            );
+            ok = false;
+            false
+        }
+        None => false,
+    };
+    ok.then(|| RawBlock {
+        id: entry.key.clone(),
+        span: entry.key_span,
+        kind,
+        fields,
+        description,
+        log,
+        inputs: Vec::new(),
+    })
 }
 
 /// `help:` for a block without a `kind`: the kinds whose parameters cover the keys it has.
 fn guess_kind(table: &Table) -> String {
-    let keys: Vec<&str> = table.entries.iter().map(|e| e.key.as_str()).filter(|k| *k != "description").collect();
+    let keys: Vec<&str> = table.entries.iter().map(|e| e.key.as_str()).filter(|k| spec::blocks::COMMON.iter().all(|c| c.name != *k))
+        .collect();
     let fits: Vec<&str> = spec::blocks::KINDS
         .iter()
         .filter(|k| keys.iter().all(|key| k.section.param(key).is_some()))

@@ -116,7 +116,8 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     }
     let live = graph.live(sinks.iter().copied());
     for (b, is_live) in raw.iter().zip(&live) {
-        if !is_live && !sinks.is_empty() && graph_complete {
+        // A logged block feeding nothing is a probe: simulation records it, generated code leaves it out.
+        if !is_live && !b.log && !sinks.is_empty() && graph_complete {
             diags.push(
                 Diagnostic::warning("unused-block", b.span, format!("block `{}` does not affect any actuator", b.id))
                     .with_label("its output is never used")
@@ -142,6 +143,7 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
             kind: kind.expect("no errors means every block built"),
             output: types[i],
             live: live[i],
+            log: b.log,
         })
         .collect();
     let mut model = Model {

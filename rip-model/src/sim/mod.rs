@@ -31,7 +31,7 @@ pub use requirements::{RequirementResult, behaviour, check_requirements};
 
 /// What a controller shows of itself after a step, for the trace: the signals that are not
 /// visible in the pins. `None` where the controller has no such signal or does not say.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Probe {
     /// The command into the driver (the `hbridge` block's `input`), dimensionless: +1 is full
     /// forward, −1 full reverse.
@@ -39,6 +39,37 @@ pub struct Probe {
     /// The drive's enable (the `hbridge` block's `enable`, usually a `tolerance_gate`): true
     /// while armed.
     pub gate: Option<bool>,
+    /// The outputs of the blocks with `log = true` ([`crate::ir::Model::logged`], in that order),
+    /// SI; empty when the controller does not record them (only the reference interpreter does).
+    pub logged: Vec<f64>,
+}
+
+/// A block recorded with `log = true`: the meaning of one [`Probe::logged`] value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Logged {
+    /// The block's id.
+    pub id: String,
+    /// The dimension of its output (SI); `None` for a logic signal (1 true, 0 false). An
+    /// `hbridge` records its command, dimensionless.
+    pub dim: Option<crate::units::Dim>,
+}
+
+/// The blocks of `model` with `log = true`, in the order of [`Probe::logged`].
+pub fn logged(model: &crate::ir::Model) -> Vec<Logged> {
+    use crate::ir::SignalType;
+    model
+        .logged()
+        .iter()
+        .map(|&b| {
+            let block = &model.blocks[b];
+            let dim = match block.output {
+                SignalType::Real(d) => Some(d),
+                SignalType::Logic => None,
+                SignalType::Actuator => Some(crate::units::Dim::NONE),
+            };
+            Logged { id: block.id.clone(), dim }
+        })
+        .collect()
 }
 
 /// A discrete controller as the plant sees it: raw counts in, bridge pins and duty out.
@@ -63,7 +94,7 @@ impl Controller for MotorOff {
         Actuation::OFF
     }
     fn probe(&self) -> Probe {
-        Probe { command: Some(0.0), gate: Some(false) }
+        Probe { command: Some(0.0), gate: Some(false), logged: Vec::new() }
     }
 }
 

@@ -8,7 +8,7 @@ use crate::sim::{Controller, Probe};
 /// [`Interpreter`] behind the plant's [`Controller`] interface: it reorders the sensor counts
 /// (plant sensor order) into the interpreter's channel order, maps the first `hbridge` block's
 /// output to the bridge inputs (pin a → IN1, pin b → IN2, duty → enable), and probes the
-/// bridge's command and enable signals for the trace.
+/// bridge's command and enable signals, and the blocks with `log = true`, for the trace.
 #[derive(Debug, Clone)]
 pub struct ModelController {
     interp: Interpreter,
@@ -17,6 +17,7 @@ pub struct ModelController {
     raw: Vec<i64>,
     command: Option<BlockId>,
     gate: Option<BlockId>,
+    logged: Vec<BlockId>,
 }
 
 impl ModelController {
@@ -43,7 +44,7 @@ impl ModelController {
                 _ => None,
             })
             .unwrap_or((None, None));
-        Ok(Self { raw: vec![0; order.len()], interp, order, command, gate })
+        Ok(Self { raw: vec![0; order.len()], interp, order, command, gate, logged: model.logged() })
     }
 }
 
@@ -64,6 +65,10 @@ impl Controller for ModelController {
 
     fn probe(&self) -> Probe {
         let v = self.interp.values();
-        Probe { command: self.command.map(|i| v[i]), gate: Some(self.gate.is_none_or(|g| v[g] != 0.0)) }
+        Probe {
+            command: self.command.map(|i| v[i]),
+            gate: Some(self.gate.is_none_or(|g| v[g] != 0.0)),
+            logged: self.logged.iter().map(|&i| v[i]).collect(),
+        }
     }
 }

@@ -21,6 +21,9 @@ pub struct Run {
     pub metrics: Metrics,
     /// The scenario's requirements, checked.
     pub requirements: Vec<RequirementResult>,
+    /// The blocks with `log = true` ([`crate::sim::logged`]): what the trace's
+    /// [`crate::sim::Probe::logged`] values are. Empty in open loop.
+    pub logged: Vec<crate::sim::Logged>,
 }
 
 /// Runs `scenario` of `model` with `controller` (a [`crate::sim::MotorOff`] when `open_loop`)
@@ -40,7 +43,8 @@ pub fn run(
     let gate_limit = crate::analyze::gate_tilt_limit(model);
     let metrics = Metrics::compute(&trace, gate_limit);
     let requirements = check_requirements(&scenario.requirements, &metrics);
-    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements })
+    let logged = if open_loop { Vec::new() } else { crate::sim::logged(model) };
+    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements, logged })
 }
 
 /// Runs every scenario in `scenarios` of `model`, in parallel on rayon's pool, each with its own
@@ -90,15 +94,19 @@ impl Run {
 
     /// The trace as CSV, one row per control period. Columns: `t_s, tilt_rad, arm_rad,
     /// tilt_rate_rad_s, arm_rate_rad_s, command, duty, direction, gate, voltage_v, current_a,
-    /// shoot_through`, then `counts_<channel>` per sensor. `direction` is 1 (IN1 high, forward),
-    /// −1 (IN2 high, reverse) or 0; `gate` is 1 armed, 0 tripped; `command` and `gate` are empty
-    /// when the controller does not report them.
+    /// shoot_through`, then `counts_<channel>` per sensor, then `log_<block>` per block with
+    /// `log = true` (its output, SI). `direction` is 1 (IN1 high, forward), −1 (IN2 high, reverse)
+    /// or 0; `gate` is 1 armed, 0 tripped; `command`, `gate` and the `log_` columns are empty when
+    /// the controller does not report them.
     pub fn csv(&self, channels: &[&str]) -> String {
         let mut out = String::from(
             "t_s,tilt_rad,arm_rad,tilt_rate_rad_s,arm_rate_rad_s,command,duty,direction,gate,voltage_v,current_a,shoot_through",
         );
         for c in channels {
             let _ = write!(out, ",counts_{c}");
+        }
+        for b in &self.logged {
+            let _ = write!(out, ",log_{}", b.id);
         }
         out.push('\n');
         for r in &self.trace.rows {
@@ -125,6 +133,12 @@ impl Run {
             );
             for c in &r.counts {
                 let _ = write!(out, ",{c}");
+            }
+            for i in 0..self.logged.len() {
+                let _ = match r.probe.logged.get(i) {
+                    Some(v) => write!(out, ",{v}"),
+                    None => write!(out, ","),
+                };
             }
             out.push('\n');
         }

@@ -1,7 +1,8 @@
 //! The block kinds of the controller diagram.
 //!
-//! Every block also takes `kind` (its kind's name) and an optional `description`, which generated
-//! code carries into its comments.
+//! Every block also takes `kind` (its kind's name) and the parameters of [`COMMON`]: an optional
+//! `description`, which generated code carries into its comments, and `log`, which records the
+//! block's output in simulation.
 
 use super::Default::{Derived, Optional, Required, Value};
 use super::ParamType::*;
@@ -22,6 +23,17 @@ const fn kind(
 pub const PID_FORMS: &[&str] = &["positional", "velocity"];
 /// Anti-windup schemes.
 pub const ANTI_WINDUP: &[&str] = &["none", "clamp", "back_calculation"];
+
+/// The parameters every block takes besides `kind` and those of its kind.
+pub const COMMON: &[super::ParamSpec] = &[
+    p("description", Text, Optional, "What this block is for; copied into generated comments."),
+    p(
+        "log",
+        Bool,
+        Value("false"),
+        "Record this block's output in simulation (MIL): `rip sim --out` writes it as the CSV column `log_<id>` (SI units) and `rip build`'s report plots it. A simulation option only: generated code is unchanged.",
+    ),
+];
 
 /// Every block kind, in the order the reference documents them.
 pub const KINDS: &[KindSpec] = &[

@@ -15,7 +15,8 @@ pub const END: &str = "<!-- END GENERATED REFERENCE -->";
 /// The generated reference, in Markdown.
 pub fn reference() -> String {
     let mut s = String::new();
-    s.push_str("## Blocks\n\nEvery block takes `kind` and an optional `description` besides the parameters below.\n\n");
+    s.push_str("## Blocks\n\nEvery block takes `kind`, the parameters of its kind below, and these:\n\n");
+    table(&mut s, blocks::COMMON);
     for k in blocks::KINDS {
         let _ = writeln!(s, "### `{}`\n\n{}\n\n**Semantics.** {}\n", k.section.name, k.section.summary, k.semantics);
         if !k.direct_feedthrough {
@@ -203,6 +204,12 @@ mod tests {
         }
         for k in blocks::KINDS {
             assert!(!k.semantics.is_empty(), "block kind `{}` has no semantics", k.section.name);
+            for c in blocks::COMMON {
+                assert!(k.section.param(c.name).is_none(), "`{}.{}` shadows a common parameter", k.section.name, c.name);
+            }
+        }
+        for c in blocks::COMMON {
+            assert!(c.doc.len() > 8, "common block parameter `{}` has no documentation", c.name);
         }
     }
 }

@@ -37,10 +37,9 @@ fn block(k: &KindSpec) -> Value {
     let obj = v.as_object_mut().expect("object");
     let props = obj["properties"].as_object_mut().expect("object");
     props.insert("kind".into(), json!({ "const": k.section.name, "description": k.section.summary }));
-    props.insert(
-        "description".into(),
-        json!({ "type": "string", "description": "What this block is for; copied into generated comments." }),
-    );
+    for c in blocks::COMMON {
+        props.insert(c.name.into(), param(c));
+    }
     obj["required"].as_array_mut().expect("array").insert(0, json!("kind"));
     obj.insert("description".into(), json!(format!("{} {}", k.section.summary, k.semantics)));
     v
