@@ -1,6 +1,8 @@
 //! `rip verify` and `rip build` end to end: every example verifies; the README's main command
-//! exits 0 and writes a self-contained report; a missing C compiler exits 3 naming the package;
-//! the report renders in headless Chromium with its verdicts.
+//! writes a self-contained report (red for the paper's gains, which fail its requirement in
+//! simulation; green for the tuned ones); a missing C compiler exits 3 naming the package; the
+//! report renders in headless Chromium at 1280 and 800 px with its verdicts, plots and tables, and
+//! nothing wider than the window.
 
 use rip_codegen::tools::{self, Tool};
 use std::path::{Path, PathBuf};
@@ -52,26 +54,90 @@ fn rip_verify_passes_for_every_example() {
     }
 }
 
+/// `rip build MODEL --out DIR`, with its exit code, output and `DIR/report.html`.
+fn build(example: &str, out_dir: &Path, extra: &[&str]) -> (Option<i32>, String, String) {
+    let out = rip()
+        .args(["build", &format!("examples/{example}.toml"), "--out"])
+        .arg(out_dir)
+        .args(extra)
+        .output()
+        .expect("rip runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let html =
+        std::fs::read_to_string(out_dir.join("report.html")).unwrap_or_else(|e| panic!("report.html: {e}\n{text}"));
+    (out.status.code(), text, html)
+}
+
+/// The `data-status` of verdict row `verdict` in the banner.
+fn verdict_status<'a>(html: &'a str, verdict: &str) -> &'a str {
+    let key = format!("data-verdict=\"{verdict}\" data-status=\"");
+    let at = html.find(&key).unwrap_or_else(|| panic!("no `{verdict}` row in the banner")) + key.len();
+    &html[at..at + html[at..].find('"').expect("a closing quote")]
+}
+
+/// What every report holds: the banner with three verdict rows, the four plots of every model
+/// scenario and its requirement table, the analysis; offline (no script, no network); small.
+fn assert_report_shape(html: &str, scenarios: &[&str]) {
+    assert!(html.contains("id=\"banner\""), "the banner");
+    assert_eq!(html.matches("class=\"verdict-row\"").count(), 3, "three verdict rows");
+    for sc in scenarios {
+        for signal in ["tilt", "arm", "command", "duty"] {
+            let plot = format!("data-scenario=\"{sc}\" data-signal=\"{signal}\"");
+            assert!(html.contains(&plot), "plot {signal} of {sc}");
+        }
+        assert!(html.contains(&format!("class=\"requirements\" data-scenario=\"{sc}\"")), "requirements of {sc}");
+    }
+    assert!(html.contains("tilt from upright (°)") && html.contains("time (s)") && html.contains("arm angle (°)"));
+    assert!(html.contains("class=\"poles\"") && html.contains("Warnings"), "the analysis");
+    for bad in ["<script", "src=\"http", "href=\"http", "<link", "url(http"] {
+        assert!(!html.contains(bad), "no script, no network resources: {bad}");
+    }
+    assert!(html.len() < 400_000, "the report stays small: {} bytes", html.len());
+}
+
+/// The paper's gains fail its own requirement in simulation: the report says so in red, with
+/// equivalence and safety still checked and passing, and links the generated files.
 #[test]
-fn rip_build_of_the_paper_model_exits_0_and_writes_the_report() {
+fn rip_build_of_the_paper_model_fails_behaviour_honestly_and_writes_the_report() {
     if tools::require_or_skip(tools::GCC).is_none() {
         return;
     }
     let out_dir = tmp("build");
-    let out = rip().args(["build", "examples/paper-rip.toml", "--out"]).arg(&out_dir).output().expect("rip runs");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{text}");
-    assert!(text.contains("back-to-back MIL/SIL") && text.contains("pass"), "{text}");
-    let html = std::fs::read_to_string(out_dir.join("report.html")).expect("report.html");
-    assert!(html.contains("VERIFIED: PASS") && html.contains("<svg") && html.contains("directions_exclusive"));
-    assert!(
-        !html.contains("<script") && !html.contains("href=\"http") && !html.contains("<link"),
-        "no network resources"
-    );
+    let (code, text, html) = build("paper-rip", &out_dir, &[]);
+    assert_eq!(code, Some(1), "a requirement fails: {text}");
+    assert!(text.contains("behaviour    FAIL") && text.contains("equivalence  pass"), "{text}");
+    assert_report_shape(&html, &["upright_hold", "tap"]);
+    assert_eq!(verdict_status(&html, "behaviour"), "fail");
+    assert_eq!(verdict_status(&html, "equivalence"), "pass");
+    assert_eq!(verdict_status(&html, "safety"), "pass");
+    assert!(html.contains("class=\"banner fail\"") && html.contains("directions_exclusive"));
+    assert!(html.contains("upright_time ≥ 60 s (line"), "the failed requirement with its line");
+    for code in ["MIL", "SIL-C", "SIL-Rust", "SIL-firmware"] {
+        assert!(html.contains(&format!("<th>{code}</th>")), "a requirement column for {code}");
+    }
     for f in ["c/paper_rip.c", "rust/src/lib.rs", "f2812/main.c", "model.json"] {
         assert!(out_dir.join(f).is_file(), "{f}");
         assert!(f == "model.json" || html.contains(&format!("href=\"{f}\"")), "link to {f}");
     }
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// The retuned gains hold every requirement: the only green banner, and the logged pid plotted.
+#[test]
+fn rip_build_of_the_tuned_model_is_green_and_plots_its_logged_block() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let out_dir = tmp("build-tuned");
+    let (code, text, html) = build("paper-rip-tuned", &out_dir, &["--no-pil"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert_report_shape(&html, &["upright_hold", "tap"]);
+    for v in ["behaviour", "equivalence", "safety"] {
+        assert_eq!(verdict_status(&html, v), "pass", "{v}");
+    }
+    assert!(html.contains("class=\"banner pass\""));
+    assert!(html.contains("data-signal=\"log_pid\""), "the pid, logged with log = true");
+    assert!(html.contains("max_tilt ≤ 5°"), "the requirement band");
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 
@@ -85,17 +151,22 @@ fn rip_build_runs_pil_where_the_model_fits_and_no_pil_skips_it() {
         }
     }
     let out_dir = tmp("build-pil");
+    // The paper's gains fail its upright requirement (exit 1) in every code, PIL included.
     let run = |extra: &[&str]| {
-        let out =
-            rip().args(["build", "examples/paper-rip-m4.toml", "--out"]).arg(&out_dir).args(extra).output().unwrap();
-        let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{text}");
-        (text, std::fs::read_to_string(out_dir.join("report.html")).expect("report.html"))
+        let (code, text, html) = build("paper-rip-m4", &out_dir, extra);
+        assert_eq!(code, Some(1), "{text}");
+        (text, html)
     };
     let (text, html) = run(&[]);
-    assert!(text.contains("PIL cortex-m4") && text.contains("cycles/step"), "{text}");
+    assert!(text.contains("PIL cortex-m4") && text.contains("instructions per step"), "{text}");
     assert!(text.contains("atmega328p skipped"), "the AVR does not fit a 12-bit ADC model: {text}");
-    assert!(html.contains("Processor in the loop") && html.contains("<td>cortex-m4</td>"));
+    assert!(html.contains("Processor in the loop") && html.contains("<th>cortex-m4</th>"));
+    assert!(
+        html.contains("of the period") && html.contains("instructions"),
+        "cycles with their unit, share of the period"
+    );
+    assert!(html.contains("<th>PIL cortex-m4</th>"), "PIL in the requirement table");
+    assert!(html.contains("— MIL, SIL-C, PIL cortex-m4"), "the PIL trace overlaid on the plots");
     let (text, html) = run(&["--no-pil"]);
     assert!(!text.contains("PIL cortex-m4") && !html.contains("Processor in the loop"), "{text}");
     let _ = std::fs::remove_dir_all(&out_dir);
@@ -138,39 +209,93 @@ fn no_c_compiler_exits_3_naming_the_package() {
 
 const CHROMIUM: Tool = Tool { name: "chromium", package: "chromium" };
 
+/// Headless Chromium on `page` at `width` × `height`, with a fresh profile under `dir`.
+fn chromium(exe: &Path, dir: &Path, page: &Path, width: u32, height: u32, extra: &[&str]) -> std::process::Output {
+    let profile = dir.join(format!("profile-{width}"));
+    Command::new(exe)
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run"])
+        .args(["--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("--window-size={width},{height}"))
+        .args(extra)
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium runs")
+}
+
+/// A script appended to a copy of the report (the report itself has none): after layout it writes
+/// the viewport width, the document's scroll width and every element whose box ends right of the
+/// viewport into `<pre id="rip-layout">`, as JSON.
+const LAYOUT_PROBE: &str = r#"<script>
+(function () {
+  var vw = document.documentElement.clientWidth, wide = [];
+  document.querySelectorAll("body *").forEach(function (e) {
+    var r = e.getBoundingClientRect();
+    if (r.width > 0 && r.right > vw + 0.5) {
+      var c = e.getAttribute("class");
+      wide.push(e.tagName.toLowerCase() + (c ? "." + c : "") + " ends at " + Math.round(r.right));
+    }
+  });
+  var p = document.createElement("pre");
+  p.id = "rip-layout";
+  p.textContent = JSON.stringify({ viewport: vw, inner: window.innerWidth,
+    scroll: document.documentElement.scrollWidth, wide: wide.slice(0, 20) });
+  document.body.appendChild(p);
+})();
+</script>"#;
+
+/// The reports of the paper model and the tuned one render in headless Chromium at 1280 and 800 px:
+/// the DOM has the banner with its three verdict rows, every plot and the requirement tables;
+/// nothing is wider than the viewport (measured by a probe script in a copy of the page); the
+/// screenshots are real pictures of the window's width.
 #[test]
-fn the_report_renders_in_headless_chromium() {
+fn the_report_renders_in_headless_chromium_at_1280_and_800_px() {
     if tools::require_or_skip(tools::GCC).is_none() {
         return;
     }
-    let Some(chromium) = tools::require_or_skip(CHROMIUM) else { return };
+    let Some(exe) = tools::require_or_skip(CHROMIUM) else { return };
     let dir = tmp("chromium");
-    let out = rip().args(["build", "examples/paper-rip.toml", "--out"]).arg(&dir).output().expect("rip runs");
-    assert_eq!(out.status.code(), Some(0));
-    let report = dir.join("report.html");
-    let profile = dir.join("profile");
-    let png = dir.join("report.png");
-    let run = |extra: &[&str]| {
-        Command::new(&chromium)
-            .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run"])
-            .args(["--disable-background-networking", "--disable-component-update", "--disable-sync"])
-            .arg(format!("--user-data-dir={}", profile.display()))
-            .args(extra)
-            .arg(format!("file://{}", report.display()))
-            .output()
-            .expect("chromium runs")
-    };
-    let shot = run(&[&format!("--screenshot={}", png.display()), "--window-size=1280,2000"]);
-    assert!(shot.status.success(), "{}", String::from_utf8_lossy(&shot.stderr));
-    let bytes = std::fs::read(&png).expect("the screenshot");
-    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000, "a real picture");
-    // The rendered DOM shows the verdicts.
-    let dom = run(&["--dump-dom"]);
-    let text = String::from_utf8_lossy(&dom.stdout);
-    assert!(
-        text.contains("VERIFIED: PASS") && text.contains("integrator_recovers"),
-        "{}",
-        &text[..text.len().min(500)]
-    );
+    for (example, behaviour) in [("paper-rip", "fail"), ("paper-rip-tuned", "pass")] {
+        let out_dir = dir.join(example);
+        let (_, text, html) = build(example, &out_dir, &["--no-pil"]);
+        assert_eq!(verdict_status(&html, "behaviour"), behaviour, "{example}: {text}");
+        let report = out_dir.join("report.html");
+        let probe = out_dir.join("layout-probe.html");
+        std::fs::write(&probe, html.replace("</body>", &format!("{LAYOUT_PROBE}\n</body>"))).unwrap();
+        for width in [1280u32, 800] {
+            // The rendered DOM: banner, verdicts, plots, requirement tables.
+            let dom = chromium(&exe, &dir, &report, width, 2000, &["--dump-dom"]);
+            let dom = String::from_utf8_lossy(&dom.stdout);
+            assert!(dom.contains("id=\"banner\""), "{example} @ {width}: {}", &dom[..dom.len().min(300)]);
+            assert_eq!(dom.matches("class=\"verdict-row\"").count(), 3, "{example} @ {width}");
+            assert!(dom.contains(&format!("data-verdict=\"behaviour\" data-status=\"{behaviour}\"")));
+            assert!(dom.matches("class=\"plot\"").count() >= 8, "{example} @ {width}: four plots per scenario");
+            assert_eq!(dom.matches("class=\"requirements\"").count(), 2, "{example} @ {width}");
+            // Nothing wider than the viewport.
+            let probed = chromium(&exe, &dir, &probe, width, 2000, &["--dump-dom"]);
+            let probed = String::from_utf8_lossy(&probed.stdout);
+            let json = probed
+                .split("<pre id=\"rip-layout\">")
+                .nth(1)
+                .and_then(|t| t.split("</pre>").next())
+                .unwrap_or_else(|| panic!("{example} @ {width}: the probe did not run"));
+            let layout: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {json}"));
+            assert_eq!(layout["inner"], width, "{example}: the window is {width} px wide: {layout}");
+            let viewport = layout["viewport"].as_f64().unwrap();
+            assert!(
+                layout["scroll"].as_f64().unwrap() <= viewport,
+                "{example} @ {width}: the page scrolls sideways: {layout}"
+            );
+            assert_eq!(layout["wide"].as_array().unwrap().len(), 0, "{example} @ {width}: clipped: {layout}");
+            // A screenshot of that width.
+            let png = dir.join(format!("{example}-{width}.png"));
+            let shot = chromium(&exe, &dir, &report, width, 2000, &[&format!("--screenshot={}", png.display())]);
+            assert!(shot.status.success(), "{}", String::from_utf8_lossy(&shot.stderr));
+            let bytes = std::fs::read(&png).expect("the screenshot");
+            assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000, "{example} @ {width}: a real picture");
+            let png_width = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
+            assert_eq!(png_width, width, "{example}: the screenshot's width");
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

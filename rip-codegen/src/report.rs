@@ -229,13 +229,7 @@ struct Page {
 
 /// Renders the page. `plots` are the closed-loop traces per scenario; `files` are (relative
 /// link, bytes) of the generated files.
-pub fn render(
-    model: &Model,
-    file: &str,
-    verify: &Report,
-    plots: &[ScenarioPlot],
-    files: &[(String, usize)],
-) -> String {
+pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot], files: &[(String, usize)]) -> String {
     let scenarios = model
         .scenarios
         .iter()
@@ -254,7 +248,11 @@ pub fn render(
         scenario_count: model.scenarios.len(),
         version: env!("CARGO_PKG_VERSION"),
         diagram: diagram(model),
-        logged: model.logged().iter().map(|&b| BlockNote { id: model.blocks[b].id.clone(), line: model.blocks[b].line }).collect(),
+        logged: model
+            .logged()
+            .iter()
+            .map(|&b| BlockNote { id: model.blocks[b].id.clone(), line: model.blocks[b].line })
+            .collect(),
         scenarios,
         analysis: analysis_view(model),
         method: verify.method.clone(),
@@ -385,7 +383,12 @@ fn scenario_view(model: &Model, sc: &Scenario, verify: &Report, plot: Option<&Sc
         .closed_loop
         .iter()
         .filter(|c| c.scenario == sc.name && c.model_scenario)
-        .map(|c| Code { name: c.code.clone(), metrics: &c.metrics, requirements: &c.requirements, behaviour: &c.behaviour })
+        .map(|c| Code {
+            name: c.code.clone(),
+            metrics: &c.metrics,
+            requirements: &c.requirements,
+            behaviour: &c.behaviour,
+        })
         .collect();
     codes.extend(verify.pil.iter().filter(|r| r.scenario == sc.name).map(|r| Code {
         name: format!("PIL {}", r.chip),
@@ -461,7 +464,8 @@ fn scenario_view(model: &Model, sc: &Scenario, verify: &Report, plot: Option<&Sc
         if let Some((_, mil)) = p.traces.iter().find(|(c, _)| c == "MIL") {
             for (i, l) in logged.iter().enumerate() {
                 let values = mil.rows.iter().filter_map(|r| r.probe.logged.get(i).map(|v| (r.t, *v))).collect();
-                let chart = svg::logged_chart(&l.id, l.dim, mil.final_time, vec![("MIL".into(), style("MIL"), values)]);
+                let series = svg::Series { label: "MIL".into(), style: style("MIL"), points: values };
+                let chart = svg::logged_chart(&l.id, l.dim, mil.final_time, vec![series]);
                 let caption = format!("{} — MIL (logged with log = true)", chart.y_label);
                 figures.push(figure(&format!("log_{}", l.id), caption, &chart, &sc.name));
             }
@@ -577,7 +581,11 @@ fn analysis_view(model: &Model) -> AnalysisView {
     v.warnings = a
         .warnings
         .iter()
-        .map(|w| WarningView { code: w.code.to_string(), block: w.block.clone().unwrap_or_default(), message: w.message.clone() })
+        .map(|w| WarningView {
+            code: w.code.to_string(),
+            block: w.block.clone().unwrap_or_default(),
+            message: w.message.clone(),
+        })
         .collect();
     v
 }
@@ -688,7 +696,8 @@ pub fn diagram(model: &Model) -> String {
     }
     let height = y - 8.0 + pad;
     let left = pad + 14.0;
-    let pos = |b: usize| (left + (layer[b] % per_band) as f64 * (bw + gx), band_top[band_of(b)] + row[b] as f64 * (bh + gy));
+    let pos =
+        |b: usize| (left + (layer[b] % per_band) as f64 * (bw + gx), band_top[band_of(b)] + row[b] as f64 * (bh + gy));
     let width = left + per_band as f64 * (bw + gx) - gx + 14.0 + pad;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"diagram\" viewBox=\"0 0 {width:.0} {height:.0}\" \
@@ -711,13 +720,17 @@ pub fn diagram(model: &Model) -> String {
             Route::Over(i) => {
                 let ly = band_top[band_of(src)] - 6.0 - lane * (i % 6) as f64;
                 let xb = xb - 3.0 * (i % 3) as f64;
-                format!("M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}")
+                format!(
+                    "M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}"
+                )
             }
             Route::Under(i) => {
                 let k = band_of(src);
                 let ly = band_top[k] + band_rows[k] as f64 * (bh + gy) - gy + 8.0 + lane * (i % 6) as f64;
                 let xb = xb - 3.0 * (i % 3) as f64;
-                format!("M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}")
+                format!(
+                    "M{x0:.0},{y0:.0} L{xa:.0},{y0:.0} L{xa:.0},{ly:.0} L{xb:.0},{ly:.0} L{xb:.0},{y1:.0} L{x1:.0},{y1:.0}"
+                )
             }
         };
         let logic = model.blocks[src].output == SignalType::Logic;
@@ -756,7 +769,11 @@ pub fn diagram(model: &Model) -> String {
             y + 19.0,
             // A long id gets a smaller font, so it stays inside its box.
             if blk.id.chars().count() > 13 {
-                format!("<tspan font-size=\"{:.1}\">{}</tspan>", 14.0 * 13.0 / blk.id.chars().count() as f64, esc(&blk.id))
+                format!(
+                    "<tspan font-size=\"{:.1}\">{}</tspan>",
+                    14.0 * 13.0 / blk.id.chars().count() as f64,
+                    esc(&blk.id)
+                )
             } else {
                 esc(&blk.id)
             },

@@ -64,3 +64,29 @@ fn two_runs_from_different_places_give_identical_trees() {
     }
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// `log = true` is a simulation option: a model with every block logged generates the same files,
+/// byte for byte, as without (the model file's hash aside, which is passed the same here).
+#[test]
+fn logging_blocks_leaves_generated_code_unchanged() {
+    let path = common::root().join("examples/paper-rip.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let logged = text.replace("{ kind = \"", "{ log = true, kind = \"");
+    assert!(logged.matches("log = true").count() >= 6);
+    let load = |t: &str| {
+        let c = rip_model::check_source(rip_model::source::SourceFile::new("paper-rip.toml", t));
+        c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+    };
+    let (plain, all) = (load(&text), load(&logged));
+    assert!(all.blocks.iter().all(|b| b.log) && plain.blocks.iter().all(|b| !b.log));
+    for target in common::TARGETS {
+        let desc = rip_model::target::find(target).expect("a built-in target");
+        let a = rip_codegen::generate(&plain, text.as_bytes(), desc).unwrap();
+        let b = rip_codegen::generate(&all, text.as_bytes(), desc).unwrap();
+        assert_eq!(a.files.len(), b.files.len(), "{target}");
+        for (fa, fb) in a.files.iter().zip(&b.files) {
+            assert_eq!(fa.path, fb.path);
+            assert!(fa.contents == fb.contents, "{target}: {} changes with log = true", fa.path);
+        }
+    }
+}

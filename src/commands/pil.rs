@@ -5,8 +5,8 @@
 use crate::cli::PilArgs;
 use crate::exit::Exit;
 use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
-use rip_model::verdict::{Verdict, Verdicts};
 use rip_model::units::{Dim, parse_quantity};
+use rip_model::verdict::{Verdict, Verdicts};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -52,7 +52,9 @@ pub fn run(args: &PilArgs) -> Exit {
             let verdicts = Verdicts {
                 behaviour: r.behaviour.clone(),
                 equivalence: r.equivalence.clone(),
-                safety: Verdict::not_checked("rip pil runs no fault scenarios; rip verify checks the safety properties"),
+                safety: Verdict::not_checked(
+                    "rip pil runs no fault scenarios; rip verify checks the safety properties",
+                ),
             };
             if args.json {
                 println!("{}", to_json(&r, &verdicts, model.period));
@@ -173,12 +175,7 @@ pub struct Fitting {
 /// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
 /// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with its reason.
 /// A run that does not complete (an emulator that crashed) is listed in [`Fitting::failed`].
-pub fn run_fitting(
-    model: &rip_model::ir::Model,
-    bytes: &[u8],
-    out: &Path,
-    say: &mut dyn FnMut(String),
-) -> Fitting {
+pub fn run_fitting(model: &rip_model::ir::Model, bytes: &[u8], out: &Path, say: &mut dyn FnMut(String)) -> Fitting {
     let mut found = Fitting::default();
     let Some(scenario) = model.scenarios.first() else {
         found.skipped.push(("PIL".into(), "the model declares no scenario to run".into()));

@@ -23,11 +23,11 @@
 use super::controller::{BridgeState, Kind, SilController};
 use super::safety::{self, Property, StepChecks};
 use super::{SilError, Unit};
+use crate::pil::PilRow;
 use crate::program::{Expr, ExprKind, Program, Scalar, Stmt};
 use rip_model::ir::{Model, Scenario};
 use rip_model::plant::sensors;
 use rip_model::sim::{Controller, Metrics, ModelController, RequirementResult};
-use crate::pil::PilRow;
 use rip_model::verdict::{Verdict, Verdicts};
 use serde::Serialize;
 
@@ -485,7 +485,9 @@ impl Report {
     pub fn recompute(&mut self) {
         let skipped = || {
             let not_run = self.skipped.iter().map(|(k, why)| (k.clone(), Verdict::not_checked(why.clone())));
-            not_run.chain(self.pil_errors.iter().map(|(k, e)| (k.clone(), Verdict::fail(format!("did not complete: {e}")))))
+            not_run.chain(
+                self.pil_errors.iter().map(|(k, e)| (k.clone(), Verdict::fail(format!("did not complete: {e}")))),
+            )
         };
         let behaviour = self
             .closed_loop
@@ -508,7 +510,13 @@ impl Report {
     }
 }
 
-fn closed(sc: &Scenario, model_scenario: bool, code: &str, m: &Metrics, run: &rip_model::sim::report::Run) -> ClosedLoop {
+fn closed(
+    sc: &Scenario,
+    model_scenario: bool,
+    code: &str,
+    m: &Metrics,
+    run: &rip_model::sim::report::Run,
+) -> ClosedLoop {
     ClosedLoop {
         scenario: sc.name.clone(),
         code: code.into(),

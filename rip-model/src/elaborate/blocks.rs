@@ -148,7 +148,11 @@ fn read_one<'v>(entry: &'v Entry, diags: &mut Diagnostics) -> Option<RawBlock<'v
 
 /// `help:` for a block without a `kind`: the kinds whose parameters cover the keys it has.
 fn guess_kind(table: &Table) -> String {
-    let keys: Vec<&str> = table.entries.iter().map(|e| e.key.as_str()).filter(|k| spec::blocks::COMMON.iter().all(|c| c.name != *k))
+    let keys: Vec<&str> = table
+        .entries
+        .iter()
+        .map(|e| e.key.as_str())
+        .filter(|k| spec::blocks::COMMON.iter().all(|c| c.name != *k))
         .collect();
     let fits: Vec<&str> = spec::blocks::KINDS
         .iter()

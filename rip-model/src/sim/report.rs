@@ -201,8 +201,57 @@ pub fn table(runs: &[Run]) -> String {
 
 /// The behaviour verdict over `runs`, one part per scenario.
 pub fn behaviour(runs: &[Run]) -> crate::verdict::Verdict {
-    crate::verdict::Verdict::combine(
-        runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())),
-        "no scenarios",
-    )
+    crate::verdict::Verdict::combine(runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())), "no scenarios")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::SourceFile;
+
+    const PAPER: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip.toml"));
+
+    fn check(text: &str) -> crate::Checked {
+        crate::check_source(SourceFile::new("t.toml", text))
+    }
+
+    /// `log = true` reaches the IR, the interpreter's probe, the trace and the CSV; a logged block
+    /// that feeds nothing is a probe, not an unused block.
+    #[test]
+    fn logged_blocks_are_recorded_and_written() {
+        let text = PAPER.replace("{ kind = \"pid\"", "{ log = true, kind = \"pid\"").replace(
+            "[plant]",
+            "tilt_deg = { kind = \"gain\", input = \"error\", k = 0.0879, unit = \"deg\", log = true }\n\n[plant]",
+        );
+        let c = check(&text);
+        let model = c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+        assert!(!c.diagnostics.iter().any(|d| d.code == "unused-block"), "{:?}", c.diagnostics);
+        let ids: Vec<&str> = model.logged().iter().map(|&b| model.blocks[b].id.as_str()).collect();
+        assert_eq!(ids, ["pid", "tilt_deg"]);
+        let logged = crate::sim::logged(&model);
+        assert_eq!(logged[1].dim, Some(crate::units::Dim::ANGLE));
+        let sc = Scenario { duration: 0.1, ..model.scenarios[0].clone() };
+        let mut ctl = crate::sim::ModelController::new(&model).unwrap();
+        let run = run(&model, &sc, &mut ctl, false).unwrap();
+        assert!(run.trace.rows.iter().all(|r| r.probe.logged.len() == 2));
+        // The pid's logged value is the command it hands the bridge.
+        assert!(run.trace.rows.iter().all(|r| r.probe.logged[0] == r.probe.command.unwrap()));
+        let csv = run.csv(&["ADCINA0"]);
+        let mut lines = csv.lines();
+        assert!(lines.next().unwrap().ends_with(",counts_ADCINA0,log_pid,log_tilt_deg"));
+        assert!(lines.all(|l| l.split(',').count() == 15));
+        // Open loop records nothing.
+        let open = super::run(&model, &sc, &mut crate::sim::MotorOff, true).unwrap();
+        assert!(open.logged.is_empty() && !open.csv(&["ADCINA0"]).contains("log_"));
+    }
+
+    #[test]
+    fn log_must_be_a_boolean() {
+        let c = check(&PAPER.replace("{ kind = \"pid\"", "{ log = \"yes\", kind = \"pid\""));
+        assert!(c.model.is_none());
+        let d = c.diagnostics.iter().find(|d| d.code == "wrong-type").expect("a wrong-type error");
+        assert!(d.message.contains("`log` must be a boolean"), "{}", d.message);
+        let c = check(&PAPER.replace("{ kind = \"pid\"", "{ lgo = true, kind = \"pid\""));
+        assert!(c.diagnostics.iter().any(|d| d.help.as_deref() == Some("did you mean `log`?")), "{:?}", c.diagnostics);
+    }
 }

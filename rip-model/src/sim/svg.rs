@@ -277,9 +277,8 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
         chart.draw_series(std::iter::once(Rectangle::new([(x0, a), (x1, z)], rgb(b.color).mix(0.16).filled())))?;
         if !b.label.is_empty() {
             let style = small(b.color).pos(Pos::new(HPos::Left, VPos::Top));
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((x0, z)) + Text::new(b.label.clone(), (6, 3), style),
-            ))?;
+            chart
+                .draw_series(std::iter::once(EmptyElement::at((x0, z)) + Text::new(b.label.clone(), (6, 3), style)))?;
         }
     }
     for l in &c.levels {
@@ -318,9 +317,9 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
             let drawn = chart.draw_series(LineSeries::new(seg, style))?;
             if k == 0 && c.legend {
                 let color = rgb(s.style.color);
-                drawn.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3))
-                });
+                drawn
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
             }
         }
     }
@@ -346,7 +345,11 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
     Ok(())
 }
 
-fn render(width: u32, height: u32, draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult) -> Result<String, String> {
+fn render(
+    width: u32,
+    height: u32,
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
+) -> Result<String, String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
@@ -516,10 +519,14 @@ pub fn signal_chart(signal: Signal, scenario: &Scenario, gate_limit: f64, traces
                 c.levels.push(Level { y: -gate, label: format!("gate −{}°", sig(gate)), color: GATE });
             }
             for r in &scenario.requirements {
-                let words = format!("{} {}", r.metric, bound_words(r.min, r.max, &|v| match dim(&r.metric) {
-                    Some(Dim::ANGLE) => deg(v),
-                    _ => secs(v),
-                }));
+                let words = format!(
+                    "{} {}",
+                    r.metric,
+                    bound_words(r.min, r.max, &|v| match dim(&r.metric) {
+                        Some(Dim::ANGLE) => deg(v),
+                        _ => secs(v),
+                    })
+                );
                 match (r.metric.as_str(), dim(&r.metric)) {
                     ("max_tilt", _) => {
                         if let Some(m) = r.max {
@@ -586,9 +593,9 @@ pub fn logged_scale(dim: Option<Dim>) -> (f64, String) {
     }
 }
 
-/// The chart of block `id`'s output, logged with `log = true`: `values` are (t, SI value), `dim`
-/// its dimension (`None`: a logic signal).
-pub fn logged_chart(id: &str, dim: Option<Dim>, end: f64, series: Vec<(String, Style, Vec<(f64, f64)>)>) -> Chart {
+/// The chart of block `id`'s output, logged with `log = true`: each series holds (t, SI value),
+/// scaled here to the axis unit ([`logged_scale`]); `dim` is its dimension (`None`: a logic signal).
+pub fn logged_chart(id: &str, dim: Option<Dim>, end: f64, series: Vec<Series>) -> Chart {
     let (scale, unit) = logged_scale(dim);
     Chart {
         x_label: "time (s)".into(),
@@ -597,7 +604,7 @@ pub fn logged_chart(id: &str, dim: Option<Dim>, end: f64, series: Vec<(String, S
         y_include: vec![0.0],
         series: series
             .into_iter()
-            .map(|(label, style, v)| Series { label, style, points: v.into_iter().map(|(t, y)| (t, y * scale)).collect() })
+            .map(|s| Series { points: s.points.into_iter().map(|(t, y)| (t, y * scale)).collect(), ..s })
             .collect(),
         ..Chart::default()
     }
@@ -620,7 +627,8 @@ pub fn plot(run: &Run, width: u32, height: u32) -> Result<String, String> {
     }
     for (i, l) in run.logged.iter().enumerate() {
         let values = run.trace.rows.iter().filter_map(|r| r.probe.logged.get(i).map(|v| (r.t, *v))).collect();
-        charts.push(logged_chart(&l.id, l.dim, run.trace.final_time, vec![(l.id.clone(), line, values)]));
+        let series = Series { label: l.id.clone(), style: line, points: values };
+        charts.push(logged_chart(&l.id, l.dim, run.trace.final_time, vec![series]));
     }
     stack(&charts, width, (height / 4).max(120))
 }
@@ -696,7 +704,14 @@ mod tests {
     fn clipping_breaks_the_line_beyond_an_edge() {
         let p = [(0.0, 0.0), (1.0, 5.0), (2.0, 50.0), (3.0, 60.0), (4.0, 5.0), (5.0, f64::NAN), (6.0, 1.0), (7.0, 2.0)];
         let s = clip(&p, -10.0, 10.0);
-        assert_eq!(s, vec![vec![(0.0, 0.0), (1.0, 5.0), (2.0, 10.0)], vec![(3.0, 10.0), (4.0, 5.0)], vec![(6.0, 1.0), (7.0, 2.0)]]);
+        assert_eq!(
+            s,
+            vec![
+                vec![(0.0, 0.0), (1.0, 5.0), (2.0, 10.0)],
+                vec![(3.0, 10.0), (4.0, 5.0)],
+                vec![(6.0, 1.0), (7.0, 2.0)]
+            ]
+        );
     }
 
     #[test]
@@ -716,7 +731,9 @@ mod tests {
             ..Chart::default()
         };
         let svg = chart(&c, 640, 240).unwrap();
-        for want in ["time (s)", "tilt from upright (°)", "max_tilt ≤ 5°", "upright_time ≥ 6 s", "clipped above 20", "polyline"] {
+        for want in
+            ["time (s)", "tilt from upright (°)", "max_tilt ≤ 5°", "upright_time ≥ 6 s", "clipped below -20 and above 20", "polyline"]
+        {
             assert!(svg.contains(want), "{want}");
         }
         assert!(svg.len() < 40_000, "{}", svg.len());

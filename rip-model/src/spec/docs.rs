@@ -205,7 +205,12 @@ mod tests {
         for k in blocks::KINDS {
             assert!(!k.semantics.is_empty(), "block kind `{}` has no semantics", k.section.name);
             for c in blocks::COMMON {
-                assert!(k.section.param(c.name).is_none(), "`{}.{}` shadows a common parameter", k.section.name, c.name);
+                assert!(
+                    k.section.param(c.name).is_none(),
+                    "`{}.{}` shadows a common parameter",
+                    k.section.name,
+                    c.name
+                );
             }
         }
         for c in blocks::COMMON {
