@@ -77,7 +77,7 @@ pub struct Band {
 pub struct Level {
     /// Where.
     pub y: f64,
-    /// Text at its left end; empty for none.
+    /// Text at its right end, on the side towards zero; empty for none.
     pub label: String,
     /// Colour.
     pub color: Rgb,
@@ -287,10 +287,11 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
         }
         chart.draw_series(LineSeries::new([(x0, l.y), (x1, l.y)], rgb(l.color).mix(0.8).stroke_width(1)))?;
         if !l.label.is_empty() {
-            let above = l.y >= 0.0;
-            let style = small(l.color).pos(Pos::new(HPos::Left, if above { VPos::Bottom } else { VPos::Top }));
+            // At the right end, on the side of the line towards zero (inside a ± pair of limits).
+            let below = l.y > 0.0;
+            let style = small(l.color).pos(Pos::new(HPos::Right, if below { VPos::Top } else { VPos::Bottom }));
             chart.draw_series(std::iter::once(
-                EmptyElement::at((x0, l.y)) + Text::new(l.label.clone(), (6, if above { -2 } else { 2 }), style),
+                EmptyElement::at((x1, l.y)) + Text::new(l.label.clone(), (-6, if below { 2 } else { -2 }), style),
             ))?;
         }
     }
@@ -332,14 +333,16 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
             .border_style(BLACK.mix(0.3))
             .draw()?;
     }
-    let note = match clipped {
-        (true, true) => Some(format!("clipped below {} and above {}", sig(lo), sig(hi))),
-        (true, false) => Some(format!("clipped below {}", sig(lo))),
-        (false, true) => Some(format!("clipped above {}", sig(hi))),
-        (false, false) => None,
-    };
-    if let Some(note) = note {
-        let style = small((110, 110, 110)).pos(Pos::new(HPos::Left, VPos::Bottom));
+    // A note in the corner where the data leave the frame.
+    let grey = (110, 110, 110);
+    if clipped.1 {
+        let style = small(grey).pos(Pos::new(HPos::Left, VPos::Top));
+        let note = format!("clipped above {}", sig(hi));
+        chart.draw_series(std::iter::once(EmptyElement::at((x0, hi)) + Text::new(note, (6, 3), style)))?;
+    }
+    if clipped.0 {
+        let style = small(grey).pos(Pos::new(HPos::Left, VPos::Bottom));
+        let note = format!("clipped below {}", sig(lo));
         chart.draw_series(std::iter::once(EmptyElement::at((x0, lo)) + Text::new(note, (6, -3), style)))?;
     }
     Ok(())
@@ -557,6 +560,8 @@ pub fn signal_chart(signal: Signal, scenario: &Scenario, gate_limit: f64, traces
                     _ => {}
                 }
             }
+            // A round limit: 30.1° becomes 35°.
+            let reach = (reach / 5.0).ceil() * 5.0;
             c.y_limit = Some((-reach, reach));
         }
         Signal::Arm => {
@@ -731,9 +736,15 @@ mod tests {
             ..Chart::default()
         };
         let svg = chart(&c, 640, 240).unwrap();
-        for want in
-            ["time (s)", "tilt from upright (°)", "max_tilt ≤ 5°", "upright_time ≥ 6 s", "clipped below -20 and above 20", "polyline"]
-        {
+        for want in [
+            "time (s)",
+            "tilt from upright (°)",
+            "max_tilt ≤ 5°",
+            "upright_time ≥ 6 s",
+            "clipped below -20",
+            "clipped above 20",
+            "polyline",
+        ] {
             assert!(svg.contains(want), "{want}");
         }
         assert!(svg.len() < 40_000, "{}", svg.len());
