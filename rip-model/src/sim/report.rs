@@ -21,6 +21,9 @@ pub struct Run {
     pub metrics: Metrics,
     /// The scenario's requirements, checked.
     pub requirements: Vec<RequirementResult>,
+    /// The blocks with `log = true` ([`crate::sim::logged`]): what the trace's
+    /// [`crate::sim::Probe::logged`] values are. Empty in open loop.
+    pub logged: Vec<crate::sim::Logged>,
 }
 
 /// Runs `scenario` of `model` with `controller` (a [`crate::sim::MotorOff`] when `open_loop`)
@@ -39,9 +42,10 @@ pub fn run(
     let trace = simulate(plant, scenario, model.period, controller)?;
     let gate_limit = crate::analyze::gate_tilt_limit(model);
     let metrics = Metrics::compute(&trace, gate_limit);
-    // Open loop, the controller is off: its requirements do not apply.
+    // Open loop, the controller is off: its requirements do not apply, and it logs nothing.
     let requirements = if open_loop { Vec::new() } else { check_requirements(&scenario.requirements, &metrics) };
-    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements })
+    let logged = if open_loop { Vec::new() } else { crate::sim::logged(model) };
+    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements, logged })
 }
 
 /// Runs every scenario in `scenarios` of `model`, in parallel on rayon's pool, each with its own
@@ -95,15 +99,19 @@ impl Run {
 
     /// The trace as CSV, one row per control period. Columns: `t_s, tilt_rad, arm_rad,
     /// tilt_rate_rad_s, arm_rate_rad_s, command, duty, direction, gate, voltage_v, current_a,
-    /// shoot_through`, then `counts_<channel>` per sensor. `direction` is 1 (IN1 high, forward),
-    /// −1 (IN2 high, reverse) or 0; `gate` is 1 armed, 0 tripped; `command` and `gate` are empty
-    /// when the controller does not report them.
+    /// shoot_through`, then `counts_<channel>` per sensor, then `log_<block>` per block with
+    /// `log = true` (its output, SI). `direction` is 1 (IN1 high, forward), −1 (IN2 high, reverse)
+    /// or 0; `gate` is 1 armed, 0 tripped; `command`, `gate` and the `log_` columns are empty when
+    /// the controller does not report them.
     pub fn csv(&self, channels: &[&str]) -> String {
         let mut out = String::from(
             "t_s,tilt_rad,arm_rad,tilt_rate_rad_s,arm_rate_rad_s,command,duty,direction,gate,voltage_v,current_a,shoot_through",
         );
         for c in channels {
             let _ = write!(out, ",counts_{c}");
+        }
+        for b in &self.logged {
+            let _ = write!(out, ",log_{}", b.id);
         }
         out.push('\n');
         for r in &self.trace.rows {
@@ -130,6 +138,12 @@ impl Run {
             );
             for c in &r.counts {
                 let _ = write!(out, ",{c}");
+            }
+            for i in 0..self.logged.len() {
+                let _ = match r.probe.logged.get(i) {
+                    Some(v) => write!(out, ",{v}"),
+                    None => write!(out, ","),
+                };
             }
             out.push('\n');
         }
@@ -193,4 +207,56 @@ pub fn table(runs: &[Run]) -> String {
 /// The behaviour verdict over `runs`, one part per scenario.
 pub fn behaviour(runs: &[Run]) -> crate::verdict::Verdict {
     crate::verdict::Verdict::combine(runs.iter().map(|r| (r.scenario.name.clone(), r.behaviour())), "no scenarios")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::SourceFile;
+
+    const PAPER: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip.toml"));
+
+    fn check(text: &str) -> crate::Checked {
+        crate::check_source(SourceFile::new("t.toml", text))
+    }
+
+    /// `log = true` reaches the IR, the interpreter's probe, the trace and the CSV; a logged block
+    /// that feeds nothing is a probe, not an unused block.
+    #[test]
+    fn logged_blocks_are_recorded_and_written() {
+        let text = PAPER.replace("{ kind = \"pid\"", "{ log = true, kind = \"pid\"").replace(
+            "[plant]",
+            "tilt_deg = { kind = \"gain\", input = \"error\", k = 0.0879, unit = \"deg\", log = true }\n\n[plant]",
+        );
+        let c = check(&text);
+        let model = c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+        assert!(!c.diagnostics.iter().any(|d| d.code == "unused-block"), "{:?}", c.diagnostics);
+        let ids: Vec<&str> = model.logged().iter().map(|&b| model.blocks[b].id.as_str()).collect();
+        assert_eq!(ids, ["pid", "tilt_deg"]);
+        let logged = crate::sim::logged(&model);
+        assert_eq!(logged[1].dim, Some(crate::units::Dim::ANGLE));
+        let sc = Scenario { duration: 0.1, ..model.scenarios[0].clone() };
+        let mut ctl = crate::sim::ModelController::new(&model).unwrap();
+        let run = run(&model, &sc, &mut ctl, false).unwrap();
+        assert!(run.trace.rows.iter().all(|r| r.probe.logged.len() == 2));
+        // The pid's logged value is the command it hands the bridge.
+        assert!(run.trace.rows.iter().all(|r| r.probe.logged[0] == r.probe.command.unwrap()));
+        let csv = run.csv(&["ADCINA0"]);
+        let mut lines = csv.lines();
+        assert!(lines.next().unwrap().ends_with(",counts_ADCINA0,log_pid,log_tilt_deg"));
+        assert!(lines.all(|l| l.split(',').count() == 15));
+        // Open loop records nothing.
+        let open = super::run(&model, &sc, &mut crate::sim::MotorOff, true).unwrap();
+        assert!(open.logged.is_empty() && !open.csv(&["ADCINA0"]).contains("log_"));
+    }
+
+    #[test]
+    fn log_must_be_a_boolean() {
+        let c = check(&PAPER.replace("{ kind = \"pid\"", "{ log = \"yes\", kind = \"pid\""));
+        assert!(c.model.is_none());
+        let d = c.diagnostics.iter().find(|d| d.code == "wrong-type").expect("a wrong-type error");
+        assert!(d.message.contains("`log` must be a boolean"), "{}", d.message);
+        let c = check(&PAPER.replace("{ kind = \"pid\"", "{ lgo = true, kind = \"pid\""));
+        assert!(c.diagnostics.iter().any(|d| d.help.as_deref() == Some("did you mean `log`?")), "{:?}", c.diagnostics);
+    }
 }
