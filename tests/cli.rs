@@ -156,14 +156,15 @@ fn write_errors_are_errors_not_panics() {
     use std::process::{Command, Stdio};
     for args in [&["schema"][..], &["check", "--json", "examples/paper-rip.toml"], &["sim", "examples/paper-rip.toml"]]
     {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_rip"))
+        // A pipe whose reader is gone before rip starts: every write gets EPIPE, no race.
+        let (reader, writer) = rustix::pipe::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_rip"))
             .args(args)
-            .stdout(Stdio::piped())
+            .stdout(Stdio::from(writer))
             .stderr(Stdio::piped())
-            .spawn()
+            .output()
             .unwrap();
-        drop(child.stdout.take()); // the reader goes away before rip writes
-        let out = child.wait_with_output().unwrap();
         let err = text(&out.stderr);
         assert!(!err.contains("panicked") && !err.contains("failed printing"), "{args:?}: {err}");
         assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");

@@ -143,7 +143,8 @@ fn a_library_planted_in_the_shared_fallback_cache_never_runs() {
         .output()
         .unwrap();
     assert!(!marker.exists(), "rip loaded a library another user planted in {}:\n{}", fallback.display(), text(&out));
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    // 0 or 1: verify ran to its verdicts (the paper model's own requirement fails, exit 1).
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().filter(|l| l.starts_with("note:") && l.contains("cache")).count(), 1, "{err}");
 }
@@ -200,7 +201,8 @@ fn a_cached_library_whose_content_does_not_match_is_rebuilt_not_loaded() {
     std::fs::copy(&lib, cache.join(format!("core-{key}-{}.so", "0".repeat(64)))).unwrap();
     let out = rip().args(["verify", "--no-pil", "--json"]).arg(&model).env("RIP_CACHE_DIR", &cache).output().unwrap();
     assert!(!marker.exists(), "rip loaded a cached library whose content was not the one it built:\n{}", text(&out));
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    // 0 or 1: verify ran to its verdicts (the paper model's own requirement fails, exit 1).
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{}", text(&out));
 }
 
 /// `rip verify` built its PIL firmware in a predictable `<tmp>/rip-verify-pil-<pid>/` and wrote
@@ -257,7 +259,8 @@ fn verify_does_not_write_through_links_planted_in_its_scratch_folder() {
         "rip wrote through a planted link into the victim file:\n{}",
         text(&out)
     );
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    // 0 or 1: verify ran to its verdicts (the paper model's own requirement fails, exit 1).
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{}", text(&out));
 }
 
 /// Pin and channel names land in the generated code's comments and in the Rust crate's docs: a
@@ -420,7 +423,10 @@ fn sim_and_build_outputs_are_not_written_through_planted_links() {
     if tools::require_or_skip(tools::GCC).is_none() {
         return;
     }
-    let o = rip().args(["build", "--no-pil", "examples/paper-rip-m4.toml", "--out"]).arg(&out).output().unwrap();
+    // The folder holds rip sim's files and the planted links, so it needs --force: rip build then
+    // replaces the folder whole, removing the links, never writing through them.
+    let o =
+        rip().args(["build", "--no-pil", "--force", "examples/paper-rip-m4.toml", "--out"]).arg(&out).output().unwrap();
     assert!(out.join("report.html").is_file(), "{}", text(&o));
     assert_eq!(
         std::fs::read_to_string(&victim).unwrap(),
