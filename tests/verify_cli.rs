@@ -200,7 +200,9 @@ fn rip_build_without_requirements_is_not_checked_never_green() {
     let (code, text, html) = build_path(&model, &dir.join("out"), &["--no-pil"]);
     assert_eq!(code, Some(0), "nothing checked failed: {text}");
     assert!(text.contains("warning[no-requirements]"), "rip check's warning: {text}");
-    assert!(text.contains("behaviour    not checked  no requirements declared"), "{text}");
+    assert!(text.contains("behaviour    not checked"), "{text}");
+    assert!(text.contains("upright_hold MIL: no requirements declared"), "{text}");
+    assert!(text.contains("not checked PIL: not run (--no-pil)"), "said, not hidden: {text}");
     assert!(html.contains("class=\"banner not-checked\""), "amber");
     assert!(!html.contains("class=\"banner pass\""));
     assert_eq!(verdict_status(&html, "behaviour"), "not-checked");

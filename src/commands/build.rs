@@ -119,6 +119,10 @@ pub fn run(args: &BuildArgs) -> Exit {
             return Exit::Invalid;
         }
     }
+    if args.no_pil {
+        // Said, not hidden: processor-in-the-loop was asked not to run.
+        report.add_pil(Vec::new(), vec![("PIL".into(), "not run (--no-pil)".into())], Vec::new());
+    }
     drop(progress);
     finish(args, &model, &out, &report, &plots, tree)
 }

@@ -60,6 +60,10 @@ pub fn run(args: &VerifyArgs) -> Exit {
         drop(scratch);
         report.add_pil(found.rows, found.skipped, found.failed);
     }
+    if args.no_pil {
+        // Said, not hidden: processor-in-the-loop was asked not to run.
+        report.add_pil(Vec::new(), vec![("PIL".into(), "not run (--no-pil)".into())], Vec::new());
+    }
     drop(progress);
     if args.json {
         let json = serde_json::to_string_pretty(&report).expect("the report serialises");
