@@ -83,6 +83,13 @@ pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Resul
         }
         (program, marked)
     };
+    // Names are checked so that this cannot happen; if it did, one file would silently replace another.
+    for (i, m) in marked.iter().enumerate() {
+        if marked[..i].iter().any(|o| o.path == m.path) || m.path == "trace.json" {
+            return Err(CodegenError::invalid(format!("two generated files would be named `{}`", m.path))
+                .with_help("rename the model"));
+        }
+    }
     let header = TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target.clone() };
     let (mut files, trace) = trace::collect(model, &header, marked);
     let json = serde_json::to_string_pretty(&trace).expect("the trace serialises") + "\n";

@@ -14,6 +14,7 @@ pub mod elaborate;
 pub mod interp;
 pub mod ir;
 pub mod load;
+pub mod names;
 pub mod plant;
 pub mod render;
 pub mod sim;

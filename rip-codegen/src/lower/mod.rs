@@ -44,7 +44,21 @@ pub trait TargetInfo {
 }
 
 /// Lowers `model` for a target.
+///
+/// The elaborator has checked the model's names ([`rip_model::names`]); a model built some other
+/// way is checked again here, since a reserved name makes code that does not compile.
 pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenError> {
+    if let Some((reason, help)) = rip_model::names::model_name_problem(&model.name) {
+        return Err(
+            CodegenError::invalid(format!("the model cannot be named `{}`: {reason}", model.name)).with_help(help)
+        );
+    }
+    for b in &model.blocks {
+        if let Some((reason, help)) = rip_model::names::id_problem(&b.id) {
+            return Err(CodegenError::at_block(&b.id, b.line, format!("`{}` cannot be a block id: {reason}", b.id))
+                .with_help(help));
+        }
+    }
     let mut cx = Cx::new(model, target);
     for &b in &model.schedule {
         if model.blocks[b].live {

@@ -2,14 +2,16 @@
 
 use std::collections::HashSet;
 
-/// Names every backend keeps for itself: the step function's parameters, C's standard types and
-/// macros the core includes, and Rust names the Rust backend uses. Block ids are already free of
-/// C and Rust keywords (the elaborator rejects them); these are the names that are not keywords
-/// but would still collide in generated code.
-const TAKEN: &[&str] = &[
-    "state", "in", "out", "bool", "true", "false", "int8_t", "uint8_t", "int16_t", "uint16_t", "int32_t", "uint32_t",
-    "int64_t", "uint64_t", "size_t", "f32", "u16", "i32", "u32", "self", "Self",
-];
+/// Names the backends keep for themselves on top of the ones no block id may be
+/// ([`rip_model::names::IDS`]: keywords, the C library's macros and types, the templates' macros):
+/// the step function's parameters and the Rust types the Rust backend writes. Block ids never
+/// equal a reserved name (the elaborator refuses them); names made from ids (`pid_e`,
+/// `motor_duty`) may, and get a `_` appended.
+const BACKEND: &[&str] = &["state", "in", "out", "inputs", "f32", "u16", "i32", "self", "Self"];
+
+fn reserved(name: &str) -> bool {
+    BACKEND.contains(&name) || rip_model::names::reserved_id(name).is_some()
+}
 
 /// A namespace: each name handed out once.
 #[derive(Debug, Default)]
@@ -20,21 +22,22 @@ pub struct Names {
 impl Names {
     /// A namespace with the backends' reserved names and `reserved` already taken.
     pub fn with_reserved<'a>(reserved: impl IntoIterator<Item = &'a str>) -> Self {
-        let mut used: HashSet<String> = TAKEN.iter().map(|s| s.to_string()).collect();
-        used.extend(reserved.into_iter().map(str::to_string));
-        Names { used }
+        Names { used: reserved.into_iter().map(str::to_string).collect() }
     }
 
     /// `want` if free, else `want_2`, `want_3`, … (or `want_` for a reserved word).
     pub fn take(&mut self, want: &str) -> String {
-        if self.used.insert(want.to_string()) {
+        if !reserved(want) && self.used.insert(want.to_string()) {
             return want.to_string();
         }
         let underscored = format!("{want}_");
-        if TAKEN.contains(&want) && self.used.insert(underscored.clone()) {
+        if reserved(want) && !reserved(&underscored) && self.used.insert(underscored.clone()) {
             return underscored;
         }
-        (2..).map(|n| format!("{want}_{n}")).find(|n| self.used.insert(n.clone())).expect("some numbered name is free")
+        (2..)
+            .map(|n| format!("{want}_{n}"))
+            .find(|n| !reserved(n) && self.used.insert(n.clone()))
+            .expect("some numbered name is free")
     }
 }
 
@@ -49,5 +52,9 @@ mod tests {
         assert_eq!(n.take("pid"), "pid_2");
         assert_eq!(n.take("out"), "out_");
         assert_eq!(n.take("paper_rip_state"), "paper_rip_state_2");
+        // Made from ids, but a type of <stdint.h> and a macro of the F2812 header.
+        assert_eq!(n.take("int32_t"), "int32_t_");
+        assert_eq!(n.take("interrupt"), "interrupt_");
+        assert_eq!(n.take("interrupt"), "interrupt_2");
     }
 }

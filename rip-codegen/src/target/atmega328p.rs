@@ -161,6 +161,7 @@ struct MainC<'a> {
     banner: Vec<String>,
     name: &'a str,
     t2_matches: u32,
+    has_adc: bool,
     setup: Vec<String>,
     reads: Vec<String>,
     writes: Vec<String>,
@@ -332,7 +333,7 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         String::new(),
     ];
     banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
-    let main = MainC { banner, name, t2_matches: st.matches, setup, reads, writes };
+    let main = MainC { banner, name, t2_matches: st.matches, has_adc: !prog.sensors.is_empty(), setup, reads, writes };
     let make = Makefile {
         name,
         version: meta.version,

@@ -41,6 +41,21 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
             );
         }
     }
+    if let Some(m) = &model_section {
+        if let Some((name, (reason, help))) =
+            m.str("name").and_then(|s| Some((s, crate::names::model_name_problem(s)?)))
+        {
+            diags.push(
+                Diagnostic::error(
+                    "bad-identifier",
+                    m.span_of("name"),
+                    format!("`{name}` is not a valid `name`: {reason}"),
+                )
+                .with_label("generated files, C names and the Rust crate are named after it")
+                .with_help(help),
+            );
+        }
+    }
     let (target_config, target) = match f.section("target") {
         Some(v) => read_target(v, diags),
         None => (None, None),

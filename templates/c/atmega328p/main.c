@@ -16,6 +16,7 @@ static {{ name }}_state controller;
 static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
 static volatile uint16_t rip_matches;
+{%- if has_adc %}
 
 /* One conversion of ADC input `mux` against AVcc, right-adjusted: 0..1023. */
 static uint16_t rip_adc_read(uint8_t mux)
@@ -26,6 +27,7 @@ static uint16_t rip_adc_read(uint8_t mux)
     }
     return ADC;
 }
+{%- endif %}
 
 /* Timer2 CTC: every RIP_TIMER2_MATCHES matches, one control step. */
 ISR(TIMER2_COMPA_vect)

@@ -68,6 +68,7 @@ static void rip_read_line(void)
     }
     rip_line[n] = '\0';
 }
+{%- if !inputs.is_empty() %}
 
 /* Parses " <decimal>" at `*p`, advancing it; false if there is none. */
 static bool rip_parse_i32(const char **p, int32_t *value)
@@ -94,11 +95,14 @@ static bool rip_parse_i32(const char **p, int32_t *value)
     *value = negative ? (int32_t)(0u - v) : (int32_t)v;
     return true;
 }
+{%- endif %}
 
 static bool rip_parse_inputs(void)
 {
     const char *p = rip_line + 1;
+{%- if !inputs.is_empty() %}
     int32_t v = 0;
+{%- endif %}
 {%- for i in inputs %}
     if (!rip_parse_i32(&p, &v)) {
         return false;
