@@ -251,38 +251,78 @@ pub fn model_symbols(name: &str) -> [String; 6] {
     ]
 }
 
-/// Why `s` breaks the rules every name follows (characters, length), with a fix; `None` if it
-/// follows them.
-pub fn spelling_problem(s: &str) -> Option<(String, String)> {
+/// A name's spelling mistake: why, the nearest good spelling, and whether to quote the rule.
+struct Spelling {
+    reason: String,
+    fix: Option<String>,
+    rule: bool,
+}
+
+const RULE: &str = "names are lowercase ASCII letters, digits and `_`, starting with a letter";
+
+fn spelling(s: &str) -> Option<Spelling> {
     let fixed: String = {
         let mut f: String =
             s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect();
         while f.contains("__") {
             f = f.replace("__", "_");
         }
+        let kept = f.trim_end_matches('_').len();
+        f.truncate(kept);
         if !f.starts_with(|c: char| c.is_ascii_lowercase()) {
             f.insert_str(0, "b_");
         }
         f
     };
-    let rule = "names are lowercase ASCII letters, digits and `_`, starting with a letter";
     if s.is_empty() {
-        return Some(("it is empty".into(), "use a name such as `pid`".into()));
+        return Some(Spelling { reason: "it is empty".into(), fix: None, rule: false });
     }
     if s.len() > 48 {
-        return Some(("it is longer than 48 characters".into(), "use a shorter name".into()));
+        return Some(Spelling { reason: "it is longer than 48 characters".into(), fix: None, rule: false });
     }
     let bad = s.chars().find(|c| !(c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_'));
-    let reason = match bad {
-        Some(c) if c.is_ascii_uppercase() => Some("it has uppercase letters".to_string()),
-        Some(c) if c.is_whitespace() => Some("it contains a space".to_string()),
-        Some(c) => Some(format!("`{}` is not allowed in a name", c.escape_debug())),
-        None if !s.starts_with(|c: char| c.is_ascii_lowercase()) => Some("it does not start with a letter".to_string()),
+    let (reason, rule) = match bad {
+        Some(c) if c.is_ascii_uppercase() => ("it has uppercase letters".to_string(), true),
+        Some(c) if c.is_whitespace() => ("it contains a space".to_string(), true),
+        Some(c) => (format!("`{}` is not allowed in a name", c.escape_debug()), true),
+        None if !s.starts_with(|c: char| c.is_ascii_lowercase()) => {
+            ("it does not start with a letter".to_string(), true)
+        }
         // Rust's `non_snake_case` lint refuses `a__b`, and C++ reserves every name with `__`.
-        None if s.contains("__") => Some("it contains `__` (reserved in C++, not snake case in Rust)".to_string()),
-        None => None,
+        None if s.contains("__") => ("it contains `__` (reserved in C++, not snake case in Rust)".to_string(), false),
+        None if s.ends_with('_') => {
+            (format!("it ends with `_`, and names made from it (`{s}_state`, `{s}_duty`) would contain `__`"), false)
+        }
+        None => return None,
     };
-    reason.map(|r| (r, format!("{rule}: write `{fixed}`")))
+    Some(Spelling { reason, fix: Some(fixed), rule })
+}
+
+fn spelling_help(sp: &Spelling, fix: Option<&str>) -> String {
+    match fix {
+        None if sp.reason == "it is empty" => "use a name such as `pid`".into(),
+        None => "use a shorter name".into(),
+        Some(f) if sp.rule => format!("{RULE}: write `{f}`"),
+        Some(f) => format!("write `{f}`"),
+    }
+}
+
+/// Why `s` breaks the rules every name follows (characters, length, `__`, a final `_`), with a
+/// fix; `None` if it follows them.
+pub fn spelling_problem(s: &str) -> Option<(String, String)> {
+    spelling(s).map(|sp| {
+        let help = spelling_help(&sp, sp.fix.as_deref());
+        (sp.reason, help)
+    })
+}
+
+/// [`spelling_problem`], with a suggestion that is itself free.
+fn spelling_problem_with_free_fix(s: &str, model: bool) -> Option<(String, String)> {
+    let sp = spelling(s)?;
+    let ok = |c: &str| if model { model_name_problem(c).is_none() } else { id_problem(c).is_none() };
+    let fix = sp.fix.as_deref().map(|f| if ok(f) { f.to_string() } else { rename(f, model) });
+    let help = spelling_help(&sp, fix.as_deref());
+    Some((sp.reason, help))
 }
 
 fn reserved_in(tables: &[Reserved], s: &str) -> Option<&'static str> {
@@ -297,7 +337,7 @@ pub fn reserved_id(s: &str) -> Option<&'static str> {
 
 /// Why `s` cannot name a block (or a scenario), with a fix; `None` if it can.
 pub fn id_problem(s: &str) -> Option<(String, String)> {
-    if let Some(p) = spelling_problem(s) {
+    if let Some(p) = spelling_problem_with_free_fix(s, false) {
         return Some(p);
     }
     reserved_id(s).map(|reason| (format!("it is {reason}"), format!("rename it, for example `{}`", rename(s, false))))
@@ -305,7 +345,7 @@ pub fn id_problem(s: &str) -> Option<(String, String)> {
 
 /// Why `s` cannot name a model, with a fix; `None` if it can.
 pub fn model_name_problem(s: &str) -> Option<(String, String)> {
-    if let Some(p) = spelling_problem(s) {
+    if let Some(p) = spelling_problem_with_free_fix(s, true) {
         return Some(p);
     }
     let help = || format!("rename the model, for example `{}`", rename(s, true));
@@ -358,7 +398,7 @@ mod tests {
         }
         assert!(id_problem("interrupt").unwrap().0.contains("rip_f281x_regs.h"));
         assert!(id_problem("bool").unwrap().0.contains("<stdbool.h>"));
-        for s in ["pot", "bool_", "int32", "interrupts", "asm1", "board", "rip", "hal", "drop", "core", "pid_in"] {
+        for s in ["pot", "bool2", "int32", "interrupts", "asm1", "board", "rip", "hal", "drop", "core", "pid_in"] {
             assert_eq!(id_problem(s), None, "{s} is refused");
         }
     }
@@ -368,7 +408,10 @@ mod tests {
         let (reason, help) = id_problem("a__b").unwrap();
         assert!(reason.contains("`__`"), "{reason}");
         assert!(help.contains("`a_b`"), "{help}");
-        assert_eq!(id_problem("a_b_"), None);
+        assert_eq!(id_problem("a_b2"), None);
+        let (reason, help) = id_problem("type_").unwrap();
+        assert!(reason.contains("ends with `_`"), "{reason}");
+        assert!(help.contains("`type_block`"), "{help}");
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub mod fold;
 mod ints;
 mod names;
 mod pid;
+pub mod prune;
 
 use crate::error::CodegenError;
 use crate::program::{
@@ -66,6 +67,7 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
         }
     }
     cx.end_of_step();
+    prune::prune(&mut cx.prog);
     Ok(cx.prog)
 }
 

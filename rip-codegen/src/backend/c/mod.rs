@@ -185,7 +185,7 @@ fn init(prog: &Program) -> String {
 
 fn step(prog: &Program, p: &Printer) -> String {
     let mut out = String::new();
-    if prog.inputs.is_empty() {
+    if !crate::lower::prune::reads_inputs(prog) {
         out.push_str("    (void)in;\n");
     }
     if prog.state.is_empty() {
