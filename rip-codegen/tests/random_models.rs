@@ -875,6 +875,44 @@ fn a_model_without_sensors_builds_on_every_target() {
     }
 }
 
+/// A PID with `kd = 0` and its derivative on a measurement that nothing else reads: the
+/// derivative is left out, and so must be the negated measurement and the measurement's own
+/// local, or C and Rust warn about unused variables (found by the property test below).
+#[test]
+fn a_pid_that_drops_its_derivative_builds_on_every_target() {
+    let block = |id: &str, kind, dom| Block { id: id.into(), kind, dom };
+    let pid = Pid {
+        input: 2,
+        kp: 1.0,
+        ki: 10.0,
+        kd: 0.0,
+        percent: true,
+        limits: true,
+        velocity: false,
+        enable: None,
+        back_calculation: false,
+        filter_ms: Some(5),
+        measurement: Some(1),
+        hold: false,
+        bumpless: true,
+    };
+    let s = Spec {
+        name: "no_derivative".into(),
+        period_ms: 10,
+        pwm_hz: 20_000,
+        blocks: vec![
+            block("pot", Kind::Adc, Some(Dom::Counts)),
+            block("rate", Kind::Adc, Some(Dom::Counts)),
+            block("error", Kind::Sum { terms: vec![(0, true)] }, Some(Dom::Counts)),
+            block("pid", Kind::Pid(Box::new(pid)), Some(Dom::Real)),
+            block("motor", Kind::HBridge { input: 3, enable: None, min_duty: 0, deadband: 0 }, None),
+        ],
+    };
+    let seen = RefCell::new(HashSet::new());
+    let built = build_all(&s, "no-derivative", &seen).unwrap_or_else(|e| panic!("{e}")).expect("accepted");
+    assert_eq!(built.rust, 1, "{built:?}");
+}
+
 #[test]
 fn random_models_compile_on_every_target_that_fits() {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());

@@ -291,7 +291,7 @@ fn spelling(s: &str) -> Option<Spelling> {
         // Rust's `non_snake_case` lint refuses `a__b`, and C++ reserves every name with `__`.
         None if s.contains("__") => ("it contains `__` (reserved in C++, not snake case in Rust)".to_string(), false),
         None if s.ends_with('_') => {
-            (format!("it ends with `_`, and names made from it (`{s}_state`, `{s}_duty`) would contain `__`"), false)
+            (format!("it ends with `_`, so the names rip makes from it (`{s}_…`) would contain `__`"), false)
         }
         None => return None,
     };
