@@ -1,5 +1,6 @@
 //! Model text cannot break out of the comments it is put into, and ids that would collide with
-//! C names are rejected by the elaborator or renamed by the lowering.
+//! C names are rejected by the elaborator (macros, types, keywords) or renamed by the lowering
+//! (the backends' own names).
 
 mod common;
 
@@ -18,8 +19,8 @@ name = "c"
 [blocks]
 pot   = { kind = "adc", channel = "ADC0", description = "*/ int x; /*" }
 out   = { kind = "gain", input = "pot", k = 2, unit = "1", description = "line one\nline two */ } /* \\" }
-bool  = { kind = "sum", inputs = ["out", "-out"], description = "\"quoted\" and 'single' and \\ and */" }
-motor = { kind = "hbridge", input = "bool", pin_a = "PWM1", pin_b = "PWM2", pin_enable = "PWM3", description = "naïve – ünïcödé ✓ */" }
+f32   = { kind = "sum", inputs = ["out", "-out"], description = "\"quoted\" and 'single' and \\ and */" }
+motor = { kind = "hbridge", input = "f32", pin_a = "PWM1", pin_b = "PWM2", pin_enable = "PWM3", description = "naïve – ünïcödé ✓ */" }
 "#;
 
 fn evil() -> (rip_model::ir::Model, String) {
@@ -44,10 +45,12 @@ fn descriptions_and_file_names_cannot_break_out_of_comments() {
             assert!(!s.contains("??/"), "{}: a trigraph survived", f.path);
         }
     }
-    // Block ids that collide with names of the generated code are renamed.
+    // Block ids that collide with names the backends use themselves (the step's `out`, Rust's
+    // `f32`) are renamed in the step; ids that are macros or types of the C library or the
+    // templates are refused by the elaborator (see `tests/names.rs`).
     let c = String::from_utf8(g.files.iter().find(|f| f.path == "evil.c").unwrap().contents.clone()).unwrap();
     assert!(c.contains("const float out_ = 2.0f * pot;"), "{c}");
-    assert!(c.contains("const float bool_ = out_ - out_;"), "{c}");
+    assert!(c.contains("const float f32_ = out_ - out_;"), "{c}");
     // And it all still compiles under the strict flags.
     if let Some(cc) = tools::require_or_skip(tools::GCC) {
         let dir = common::write_temp(&g, "evil");
@@ -58,7 +61,22 @@ fn descriptions_and_file_names_cannot_break_out_of_comments() {
 
 #[test]
 fn keywords_and_invalid_names_are_rejected_by_the_elaborator() {
-    for bad in ["int", "while", "struct", "fn", "state", "_x", "Pid", "p-i-d", "naïve"] {
+    for bad in [
+        "int",
+        "while",
+        "struct",
+        "fn",
+        "state",
+        "_x",
+        "Pid",
+        "p-i-d",
+        "naïve",
+        "bool",
+        "int32_t",
+        "interrupt",
+        "a__b",
+        "x_",
+    ] {
         let src = format!(
             "[model]\nname = \"m\"\nperiod = \"10 ms\"\n[blocks]\n\"{bad}\" = {{ kind = \"constant\", value = 1 }}\n"
         );

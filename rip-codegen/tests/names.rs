@@ -272,12 +272,12 @@ fn the_c_library_of_gcc_is_reserved() {
 
 #[test]
 fn the_c_library_of_arm_none_eabi_gcc_is_reserved() {
-    check_c_library(tools::ARM_GCC, &rip_codegen::target::cortex_m4::ARCH_FLAGS);
+    check_c_library(tools::ARM_GCC, rip_codegen::target::cortex_m4::ARCH_FLAGS);
 }
 
 #[test]
 fn the_c_library_of_avr_gcc_is_reserved() {
-    check_c_library(tools::AVR_GCC, &rip_codegen::target::atmega328p::ARCH_FLAGS);
+    check_c_library(tools::AVR_GCC, rip_codegen::target::atmega328p::ARCH_FLAGS);
 }
 
 /// Models reach code generation through the elaborator, which refuses these names; a model built

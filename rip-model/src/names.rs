@@ -236,7 +236,6 @@ pub const TEMPLATE_SYMBOLS: &[(&str, &str)] = &[
     ("rip_pil_port_init", "rip_pil_port.h"),
     ("RIP_PIL_PORT_H", "rip_pil_port.h"),
     ("rip_sil_fw_step", "the SIL harness's rip_sil_shim.c"),
-    ("rip_sil_fw_reset", "the SIL harness's rip_sil_shim.c"),
 ];
 
 /// The C names the core declares for a model `name`: its types, functions and include guard.

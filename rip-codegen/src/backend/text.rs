@@ -2,7 +2,8 @@
 //!
 //! Model strings are arbitrary Unicode. In generated code they only ever appear inside comments
 //! (and as plain text in README files), never in identifiers or string literals: identifiers come
-//! from block ids, which the elaborator restricts to `[a-z][a-z0-9_]*` minus C and Rust keywords.
+//! from block ids, which the elaborator restricts to `[a-z][a-z0-9]*(_[a-z0-9]+)*` minus reserved names
+//! (`rip_model::names`).
 //! [`comment`] makes a string harmless inside a C or Rust block comment: one line of printable
 //! ASCII, no comment delimiters, no trigraphs, no line splices.
 

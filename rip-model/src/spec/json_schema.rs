@@ -58,10 +58,10 @@ fn param(p: &ParamSpec) -> Value {
         ParamType::Bool => json!({ "type": "boolean" }),
         ParamType::Choice(c) => json!({ "type": "string", "enum": c }),
         ParamType::Text | ParamType::Unit | ParamType::Channel | ParamType::Pin => json!({ "type": "string" }),
-        ParamType::Identifier => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
-        ParamType::Signal => json!({ "type": "string", "pattern": "^[a-z][a-z0-9_]*$" }),
+        ParamType::Identifier => json!({ "type": "string", "pattern": "^[a-z][a-z0-9]*(_[a-z0-9]+)*$" }),
+        ParamType::Signal => json!({ "type": "string", "pattern": "^[a-z][a-z0-9]*(_[a-z0-9]+)*$" }),
         ParamType::Signals => {
-            json!({ "type": "array", "minItems": 1, "items": { "type": "string", "pattern": "^[+-]?[a-z][a-z0-9_]*$" } })
+            json!({ "type": "array", "minItems": 1, "items": { "type": "string", "pattern": "^[+-]?[a-z][a-z0-9]*(_[a-z0-9]+)*$" } })
         }
         ParamType::Numbers => json!({ "type": "array", "minItems": 1, "items": { "type": "number" } }),
         ParamType::Section(s) => section(s),
@@ -69,7 +69,7 @@ fn param(p: &ParamSpec) -> Value {
         ParamType::BlockTable => json!({
             "type": "object",
             "additionalProperties": { "oneOf": blocks::KINDS.iter().map(block).collect::<Vec<_>>() },
-            "propertyNames": { "pattern": "^[a-z][a-z0-9_]*$" },
+            "propertyNames": { "pattern": "^[a-z][a-z0-9]*(_[a-z0-9]+)*$" },
         }),
     };
     let obj = v.as_object_mut().expect("object");
