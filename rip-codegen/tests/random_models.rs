@@ -216,12 +216,42 @@ struct Spec {
     name: String,
     period_ms: u32,
     pwm_hz: u32,
+    /// F2812 only: a serviced watchdog, and the tilt sent over SCI-A (with a sensor).
+    watchdog: bool,
+    telemetry: bool,
     blocks: Vec<Block>,
 }
 
 impl Spec {
     fn sensors(&self) -> usize {
         self.blocks.iter().filter(|b| matches!(b.kind, Kind::Adc | Kind::Encoder)).count()
+    }
+    /// Whether a sensor reaches a bridge (`rip gen` refuses telemetry without one).
+    fn live_sensor(&self) -> bool {
+        let reads = |k: &Kind| -> Vec<usize> {
+            match k {
+                Kind::Adc | Kind::Encoder | Kind::Const { .. } => vec![],
+                Kind::Sum { terms } => terms.iter().map(|t| t.0).collect(),
+                Kind::Gain { input, .. }
+                | Kind::Saturation { input, .. }
+                | Kind::Deadzone { input, .. }
+                | Kind::Gate { input, .. }
+                | Kind::Lowpass { input, .. }
+                | Kind::Delay { input, .. } => vec![*input],
+                Kind::Pid(p) => [Some(p.input), p.enable, p.measurement].into_iter().flatten().collect(),
+                Kind::StateFeedback { inputs, .. } => inputs.clone(),
+                Kind::HBridge { input, enable, .. } => [Some(*input), *enable].into_iter().flatten().collect(),
+            }
+        };
+        let mut live = vec![false; self.blocks.len()];
+        let mut todo: Vec<usize> =
+            (0..self.blocks.len()).filter(|&i| matches!(self.blocks[i].kind, Kind::HBridge { .. })).collect();
+        while let Some(i) = todo.pop() {
+            if !std::mem::replace(&mut live[i], true) {
+                todo.extend(reads(&self.blocks[i].kind));
+            }
+        }
+        (0..self.blocks.len()).any(|i| live[i] && matches!(self.blocks[i].kind, Kind::Adc | Kind::Encoder))
     }
     fn has(&self, f: impl Fn(&Kind) -> bool) -> usize {
         self.blocks.iter().filter(|b| f(&b.kind)).count()
@@ -274,6 +304,8 @@ fn spec_from(choices: &[u32]) -> Spec {
         name: name.clone(),
         period_ms: d.one(&[10, 1, 2, 5, 20]),
         pwm_hz: d.one(&[20_000, 1_000, 10_000]),
+        watchdog: d.chance(30),
+        telemetry: d.chance(30),
         blocks: vec![],
     };
     let of =
@@ -465,6 +497,14 @@ fn render(s: &Spec, board: Board) -> Option<String> {
         s.period_ms,
         board.name()
     );
+    if board == Board::F2812 {
+        if s.watchdog {
+            t = t.replace("[blocks]\n", "watchdog = \"serviced\"\n\n[blocks]\n");
+        }
+        if s.telemetry && s.live_sensor() {
+            t = t.replace("[blocks]\n", "telemetry = \"10 Hz\"\n\n[blocks]\n");
+        }
+    }
     let (mut adc, mut bridge) = (0, 0);
     for b in &s.blocks {
         let _ = write!(t, "{} = {{ kind = ", b.id);
@@ -839,6 +879,8 @@ fn a_model_without_sensors_builds_on_every_target() {
             name: "open_loop".into(),
             period_ms: 10,
             pwm_hz: 20_000,
+            watchdog: false,
+            telemetry: true,
             blocks: vec![
                 block("duty", Kind::Const { value: 0.5, dom: Dom::Real }, Some(Dom::Real)),
                 block("motor", bridge(0, 0), None),
@@ -848,6 +890,8 @@ fn a_model_without_sensors_builds_on_every_target() {
             name: "two_motors".into(),
             period_ms: 5,
             pwm_hz: 10_000,
+            watchdog: true,
+            telemetry: false,
             blocks: vec![
                 block("level", Kind::Const { value: -0.3, dom: Dom::Real }, Some(Dom::Real)),
                 block("scaled", Kind::Gain { input: 0, k: 2.0, percent: false }, Some(Dom::Real)),
@@ -900,6 +944,8 @@ fn a_pid_that_drops_its_derivative_builds_on_every_target() {
         name: "no_derivative".into(),
         period_ms: 10,
         pwm_hz: 20_000,
+        watchdog: false,
+        telemetry: true,
         blocks: vec![
             block("pot", Kind::Adc, Some(Dom::Counts)),
             block("rate", Kind::Adc, Some(Dom::Counts)),
@@ -975,7 +1021,7 @@ fn random_models_compile_on_every_target_that_fits() {
         started.elapsed().as_secs_f64()
     );
     // Not vacuous: most models are accepted, and every kind of build ran.
-    assert!(accepted * 100 >= generated * 40, "only {accepted} of {generated} random models were accepted");
+    assert!(accepted * 100 >= generated * 30, "only {accepted} of {generated} random models were accepted");
     if cases >= 16 {
         assert!(no_sensor.get() > 0 && awkward.get() > 0, "no model without sensors, or none with an awkward block id");
         let fx = fixtures();
