@@ -12,9 +12,9 @@
 //! must be for a name: the generator writes models that are valid but for their names. The test
 //! fails if too few models are accepted, so that it cannot pass vacuously.
 //!
-//! It runs 24 accepted models from a fixed seed (about 40 generated), 10-15 s on two cores. Run it longer with, for example,
-//! `PROPTEST_CASES=500 cargo test -p rip-codegen --test random_models`, and with another seed with
-//! `PROPTEST_RNG_SEED=7`. A missing compiler fails under RIP_REQUIRE_TOOLS=1 and is otherwise
+//! It runs 24 accepted models from a fixed seed (about 40 generated), 10-15 s on two cores. Run
+//! it longer with, for example, `PROPTEST_CASES=500 cargo test -p rip-codegen --test
+//! random_models`, and with another seed with `PROPTEST_RNG_SEED=7`. A missing compiler fails under RIP_REQUIRE_TOOLS=1 and is otherwise
 //! skipped with one line; that target is then not built.
 
 mod common;
