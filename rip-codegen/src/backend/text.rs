@@ -2,7 +2,8 @@
 //!
 //! Model strings are arbitrary Unicode. In generated code they only ever appear inside comments
 //! (and as plain text in README files), never in identifiers or string literals: identifiers come
-//! from block ids, which the elaborator restricts to `[a-z][a-z0-9_]*` minus C and Rust keywords.
+//! from block ids, which the elaborator restricts to `[a-z][a-z0-9]*(_[a-z0-9]+)*` minus reserved
+//! names (`rip_model::names`).
 //! [`comment`] is the one sanitiser both backends use for every such string: one line of printable
 //! ASCII, no comment delimiters, no trigraphs, no line splices, and inert as Markdown and HTML,
 //! since Rust comments are rustdoc (`cargo doc` renders them, `cargo test` runs their code
