@@ -141,22 +141,26 @@ pub struct DiagnosticJson {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Diagnostics {
     items: Vec<Diagnostic>,
+    /// How many of `items` are errors, kept as they are pushed: elaboration asks after every
+    /// block, and counting each time would make a file with many errors quadratic.
+    errors: usize,
 }
 
 impl Diagnostics {
     /// Records one.
     pub fn push(&mut self, d: Diagnostic) {
+        self.errors += usize::from(d.severity == Severity::Error);
         self.items.push(d);
     }
 
     /// True if any is an error.
     pub fn has_errors(&self) -> bool {
-        self.items.iter().any(|d| d.severity == Severity::Error)
+        self.errors > 0
     }
 
     /// Number of errors.
     pub fn error_count(&self) -> usize {
-        self.items.iter().filter(|d| d.severity == Severity::Error).count()
+        self.errors
     }
 
     /// All of them, sorted by position (whole-file problems first) so output reads top to bottom.
@@ -172,6 +176,7 @@ impl Diagnostics {
 
     /// Moves all of `other` in.
     pub fn extend(&mut self, other: Diagnostics) {
+        self.errors += other.errors;
         self.items.extend(other.items);
     }
 }

@@ -136,11 +136,51 @@ pub fn check_source(source: SourceFile) -> Checked {
         );
         return Checked { source, model: None, diagnostics: diags.into_sorted() };
     }
+    let (source, line_endings) = bare_carriage_returns(source);
     let root = syntax::toml::parse(&source.text, &mut diags);
     let model = if diags.has_errors() {
         None
     } else {
         elaborate::elaborate(&root, &source.name, &|s| source.line_of(s), &mut diags)
     };
+    let model = match line_endings {
+        Some(d) => {
+            diags.push(d);
+            None
+        }
+        None => model,
+    };
     Checked { source, model, diagnostics: diags.into_sorted() }
+}
+
+/// A file whose lines end with a bare CR (classic Mac OS) is not TOML, and read as it is every
+/// error would be on "line 1". Its lines are read as an editor shows them instead: each bare CR
+/// becomes a line feed (one byte for one, so every span stays put), the rest of the file is
+/// checked as usual, and one error says what to fix.
+fn bare_carriage_returns(source: SourceFile) -> (SourceFile, Option<Diagnostic>) {
+    let bytes = source.text.as_bytes();
+    let bare = |i: usize| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n');
+    let Some(first) = (0..bytes.len()).find(|&i| bare(i)) else { return (source, None) };
+    let count = (first..bytes.len()).filter(|&i| bare(i)).count();
+    let mut text = source.text.into_bytes();
+    for i in first..text.len() {
+        if text[i] == b'\r' && text.get(i + 1) != Some(&b'\n') {
+            text[i] = b'\n';
+        }
+    }
+    let text = String::from_utf8(text).expect("replacing one ASCII byte by another keeps UTF-8");
+    let d = Diagnostic::error(
+        "line-endings",
+        crate::span::Span::new(first..first),
+        "lines end with a bare carriage return (CR), which TOML does not allow",
+    )
+    .with_label("a CR without a line feed")
+    .with_note(format!(
+        "{count} line{} end{} this way; rip read them as an editor shows them, so the positions of any other \
+         problem are right",
+        if count == 1 { "" } else { "s" },
+        if count == 1 { "s" } else { "" }
+    ))
+    .with_help("save the file with LF (Unix) or CRLF (Windows) line endings, e.g. `sed -i 's/\\r/\\n/g' FILE`");
+    (SourceFile::new(source.name, text), Some(d))
 }

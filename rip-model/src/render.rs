@@ -9,7 +9,7 @@ pub fn render_all(diags: &[Diagnostic], source: &SourceFile, color: bool) -> Str
     let renderer = if color { Renderer::styled() } else { Renderer::plain() };
     let mut out = String::new();
     for d in diags {
-        out.push_str(&render_one(&renderer, d, source));
+        out.push_str(&render_one(&renderer, d, source, color));
         out.push_str("\n\n");
     }
     let errors = diags.iter().filter(|d| d.severity == Severity::Error).count();
@@ -31,10 +31,77 @@ pub fn render_all(diags: &[Diagnostic], source: &SourceFile, color: bool) -> Str
 
 /// Renders one diagnostic.
 pub fn render(d: &Diagnostic, source: &SourceFile) -> String {
-    render_one(&Renderer::plain(), d, source)
+    render_one(&Renderer::plain(), d, source, false)
 }
 
-fn render_one(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> String {
+fn render_one(renderer: &Renderer, d: &Diagnostic, source: &SourceFile, color: bool) -> String {
+    if !color {
+        if let Some(text) = render_simple(d, source) {
+            return text;
+        }
+    }
+    render_snippets(renderer, d, source)
+}
+
+/// Text that annotate-snippets prints as it is: no control characters, nothing it replaces.
+fn printable(s: &str) -> bool {
+    !s.chars().any(|c| c.is_control() || matches!(c, '\u{200d}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}'))
+}
+
+/// The plain rendering of the usual diagnostic, byte for byte what annotate-snippets prints for
+/// it, at a fraction of the cost: a non-empty span inside one short ASCII line, and one-line
+/// texts. `None` for anything else, which annotate-snippets renders. The test
+/// `the_fast_path_matches_annotate_snippets` holds the two together.
+fn render_simple(d: &Diagnostic, source: &SourceFile) -> Option<String> {
+    use std::fmt::Write as _;
+    let span = d.span?;
+    let (start, end) = (span.start as usize, span.end as usize);
+    if start >= end || end > source.text.len() {
+        return None;
+    }
+    let (line_no, lines) = source.lines_of(start..end);
+    let line = source.text[lines.clone()].strip_suffix('\n').unwrap_or(&source.text[lines.clone()]);
+    let ascii = |s: &str| s.bytes().all(|b| (0x20..0x7f).contains(&b));
+    if line.len() > 80 || !ascii(line) || line.ends_with(' ') || end > lines.start + line.len() {
+        return None;
+    }
+    let label = d.label.as_deref().unwrap_or("");
+    let texts = [d.message.as_str(), d.code, label, source.name.as_str()];
+    if label.chars().count() > 40
+        || !texts.iter().chain(d.notes.iter().map(String::as_str).collect::<Vec<_>>().iter()).all(|t| printable(t))
+        || !d.help.as_deref().is_none_or(printable)
+    {
+        return None;
+    }
+    let col = start - lines.start;
+    let width = line_no.to_string().len();
+    let pad = " ".repeat(width);
+    let level = match d.severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    };
+    let mut out = String::with_capacity(256);
+    let _ = writeln!(out, "{level}[{}]: {}", d.code, d.message);
+    let _ = writeln!(out, "{pad}--> {}:{line_no}:{}", source.name, col + 1);
+    let _ = writeln!(out, "{pad} |");
+    let _ = writeln!(out, "{line_no} | {line}");
+    let _ = write!(out, "{pad} | {}{}", " ".repeat(col), "^".repeat(end - start));
+    if !label.is_empty() {
+        let _ = write!(out, " {label}");
+    }
+    if !d.notes.is_empty() || d.help.is_some() {
+        let _ = write!(out, "\n{pad} |");
+    }
+    for n in &d.notes {
+        let _ = write!(out, "\n{pad} = note: {n}");
+    }
+    if let Some(h) = &d.help {
+        let _ = write!(out, "\n{pad} = help: {h}");
+    }
+    Some(out)
+}
+
+fn render_snippets(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> String {
     let level = match d.severity {
         Severity::Error => Level::ERROR,
         Severity::Warning => Level::WARNING,
@@ -53,12 +120,19 @@ fn render_one(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> Strin
             while !source.text.is_char_boundary(range.end) {
                 range.end += 1;
             }
+            // Only the lines the span touches are handed to the renderer, numbered from where
+            // they start: rendering against the whole file would cost its length for every
+            // diagnostic, and a file with 100 000 of them would take minutes.
+            let (first_line, lines) = source.lines_of(range.clone());
+            let local = range.start - lines.start..range.end - lines.start;
             // A zero-width span at end of file still needs something to point at.
-            let mut ann = AnnotationKind::Primary.span(range);
+            let mut ann = AnnotationKind::Primary.span(local);
             if let Some(label) = &d.label {
                 ann = ann.label(label.as_str());
             }
-            title.element(Snippet::source(source.text.as_str()).path(source.name.as_str()).annotation(ann))
+            title.element(
+                Snippet::source(&source.text[lines]).line_start(first_line).path(source.name.as_str()).annotation(ann),
+            )
         }
         None => title.element(annotate_snippets::Origin::path(source.name.as_str())),
     };
@@ -70,4 +144,66 @@ fn render_one(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> Strin
     }
     let report: Vec<Group<'_>> = vec![group];
     renderer.render(&report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::span::Span;
+
+    /// Every span of a few lines of a real model, at one-, two- and three-digit line numbers, with
+    /// and without label, notes and help: the fast path prints what annotate-snippets prints.
+    #[test]
+    fn the_fast_path_matches_annotate_snippets() {
+        let model = include_str!("../../examples/paper-rip.toml");
+        let mut text = String::new();
+        for _ in 0..3 {
+            text.push_str(model);
+        }
+        text.push_str("  indented = { kind = \"gain\" }   \nlast = 1");
+        let source = SourceFile::new("examples/paper-rip.toml", text.clone());
+        let mut starts: Vec<usize> = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        starts.push(text.len());
+        let mut compared = 0;
+        for (n, w) in starts.windows(2).enumerate() {
+            if !(n < 12 || (95..110).contains(&n) || n % 7 == 0 || n + 3 > starts.len()) {
+                continue;
+            }
+            let line_end = if text[w[0]..w[1]].ends_with('\n') { w[1] - 1 } else { w[1] };
+            for a in w[0]..line_end {
+                for b in (a + 1..=line_end).step_by(3) {
+                    let variants = [
+                        (None, vec![], None),
+                        (Some("expected a time"), vec![], Some("write `period = \"10 ms\"`")),
+                        (Some("x"), vec!["a note".to_string(), "another → one".to_string()], None),
+                        (None, vec![], Some("did you mean `g1`?")),
+                    ];
+                    for (i, (label, notes, help)) in variants.into_iter().enumerate() {
+                        let mut d = if i % 2 == 0 {
+                            Diagnostic::error("unknown-id", Span::new(a..b), "no block named `x1` (µs, 10⁹)")
+                        } else {
+                            Diagnostic::warning(
+                                "unused-block",
+                                Span::new(a..b),
+                                "block `c` does not affect any actuator",
+                            )
+                        };
+                        d.label = label.map(str::to_string);
+                        d.notes = notes;
+                        d.help = help.map(str::to_string);
+                        if let Some(fast) = render_simple(&d, &source) {
+                            assert_eq!(
+                                fast,
+                                render_snippets(&Renderer::plain(), &d, &source),
+                                "line {}, {a}..{b}",
+                                n + 1
+                            );
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(compared > 10_000, "only {compared} cases took the fast path");
+    }
 }

@@ -38,6 +38,21 @@ impl SourceFile {
         LineCol { line: line + 1, column }
     }
 
+    /// The whole lines that bytes `range` touch: the 1-based number of the first, and their byte
+    /// range, up to and including the last one's line break. Rendering a diagnostic needs only
+    /// these, not the whole file.
+    pub fn lines_of(&self, range: std::ops::Range<usize>) -> (usize, std::ops::Range<usize>) {
+        let start = range.start.min(self.text.len());
+        let end = range.end.clamp(start, self.text.len());
+        let first = self.line_starts.partition_point(|&s| s <= start) - 1;
+        let last = self.line_starts.partition_point(|&s| s <= end) - 1;
+        // A range that ends exactly at a line start (after a line break) ends on the line before,
+        // unless it is empty.
+        let last = if end > start && last > first && self.line_starts[last] == end { last - 1 } else { last };
+        let to = self.line_starts.get(last + 1).copied().unwrap_or(self.text.len());
+        (first + 1, self.line_starts[first]..to)
+    }
+
     /// The 1-based line on which `span` starts.
     pub fn line_of(&self, span: Span) -> usize {
         self.line_col(span.start as usize).line

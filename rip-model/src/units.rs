@@ -198,7 +198,8 @@ pub struct Quantity {
 pub enum UnitError {
     /// No number at the start: `"fast"`.
     NoNumber,
-    /// The number is NaN or infinite, or overflows.
+    /// The number overflows to infinity (`"1e999 s"`, a 310-digit number), or its value in SI
+    /// units does (`"1e308 km"`).
     NotFinite,
     /// A number with no unit inside a string: `"10"`.
     NoUnit,
@@ -211,18 +212,33 @@ pub enum UnitError {
         /// Nearest known unit, if any.
         suggestion: Option<String>,
     },
-    /// Malformed exponent or operator.
-    Malformed(String),
+    /// A malformed number, operator or power, at bytes `offset..offset + len` of the string.
+    Malformed {
+        /// What is wrong, as a sentence fragment: "`10e` is not a number: …".
+        message: String,
+        /// Byte offset of the offending text in the string.
+        offset: usize,
+        /// Its length in bytes.
+        len: usize,
+        /// How to write it instead.
+        help: Option<String>,
+    },
+}
+
+impl UnitError {
+    fn malformed(message: impl Into<String>, offset: usize, len: usize, help: Option<String>) -> Self {
+        UnitError::Malformed { message: message.into(), offset, len, help }
+    }
 }
 
 impl fmt::Display for UnitError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             UnitError::NoNumber => f.write_str("expected a number followed by a unit"),
-            UnitError::NotFinite => f.write_str("the number is not finite"),
+            UnitError::NotFinite => f.write_str("the number is too large: it overflows to infinity"),
             UnitError::NoUnit => f.write_str("the number has no unit"),
             UnitError::UnknownUnit { symbol, .. } => write!(f, "unknown unit `{symbol}`"),
-            UnitError::Malformed(m) => f.write_str(m),
+            UnitError::Malformed { message, .. } => f.write_str(message),
         }
     }
 }
@@ -297,6 +313,9 @@ pub fn prefixes() -> &'static [(&'static str, f64)] {
     PREFIXES
 }
 
+/// Largest power a unit may take (`s^-12` … `s^12`); real units stay far below it.
+pub const MAX_POWER: i32 = 12;
+
 /// Parses `"<number> <unit>"`. A string holding only a number is [`UnitError::NoUnit`].
 pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
     let trimmed_start = text.len() - text.trim_start().len();
@@ -305,7 +324,34 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
     if num_len == 0 {
         return Err(UnitError::NoNumber);
     }
-    let value: f64 = s[..num_len].parse().map_err(|_| UnitError::NoNumber)?;
+    // `10e ms`, `10e`, `1e+ s`: an exponent mark without its digits. Blame the number, not a
+    // unit `e` (no unit starts with `e`).
+    let after = &s[num_len..];
+    if let Some(rest) = after.strip_prefix(['e', 'E']) {
+        let signed = rest.strip_prefix(['+', '-']);
+        let tail = signed.unwrap_or(rest);
+        if tail.is_empty() || tail.starts_with(char::is_whitespace) || signed.is_some() {
+            let bad = &s[..num_len + 1 + usize::from(signed.is_some())];
+            return Err(UnitError::malformed(
+                format!("`{bad}` is not a number: the exponent after `e` is missing"),
+                trimmed_start,
+                bad.len(),
+                Some(format!(
+                    "write the exponent's digits (`{}e3` is {} × 1000), or leave out the `e`",
+                    &s[..num_len],
+                    &s[..num_len]
+                )),
+            ));
+        }
+    }
+    let Ok(value) = s[..num_len].parse::<f64>() else {
+        return Err(UnitError::malformed(
+            format!("`{}` is not a number", &s[..num_len]),
+            trimmed_start,
+            num_len,
+            Some("write a decimal number such as `10`, `0.5` or `1e-3`".into()),
+        ));
+    };
     if !value.is_finite() {
         return Err(UnitError::NotFinite);
     }
@@ -324,7 +370,12 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
 /// Parses a unit expression alone (`"%"`, `"N m/A"`), returning its SI scale and dimension.
 pub fn parse_unit(text: &str) -> Result<(f64, Dim), UnitError> {
     if text.trim().is_empty() {
-        return Err(UnitError::Malformed("the unit is empty".into()));
+        return Err(UnitError::malformed(
+            "the unit is empty",
+            0,
+            text.len(),
+            Some("write a unit such as `%` or `V`".into()),
+        ));
     }
     parse_unit_expr(text, 0)
 }
@@ -359,47 +410,112 @@ fn number_prefix_len(s: &str) -> usize {
     i
 }
 
-fn parse_unit_expr(expr: &str, base_offset: usize) -> Result<(f64, Dim), UnitError> {
+/// A power written after a unit: `^2`, `^-1`, `²`, `³`.
+fn is_power_start(c: char) -> bool {
+    matches!(c, '^' | '²' | '³')
+}
+
+/// Parses the unit part of a quantity. `base` is the offset of `expr` within the string the user
+/// wrote, so that errors point at the right characters.
+fn parse_unit_expr(expr: &str, base: usize) -> Result<(f64, Dim), UnitError> {
     let mut scale = 1.0;
-    let mut dim = Dim::NONE;
+    let mut exps = [0i32; 6];
     let mut denominator = false;
+    // The operator (`*`, `·` or `/`) waiting for the unit on its right, with its offset.
+    let mut pending: Option<(char, usize)> = None;
+    let mut last_unit: Option<&str> = None;
     let mut i = 0;
-    let bytes = expr.as_bytes();
     while i < expr.len() {
         let c = expr[i..].chars().next().unwrap_or(' ');
-        if c.is_whitespace() || c == '*' || c == '·' {
+        if c.is_whitespace() {
             i += c.len_utf8();
             continue;
         }
-        if c == '/' {
-            if denominator {
-                return Err(UnitError::Malformed("only one `/` is allowed in a unit".into()));
+        if c == '*' || c == '·' || c == '/' {
+            if let Some((prev, at)) = pending {
+                let both = &expr[at..i + c.len_utf8()];
+                let (message, help) = if prev == '*' && c == '*' {
+                    (
+                        "`**` is not a power in rip".to_string(),
+                        format!("write powers with `^`: `{}^2`", last_unit.unwrap_or("m")),
+                    )
+                } else {
+                    (format!("`{prev}` and `{c}` in a row"), "write one operator between two units".to_string())
+                };
+                let len = i + c.len_utf8() - at;
+                return Err(UnitError::malformed(message, base + at, len.max(both.len()), Some(help)));
             }
-            denominator = true;
-            i += 1;
+            if c == '/' {
+                if denominator {
+                    return Err(UnitError::malformed(
+                        "only one `/` is allowed in a unit",
+                        base + i,
+                        1,
+                        Some("put every unit of the denominator after the one `/`: `m/s^2`, `N m s/rad`".into()),
+                    ));
+                }
+                denominator = true;
+            } else if last_unit.is_none() {
+                return Err(UnitError::malformed(
+                    format!("`{c}` needs a unit before it"),
+                    base + i,
+                    c.len_utf8(),
+                    Some(format!("remove the `{c}`: write the number, a space, then the unit")),
+                ));
+            }
+            pending = Some((c, i));
+            i += c.len_utf8();
             continue;
+        }
+        if is_power_start(c) {
+            return Err(UnitError::malformed(
+                format!("`{c}` needs a unit before it"),
+                base + i,
+                c.len_utf8(),
+                Some("write the power right after its unit: `m^2`, `s²`".into()),
+            ));
         }
         let start = i;
         while i < expr.len() {
             let ch = expr[i..].chars().next().unwrap_or(' ');
-            if ch.is_whitespace() || "*·/^²³".contains(ch) {
+            if ch.is_whitespace() || "*·/".contains(ch) || is_power_start(ch) {
                 break;
             }
             i += ch.len_utf8();
         }
         let sym = &expr[start..i];
-        let mut power: i8 = 1;
-        if expr[i..].starts_with('^') {
-            i += 1;
-            let e_start = i;
-            if i < expr.len() && bytes[i] == b'-' {
-                i += 1;
+        let mut power: i32 = 1;
+        if let Some(rest) = expr[i..].strip_prefix('^') {
+            let digits_at = i + 1 + usize::from(rest.starts_with(['-', '+']));
+            let digits = expr[digits_at..].bytes().take_while(u8::is_ascii_digit).count();
+            let end = digits_at + digits;
+            if digits == 0 {
+                return Err(UnitError::malformed(
+                    format!("`^` after `{sym}` needs a whole-number power"),
+                    base + i,
+                    end - i,
+                    Some(format!("write `{sym}^2`, `{sym}^-1` or `{sym}` alone")),
+                ));
             }
-            while i < expr.len() && bytes[i].is_ascii_digit() {
-                i += 1;
+            if expr[end..].starts_with('.') && expr[end + 1..].starts_with(|c: char| c.is_ascii_digit()) {
+                let frac = expr[end + 1..].bytes().take_while(u8::is_ascii_digit).count();
+                return Err(UnitError::malformed(
+                    format!("the power of `{sym}` must be a whole number"),
+                    base + i,
+                    end + 1 + frac - i,
+                    None,
+                ));
             }
-            power =
-                expr[e_start..i].parse().map_err(|_| UnitError::Malformed(format!("bad exponent after `{sym}`")))?;
+            power = expr[i + 1..end].parse().unwrap_or(i32::MAX);
+            if power.abs() > MAX_POWER {
+                return Err(UnitError::malformed(
+                    format!("`{}`: powers go from -{MAX_POWER} to {MAX_POWER}", &expr[start..end]),
+                    base + i,
+                    end - i,
+                    None,
+                ));
+            }
+            i = end;
         } else if expr[i..].starts_with('²') {
             power = 2;
             i += '²'.len_utf8();
@@ -407,16 +523,45 @@ fn parse_unit_expr(expr: &str, base_offset: usize) -> Result<(f64, Dim), UnitErr
             power = 3;
             i += '³'.len_utf8();
         }
+        if let Some(extra) = expr[i..].chars().next().filter(|&c| is_power_start(c)) {
+            let written = &expr[start..i];
+            return Err(UnitError::malformed(
+                format!("`{written}` already has its power: a unit takes one"),
+                base + i,
+                extra.len_utf8(),
+                Some(format!("write one power, such as `{written}` or `{sym}^{}`", power * 2)),
+            ));
+        }
         let (s, d) = lookup(sym).ok_or_else(|| UnitError::UnknownUnit {
             symbol: sym.to_string(),
-            offset: base_offset + start,
+            offset: base + start,
             suggestion: suggest_unit(sym),
         })?;
         let power = if denominator { -power } else { power };
-        scale *= s.powi(power as i32);
-        dim = dim.mul(d.pow(power));
+        scale *= s.powi(power);
+        for (e, k) in exps.iter_mut().zip(d.0) {
+            *e += i32::from(k) * power;
+        }
+        if exps.iter().any(|e| e.abs() > i32::from(i8::MAX)) {
+            return Err(UnitError::malformed("the unit's powers are too large", base, expr.len(), None));
+        }
+        pending = None;
+        last_unit = Some(sym);
     }
-    Ok((scale, dim))
+    if let Some((op, at)) = pending {
+        let help = if op == '/' {
+            "write the unit it divides by after the `/`, or remove the `/`".to_string()
+        } else {
+            format!("write a unit after the `{op}`, or remove it")
+        };
+        return Err(UnitError::malformed(
+            format!("`{op}` needs a unit after it"),
+            base + at,
+            op.len_utf8(),
+            Some(help),
+        ));
+    }
+    Ok((scale, Dim(exps.map(|e| e as i8))))
 }
 
 fn lookup(sym: &str) -> Option<(f64, Dim)> {
@@ -494,6 +639,55 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert_eq!(parse_quantity("1e999 s"), Err(UnitError::NotFinite));
+    }
+
+    #[test]
+    fn malformed_quantities_point_at_what_is_wrong() {
+        // (text, byte offset of the blamed text, its length, start of the message)
+        let cases = [
+            ("10 ms/", 5, 1, "`/` needs a unit after it"),
+            ("10 *ms", 3, 1, "`*` needs a unit before it"),
+            ("10 ·ms", 3, 2, "`·` needs a unit before it"),
+            ("10 ms*", 5, 1, "`*` needs a unit after it"),
+            ("10 s**1", 4, 2, "`**` is not a power"),
+            ("10 m*/s", 4, 2, "`*` and `/` in a row"),
+            ("10 s²²", 6, 2, "`s²` already has its power"),
+            ("10 s^2^2", 6, 1, "`s^2` already has its power"),
+            ("10 ms²³", 7, 2, "`ms²` already has its power"),
+            ("10e ms", 0, 3, "`10e` is not a number"),
+            ("10e", 0, 3, "`10e` is not a number"),
+            ("1e+ s", 0, 3, "`1e+` is not a number"),
+            ("1.2.3 ms", 0, 5, "`1.2.3` is not a number"),
+            ("10 s^", 4, 1, "`^` after `s` needs a whole-number power"),
+            ("10 s^-", 4, 2, "`^` after `s` needs a whole-number power"),
+            ("10 s^1.5", 4, 4, "the power of `s` must be a whole number"),
+            ("10 s^200", 4, 4, "`s^200`: powers go from -12 to 12"),
+            ("10 m/s/s", 6, 1, "only one `/`"),
+            ("10 ^2", 3, 1, "`^` needs a unit before it"),
+        ];
+        for (text, offset, len, message) in cases {
+            match parse_quantity(text) {
+                Err(UnitError::Malformed { message: m, offset: o, len: l, .. }) => {
+                    assert!(m.starts_with(message), "{text}: {m}");
+                    assert_eq!((o, l), (offset, len), "{text}: {m}");
+                }
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+        // Powers multiply out without overflowing the exponents.
+        assert!(matches!(
+            parse_quantity("1 s^12 s^12 s^12 s^12 s^12 s^12 s^12 s^12 s^12 s^12 s^12"),
+            Err(UnitError::Malformed { .. })
+        ));
+        // Still fine: a leading `/` (per second), powers in both spellings, `1` as a unit.
+        assert_eq!(q("10 /s").dim, Dim::FREQUENCY);
+        assert_eq!(q("3 1/s").dim, Dim::FREQUENCY);
+        assert_eq!(q("1 kg m^2 s^-2").dim, Dim::TORQUE);
+        assert_eq!(q("1 kg·m²/s²").dim, Dim::TORQUE);
+        // A 310-digit number overflows; a 309-digit one is a number.
+        assert_eq!(parse_quantity(&format!("1{} s", "0".repeat(309))), Err(UnitError::NotFinite));
+        assert_eq!(q(&format!("1{} s", "0".repeat(308))).si, 1e308);
+        assert_eq!(parse_quantity("1e308 km"), Err(UnitError::NotFinite));
     }
 
     #[test]

@@ -145,8 +145,8 @@ fn quoted_list(items: &[&str]) -> String {
 /// silently: that block's own error has been reported.
 pub fn resolve(blocks: &mut [RawBlock<'_>], rejected: &HashSet<String>, diags: &mut Diagnostics) {
     let index: HashMap<&str, BlockId> = blocks.iter().enumerate().map(|(i, b)| (b.id.as_str(), i)).collect();
-    // The sorted ids, for suggestions; built only when some reference is unknown.
-    let mut ids: Option<Vec<&str>> = None;
+    // The ids, indexed for suggestions; built only when some reference is unknown.
+    let mut ids: Option<crate::suggest::Index<'_>> = None;
     let mut resolved = Vec::with_capacity(blocks.len());
     for b in blocks.iter() {
         let mut inputs = Vec::new();
@@ -172,15 +172,11 @@ pub fn resolve(blocks: &mut [RawBlock<'_>], rejected: &HashSet<String>, diags: &
                     Some(&src) => inputs.push((ps.name, r.clone(), src)),
                     None if rejected.contains(&r.id) => {}
                     None => {
-                        let ids = ids.get_or_insert_with(|| {
-                            let mut v: Vec<&str> = index.keys().copied().collect();
-                            v.sort_unstable();
-                            v
-                        });
+                        let ids = ids.get_or_insert_with(|| crate::suggest::Index::new(index.keys().copied()));
                         diags.push(
                             Diagnostic::error("unknown-id", r.span, format!("no block named `{}`", r.id))
                                 .with_label("not defined in `[blocks]`")
-                                .with_help_opt(did_you_mean(&r.id, "block", ids)),
+                                .with_help_opt(ids.did_you_mean(&r.id, "block")),
                         )
                     }
                 }

@@ -342,7 +342,7 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
     match ps.ty {
         ParamType::Number => match number(v) {
             Some(x) if x.is_finite() => Some(Parsed::Number(x)),
-            Some(_) => err(diags, not_finite(v.span, name)),
+            Some(x) => err(diags, not_finite(v, x, name)),
             None => err(
                 diags,
                 wrong_type(v.span, &format!("`{name}`"), "a number", &v.kind).with_help_opt(unquote_help(v, name)),
@@ -353,6 +353,12 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
             ValueKind::Integer(i) => err(
                 diags,
                 Diagnostic::error("out-of-range", v.span, format!("`{name}` = {i} is out of range"))
+                    .with_label(format!("expected {min} to {max}")),
+            ),
+            // An integer literal beyond i64 arrives as its float value: out of range, not a float.
+            ValueKind::Float(f) if f.fract() == 0.0 && f.is_finite() && !(min as f64..=max as f64).contains(f) => err(
+                diags,
+                Diagnostic::error("out-of-range", v.span, format!("`{name}` = {f:e} is out of range"))
                     .with_label(format!("expected {min} to {max}")),
             ),
             ValueKind::Float(f) if f.fract() == 0.0 && f.is_finite() => err(
@@ -447,7 +453,7 @@ fn parse_value<'v>(v: &'v Value, ps: &'static ParamSpec, what: &str, diags: &mut
                 for i in items {
                     match number(i) {
                         Some(x) if x.is_finite() => out.push(x),
-                        Some(_) => diags.push(not_finite(i.span, name)),
+                        Some(x) => diags.push(not_finite(i, x, name)),
                         None => diags.push(wrong_type(i.span, &format!("each of `{name}`"), "a number", &i.kind)),
                     }
                 }
@@ -514,7 +520,7 @@ fn quantity(v: &Value, name: &str, diags: &mut Diagnostics) -> Option<(f64, Opti
             if x.is_finite() {
                 Some((x, None))
             } else {
-                diags.push(not_finite(v.span, name));
+                diags.push(not_finite(v, x, name));
                 None
             }
         }
@@ -538,30 +544,46 @@ fn quantity(v: &Value, name: &str, diags: &mut Diagnostics) -> Option<(f64, Opti
 }
 
 fn unit_error(v: &Value, name: &str, e: &UnitError) -> Diagnostic {
-    let (span, help) = match e {
-        UnitError::UnknownUnit { symbol, offset, suggestion } => (
-            inner_span(v, *offset, symbol.len()),
-            Some(match suggestion {
-                Some(s) => format!("did you mean `{s}`?"),
-                None => format!("rip knows the units {}; see docs/model-format.md", units::symbols().join(" ")),
-            }),
-        ),
-        _ => (v.span, None),
-    };
-    let d = Diagnostic::error("bad-unit", span, format!("`{name}`: {e}")).with_label(match e {
-        UnitError::UnknownUnit { .. } => "not a unit rip knows",
-        _ => "not a quantity rip can read",
-    });
     match e {
-        UnitError::NotFinite => not_finite(v.span, name),
-        UnitError::NoNumber => d.with_label("expected a number and a unit, such as `\"10 ms\"`"),
-        _ => d.with_help_opt(help),
+        UnitError::UnknownUnit { symbol, offset, suggestion } => {
+            Diagnostic::error("bad-unit", inner_span(v, *offset, symbol.len()), format!("`{name}`: {e}"))
+                .with_label("not a unit rip knows")
+                .with_help(match suggestion {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => format!("rip knows the units {}; see docs/model-format.md", units::symbols().join(" ")),
+                })
+        }
+        UnitError::Malformed { offset, len, help, .. } => {
+            Diagnostic::error("bad-unit", inner_span(v, *offset, *len), format!("`{name}`: {e}"))
+                .with_label("not a quantity rip can read")
+                .with_help_opt(help.clone())
+        }
+        UnitError::NotFinite => overflow(v.span, name),
+        UnitError::NoNumber => Diagnostic::error("bad-unit", v.span, format!("`{name}`: {e}"))
+            .with_label("expected a number and a unit, such as `\"10 ms\"`"),
+        UnitError::NoUnit => {
+            Diagnostic::error("bad-unit", v.span, format!("`{name}`: {e}")).with_label("not a quantity rip can read")
+        }
     }
 }
 
-fn not_finite(span: Span, name: &str) -> Diagnostic {
-    Diagnostic::error("not-finite", span, format!("`{name}` must be a finite number"))
+/// A number that is NaN or infinite: written so (`nan`, `inf`), or too large to be a number.
+fn not_finite(v: &Value, x: f64, name: &str) -> Diagnostic {
+    // `inf`, `+inf` and `-inf` are at most four characters; a longer infinite literal is a number
+    // that overflowed (`1e309`, 309 digits). The macro front end numbers tokens, so its spans are
+    // short and it gets the first message, as a written `inf` would.
+    if x.is_infinite() && v.span.end - v.span.start > 4 {
+        return overflow(v.span, name);
+    }
+    Diagnostic::error("not-finite", v.span, format!("`{name}` must be a finite number"))
         .with_label("NaN and infinity are not allowed")
+}
+
+/// A number too large for a 64-bit float.
+fn overflow(span: Span, name: &str) -> Diagnostic {
+    Diagnostic::error("overflow", span, format!("`{name}` is too large: the number overflows to infinity"))
+        .with_label("beyond the largest number, about 1.8e308")
+        .with_help("rip computes in 64-bit and generates 32-bit floats: keep the value within ±3.4e38, in SI units")
 }
 
 /// A bare number where a unit is required.

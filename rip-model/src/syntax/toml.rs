@@ -81,8 +81,10 @@ fn value(v: &Spanned<DeValue<'_>>, text: &str) -> Value {
         DeValue::String(s) => ValueKind::String(s.to_string()),
         DeValue::Integer(i) => match i64::from_str_radix(i.as_str(), i.radix()) {
             Ok(n) => ValueKind::Integer(n),
-            // Out of i64 range: keep it as a float so that range checks report it.
-            Err(_) => ValueKind::Float(f64::INFINITY),
+            // Out of i64 range: keep its value as a float, so that a gain of 1e20 written as an
+            // integer is that number, range checks report it as out of range, and only one too
+            // large even for a float (over 308 digits) is reported as an overflow.
+            Err(_) => ValueKind::Float(big_integer(i.as_str(), i.radix())),
         },
         DeValue::Float(f) => ValueKind::Float(parse_float(f.as_str())),
         DeValue::Boolean(b) => ValueKind::Bool(*b),
@@ -91,6 +93,19 @@ fn value(v: &Spanned<DeValue<'_>>, text: &str) -> Value {
         DeValue::Table(t) => ValueKind::Table(table(t, text)),
     };
     Value { kind, span }
+}
+
+/// The value of an integer literal too large for `i64`, as the nearest float (infinite beyond
+/// f64's range).
+fn big_integer(digits: &str, radix: u32) -> f64 {
+    let negative = digits.starts_with('-');
+    let body = digits.trim_start_matches(['+', '-']);
+    let x = if radix == 10 {
+        body.parse::<f64>().unwrap_or(f64::INFINITY)
+    } else {
+        body.chars().filter_map(|c| c.to_digit(radix)).fold(0.0, |acc, d| acc * f64::from(radix) + f64::from(d))
+    };
+    if negative { -x } else { x }
 }
 
 fn parse_float(s: &str) -> f64 {
