@@ -22,11 +22,13 @@
 //! [`pil`] builds the firmware of the emulated chips and runs it in the loop (`rip pil`).
 
 pub mod backend;
+pub mod cleanup;
 pub mod emit;
 pub mod error;
 pub mod eval;
 pub mod lower;
 pub mod pil;
+pub mod private;
 pub mod program;
 pub mod report;
 pub mod sil;

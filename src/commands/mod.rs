@@ -25,7 +25,7 @@ pub fn load(path: &Path) -> Result<Checked, Exit> {
             Ok(c)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
             Err(Exit::Invalid)
         }
     }
@@ -51,7 +51,7 @@ pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Mo
                             "file": c.source.name,
                             "diagnostics": diagnostics,
                         });
-                        println!("{out}");
+                        println!("{}", rip_model::terminal::safe_json(&out.to_string()));
                     }
                     Err(Exit::Invalid)
                 }
@@ -68,7 +68,31 @@ pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Mo
 /// With `--json`, an error is one JSON object on stdout too: `{"ok": false, "error": message}`.
 pub fn json_error(json: bool, message: &str) {
     if json {
-        println!("{}", serde_json::json!({ "ok": false, "error": message }));
+        let out = serde_json::json!({ "ok": false, "error": message }).to_string();
+        println!("{}", rip_model::terminal::safe_json(&out));
+    }
+}
+
+/// When `behaviour` failed, prints the likely cause from the linear analysis (one paragraph,
+/// wrapped), and where to look further.
+pub fn explain_failure(model: &rip_model::ir::Model, file: &Path, behaviour: &rip_model::Verdict) {
+    if !behaviour.is_fail() {
+        return;
+    }
+    let Ok(analysis) = rip_model::analyze::analyze(model) else { return };
+    if let Some(why) = rip_model::analyze::explain::why_behaviour_fails(&analysis) {
+        println!("\nwhy the behaviour fails:");
+        let mut line = String::from(" ");
+        for word in why.split(' ') {
+            if line.len() + word.len() > 98 {
+                println!("{line}");
+                line = String::from(" ");
+            }
+            line.push(' ');
+            line.push_str(word);
+        }
+        println!("{line}");
+        println!("  (`rip analyze {}` shows the figures and which way each gain should move)", file.display());
     }
 }
 

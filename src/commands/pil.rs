@@ -6,6 +6,7 @@ use crate::cli::PilArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
 use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
+use rip_model::terminal;
 use rip_model::units::{Dim, parse_quantity};
 use rip_model::verdict::{Verdict, Verdicts};
 use serde_json::json;
@@ -39,7 +40,7 @@ pub fn run(args: &PilArgs) -> Exit {
                 let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
                 let message = format!("model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
                 super::json_error(args.json, &message);
-                eprintln!("error: {message}");
+                eprintln!("error: {}", terminal::safe(&message));
                 return Exit::Invalid;
             }
         },
@@ -56,7 +57,7 @@ pub fn run(args: &PilArgs) -> Exit {
             _ => {
                 let message = format!("--duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
                 super::json_error(args.json, &message);
-                eprintln!("error: {message}");
+                eprintln!("error: {}", terminal::safe(&message));
                 return Exit::Invalid;
             }
         }
@@ -76,7 +77,7 @@ pub fn run(args: &PilArgs) -> Exit {
                 ),
             };
             if args.json {
-                println!("{}", to_json(&r, &verdicts, model.period));
+                println!("{}", terminal::safe_json(&to_json(&r, &verdicts, model.period).to_string()));
             } else {
                 print_table(&r, model.period);
                 print!("\n{}", verdicts.terminal(super::color_stdout()));
@@ -146,7 +147,7 @@ fn to_json(r: &PilRun, verdicts: &Verdicts, period: f64) -> serde_json::Value {
 fn print_table(r: &PilRun, period: f64) {
     let d = &r.deviation;
     let row = r.row(period);
-    println!("PIL `{}` on {} ({} steps, {:.1} s wall):", r.scenario, r.chip, r.steps, r.wall_seconds);
+    println!("PIL `{}` on {} ({} steps, {:.1} s wall):", terminal::safe(&r.scenario), r.chip, r.steps, r.wall_seconds);
     println!(
         "  {:<17} min {}  median {}  max {}  ({} and {} of the {} period at {})",
         format!("{} per step", row.cycles_unit),

@@ -7,6 +7,7 @@ use crate::cli::SimArgs;
 use crate::exit::Exit;
 use rip_model::ir::Scenario;
 use rip_model::sim::report::{self, Run};
+use rip_model::terminal;
 use rip_model::units::{Dim, parse_quantity};
 
 /// Parses `text` as a quantity of dimension `want`, for option `--name`.
@@ -50,12 +51,10 @@ fn scenarios(args: &SimArgs, model: &rip_model::ir::Model) -> Result<Vec<Scenari
     Ok(list)
 }
 
-/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file.
+/// Writes `dir/name` through a temporary file and a rename, so a reader never sees half a file
+/// (and never through a link planted there: `rip_codegen::emit::write_file`).
 fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, dir.join(name))
+    rip_codegen::emit::write_file(dir, name, bytes).map(drop)
 }
 
 fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {
@@ -64,13 +63,14 @@ fn write_files(dir: &Path, run: &Run, channels: &[&str]) -> Result<(), String> {
     write_atomically(dir, "trace.csv", csv.as_bytes())
         .and_then(|()| write_atomically(dir, "sim.svg", svg.as_bytes()))
         .map_err(|e| format!("cannot write to {}: {e}", dir.display()))?;
-    eprintln!("wrote {} and {}", dir.join("trace.csv").display(), dir.join("sim.svg").display());
+    let wrote = format!("wrote {} and {}", dir.join("trace.csv").display(), dir.join("sim.svg").display());
+    eprintln!("{}", terminal::safe(&wrote));
     Ok(())
 }
 
 fn fail(json: bool, message: &str) -> Exit {
     super::json_error(json, message);
-    eprintln!("error: {message}");
+    eprintln!("error: {}", rip_model::terminal::safe(message));
     Exit::Invalid
 }
 
@@ -113,9 +113,10 @@ pub fn run(args: &SimArgs) -> Exit {
                 "scenarios": runs.iter().map(Run::to_json).collect::<Vec<_>>(),
             }),
         };
-        println!("{}", serde_json::to_string_pretty(&value).expect("a JSON value serialises"));
+        let json = serde_json::to_string_pretty(&value).expect("a JSON value serialises");
+        println!("{}", terminal::safe_json(&json));
     } else {
-        print!("{}", report::table(&runs));
+        print!("{}", terminal::safe(&report::table(&runs)));
     }
     if behaviour.is_fail() { Exit::Failed } else { Exit::Ok }
 }

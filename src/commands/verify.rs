@@ -6,6 +6,7 @@ use crate::progress::Progress;
 use rip_codegen::sil::verify::{self, Report};
 use rip_codegen::sil::{Kind, SilError, Unit};
 use rip_model::ir::Model;
+use rip_model::terminal;
 
 /// Random steps per random sequence.
 pub const RANDOM_STEPS: usize = 2000;
@@ -35,33 +36,47 @@ pub fn run(args: &VerifyArgs) -> Exit {
         }
     };
     if !args.json {
-        print!("{}", table(&report));
+        print!("{}", rip_model::terminal::safe(&table(&report)));
     }
     if !args.no_pil {
-        // The firmware is built in a scratch folder: `rip verify` writes no output.
-        let scratch = std::env::temp_dir().join(format!("rip-verify-pil-{}", std::process::id()));
+        // The firmware is built in a private scratch folder (random name, mode 0700, removed
+        // when dropped or on a signal): `rip verify` writes no output.
+        let scratch = match rip_codegen::private::temp_dir("rip-verify-pil-") {
+            Ok(d) => d,
+            Err(e) => {
+                let message = format!("cannot create a private folder for the PIL builds: {e}");
+                super::json_error(args.json, &message);
+                eprintln!("error: {message}");
+                return Exit::Invalid;
+            }
+        };
+        rip_codegen::cleanup::register_dir(scratch.path());
         let json = args.json;
-        let found = super::pil::run_fitting(&model, bytes, &scratch, &progress, &mut |l| {
+        let found = super::pil::run_fitting(&model, bytes, scratch.path(), &progress, &mut |l| {
+            let l = rip_model::terminal::safe(&l);
             if json { progress.note(&l) } else { progress.say(&l) }
         });
-        let _ = std::fs::remove_dir_all(&scratch);
+        rip_codegen::cleanup::unregister_dir(scratch.path());
+        drop(scratch);
         report.add_pil(found.rows, found.skipped, found.failed);
     }
     drop(progress);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("the report serialises"));
+        let json = serde_json::to_string_pretty(&report).expect("the report serialises");
+        println!("{}", rip_model::terminal::safe_json(&json));
     } else {
         print!("\n{}", report.verdicts.terminal(super::color_stdout()));
+        super::explain_failure(&model, &args.model, &report.verdicts.behaviour);
     }
     if report.verdicts.failed() { Exit::Failed } else { Exit::Ok }
 }
 
 /// Prints `e` and picks the exit code (3 for a missing tool).
 pub fn error_exit(e: &SilError) -> Exit {
-    eprintln!("error: {e}");
+    eprintln!("error: {}", terminal::safe(&e.to_string()));
     match e {
         SilError::ToolMissing(_) => Exit::ToolMissing,
-        SilError::Codegen(_) => Exit::Invalid,
+        SilError::Codegen(_) | SilError::Cache(_) => Exit::Invalid,
         _ => Exit::Failed,
     }
 }
@@ -124,7 +139,12 @@ pub fn table(r: &Report) -> String {
     }
     let _ = writeln!(s, "\nsafety properties:");
     for p in &r.safety {
-        let fig = p.figure.map_or(String::new(), |f| format!(" ({f:.4})"));
+        let fig = match (p.figure, p.bound) {
+            (Some(f), Some(b)) => format!(" ({f:.4} ≤ {b:.4})"),
+            (Some(f), None) => format!(" ({f:.4})"),
+            (None, Some(b)) => format!(" (bound {b:.4})"),
+            (None, None) => String::new(),
+        };
         let _ = writeln!(
             s,
             "  {:<13} {:<22} {:>8} checks {:>5} violations {}{fig}  {}",
@@ -135,6 +155,15 @@ pub fn table(r: &Report) -> String {
             p.first.as_deref().map_or(String::new(), |f| format!("first: {f}")),
             if p.pass { "pass" } else { "FAIL" }
         );
+    }
+    let mut rules: Vec<(&str, &str)> = r.safety.iter().filter_map(|p| Some((p.name, p.rule.as_deref()?))).collect();
+    rules.sort();
+    rules.dedup();
+    if !rules.is_empty() {
+        let _ = writeln!(s, "\nsafety bounds:");
+        for (name, rule) in rules {
+            let _ = writeln!(s, "  {name}: {rule}");
+        }
     }
     let _ = writeln!(s, "\nclosed loop (side by side; not compared, see above):");
     for c in &r.closed_loop {
