@@ -154,10 +154,7 @@ fn render_snippets(renderer: &Renderer, d: &Diagnostic, source: &SourceFile) -> 
                 ann = ann.label(label.as_ref());
             }
             title.element(
-                Snippet::source(&source.text[lines])
-                    .line_start(first_line)
-                    .path(source.name.as_str())
-                    .annotation(ann),
+                Snippet::source(&source.text[lines]).line_start(first_line).path(source.name.as_str()).annotation(ann),
             )
         }
         None => title.element(annotate_snippets::Origin::path(source.name.as_str())),

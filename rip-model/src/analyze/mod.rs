@@ -152,6 +152,9 @@ pub const FIXED_AT_ONE: f64 = 1e-6;
 
 /// The largest |z| among `poles`, leaving out the poles at z = 1 ([`FIXED_AT_ONE`]).
 pub fn moving_radius(poles: &[Complex<f64>]) -> f64 {
+    if poles.iter().any(|z| z.re.is_nan() || z.im.is_nan()) {
+        return f64::NAN;
+    }
     poles.iter().filter(|z| (*z - Complex::new(1.0, 0.0)).norm() > FIXED_AT_ONE).map(|z| z.norm()).fold(0.0, f64::max)
 }
 
@@ -198,7 +201,12 @@ impl PlantLoop {
 
     /// The closed-loop poles in z, largest modulus first.
     pub fn poles(&self, ctl: &LinearController, sign: f64) -> Vec<Complex<f64>> {
-        let mut z: Vec<Complex<f64>> = self.matrix(ctl, sign).complex_eigenvalues().iter().copied().collect();
+        let m = self.matrix(ctl, sign);
+        // The eigen-decomposition never converges on NaN or infinity: poles unknown.
+        if !m.iter().all(|x| x.is_finite()) {
+            return vec![Complex::new(f64::NAN, f64::NAN); m.nrows()];
+        }
+        let mut z: Vec<Complex<f64>> = m.complex_eigenvalues().iter().copied().collect();
         z.sort_by(|x, y| y.norm().total_cmp(&x.norm()).then(x.re.total_cmp(&y.re)).then(x.im.total_cmp(&y.im)));
         z
     }
@@ -242,13 +250,74 @@ pub fn gate_tilt_limit(model: &Model) -> f64 {
     if per_rad == 0.0 { FALL_TILT } else { (limit / per_rad.abs()).min(FALL_TILT) }
 }
 
+/// Most work [`analyze`] takes on, in the units of [`work`]: about a second on one core of the
+/// project's machines (a chain of 250 unit delays behind one PID is about 2.7e8).
+pub const MAX_WORK: f64 = 3e8;
+
+/// The controller's states as the linearisation allocates them ([`controller`]): three per
+/// positional PID, five per velocity PID, one per low-pass and unit delay.
+pub fn controller_states(model: &Model) -> usize {
+    model
+        .blocks
+        .iter()
+        .map(|b| match &b.kind {
+            BlockKind::Pid { params, .. } if params.form == crate::ir::PidForm::Positional => 3,
+            BlockKind::Pid { .. } => 5,
+            BlockKind::Lowpass { .. } | BlockKind::UnitDelay { .. } => 1,
+            _ => 0,
+        })
+        .sum()
+}
+
+/// An estimate of the analysis' work, in multiply-adds: each linearisation of the controller
+/// evaluates every block over rows of `states + sensors` entries, once per pass until the
+/// operating point settles (at most once per block, and once when nothing holds state), and
+/// each closed loop takes an eigen-decomposition of `4 + states` squared. Both happen twice, and
+/// again for the raised and the lowered value of each gain of each PID ([`advice::gain_effects`]).
+pub fn work(model: &Model, sensors: usize) -> f64 {
+    let states = controller_states(model) as f64;
+    let blocks = model.blocks.len() as f64;
+    let pids = model.blocks.iter().filter(|b| b.live && matches!(b.kind, BlockKind::Pid { .. })).count() as f64;
+    let passes = if states == 0.0 { 1.0 } else { blocks + 1.0 };
+    let linearise = passes * blocks * (states + sensors as f64);
+    let eigen = (4.0 + states).powi(3);
+    (2.0 + 6.0 * pids) * (linearise + eigen)
+}
+
+/// `Err` with what is not finite, if any entry of `values` is NaN or infinite.
+fn finite<'a>(what: &str, values: impl IntoIterator<Item = &'a f64>) -> Result<(), String> {
+    if values.into_iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} is not finite (NaN or infinite): the plant's parameters are out of scale (a mass, length, inertia, \
+             resistance or gain so large or small that its products overflow), so there is no linear model to analyse"
+        ))
+    }
+}
+
 /// Analyses `model`, which must have a `[plant]`.
 ///
 /// # Errors
-/// A message when the model has no plant.
+/// A message when the model has no plant, when the analysis would be too large ([`MAX_WORK`]),
+/// or when the linearised plant or controller is not finite (its eigenvalues would never
+/// converge).
 pub fn analyze(model: &Model) -> Result<Analysis, String> {
     let plant = model.plant.as_ref().ok_or_else(|| format!("model `{}` has no [plant] to analyse", model.name))?;
+    let cost = work(model, plant.sensors.len());
+    if cost > MAX_WORK {
+        return Err(format!(
+            "model `{}` is too large to analyse: {} blocks with {} controller states make about {cost:.1e} operations, \
+             over the {MAX_WORK:.0e} (about a second) `rip analyze` takes on. The analysis grows with the square of the \
+             blocks and the cube of the states, for each PID whose gains it probes; a chain of 250 unit delays behind \
+             one PID is near the limit",
+            model.name,
+            model.blocks.len(),
+            controller_states(model),
+        ));
+    }
     let lin = linearize_upright(plant);
+    finite("the linearised plant (A, B)", lin.a.iter().chain(lin.b.iter()))?;
     let num = numerical_jacobian(plant, [0.0, 0.0, PI, 0.0], 0.0);
     let a_gap = (lin.a - num.a).norm() / lin.a.norm();
     let b_gap = (lin.b - num.b).norm() / lin.b.norm();
@@ -257,7 +326,13 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
     let (kb, relay_step) = bridge_gain(model, plant);
     let sensor_gains: Vec<f64> = plant.sensors.iter().map(sensors::counts_per_rad).collect();
 
+    finite("the linearised controller", ctl.a.iter().chain(ctl.b.iter()).chain(ctl.c.iter()).chain(ctl.d.iter()))?;
+    finite("the bridge's gain", [kb, relay_step].iter())?;
     let plant_loop = PlantLoop::new(model, plant, &lin.a, &lin.b, kb);
+    finite(
+        "the discretised plant (Ad, Bd, sensor gains)",
+        plant_loop.ad.iter().chain(plant_loop.bd.iter()).chain(plant_loop.cy.iter()),
+    )?;
     let (closed_loop, closed_loop_missing) = if !ctl.enabled {
         (None, Some("the driver is not enabled with the pendulum upright, so there is no loop to close".to_string()))
     } else {
@@ -692,6 +767,70 @@ mod tests {
         out.sort_by(|a, b| a.0.cmp(&b.0));
         assert!(out.len() >= 3, "{out:?}");
         out
+    }
+
+    /// The tuned paper model with `delays` unit delays between the error and the PID, its
+    /// setpoint `offset` counts off upright (so the delays hold a value at the operating point and
+    /// the linearisation needs a pass per delay) and `gains` unit gains before them.
+    fn delayed(delays: usize, gains: usize, offset: i32) -> Model {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip-tuned.toml");
+        let text = std::fs::read_to_string(dir).unwrap();
+        let mut chain = String::new();
+        let mut prev = "error".to_string();
+        for i in 0..gains {
+            chain.push_str(&format!("g{i} = {{ kind = \"gain\", input = \"{prev}\", k = 1 }}\n"));
+            prev = format!("g{i}");
+        }
+        for i in 0..delays {
+            chain.push_str(&format!("d{i} = {{ kind = \"unit_delay\", input = \"{prev}\" }}\n"));
+            prev = format!("d{i}");
+        }
+        let text = text
+            .replace(
+                "pid      = { kind = \"pid\", form = \"positional\", input = \"error\"",
+                &format!("{chain}pid      = {{ kind = \"pid\", form = \"positional\", input = \"{prev}\""),
+            )
+            .replace("value = \"2048 counts\"", &format!("value = \"{} counts\"", 2048 + offset));
+        let c = crate::check_source(SourceFile::new("delayed.toml", text));
+        c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+    }
+
+    /// 3000 unit delays took 173 s, and 200 delays behind 80 000 gains 62 s (here 5 000): both are refused at
+    /// once, saying why; 250 delays are within the bound.
+    #[test]
+    fn analysis_is_bounded_by_size() {
+        let started = std::time::Instant::now();
+        let e = analyze(&delayed(3000, 0, 0)).unwrap_err();
+        assert!(e.contains("too large to analyse") && e.contains("3003 controller states"), "{e}");
+        let e = analyze(&delayed(200, 5_000, -48)).unwrap_err();
+        assert!(e.contains("5206 blocks"), "{e}");
+        assert!(started.elapsed().as_secs_f64() < 10.0, "refusing took {:?}", started.elapsed());
+        // The limit falls between 250 delays (about 0.6 s in a release build, loaded machine)
+        // and 300 (1.1 s); a shorter chain is analysed here, in a debug build.
+        assert!(work(&delayed(250, 0, -48), 1) < MAX_WORK);
+        assert!(work(&delayed(300, 0, -48), 1) > MAX_WORK);
+        let m = delayed(40, 0, -48);
+        let an = analyze(&m).unwrap();
+        assert_eq!(an.closed_loop.unwrap().controller_states, controller_states(&m));
+        for (_, m) in examples() {
+            if let Some(p) = &m.plant {
+                assert!(work(&m, p.sensors.len()) < MAX_WORK / 100.0, "{}", m.name);
+            }
+        }
+    }
+
+    /// A plant whose parameters overflow (a 1e200 kg rod of 1e100 m: its inertia is infinite)
+    /// hung the eigen-decomposition; it is refused with the reason.
+    #[test]
+    fn non_finite_plants_are_refused() {
+        let mut m = delayed(0, 0, 0);
+        let p = m.plant.as_mut().unwrap();
+        p.pendulum.mass = 1e200;
+        p.pendulum.length = 1e100;
+        p.pendulum.com = 5e99;
+        p.pendulum.inertia = [0.0, 1e300 * 1e300, 1e300 * 1e300];
+        let e = analyze(&m).unwrap_err();
+        assert!(e.contains("not finite"), "{e}");
     }
 
     #[test]

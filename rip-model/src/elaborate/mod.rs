@@ -5,10 +5,14 @@
 //! 2. read the blocks and resolve their references by id ([`blocks`]);
 //! 3. find algebraic loops and schedule the step ([`graph`]);
 //! 4. type every signal, check dimensions and build the IR blocks;
-//! 5. read the plant and the scenarios ([`plant`], [`scenario`]).
+//! 5. check the constants against float32 ([`float32`]) and what the blocks ask of the target's
+//!    timers, converters and pins ([`hardware`]);
+//! 6. read the plant and the scenarios ([`plant`], [`scenario`]).
 
 pub mod blocks;
+pub mod float32;
 pub mod graph;
+pub mod hardware;
 pub mod plant;
 pub mod reader;
 pub mod scenario;
@@ -41,9 +45,9 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
             );
         }
     }
-    let (target_config, target) = match f.section("target") {
+    let (target_config, target, target_fields) = match f.section("target") {
         Some(v) => read_target(v, diags),
-        None => (None, None),
+        None => (None, None, None),
     };
 
     let errors_before_blocks = diags.error_count();
@@ -115,6 +119,16 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
         );
     }
     let live = graph.live(sinks.iter().copied());
+    if let (Some(p), Some(m)) = (period.filter(|p| *p > 0.0), &model_section) {
+        float32::check_period(p, m.span_of("period"), diags);
+        for (b, kind) in raw.iter().zip(&built) {
+            if let Some(kind) = kind {
+                float32::check_block(b, kind, p, diags);
+            }
+        }
+    }
+    let period_at = period.filter(|p| *p > 0.0).zip(model_section.as_ref().map(|m| m.span_of("period")));
+    hardware::check(target, target_fields.as_ref(), period_at, &raw, &built, &live, diags);
     for (b, is_live) in raw.iter().zip(&live) {
         if !is_live && !sinks.is_empty() && graph_complete {
             diags.push(
@@ -177,14 +191,18 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
             .with_help("add a `[plant]` section, or remove the scenarios"),
         );
     }
-    let scenarios = scenario::read(&scenario_values, model.period, &channels, line_of, diags);
+    let stops = model.plant.as_ref().and_then(|p| p.arm_stops);
+    let scenarios = scenario::read(&scenario_values, model.period, &channels, stops, line_of, diags);
     model.scenarios = scenarios;
     (!diags.has_errors()).then_some(model)
 }
 
-fn read_target(v: &Value, diags: &mut Diagnostics) -> (Option<TargetConfig>, Option<&'static TargetDesc>) {
-    let Some(t) = reader::read(v, &sections::TARGET, "`[target]`", &[], diags) else { return (None, None) };
-    let Some(name) = t.str("name") else { return (None, None) };
+fn read_target<'v>(
+    v: &'v Value,
+    diags: &mut Diagnostics,
+) -> (Option<TargetConfig>, Option<&'static TargetDesc>, Option<reader::Fields<'v>>) {
+    let Some(t) = reader::read(v, &sections::TARGET, "`[target]`", &[], diags) else { return (None, None, None) };
+    let Some(name) = t.str("name") else { return (None, None, None) };
     let desc = target::find(name);
     if let Some(rate) = t.f64("telemetry").filter(|r| *r <= 0.0) {
         diags.push(Diagnostic::error(
@@ -199,7 +217,7 @@ fn read_target(v: &Value, diags: &mut Diagnostics) -> (Option<TargetConfig>, Opt
         telemetry: t.f64("telemetry"),
         baud: t.int("baud").unwrap_or(115_200) as u32,
     };
-    (Some(config), desc)
+    (Some(config), desc, Some(t))
 }
 
 fn report_loop(raw: &[blocks::RawBlock<'_>], cycles: &[Vec<usize>], diags: &mut Diagnostics) {

@@ -230,6 +230,17 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
                     x
                 };
                 let sensitivity = need("sensitivity", diags);
+                if sensitivity == Some(0.0) {
+                    diags.push(
+                        Diagnostic::error(
+                            "out-of-range",
+                            s.span_of("sensitivity"),
+                            format!("the potentiometer on `{channel}` has no sensitivity"),
+                        )
+                        .with_label("at 0 V per angle it reads the same at every angle")
+                        .with_help("give its volts per angle, such as `sensitivity = \"3 V/rev\"` (negative if it is mounted reversed)"),
+                    );
+                }
                 let zero = need("zero_voltage", diags);
                 let range = s.f64("adc_range").or_else(|| target.and_then(|t| t.adc.as_ref()).map(|a| a.range_volts));
                 if range.is_none() {

@@ -15,11 +15,13 @@ pub const MAX_STEPS: f64 = 1e9;
 /// memory (about 150 bytes each, so 1.5 GB at this limit).
 pub const MAX_PERIODS: f64 = 1e7;
 
-/// Reads every scenario. `channels` lists the model's sensor channels; `line_of` maps spans to lines.
+/// Reads every scenario. `channels` lists the model's sensor channels; `stops` the plant's arm
+/// stops (min, max), if it has them; `line_of` maps spans to lines.
 pub fn read(
     values: &[&Value],
     period: f64,
     channels: &[&str],
+    stops: Option<(f64, f64)>,
     line_of: &dyn Fn(crate::span::Span) -> usize,
     diags: &mut Diagnostics,
 ) -> Vec<Scenario> {
@@ -74,8 +76,28 @@ pub fn read(
                 .with_help("shorten the scenario, or split it into several"),
             );
         }
-        let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, diags)).collect();
-        let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, diags)).collect();
+        if let (Some((lo, hi)), Some(arm)) = (stops, f.f64("initial_arm")) {
+            if !(lo..=hi).contains(&arm) {
+                diags.push(
+                    Diagnostic::error(
+                        "out-of-range",
+                        f.span_of("initial_arm"),
+                        format!(
+                            "the arm starts at {}, outside its stops ({} to {})",
+                            crate::display::deg(arm),
+                            crate::display::deg(lo),
+                            crate::display::deg(hi)
+                        ),
+                    )
+                    .with_label("the arm cannot be there: `[plant.stops]` stop it")
+                    .with_help("start the arm between `arm_min` and `arm_max`"),
+                );
+            }
+        }
+        // When the run's end is known, events after it are reported (they never happen).
+        let end = (f.given("duration") && duration > 0.0).then_some(duration);
+        let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, end, diags)).collect();
+        let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, end, diags)).collect();
         let requirements: Vec<_> =
             f.sections("require").into_iter().filter_map(|d| requirement(d, line_of, diags)).collect();
         if requirements.is_empty() && f.sections("require").is_empty() {
@@ -125,9 +147,59 @@ fn need(f: &Fields<'_>, v: &Value, name: &str, why: &str, diags: &mut Diagnostic
     x
 }
 
-fn disturbance(v: &Value, diags: &mut Diagnostics) -> Option<Disturbance> {
+/// Checks an event's start `at` and `duration`: not before the run starts, lasting some time, and
+/// warns when it starts after the run's `end`.
+fn timing(f: &Fields<'_>, what: &str, end: Option<f64>, diags: &mut Diagnostics) -> bool {
+    let mut ok = true;
+    if let Some(at) = f.f64("at") {
+        if at < 0.0 {
+            diags.push(
+                Diagnostic::error(
+                    "out-of-range",
+                    f.span_of("at"),
+                    format!("{what} at {} s starts before the run, which starts at 0 s", crate::display::sig(at)),
+                )
+                .with_label("expected a time of 0 s or later")
+                .with_help("give the time from the start of the scenario, such as `at = \"2 s\"`"),
+            );
+            ok = false;
+        } else if let Some(end) = end.filter(|e| at >= *e) {
+            diags.push(
+                Diagnostic::warning(
+                    "never-happens",
+                    f.span_of("at"),
+                    format!(
+                        "{what} at {} starts after the scenario ends, at {}",
+                        crate::display::time(at),
+                        crate::display::time(end)
+                    ),
+                )
+                .with_label("the run is over by then")
+                .with_help("move it inside the scenario's `duration`, or lengthen the scenario"),
+            );
+        }
+    }
+    if let Some(d) = f.f64("duration").filter(|d| *d <= 0.0) {
+        diags.push(
+            Diagnostic::error(
+                "out-of-range",
+                f.span_of("duration"),
+                format!("{what} must last some time, not {} s", crate::display::sig(d)),
+            )
+            .with_label("expected a positive duration")
+            .with_help("remove `duration` to make it last to the end of the run"),
+        );
+        ok = false;
+    }
+    ok
+}
+
+fn disturbance(v: &Value, end: Option<f64>, diags: &mut Diagnostics) -> Option<Disturbance> {
     let f = reader::read(v, &sections::DISTURBANCE, "a disturbance", &[], diags)?;
     let joint = if f.str("joint") == Some("arm") { Joint::Arm } else { Joint::Pendulum };
+    if !timing(&f, "a disturbance", end, diags) {
+        return None;
+    }
     let at = f.f64("at")?;
     let kind = match f.str("kind")? {
         "impulse" => DisturbanceKind::Impulse { impulse: need(&f, v, "impulse", "an impulse", diags)? },
@@ -136,9 +208,24 @@ fn disturbance(v: &Value, diags: &mut Diagnostics) -> Option<Disturbance> {
     Some(Disturbance { joint, at, kind })
 }
 
-fn fault(v: &Value, channels: &[&str], diags: &mut Diagnostics) -> Option<Fault> {
+fn fault(v: &Value, channels: &[&str], end: Option<f64>, diags: &mut Diagnostics) -> Option<Fault> {
     let f = reader::read(v, &sections::FAULT, "a fault", &[], diags)?;
     let kind_name = f.str("kind")?.to_string();
+    if !timing(&f, "a fault", end, diags) {
+        return None;
+    }
+    if let Some(n) = f.f64("noise").filter(|n| *n < 0.0) {
+        diags.push(
+            Diagnostic::error(
+                "out-of-range",
+                f.span_of("noise"),
+                format!("the noise is a standard deviation and cannot be negative, not {} V", crate::display::sig(n)),
+            )
+            .with_label("expected 0 V or more")
+            .with_help("write its size, such as `noise = \"5 mV\"`"),
+        );
+        return None;
+    }
     let channel = |diags: &mut Diagnostics| -> Option<String> {
         let Some(c) = f.str("channel") else {
             diags.push(Diagnostic::error(
@@ -214,6 +301,21 @@ fn requirement(
         }
     };
     let (max, min) = (bound("max"), bound("min"));
+    if let (Some(hi), Some(lo)) = (max, min) {
+        if lo > hi {
+            diags.push(
+                Diagnostic::error(
+                    "inverted-limits",
+                    f.span_of("min"),
+                    format!("the requirement on `{metric}` can never hold"),
+                )
+                .with_label("`min` is above `max`")
+                .with_note(format!("`{metric}` must be at least `min` and at most `max`, and no value is both"))
+                .with_help("swap the values of `min` and `max`"),
+            );
+            return None;
+        }
+    }
     if !f.given("max") && !f.given("min") {
         diags.push(
             Diagnostic::error("missing-key", v.span.sub(0, 1), format!("the requirement on `{metric}` has no bound"))

@@ -68,6 +68,7 @@ impl Bridge {
         let (lo, hi) = (back_emf - span, back_emf + span);
         // NaN anywhere (a state that blew up) stays NaN for the integrator to report, never a
         // panic of `f64::clamp`.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(lo <= hi)` is meant: true for NaN too
         if !(lo <= hi) || va.is_nan() {
             return f64::NAN;
         }
