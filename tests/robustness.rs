@@ -2,134 +2,13 @@
 //! span lies inside the file. Inputs are random bytes and random mutations of the examples.
 
 mod common;
+#[path = "common/mutate.rs"]
+mod mutate;
 
+use mutate::{apply, examples, mutation};
 use proptest::prelude::*;
 use rip_model::{SourceFile, check_file, check_source};
 use std::path::PathBuf;
-
-/// The valid examples, as bytes.
-fn examples() -> Vec<Vec<u8>> {
-    let mut paths: Vec<_> = std::fs::read_dir("examples")
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    paths.sort();
-    paths.iter().map(|p| std::fs::read(p).unwrap()).collect()
-}
-
-/// Fragments that push a mutated model into the corners of the grammar and the elaborator.
-const TOKENS: &[&str] = &[
-    "\"",
-    "'",
-    "[",
-    "]",
-    "[[",
-    "]]",
-    "{",
-    "}",
-    "=",
-    ",",
-    "\n",
-    "#",
-    "-",
-    "+",
-    ".",
-    "\\",
-    "\"\"\"",
-    "nan",
-    "inf",
-    "-inf",
-    "1e999",
-    "-0",
-    "0",
-    "1e-320",
-    "9223372036854775808",
-    "\"1e999 s\"",
-    "\"-0 ms\"",
-    "\"10 degs\"",
-    "\"5 V\"",
-    "\"NaN s\"",
-    "\"µs\"",
-    "\"°\"",
-    "true",
-    "1979-05-27T07:32:00Z",
-    "[blocks]",
-    "[model]",
-    "[[scenario]]",
-    "[plant]",
-    "[[plant.sensor]]",
-    "[target]",
-    "kind = \"pid\"",
-    "kind = \"unit_delay\"",
-    "input = \"pid\"",
-    "inputs = []",
-    "inputs = [\"-\"]",
-    "enable = \"motor\"",
-    "x = { kind = \"sum\", inputs = [\"x\"] }",
-    "é",
-    "\u{feff}",
-    "\u{fffd}",
-    "\r\n",
-    "\t",
-    "\0",
-];
-
-#[derive(Debug, Clone)]
-enum Mutation {
-    Flip(usize, u8),
-    Delete(usize, usize),
-    Insert(usize, Vec<u8>),
-    Token(usize, usize),
-    SwapLines(usize, usize),
-    Truncate(usize),
-}
-
-fn mutation() -> impl Strategy<Value = Mutation> {
-    prop_oneof![
-        (any::<usize>(), 1..=255u8).prop_map(|(i, x)| Mutation::Flip(i, x)),
-        (any::<usize>(), 1..64usize).prop_map(|(i, n)| Mutation::Delete(i, n)),
-        (any::<usize>(), proptest::collection::vec(any::<u8>(), 1..8)).prop_map(|(i, b)| Mutation::Insert(i, b)),
-        (any::<usize>(), 0..TOKENS.len()).prop_map(|(i, t)| Mutation::Token(i, t)),
-        (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::SwapLines(a, b)),
-        any::<usize>().prop_map(Mutation::Truncate),
-    ]
-}
-
-fn apply(mut bytes: Vec<u8>, m: &Mutation) -> Vec<u8> {
-    let at = |i: usize, len: usize| if len == 0 { 0 } else { i % (len + 1) };
-    match m {
-        Mutation::Flip(i, x) if !bytes.is_empty() => {
-            let n = bytes.len();
-            bytes[i % n] ^= x;
-        }
-        Mutation::Flip(..) => {}
-        Mutation::Delete(i, n) => {
-            let start = at(*i, bytes.len());
-            let end = (start + n).min(bytes.len());
-            bytes.drain(start..end);
-        }
-        Mutation::Insert(i, b) => {
-            let p = at(*i, bytes.len());
-            bytes.splice(p..p, b.iter().copied());
-        }
-        Mutation::Token(i, t) => {
-            let p = at(*i, bytes.len());
-            bytes.splice(p..p, TOKENS[*t].bytes());
-        }
-        Mutation::SwapLines(a, b) => {
-            let mut lines: Vec<Vec<u8>> = bytes.split(|&c| c == b'\n').map(<[u8]>::to_vec).collect();
-            let n = lines.len();
-            lines.swap(a % n, b % n);
-            bytes = lines.join(&b'\n');
-        }
-        Mutation::Truncate(i) => {
-            let p = at(*i, bytes.len());
-            bytes.truncate(p);
-        }
-    }
-    bytes
-}
 
 /// Checks `bytes` both ways: as text (lossily decoded) and as a file on disk, which also covers the
 /// UTF-8 and size checks of the loader.

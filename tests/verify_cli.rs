@@ -328,7 +328,7 @@ fn an_interrupted_pil_run_leaves_no_emulator_running() {
         }
     }
     let dir = tmp("sigint");
-    let mut child = rip()
+    let child = rip()
         .args(["pil", "examples/paper-rip-m4.toml", "--target", "cortex-m4", "--quiet", "--out"])
         .arg(&dir)
         .stdout(std::process::Stdio::null())

@@ -508,7 +508,7 @@ impl Report {
         for c in self.closed_loop.iter().filter(|c| c.model_scenario) {
             behaviour.push((format!("{} {}", c.scenario, c.code), c.behaviour.clone()));
             let last_of_scenario =
-                self.closed_loop.iter().filter(|d| d.scenario == c.scenario).last().is_some_and(|d| std::ptr::eq(c, d));
+                self.closed_loop.iter().rfind(|d| d.scenario == c.scenario).is_some_and(|d| std::ptr::eq(c, d));
             if last_of_scenario {
                 behaviour.extend(
                     self.pil
