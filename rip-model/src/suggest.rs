@@ -61,7 +61,7 @@ pub const SEARCH_BUDGET: usize = 2_000_000;
 /// string in common), so those come from a table of deletion hashes. Only when none is found does
 /// it compare the name with the candidates of a length within reach, within [`SEARCH_BUDGET`].
 pub struct Index<'a> {
-    /// The candidates, sorted, as given.
+    /// The candidates, as given (sorted when there are at most 12).
     items: Vec<&'a str>,
     /// Lowercased, by item.
     lower: Vec<String>,
@@ -76,8 +76,11 @@ pub struct Index<'a> {
     by_len: Vec<Vec<u32>>,
     /// Comparisons left for the slow search.
     budget: usize,
-    /// Answers so far, by name: a misspelt id is often referred to many times.
+    /// Answers of the slow search so far, by name: a misspelt id is often referred to many
+    /// times. (Answers from the deletion table are cheaper to find again than to remember.)
     memo: HashMap<String, Option<&'a str>>,
+    /// Candidates compared for the current name (a buffer kept between lookups).
+    seen: Vec<u32>,
 }
 
 /// A hasher for keys that are hashes already.
@@ -121,6 +124,36 @@ fn deletion_hashes(s: &str) -> impl Iterator<Item = u64> + '_ {
         .chain((0..n).map(move |skip| hash_chars(s.chars().enumerate().filter(|&(i, _)| i != skip).map(|(_, c)| c))))
 }
 
+/// The Damerau–Levenshtein distance of `a` and `b` if it is 0 or 1 (equal, or one insertion,
+/// deletion, substitution or transposition of neighbours apart), in linear time.
+fn one_edit(a: &str, b: &str) -> Option<usize> {
+    if a == b {
+        return Some(0);
+    }
+    if !(a.is_ascii() && b.is_ascii()) {
+        let d = strsim::damerau_levenshtein(a, b);
+        return (d <= 1).then_some(d);
+    }
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+    if long.len() - short.len() > 1 {
+        return None;
+    }
+    let head = short.iter().zip(long).take_while(|(x, y)| x == y).count();
+    let ok = if short.len() == long.len() {
+        // One substitution at `head`, or a transposition of `head` and `head + 1`.
+        short[head + 1..] == long[head + 1..]
+            || (head + 1 < short.len()
+                && short[head] == long[head + 1]
+                && short[head + 1] == long[head]
+                && short[head + 2..] == long[head + 2..])
+    } else {
+        // One insertion into the shorter at `head`.
+        short[head..] == long[head + 1..]
+    };
+    ok.then_some(1)
+}
+
 /// A lower bound of the Damerau–Levenshtein distance of two ASCII strings: the larger of the
 /// character counts each has that the other lacks (a transposition changes neither; every other
 /// edit adds or removes one character from each side at most).
@@ -140,8 +173,12 @@ impl<'a> Index<'a> {
     /// Indexes `candidates`.
     pub fn new(candidates: impl IntoIterator<Item = &'a str>) -> Self {
         let mut items: Vec<&'a str> = candidates.into_iter().collect();
-        items.sort_unstable();
-        items.dedup();
+        // Sorted only when short enough to be listed in a `help:`; the nearest candidate does not
+        // depend on the order (ties go to the smallest name).
+        if items.len() <= 12 {
+            items.sort_unstable();
+            items.dedup();
+        }
         let lower: Vec<String> = items.iter().map(|c| c.to_ascii_lowercase()).collect();
         let lens: Vec<usize> = items.iter().map(|c| c.chars().count()).collect();
         let mut deletions = Vec::with_capacity(lens.iter().map(|n| n + 1).sum());
@@ -163,7 +200,17 @@ impl<'a> Index<'a> {
             runs.insert(h, (at as u32, end as u32));
             at = end;
         }
-        Index { items, lower, lens, deletions, runs, by_len, budget: SEARCH_BUDGET, memo: HashMap::new() }
+        Index {
+            items,
+            lower,
+            lens,
+            deletions,
+            runs,
+            by_len,
+            budget: SEARCH_BUDGET,
+            memo: HashMap::new(),
+            seen: Vec::new(),
+        }
     }
 
     /// The candidates, sorted.
@@ -173,12 +220,7 @@ impl<'a> Index<'a> {
 
     /// The candidate nearest to `name`, as [`closest`] finds it.
     pub fn closest(&mut self, name: &str) -> Option<&'a str> {
-        if let Some(&answer) = self.memo.get(name) {
-            return answer;
-        }
-        let answer = self.search(name);
-        self.memo.insert(name.to_string(), answer);
-        answer
+        self.search(name)
     }
 
     /// `help:` text for an unknown name, as [`did_you_mean`] writes it.
@@ -197,7 +239,8 @@ impl<'a> Index<'a> {
         };
         // Everything one edit away shares a deletion hash with the name.
         let mut near: Option<(usize, &'a str)> = None;
-        let mut seen: Vec<u32> = Vec::new();
+        let mut seen = std::mem::take(&mut self.seen);
+        seen.clear();
         for h in deletion_hashes(&lower) {
             let Some(&(from, to)) = self.runs.get(&h) else { continue };
             for &(_, i) in &self.deletions[from as usize..to as usize] {
@@ -206,15 +249,39 @@ impl<'a> Index<'a> {
                 }
                 seen.push(i);
                 let i = i as usize;
-                if let Some(d) = plausible(name, &lower, len, self.items[i], &self.lower[i]) {
-                    best(&mut near, d, self.items[i]);
+                let (c, c_lower) = (self.items[i], self.lower[i].as_str());
+                // Only corrections within one edit are taken from here; the others are found
+                // again, with their distance, by the search by length.
+                let d = match one_edit(&lower, c_lower) {
+                    Some(d) => d,
+                    None => continue,
+                };
+                let longest = len.max(self.lens[i]);
+                if (d > 0 || c != name) && d < longest {
+                    best(&mut near, d, c);
                 }
             }
         }
+        self.seen = seen;
         if near.is_some_and(|(d, _)| d <= 1) {
             // Every candidate within one edit was among those compared, so this is the nearest.
             return near.map(|(_, c)| c);
         }
+        if let Some(&answer) = self.memo.get(name) {
+            return answer;
+        }
+        let answer = self.slow(name, &lower, len, near);
+        self.memo.insert(name.to_string(), answer);
+        answer
+    }
+
+    /// Two or three edits away, or nothing near: the search by length, within the budget.
+    fn slow(&mut self, name: &str, lower: &str, len: usize, near: Option<(usize, &'a str)>) -> Option<&'a str> {
+        let best = |found: &mut Option<(usize, &'a str)>, d: usize, c: &'a str| {
+            if found.is_none_or(|(bd, bc)| (d, c) < (bd, bc)) {
+                *found = Some((d, c));
+            }
+        };
         // Two or three edits: compare with every candidate of a length within reach, if the
         // budget covers them all (a partial search would depend on the order of the file).
         let hi = (len + 4).min(self.by_len.len());
@@ -224,6 +291,7 @@ impl<'a> Index<'a> {
             self.budget = 0;
             return near.map(|(_, c)| c);
         }
+        debug_assert!(near.is_none(), "corrections within one edit return before the search");
         self.budget -= count;
         let mut found = near;
         for l in lens {
@@ -315,6 +383,19 @@ mod tests {
         assert_eq!(closest("xyzzy", kinds), None);
         // One letter for another is no typo: nothing is left in common.
         assert_eq!(closest("e", ["%", "m", "s"]), None);
+    }
+
+    #[test]
+    fn one_edit_agrees_with_damerau_levenshtein() {
+        let words = [
+            "", "a", "ab", "ba", "abc", "acb", "bac", "abd", "abcd", "abdc", "xabc", "ab_c", "µab", "aµb", "pid", "pdi",
+        ];
+        for a in words {
+            for b in words {
+                let d = strsim::damerau_levenshtein(a, b);
+                assert_eq!(one_edit(a, b), (d <= 1).then_some(d), "{a:?} {b:?}");
+            }
+        }
     }
 
     #[test]
