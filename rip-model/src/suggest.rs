@@ -303,7 +303,7 @@ impl<'a> Index<'a> {
                 {
                     continue;
                 }
-                if let Some(d) = plausible(name, &lower, len, c, c_lower) {
+                if let Some(d) = plausible(name, lower, len, c, c_lower) {
                     best(&mut found, d, c);
                 }
             }
