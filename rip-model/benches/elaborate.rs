@@ -2,7 +2,7 @@
 //! and 100 000 blocks (an `adc`, a chain of `gain`s, an `hbridge`). The chain's time per block must
 //! stay flat as it grows: elaboration is linear in the number of blocks.
 //!
-//! `cargo bench -p rip-model -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench -p rip-model -- --warm-up-time 1 --measurement-time 3` (`dangling` alone: add `dangling`)
 //!
 //! Recorded on the project's 2-core machine, shared with other builds (so ±50 % between runs):
 //! paper model 66 µs; chains of 1k / 10k / 100k blocks 1.9 / 23.7 / 412 ms. Time per block rises
@@ -55,5 +55,33 @@ fn chains(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, paper, chains);
+/// `n` gains each reading an undefined block: `n` unknown-id errors with suggestions, the
+/// quadratic case of issue 11 (20 000 took 107 s before the suggestion index). Checked and
+/// rendered, as `rip check` does.
+fn dangling(c: &mut Criterion) {
+    let n = 100_000;
+    let mut text = String::from("[model]\nname = \"dangle\"\nperiod = \"10 ms\"\n\n[blocks]\n");
+    text.push_str("pot = { kind = \"adc\", channel = \"ADCINA0\" }\n");
+    text.push_str("k = { kind = \"gain\", input = \"pot\", k = 0.001, unit = \"%\" }\n");
+    text.push_str("motor = { kind = \"hbridge\", input = \"k\" }\n");
+    for i in 0..n {
+        let _ = writeln!(text, "b{i} = {{ kind = \"gain\", input = \"x{i}\", k = 1 }}");
+    }
+    let mut group = c.benchmark_group("dangling");
+    group.sample_size(10);
+    group.bench_function(BenchmarkId::from_parameter(n), |b| {
+        b.iter_batched(
+            || text.clone(),
+            |t| {
+                let checked = check_source(SourceFile::new("dangle.toml", t));
+                assert_eq!(checked.error_count(), n);
+                black_box(rip_model::render::render_all(&checked.diagnostics, &checked.source, false).len())
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, paper, chains, dangling);
 criterion_main!(benches);
