@@ -244,11 +244,11 @@ impl Spec {
             }
         };
         let mut live = vec![false; self.blocks.len()];
-        let mut todo: Vec<usize> =
+        let mut pending: Vec<usize> =
             (0..self.blocks.len()).filter(|&i| matches!(self.blocks[i].kind, Kind::HBridge { .. })).collect();
-        while let Some(i) = todo.pop() {
+        while let Some(i) = pending.pop() {
             if !std::mem::replace(&mut live[i], true) {
-                todo.extend(reads(&self.blocks[i].kind));
+                pending.extend(reads(&self.blocks[i].kind));
             }
         }
         (0..self.blocks.len()).any(|i| live[i] && matches!(self.blocks[i].kind, Kind::Adc | Kind::Encoder))

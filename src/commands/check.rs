@@ -8,9 +8,8 @@ use serde_json::json;
 /// Runs the command.
 pub fn run(args: &CheckArgs) -> Exit {
     if !args.json {
-        let Ok(c) = super::load(&args.model) else { return Exit::Invalid };
-        return match &c.model {
-            Some(m) => {
+        return match super::load_model(&args.model, false) {
+            Ok((_, m)) => {
                 eprintln!(
                     "ok: `{}` is valid: {} blocks, period {} s",
                     terminal::safe(&m.name),
@@ -19,7 +18,7 @@ pub fn run(args: &CheckArgs) -> Exit {
                 );
                 Exit::Ok
             }
-            None => Exit::Invalid,
+            Err(code) => code,
         };
     }
     let checked = match rip_model::check_file(&args.model) {

@@ -14,23 +14,6 @@ use rip_model::{Checked, render};
 use std::io::IsTerminal;
 use std::path::Path;
 
-/// Loads and checks `path`, printing diagnostics to stderr. `None` (after printing) if the model
-/// cannot be used; the caller exits with [`Exit::Invalid`].
-pub fn load(path: &Path) -> Result<Checked, Exit> {
-    match rip_model::check_file(path) {
-        Ok(c) => {
-            if !c.diagnostics.is_empty() {
-                eprint!("{}", render::render_all(&c.diagnostics, &c.source, color()));
-            }
-            Ok(c)
-        }
-        Err(e) => {
-            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
-            Err(Exit::Invalid)
-        }
-    }
-}
-
 /// Loads, checks and elaborates `path` for a command that reads a model: the text and the model.
 /// On failure the diagnostics go to stderr and, with `json`, one JSON object to stdout
 /// (`{"ok": false, "error", "file", "diagnostics": [...]}`); the caller exits with the code.
@@ -58,7 +41,7 @@ pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Mo
             }
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
             json_error(json, &e.to_string());
             Err(Exit::Invalid)
         }
@@ -94,6 +77,12 @@ pub fn explain_failure(model: &rip_model::ir::Model, file: &Path, behaviour: &ri
         println!("{line}");
         println!("  (`rip analyze {}` shows the figures and which way each gain should move)", file.display());
     }
+}
+
+/// Why a code or chip was not run: the model does not fit its target (the codegen error's first
+/// line).
+pub fn does_not_fit(e: &impl std::fmt::Display) -> String {
+    format!("target does not fit: {}", e.to_string().lines().next().unwrap_or_default())
 }
 
 /// Colour diagnostics when stderr is a terminal and `NO_COLOR` is unset.

@@ -216,8 +216,7 @@ pub fn run_fitting(
         let label = format!("PIL {chip}");
         if let Err(e) = rip_codegen::generate(model, bytes, chip.target()) {
             say(format!("  {chip:<10} skipped: {e}"));
-            let first = e.to_string().lines().next().unwrap_or_default().to_string();
-            found.skipped.push((label, format!("target does not fit: {first}")));
+            found.skipped.push((label, super::does_not_fit(&e)));
             continue;
         }
         if let Some(t) = chip.missing_tool() {

@@ -95,8 +95,7 @@ pub fn run_model(model: &Model, bytes: &[u8], progress: &Progress) -> Result<Rep
         match Unit::generate(model, bytes, kind) {
             Ok(u) => units.push(u),
             Err(SilError::Codegen(e)) if kind == Kind::Firmware => {
-                let first = e.to_string().lines().next().unwrap_or_default().to_string();
-                skipped.push((kind.label().to_string(), format!("target does not fit: {first}")))
+                skipped.push((kind.label().to_string(), super::does_not_fit(&e)))
             }
             Err(e) => return Err(e),
         }
