@@ -44,7 +44,14 @@ pub fn render_all(diags: &[Diagnostic], source: &SourceFile, color: bool) -> Str
         let head = if errors > 0 { "error" } else { "warning" };
         out.push_str(&format!("{head}: {} in {}\n", parts.join(", "), source.name));
     }
-    if color { out } else { terminal::safe(&out).into_owned() }
+    if color {
+        return out;
+    }
+    // Without a control character in it (the usual case) the text is returned as it is, not copied.
+    match terminal::safe(&out) {
+        Cow::Borrowed(_) => out,
+        Cow::Owned(safe) => safe,
+    }
 }
 
 /// Renders one diagnostic.
