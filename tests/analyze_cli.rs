@@ -38,7 +38,7 @@ fn analyze_text(model: &str) -> String {
 fn tuned_copy(name: &str, from: &str, to: &str) -> PathBuf {
     let text = std::fs::read_to_string(root().join(TUNED)).unwrap();
     assert!(text.contains(from), "{TUNED} no longer contains `{from}`");
-    let dir = std::env::temp_dir().join(format!("rip-analyze-cli-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("rip-analyze-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text.replace(from, to)).unwrap();

@@ -29,8 +29,20 @@ fn scratch(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("robustness-{name}-{}.toml", std::process::id()))
 }
 
+/// 256 cases from a fixed seed, so `cargo test` is repeatable; for a long run set
+/// `RIP_FUZZ_CASES=200000` (and `RIP_FUZZ_SEED=N` for another seed), as README.md says.
+fn config() -> ProptestConfig {
+    let env = |name: &str, default: u64| std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default);
+    ProptestConfig {
+        cases: u32::try_from(env("RIP_FUZZ_CASES", 256)).unwrap_or(u32::MAX),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(env("RIP_FUZZ_SEED", 5)),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {

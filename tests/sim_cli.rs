@@ -28,8 +28,13 @@ fn runs(v: &Value) -> Vec<Value> {
 
 /// A scratch directory for one test, emptied first.
 fn scratch(name: &str) -> PathBuf {
-    // A private folder with a random name, never a predictable one in the shared /tmp.
-    rip_codegen::private::temp_dir(&format!("rip-sim-cli-{name}-")).expect("a private folder").keep()
+    // A private folder with a random name under target/tmp, not littering the shared /tmp.
+    rip_codegen::private::temp_dir_in(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
+        &format!("rip-sim-cli-{name}-"),
+    )
+    .expect("a private folder")
+    .keep()
 }
 
 #[test]

@@ -19,8 +19,13 @@ fn rip() -> Command {
 }
 
 fn tmp(tag: &str) -> PathBuf {
-    // A private folder with a random name, never a predictable one in the shared /tmp.
-    rip_codegen::private::temp_dir(&format!("rip-verify-cli-{tag}-")).expect("a private folder").keep()
+    // A private folder with a random name under target/tmp, not littering the shared /tmp.
+    rip_codegen::private::temp_dir_in(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
+        &format!("rip-verify-cli-{tag}-"),
+    )
+    .expect("a private folder")
+    .keep()
 }
 
 /// The examples whose requirements hold in simulation; the others carry the paper's claim, which
@@ -452,4 +457,81 @@ fn an_interrupted_pil_run_leaves_no_emulator_running() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert_eq!(processes_mentioning(&elf), Vec::<u32>::new(), "no emulator left running");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The children of `parent` whose command line mentions `needle`.
+fn children_mentioning(parent: u32, needle: &str) -> Vec<u32> {
+    processes_mentioning(needle)
+        .into_iter()
+        .filter(|pid| {
+            // `/proc/PID/stat`: "pid (comm) state ppid …"; comm may hold spaces, so split after ')'.
+            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+            let ppid = stat.rsplit_once(')').and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+            ppid == Some(parent)
+        })
+        .collect()
+}
+
+/// Every file under `dir` with its bytes, sorted by path: what a build left there.
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if e.file_type().unwrap().is_dir() {
+                todo.push(p);
+            } else {
+                files.push((p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// SIGINT while `rip build` runs the chip leaves the previous build in the folder exactly as it
+/// was (no new code beside an old report), no scratch folder beside it, and exit 130.
+#[test]
+fn an_interrupted_build_leaves_the_previous_build_whole() {
+    for tool in [tools::GCC, tools::ARM_GCC, tools::QEMU_ARM] {
+        if tools::require_or_skip(tool).is_none() {
+            return;
+        }
+    }
+    let parent = tmp("interrupted");
+    let out = parent.join("out");
+    let first = rip()
+        .args(["build", "examples/state-feedback.toml", "--no-pil", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(first.status.code(), Some(0), "{}", String::from_utf8_lossy(&first.stderr));
+    let before = tree(&out);
+    assert!(before.iter().any(|(p, _)| p == Path::new("report.html")));
+
+    let child = rip()
+        .args(["build", "examples/paper-rip-m4.toml", "--quiet", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while children_mentioning(child.id(), "qemu-system-arm").is_empty()
+        && started.elapsed() < std::time::Duration::from_secs(120)
+    {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(!children_mentioning(child.id(), "qemu-system-arm").is_empty(), "the build reached the chip");
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let done = child.wait_with_output().unwrap();
+    assert_eq!(done.status.code(), Some(130), "{}", String::from_utf8_lossy(&done.stderr));
+    assert!(tree(&out) == before, "the folder holds the previous build, unchanged");
+    let mut left: Vec<String> =
+        std::fs::read_dir(&parent).unwrap().flatten().filter_map(|e| e.file_name().into_string().ok()).collect();
+    left.sort();
+    assert_eq!(left, [".out.rip-lock", "out"], "nothing but the folder and its lock file");
+    let _ = std::fs::remove_dir_all(&parent);
 }

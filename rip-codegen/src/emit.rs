@@ -164,6 +164,11 @@ pub fn write_tree_with(dest: &Path, files: &[GeneratedFile], force: bool) -> Res
             private::write_new(&p, &f.contents).map_err(|e| io("write", &p, e))?;
             written.push(Written { path: dest.join(&f.path), bytes: f.contents.len() });
         }
+        if exists && exchange(&tmp, dest).map_err(|e| io("swap in", dest, e))? {
+            // `tmp` now holds the old tree; a signal from here on removes only that.
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Ok(written);
+        }
         let old = if exists { Some(fresh("old")?) } else { None };
         if let Some(old) = &old {
             // Renaming a folder onto an empty one replaces it.
@@ -189,6 +194,18 @@ pub fn write_tree_with(dest: &Path, files: &[GeneratedFile], force: bool) -> Res
     }
     crate::cleanup::unregister_dir(&tmp);
     result
+}
+
+/// Swaps two folders in one step (Linux `renameat2(RENAME_EXCHANGE)`), so that no moment exists
+/// where `dest` is missing or half-written. `Ok(false)` where the file system cannot (the caller
+/// then renames the old tree aside first).
+fn exchange(tmp: &Path, dest: &Path) -> std::io::Result<bool> {
+    use rustix::fs::{CWD, RenameFlags, renameat_with};
+    match renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE) {
+        Ok(()) => Ok(true),
+        Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS | rustix::io::Errno::NOTSUP) => Ok(false),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Writes `bytes` as `dir/name` (creating `dir`) through a new temporary file with a random name

@@ -10,7 +10,9 @@ fn rip(dir: &Path, args: &[&str]) -> Output {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir(&format!("rip-cli-gen-{tag}-")).expect("a private folder").keep()
+    rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), &format!("rip-cli-gen-{tag}-"))
+        .expect("a private folder")
+        .keep()
 }
 
 fn example(name: &str) -> String {

@@ -27,7 +27,9 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 #[test]
 fn two_runs_from_different_places_give_identical_trees() {
     let exe = common::rip_exe();
-    let base = rip_codegen::private::temp_dir("rip-determinism-").expect("a private folder").keep();
+    let base = rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-determinism-")
+        .expect("a private folder")
+        .keep();
     let (a, b) = (base.join("one"), base.join("two/deeper"));
     std::fs::create_dir_all(&a).unwrap();
     std::fs::create_dir_all(&b).unwrap();

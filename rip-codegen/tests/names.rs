@@ -217,7 +217,8 @@ fn system_headers() -> BTreeSet<String> {
 }
 
 fn preprocess(cc: &Path, flags: &[&str], source: &str, tag: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("rip-names-test-{}-{tag}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("rip-names-test-{}-{tag}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("headers.c");
     std::fs::write(&file, source).unwrap();

@@ -30,7 +30,12 @@ fn examples() -> Vec<String> {
 }
 
 fn work_dir(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir(&format!("rip-pil-test-{tag}-")).expect("a private folder").keep()
+    rip_codegen::private::temp_dir_in(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
+        &format!("rip-pil-test-{tag}-"),
+    )
+    .expect("a private folder")
+    .keep()
 }
 
 fn run(example: &str, chip: Chip, tag: &str) -> PilRun {

@@ -15,7 +15,12 @@ fn rustc() -> String {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir(&format!("rip-rust-test-{tag}-")).expect("a private folder").keep()
+    rip_codegen::private::temp_dir_in(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
+        &format!("rip-rust-test-{tag}-"),
+    )
+    .expect("a private folder")
+    .keep()
 }
 
 #[test]

@@ -239,7 +239,9 @@ fn the_c_core_and_the_firmware_run_the_paper_scenarios_clean_under_asan_and_ubsa
             input.push('\n');
         }
     }
-    let dir = rip_codegen::private::temp_dir("rip-sil-asan-").expect("a private folder").keep();
+    let dir = rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-sil-asan-")
+        .expect("a private folder")
+        .keep();
     let src = |u: &Unit, p: &str| u.files.iter().find(|f| f.path == p).expect(p).contents.clone();
     let name = core.program.name.clone();
     let (c, h) = (src(&core, &format!("{name}.c")), src(&core, &format!("{name}.h")));

@@ -48,8 +48,13 @@ pub fn generate(example: &str, target: &str) -> Result<Generated, rip_codegen::C
 
 /// Writes a generated tree into a fresh temporary folder and returns it.
 pub fn write_temp(g: &Generated, tag: &str) -> PathBuf {
-    // A private folder with a random name, never a predictable one in the shared /tmp.
-    let dir = rip_codegen::private::temp_dir(&format!("rip-codegen-test-{tag}-")).expect("a private folder").keep();
+    // A private folder with a random name under target/tmp, not littering the shared /tmp.
+    let dir = rip_codegen::private::temp_dir_in(
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
+        &format!("rip-codegen-test-{tag}-"),
+    )
+    .expect("a private folder")
+    .keep();
     rip_codegen::emit::write_tree(&dir, &g.files).expect("the tree writes");
     dir
 }
