@@ -78,6 +78,8 @@ pub enum Command {
 pub struct VerifyArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Print one JSON object on stdout: {"verdicts": {"behaviour", "equivalence", "safety"} (each
     /// {"status": "pass"|"fail"|"not_checked", "reason", "failed", "not_checked"}), "model", "pairs",
     /// "safety", "closed_loop", "pil", "skipped", …}; every key is in docs/verdicts.md.
@@ -97,6 +99,8 @@ pub struct VerifyArgs {
 pub struct CheckArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Print one JSON object on stdout instead of rendered diagnostics:
     /// {"ok", "file", "errors", "warnings", "diagnostics": [{"severity", "code", "message", "line", "column", "help", …}]}.
     #[arg(long)]
@@ -108,6 +112,8 @@ pub struct CheckArgs {
 pub struct BuildArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Output folder [default: out/<model name>]. It is replaced whole, at once, when the build
     /// ends; an existing folder rip did not make is refused unless --force.
     #[arg(long, value_name = "DIR")]
@@ -129,6 +135,8 @@ pub struct BuildArgs {
 pub struct SimArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Run only this scenario [default: every scenario of the model, in parallel].
     #[arg(long, value_name = "NAME")]
     pub scenario: Option<String>,
@@ -141,6 +149,9 @@ pub struct SimArgs {
     /// Simulate for this long instead of the scenario's duration, with a unit ("5 s", "2 min").
     #[arg(long, value_name = "T")]
     pub duration: Option<String>,
+    /// Seed the sensor noise of every scenario run with N instead of the scenario's `seed`.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
     /// Allow a run over 24 h of simulated time or over 1e9 plant steps.
     #[arg(long)]
     pub force: bool,
@@ -160,6 +171,8 @@ pub struct SimArgs {
 pub struct AnalyzeArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Print one JSON object on stdout: {"model", "period_s", "state", "A", "B" (row-major),
     /// "jacobian_check", "open_loop_poles", "closed_loop" {"poles", "spectral_radius", "verdict", …},
     /// "sign_check" {"reversed", …}, "gain_advice" [{"block", "gain", "direction", "advice", …}],
@@ -173,6 +186,8 @@ pub struct AnalyzeArgs {
 pub struct PilArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// The emulated chip: cortex-m4 or atmega328p.
     #[arg(long, value_name = "TARGET")]
     pub target: String,
@@ -201,10 +216,23 @@ pub struct PilArgs {
 pub struct GenArgs {
     /// The model file.
     pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
     /// Target: f2812, cortex-m4, atmega328p, c or rust [default: the model's `[target] name`].
     #[arg(long, value_name = "TARGET")]
     pub target: Option<String>,
     /// Output folder [default: out/<model name>/<target>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+/// `--set`, shared by every command that reads a model.
+#[derive(Debug, Args, Default, Clone)]
+pub struct Overrides {
+    /// Change one value of the model for this run, without editing the file: BLOCK.PARAM=VALUE
+    /// (`pid.ki=10`), scenario.NAME.KEY=VALUE (`scenario.tap.duration=20 s`) or a table's key
+    /// (`model.period=5 ms`, `plant.motor.kt=0.4`), in the model file's units and with the same
+    /// checks. Repeatable.
+    #[arg(long = "set", value_name = "TARGET=VALUE")]
+    pub set: Vec<String>,
 }

@@ -11,6 +11,7 @@ pub mod analyze;
 pub mod diagnostic;
 pub mod display;
 pub mod elaborate;
+pub mod explore;
 pub mod interp;
 pub mod ir;
 pub mod load;

@@ -59,7 +59,30 @@ impl fmt::Display for LoadError {
 impl std::error::Error for LoadError {}
 
 /// Reads and checks the model at `path`.
+///
+/// # Errors
+/// When the file cannot be read at all (missing, a folder, a FIFO or device, an I/O error).
 pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
+    Ok(match read_model(path)? {
+        Loaded::Text(source) => check_source(source),
+        Loaded::Refused(checked) => *checked,
+    })
+}
+
+/// A model file as read: its text, or the diagnostic that refuses it before any parsing.
+#[derive(Debug)]
+pub enum Loaded {
+    /// The file's text.
+    Text(SourceFile),
+    /// Too large or not UTF-8: a check result with that one error.
+    Refused(Box<Checked>),
+}
+
+/// Reads the model at `path` (at most the size limit, regular files only), without checking it.
+///
+/// # Errors
+/// As [`check_file`].
+pub fn read_model(path: &Path) -> Result<Loaded, LoadError> {
     let name = path.display().to_string();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => LoadError::NotFound(name.clone()),
@@ -81,7 +104,11 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
             ),
         )
         .with_help("is this really a model file? rip models are usually a few kilobytes");
-        return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
+        return Ok(Loaded::Refused(Box::new(Checked {
+            source: SourceFile::new(name, ""),
+            model: None,
+            diagnostics: vec![d],
+        })));
     }
     // Never read past the limit, whatever the size said: the file may grow (or lie, on /proc).
     let bytes = {
@@ -98,12 +125,16 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
                 "file-too-large",
                 format!("{name} is over {} MiB; model files are limited to that", MAX_FILE_BYTES / (1024 * 1024)),
             );
-            return Ok(Checked { source: SourceFile::new(name, ""), model: None, diagnostics: vec![d] });
+            return Ok(Loaded::Refused(Box::new(Checked {
+                source: SourceFile::new(name, ""),
+                model: None,
+                diagnostics: vec![d],
+            })));
         }
         bytes
     };
     match String::from_utf8(bytes) {
-        Ok(text) => Ok(check_source(SourceFile::new(name, text))),
+        Ok(text) => Ok(Loaded::Text(SourceFile::new(name, text))),
         Err(e) => {
             let at = e.utf8_error().valid_up_to();
             let byte = e.as_bytes()[at];
@@ -120,7 +151,11 @@ pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
             let d = Diagnostic::error("not-utf8", span, "the model file is not valid UTF-8")
                 .with_label(format!("byte 0x{byte:02X} is not UTF-8"))
                 .with_help(help);
-            Ok(Checked { source: SourceFile::new(name, text), model: None, diagnostics: vec![d] })
+            Ok(Loaded::Refused(Box::new(Checked {
+                source: SourceFile::new(name, text),
+                model: None,
+                diagnostics: vec![d],
+            })))
         }
     }
 }

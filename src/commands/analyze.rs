@@ -7,7 +7,7 @@ use rip_model::terminal;
 /// Runs the command. Exits 0 with a report (whatever its verdict), 2 for an invalid model or one
 /// without a plant.
 pub fn run(args: &AnalyzeArgs) -> Exit {
-    let (_, model) = match super::load_model(&args.model, args.json) {
+    let (_, model) = match super::load_model(&args.model, &args.overrides, args.json) {
         Ok(l) => l,
         Err(code) => return code,
     };

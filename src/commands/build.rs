@@ -26,7 +26,7 @@ const NO_PLANT: &str = "no [plant]: nothing to simulate the controller against";
 
 /// Runs the command.
 pub fn run(args: &BuildArgs) -> Exit {
-    let (checked, model) = match super::load_model(&args.model, false) {
+    let (checked, model) = match super::load_model(&args.model, &args.overrides, false) {
         Ok(l) => l,
         Err(code) => return code,
     };

@@ -8,7 +8,7 @@ use serde_json::json;
 /// Runs the command.
 pub fn run(args: &CheckArgs) -> Exit {
     if !args.json {
-        return match super::load_model(&args.model, false) {
+        return match super::load_model(&args.model, &args.overrides, false) {
             Ok((_, m)) => {
                 eprintln!(
                     "ok: `{}` is valid: {} blocks, period {} s",
@@ -21,7 +21,7 @@ pub fn run(args: &CheckArgs) -> Exit {
             Err(code) => code,
         };
     }
-    let checked = match rip_model::check_file(&args.model) {
+    let checked = match super::check_with(&args.model, &args.overrides.set) {
         Ok(c) => c,
         Err(e) => {
             let out = json!({
@@ -29,7 +29,7 @@ pub fn run(args: &CheckArgs) -> Exit {
                 "file": args.model.display().to_string(),
                 "errors": 1,
                 "warnings": 0,
-                "diagnostics": [{ "severity": "error", "code": "unreadable", "message": e.to_string(),
+                "diagnostics": [{ "severity": "error", "code": "unreadable", "message": e,
                                   "line": null, "column": null, "help": null }],
             });
             println!("{}", terminal::safe_json(&out.to_string()));

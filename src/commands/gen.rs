@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 /// Runs the command.
 pub fn run(args: &GenArgs) -> Exit {
-    let (checked, model) = match super::load_model(&args.model, false) {
+    let (checked, model) = match super::load_model(&args.model, &args.overrides, false) {
         Ok(l) => l,
         Err(code) => return code,
     };

@@ -9,41 +9,61 @@ pub mod schema;
 pub mod sim;
 pub mod verify;
 
+use crate::cli::Overrides;
 use crate::exit::Exit;
 use rip_model::{Checked, render};
 use std::io::IsTerminal;
 use std::path::Path;
 
-/// Loads, checks and elaborates `path` for a command that reads a model: the text and the model.
-/// On failure the diagnostics go to stderr and, with `json`, one JSON object to stdout
-/// (`{"ok": false, "error", "file", "diagnostics": [...]}`); the caller exits with the code.
-pub fn load_model(path: &Path, json: bool) -> Result<(Checked, rip_model::ir::Model), Exit> {
-    match rip_model::check_file(path) {
-        Ok(mut c) => {
-            if !c.diagnostics.is_empty() {
-                eprint!("{}", render::render_all(&c.diagnostics, &c.source, color()));
+/// Loads, checks and elaborates `path` with the `--set` overrides written in, for a command that
+/// reads a model: the text and the model. On failure the diagnostics go to stderr and, with
+/// `json`, one JSON object to stdout (`{"ok": false, "error", "file", "diagnostics": [...]}`); the
+/// caller exits with the code.
+pub fn load_model(path: &Path, overrides: &Overrides, json: bool) -> Result<(Checked, rip_model::ir::Model), Exit> {
+    let mut c = checked(path, &overrides.set, json)?;
+    if !c.diagnostics.is_empty() {
+        eprint!("{}", render::render_all(&c.diagnostics, &c.source, color()));
+    }
+    match c.model.take() {
+        Some(m) => Ok((c, m)),
+        None => {
+            if json {
+                let diagnostics: Vec<_> = c.diagnostics.iter().map(|d| d.to_json(&c.source)).collect();
+                let out = serde_json::json!({
+                    "ok": false,
+                    "error": format!("{} is not a valid model: {} error(s)", c.source.name, c.error_count()),
+                    "file": c.source.name,
+                    "diagnostics": diagnostics,
+                });
+                println!("{}", rip_model::terminal::safe_json(&out.to_string()));
             }
-            match c.model.take() {
-                Some(m) => Ok((c, m)),
-                None => {
-                    if json {
-                        let diagnostics: Vec<_> = c.diagnostics.iter().map(|d| d.to_json(&c.source)).collect();
-                        let out = serde_json::json!({
-                            "ok": false,
-                            "error": format!("{} is not a valid model: {} error(s)", c.source.name, c.error_count()),
-                            "file": c.source.name,
-                            "diagnostics": diagnostics,
-                        });
-                        println!("{}", rip_model::terminal::safe_json(&out.to_string()));
-                    }
-                    Err(Exit::Invalid)
-                }
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {}", rip_model::terminal::safe(&e.to_string()));
-            json_error(json, &e.to_string());
             Err(Exit::Invalid)
+        }
+    }
+}
+
+/// The check result of `path` with `set` written in; an unreadable file or a bad `--set` is one
+/// line on stderr (and the JSON error object) and exit 2.
+pub fn checked(path: &Path, set: &[String], json: bool) -> Result<Checked, Exit> {
+    check_with(path, set).map_err(|message| {
+        eprintln!("error: {}", rip_model::terminal::safe(&message));
+        json_error(json, &message);
+        Exit::Invalid
+    })
+}
+
+/// The check result of `path` with `set` written in, or why there is none: the file cannot be
+/// read, or a `--set` names nothing in it.
+pub fn check_with(path: &Path, set: &[String]) -> Result<Checked, String> {
+    use rip_model::explore::overrides;
+    use rip_model::load::{Loaded, read_model};
+    match read_model(path).map_err(|e| e.to_string())? {
+        Loaded::Refused(c) => Ok(*c),
+        Loaded::Text(source) if set.is_empty() => Ok(rip_model::check_source(source)),
+        Loaded::Text(source) => {
+            let settings = overrides::settings(&source, set).map_err(|e| e.to_string())?;
+            let doc = overrides::document(&source, set).map_err(|e| e.to_string())?;
+            Ok(rip_model::check_source(overrides::apply(&source, &doc, &settings).map_err(|e| e.to_string())?))
         }
     }
 }

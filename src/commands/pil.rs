@@ -23,7 +23,7 @@ pub fn run(args: &PilArgs) -> Exit {
         eprintln!("error: {message}");
         return Exit::Invalid;
     };
-    let (checked, model) = match super::load_model(&args.model, args.json) {
+    let (checked, model) = match super::load_model(&args.model, &args.overrides, args.json) {
         Ok(l) => l,
         Err(code) => return code,
     };

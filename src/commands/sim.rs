@@ -1,5 +1,5 @@
-//! `rip sim MODEL [--scenario NAME] [--open-loop] [--initial-tilt ANGLE] [--duration T] [--force]
-//! [--out DIR] [--json]`.
+//! `rip sim MODEL [--set TARGET=VALUE]… [--scenario NAME] [--open-loop] [--initial-tilt ANGLE]
+//! [--duration T] [--seed N] [--force] [--out DIR] [--json]`.
 
 use std::path::Path;
 
@@ -39,6 +39,9 @@ fn scenarios(args: &SimArgs, model: &rip_model::ir::Model) -> Result<Vec<Scenari
         None => model.scenarios.clone(),
     };
     for sc in &mut list {
+        if let Some(seed) = args.seed {
+            sc.seed = seed;
+        }
         if let Some(t) = tilt {
             sc.initial_tilt = t;
         }
@@ -76,7 +79,7 @@ fn fail(json: bool, message: &str) -> Exit {
 
 /// Runs the command.
 pub fn run(args: &SimArgs) -> Exit {
-    let (_, model) = match super::load_model(&args.model, args.json) {
+    let (_, model) = match super::load_model(&args.model, &args.overrides, args.json) {
         Ok(l) => l,
         Err(code) => return code,
     };

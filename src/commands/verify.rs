@@ -13,7 +13,7 @@ pub const RANDOM_STEPS: usize = 2000;
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> Exit {
-    let (checked, model) = match super::load_model(&args.model, args.json) {
+    let (checked, model) = match super::load_model(&args.model, &args.overrides, args.json) {
         Ok(l) => l,
         Err(code) => return code,
     };

@@ -5,6 +5,7 @@
 //! from Rust tokens. Everything after this point — elaboration, lowering, code generation — sees
 //! only this tree, so both front ends give identical code.
 
+pub mod edit;
 pub mod toml;
 
 use crate::span::Span;
