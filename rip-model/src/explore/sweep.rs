@@ -1,0 +1,214 @@
+//! Running a sweep: every run of a grid (or of one shard) through the simulator, in parallel, one
+//! record per run and scenario.
+//!
+//! A record is a JSON object with stable keys, so a shard's records written to disk and read back
+//! by `rip sweep merge` are the same values the whole sweep computes, and the merged outputs are
+//! the same bytes.
+
+use super::grid::Grid;
+use super::overrides::OverrideError;
+use super::shard::Shard;
+use crate::ir::Model;
+use crate::source::SourceFile;
+use crate::{Checked, check_source};
+use serde_json::{Value, json};
+
+/// A sweep ready to run: the grid, the scenarios, and the checked model of every point.
+#[derive(Debug)]
+pub struct Plan {
+    /// The grid.
+    pub grid: Grid,
+    /// The scenarios each run simulates, by name.
+    pub scenarios: Vec<String>,
+    /// The model of each point (its scenarios' seeds are set per run).
+    pub models: Vec<Model>,
+    /// What identifies the sweep: model, file hash, axes, seeds, scenarios, runs.
+    pub spec: Value,
+}
+
+/// Why a sweep cannot start.
+#[derive(Debug)]
+pub enum PlanError {
+    /// A `--set` is malformed or names nothing.
+    Override(OverrideError),
+    /// The model at one point of the grid does not check: the values that make it, and the
+    /// check result (its diagnostics point into the edited text).
+    Invalid {
+        /// `pid.ki=-1 pid.kp=2`.
+        point: String,
+        /// The check result.
+        checked: Box<Checked>,
+    },
+    /// Anything else: no plant, an unknown scenario, a grid too large.
+    Other(String),
+}
+
+impl From<OverrideError> for PlanError {
+    fn from(e: OverrideError) -> Self {
+        PlanError::Override(e)
+    }
+}
+
+/// The most runs one sweep takes (each run is at least one closed-loop simulation).
+pub const MAX_RUNS: usize = 10_000_000;
+
+/// The most points whose models a sweep holds at once.
+pub const MAX_POINTS: usize = 100_000;
+
+/// Checks every point of the grid of `set` over `source` before anything runs.
+///
+/// # Errors
+/// See [`PlanError`].
+pub fn plan(source: &SourceFile, set: &[String], seeds: Vec<u64>, scenario: Option<&str>) -> Result<Plan, PlanError> {
+    let grid = Grid::new(source, set, seeds)?;
+    if grid.points() > MAX_POINTS || grid.runs() > MAX_RUNS {
+        return Err(PlanError::Other(format!(
+            "{} points × {} seeds is more than this sweep can hold ({MAX_POINTS} points, {MAX_RUNS} runs); \
+             split it with --shard or sweep fewer values",
+            grid.points(),
+            grid.seeds.len().max(1)
+        )));
+    }
+    let doc = super::overrides::document(source, set)?;
+    let mut models = Vec::with_capacity(grid.points());
+    for point in 0..grid.points() {
+        let checked = check_source(grid.source(source, &doc, point)?);
+        match checked.model {
+            Some(m) => models.push(m),
+            None => {
+                let point = grid.settings(point).into_iter().map(|s| s.arg).collect::<Vec<_>>().join(" ");
+                return Err(PlanError::Invalid { point, checked: Box::new(checked) });
+            }
+        }
+    }
+    let first = &models[0];
+    if first.plant.is_none() {
+        return Err(PlanError::Other(format!("model `{}` has no [plant]: there is nothing to sweep", first.name)));
+    }
+    let scenarios: Vec<String> = match scenario {
+        Some(name) if first.scenario(name).is_some() => vec![name.to_owned()],
+        Some(name) => {
+            let names: Vec<&str> = first.scenarios.iter().map(|s| s.name.as_str()).collect();
+            return Err(PlanError::Other(format!(
+                "model `{}` has no scenario `{name}`{}",
+                first.name,
+                crate::suggest::did_you_mean(name, "scenario", &names).map_or(String::new(), |h| format!("; {h}"))
+            )));
+        }
+        None if first.scenarios.is_empty() => {
+            return Err(PlanError::Other(format!("model `{}` has no [[scenario]] to sweep", first.name)));
+        }
+        None => first.scenarios.iter().map(|s| s.name.clone()).collect(),
+    };
+    let spec = json!({
+        "model": first.name,
+        "file": source.name,
+        "text_sha256": sha256(&source.text),
+        "axes": grid.axes.iter().map(|a| json!({ "target": a.target, "values": a.values })).collect::<Vec<_>>(),
+        "seeds": grid.seeds,
+        "scenarios": scenarios,
+        "runs": grid.runs(),
+    });
+    Ok(Plan { grid, scenarios, models, spec })
+}
+
+fn sha256(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl Plan {
+    /// Runs the runs of `shard`, in parallel on rayon's pool; `done` is called after each run
+    /// (for a progress bar). The records come back in run order, then scenario order.
+    pub fn run(&self, shard: Shard, done: &(dyn Fn() + Sync)) -> Vec<Value> {
+        use rayon::prelude::*;
+        let runs: Vec<usize> = shard.runs(self.grid.runs()).collect();
+        runs.par_iter()
+            .map(|&run| {
+                let records = self.records(run);
+                done();
+                records
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    /// The records of run `run`: one per scenario.
+    fn records(&self, run: usize) -> Vec<Value> {
+        let (point, seed) = self.grid.run(run);
+        let model = &self.models[point];
+        let values: Vec<&str> =
+            self.grid.axes.iter().zip(self.grid.indices(point)).map(|(a, i)| a.values[i].as_str()).collect();
+        self.scenarios
+            .iter()
+            .map(|name| {
+                let mut sc = model.scenario(name).expect("every point has the first point's scenarios").clone();
+                if let Some(seed) = seed {
+                    sc.seed = seed;
+                }
+                let head = json!({ "run": run, "point": point, "values": values, "seed": sc.seed, "scenario": name });
+                let outcome = crate::sim::ModelController::new(model)
+                    .map_err(crate::sim::SimError::Invalid)
+                    .and_then(|mut c| crate::sim::report::run(model, &sc, &mut c, false));
+                let mut record = head;
+                match outcome {
+                    Ok(r) => {
+                        record["metrics"] = r.metrics.to_json();
+                        record["requirements"] = r.requirements.iter().map(|q| q.to_json()).collect();
+                        record["behaviour"] = json!(r.behaviour().status);
+                    }
+                    Err(e) => {
+                        record["error"] = json!(e.to_string());
+                        record["behaviour"] = json!(crate::verdict::Status::NotChecked);
+                    }
+                }
+                record
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> SourceFile {
+        SourceFile::new("paper-rip-tuned.toml", include_str!("../../../examples/paper-rip-tuned.toml"))
+    }
+
+    #[test]
+    fn every_point_is_checked_before_anything_runs() {
+        match plan(&paper(), &["pid.ki=10,-5 kg".into()], vec![], None) {
+            Err(PlanError::Invalid { point, checked }) => {
+                assert_eq!(point, "pid.ki=-5 kg");
+                assert!(checked.source.name.ends_with("(with --set pid.ki=-5 kg)"), "{}", checked.source.name);
+            }
+            other => panic!("{other:?}"),
+        }
+        match plan(&paper(), &[], vec![], Some("tapp")) {
+            Err(PlanError::Other(m)) => {
+                assert_eq!(m, "model `paper_rip_tuned` has no scenario `tapp`; did you mean `tap`?")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn records_follow_the_runs_and_seeds_change_the_noise() {
+        let set = ["pid.kd=0.05,0.02".to_owned(), "scenario.tap.duration=0.5 s".to_owned()];
+        let p = plan(&paper(), &set, vec![1, 2], Some("tap")).unwrap();
+        assert_eq!(p.grid.runs(), 4);
+        let all = p.run(Shard::WHOLE, &|| {});
+        let runs: Vec<u64> = all.iter().map(|r| r["run"].as_u64().unwrap()).collect();
+        assert_eq!(runs, [0, 1, 2, 3]);
+        assert_eq!(all[1]["values"], json!(["0.05", "0.5 s"]));
+        assert_eq!(all[1]["seed"], 2);
+        assert_ne!(all[0]["metrics"], all[1]["metrics"], "another seed, other noise");
+        assert_ne!(all[0]["metrics"], all[2]["metrics"], "another kd, another run");
+        // A shard computes exactly its runs' records.
+        let second = p.run(Shard { index: 2, count: 2 }, &|| {});
+        assert_eq!(second, [all[1].clone(), all[3].clone()]);
+    }
+}
