@@ -48,6 +48,16 @@ pub enum Command {
     Sim(SimArgs),
     /// Linearise the model about upright: A and B, open- and closed-loop poles, design warnings.
     Analyze(AnalyzeArgs),
+    /// Run the model over a grid of values × noise seeds: a table, CSV, JSON, plots and a page.
+    ///
+    /// Every list given with --set is one axis of the grid (the cartesian product of all of them);
+    /// each point runs the chosen scenarios once per seed, in parallel. Every point is checked
+    /// before anything runs. Writes DIR/runs.json (every run), sweep.json and sweep.csv (median
+    /// and spread over the seeds per point and scenario), plots/*.svg and sweep.html. With
+    /// --shard K/N only that slice runs and DIR/runs.json holds it; `rip sweep merge` joins the
+    /// shards into the same files, byte for byte, as the whole sweep. Exits 0 when the sweep ran
+    /// (failing points are results, counted in the output), 2 for an invalid model or arguments.
+    Sweep(SweepArgs),
     /// Generate code: the C core, and for a chip its firmware, with trace.json.
     ///
     /// Writes into a temporary folder and renames it into place, so the output folder holds a
@@ -235,4 +245,70 @@ pub struct Overrides {
     /// checks. Repeatable.
     #[arg(long = "set", value_name = "TARGET=VALUE")]
     pub set: Vec<String>,
+}
+
+/// `rip sweep`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    /// Join shards instead of running.
+    #[command(subcommand)]
+    pub merge: Option<SweepCommand>,
+    /// The model file.
+    #[arg(required = true)]
+    pub model: Option<PathBuf>,
+    /// A value, or a list of values (one axis of the grid): TARGET=V1,V2,… as for `rip sim --set`
+    /// (`pid.ki=1,10,100,1000`, `"model.period=5 ms,10 ms"`). Repeatable.
+    #[arg(long = "set", value_name = "TARGET=VALUES")]
+    pub set: Vec<String>,
+    /// Noise seeds of every point: `1..20` (both ends), `1,5,9` or `7` [default: each scenario's
+    /// own seed].
+    #[arg(long, value_name = "SEEDS")]
+    pub seeds: Option<String>,
+    /// Run only this scenario [default: every scenario of the model].
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// Run only slice K of N (round robin over the runs), for a job array or a CI matrix.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output folder [default: out/<model name>/sweep, or sweep-K-of-N for a shard].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Replace the output folder even if rip did not make it.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object on stdout: {"ok", "out", "sweep": {"model", "file", "text_sha256",
+    /// "axes": [{"target", "values"}], "seeds", "scenarios", "runs"}, "rows": [{"point", "values",
+    /// "scenario", "runs", "metrics": {key: {"median", "min", "max", "count"}}, "requirements",
+    /// "behaviour": {"pass", "fail", "not_checked"}}]} (a shard: "records" instead of "rows").
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar (it shows on a terminal's stderr, never with --json).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `rip sweep merge`.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Join the shards of one sweep (each DIR written by `rip sweep --shard K/N`) into the outputs
+    /// of the whole sweep, byte for byte.
+    Merge(MergeArgs),
+}
+
+/// `rip sweep merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shards' output folders, all N of them, in any order.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: PathBuf,
+    /// Replace the output folder even if rip did not make it.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object on stdout, as `rip sweep --json`.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -1,5 +1,5 @@
 //! A spinner on stderr for long work (`rip build`, `rip verify`, `rip pil`): the stage and the
-//! time so far. Hidden when stderr is not a terminal, with `--json`, and with `--quiet`.
+//! time so far; a counting bar for many runs (`rip sweep`). Hidden when stderr is not a terminal, with `--json`, and with `--quiet`.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -23,6 +23,24 @@ impl Progress {
             bar
         };
         Progress { bar }
+    }
+
+    /// A bar counting `total` runs, shown only on a terminal, and not when `quiet`.
+    pub fn counter(quiet: bool, total: u64, what: &str) -> Self {
+        let bar = if quiet || !std::io::stderr().is_terminal() {
+            ProgressBar::hidden()
+        } else {
+            let bar = ProgressBar::new(total);
+            let template = format!("{{bar:32}} {{pos}}/{{len}} {what} {{elapsed}} (eta {{eta}})");
+            bar.set_style(ProgressStyle::with_template(&template).expect("a valid template"));
+            bar
+        };
+        Progress { bar }
+    }
+
+    /// Counts one more done; callable from any thread.
+    pub fn inc(&self) {
+        self.bar.inc(1);
     }
 
     /// Names the stage now running.

@@ -32,6 +32,7 @@ pub mod private;
 pub mod program;
 pub mod report;
 pub mod sil;
+pub mod sweep_report;
 pub mod target;
 pub mod tools;
 pub mod trace;

@@ -309,7 +309,7 @@ pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot]
 
 /// An SVG document from plotters, made to scale with the page: its fixed `width`/`height` go
 /// (the `viewBox` stays), and it gets `attrs` (class, data-…).
-fn responsive(svg: &str, attrs: &str) -> String {
+pub(crate) fn responsive(svg: &str, attrs: &str) -> String {
     let Some(end) = svg.find('>') else { return svg.to_string() };
     let head = &svg[..end];
     let mut kept = String::new();
@@ -629,7 +629,7 @@ fn pil_view(r: &PilRow) -> PilView {
     }
 }
 
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 

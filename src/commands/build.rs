@@ -33,11 +33,7 @@ pub fn run(args: &BuildArgs) -> Exit {
     let bytes = checked.source.text.as_bytes();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name));
     // Refuse a destination before any work, and hold it: one build at a time writes there.
-    if let Err(e) = emit::check_destination(&out, args.force) {
-        eprintln!("error: {e}");
-        return Exit::Invalid;
-    }
-    let _lock = match OutputLock::take(&out) {
+    let _lock = match super::output::claim(&out, args.force) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: {e}");
@@ -142,41 +138,6 @@ fn collect(dir: &Path, prefix: &str, tree: &mut Vec<GeneratedFile>) -> std::io::
         }
     }
     Ok(())
-}
-
-/// An exclusive lock on an output folder, held while a build writes it: a lock file beside it,
-/// removed when the build ends.
-struct OutputLock {
-    path: PathBuf,
-    _file: std::fs::File,
-}
-
-impl OutputLock {
-    fn take(out: &Path) -> Result<Self, String> {
-        let name = out.file_name().map_or("out".into(), |n| n.to_string_lossy().into_owned());
-        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
-        let path = parent.join(format!(".{name}.rip-lock"));
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| format!("cannot create the lock {}: {e}", path.display()))?;
-        match rustix::fs::flock(&file, rustix::fs::FlockOperation::NonBlockingLockExclusive) {
-            Ok(()) => Ok(OutputLock { path, _file: file }),
-            Err(rustix::io::Errno::WOULDBLOCK) => {
-                Err(format!("another rip build is writing {} now; wait for it, or choose another --out", out.display()))
-            }
-            Err(e) => Err(format!("cannot lock {}: {e}", path.display())),
-        }
-    }
-}
-
-impl Drop for OutputLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
 }
 
 /// Writes the report, prints the summary and picks the exit code: 1 when a checked verdict failed.

@@ -4,9 +4,11 @@ pub mod analyze;
 pub mod build;
 pub mod check;
 pub mod r#gen;
+pub mod output;
 pub mod pil;
 pub mod schema;
 pub mod sim;
+pub mod sweep;
 pub mod verify;
 
 use crate::cli::Overrides;
