@@ -55,6 +55,9 @@ pub fn plots(spec: &Value, rows: &[Row]) -> Result<Vec<(String, String)>, String
     Ok(out)
 }
 
+/// The rows that share the other axes' values: those values, and (x, row) for each.
+type Group<'a> = (Vec<&'a str>, Vec<(f64, &'a Row)>);
+
 /// The charts of `rows` against axis `axis`; none when its values are not numbers.
 fn charts(rows: &[&Row], axis: usize, target: &str) -> Vec<Chart> {
     let Some(xs) = rows.iter().map(|r| number(&r.values[axis])).collect::<Option<Vec<f64>>>() else {
@@ -69,7 +72,7 @@ fn charts(rows: &[&Row], axis: usize, target: &str) -> Vec<Chart> {
     let (x0, x1) = (x_of(lo), x_of(hi));
     let x = if x1 > x0 { (x0, x1) } else { (x0 - 1.0, x0 + 1.0) };
     // Series: the rows grouped by the other axes' values, in first-seen order.
-    let mut groups: Vec<(Vec<&str>, Vec<(f64, &Row)>)> = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
     for (row, &xv) in rows.iter().zip(&xs) {
         let key: Vec<&str> =
             row.values.iter().enumerate().filter(|(i, _)| *i != axis).map(|(_, v)| v.as_str()).collect();
