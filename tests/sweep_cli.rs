@@ -1,0 +1,262 @@
+//! `rip sweep` end to end: the grid's outputs, shards merged byte for byte into the whole sweep,
+//! every bad argument refused with exit 2 before anything runs, and the paper's Table II
+//! (docs/table-ii.md) regenerated from the command it names.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rip(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).current_dir(root()).output().expect("rip runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), &format!("rip-sweep-{tag}-"))
+        .expect("a private folder")
+        .keep()
+}
+
+/// Every file under `dir` with its bytes, sorted by path.
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.file_type().unwrap().is_dir() {
+                todo.push(e.path());
+            } else {
+                files.push((e.path().strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(e.path()).unwrap()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+const GRID: [&str; 11] = [
+    "sweep",
+    "examples/paper-rip-tuned.toml",
+    "--set",
+    "pid.kd=0.02,0.05,0.1",
+    "--set",
+    "pid.kp=1,2",
+    "--set",
+    "scenario.tap.duration=3 s",
+    "--seeds",
+    "1..4",
+    "--quiet",
+];
+
+#[test]
+fn shards_merge_into_the_whole_sweep_byte_for_byte() {
+    let dir = scratch("shards");
+    let whole = dir.join("whole");
+    let out = rip(&[&GRID[..], &["--out", whole.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let files: Vec<PathBuf> = tree(&whole).into_iter().map(|(p, _)| p).collect();
+    let names: Vec<&str> = files.iter().map(|p| p.to_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "plots/tap-pid.kd.svg",
+            "plots/tap-pid.kp.svg",
+            "plots/upright_hold-pid.kd.svg",
+            "plots/upright_hold-pid.kp.svg",
+            "runs.json",
+            "sweep.csv",
+            "sweep.html",
+            "sweep.json"
+        ]
+    );
+    let runs: Value = serde_json::from_slice(&std::fs::read(whole.join("runs.json")).unwrap()).unwrap();
+    assert_eq!(runs["sweep"]["runs"], 24, "6 points × 4 seeds");
+    assert_eq!(runs["runs"].as_array().unwrap().len(), 48, "× 2 scenarios");
+    // Three shards, merged in another order.
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let d = dir.join(format!("s{k}"));
+        let out = rip(&[&GRID[..], &["--shard", &format!("{k}/3"), "--out", d.to_str().unwrap()]].concat());
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        shards.push(d);
+    }
+    let merged = dir.join("merged");
+    let out = rip(&[
+        "sweep",
+        "merge",
+        shards[2].to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(tree(&merged) == tree(&whole), "merged shards and the whole sweep differ");
+    // An incomplete set, a repeated shard, a whole sweep among shards: refused.
+    let m2 = dir.join("m2");
+    let cases: [(&[&Path], &str); 3] = [
+        (&[&shards[0], &shards[1]], "shard(s) 3/3 missing: merge needs all 3"),
+        (&[&shards[0], &shards[0], &shards[1]], "shard 1/3 is given twice"),
+        (&[&shards[0], &whole], "is a whole sweep, not a shard"),
+    ];
+    for (dirs, want) in cases {
+        let mut args = vec!["sweep", "merge"];
+        args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+        args.extend(["--out", m2.to_str().unwrap()]);
+        let out = rip(&args);
+        assert_eq!(out.status.code(), Some(2), "{want}");
+        assert!(stderr(&out).contains(want), "{want}: {}", stderr(&out));
+        assert!(!m2.exists(), "nothing written");
+    }
+    // A shard of another sweep.
+    let other = dir.join("other");
+    let mut args = GRID.to_vec();
+    args[3] = "pid.kd=0.02,0.05,0.2";
+    assert_eq!(rip(&[&args[..], &["--shard", "3/3", "--out", other.to_str().unwrap()]].concat()).status.code(), Some(0));
+    let out = rip(&["sweep", "merge", shards[0].to_str().unwrap(), shards[1].to_str().unwrap(), other.to_str().unwrap(), "--out", m2.to_str().unwrap()]);
+    assert!(stderr(&out).contains("is a shard of another sweep"), "{}", stderr(&out));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn json_gives_the_rows_and_the_spec() {
+    let dir = scratch("json");
+    let out = rip(&[
+        "sweep",
+        "examples/paper-rip-tuned.toml",
+        "--set",
+        "pid.kd=0.05,0.0",
+        "--set",
+        "scenario.tap.duration=2 s",
+        "--scenario",
+        "tap",
+        "--seeds",
+        "1,2",
+        "--json",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["ok"], true);
+    assert_eq!(v["sweep"]["scenarios"], serde_json::json!(["tap"]));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["values"], serde_json::json!(["0.05", "2 s"]));
+    assert_eq!(rows[0]["runs"], 2);
+    for key in ["median", "min", "max", "count"] {
+        assert!(rows[0]["metrics"]["upright_time_s"].get(key).is_some(), "{key}");
+    }
+    assert_eq!(rows[0]["behaviour"]["pass"].as_u64().unwrap() + rows[0]["behaviour"]["fail"].as_u64().unwrap() + rows[0]["behaviour"]["not_checked"].as_u64().unwrap(), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_arguments_are_refused_before_anything_runs() {
+    let dir = scratch("bad");
+    let out_dir = dir.join("o");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "pdi.ki=1,2"], "--set pdi.ki=1,2: the model has no block or table `pdi`"),
+        (&["--set", "pid.ki="], "no value after `=`"),
+        (&["--set", "pid.ki=1,,2"], "an empty item in the list of values"),
+        (&["--set", "pid.ki=1", "--set", "pid.ki=2"], "`pid.ki` is already set by --set pid.ki=1"),
+        (&["--set", "pid.ki=1,2 kg"], "the model is not valid at the point pid.ki=2 kg: nothing ran"),
+        (&["--seeds", "5..1"], "--seeds 5..1: the range is empty: 5 is after 1"),
+        (&["--seeds", "x"], "--seeds x: `x` is not a seed"),
+        (&["--shard", "0/2"], "--shard 0/2: K must be between 1 and 2"),
+        (&["--shard", "3"], "--shard 3: expected K/N"),
+        (&["--scenario", "tapp"], "has no scenario `tapp`; did you mean `tap`?"),
+    ];
+    for (extra, want) in cases {
+        let out = rip(&[&["sweep", "examples/paper-rip-tuned.toml", "--out", out_dir.to_str().unwrap()][..], extra].concat());
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(want), "{extra:?}: {}", stderr(&out));
+        assert!(!out_dir.exists(), "{extra:?}: nothing written");
+        let out = rip(&[&["sweep", "examples/paper-rip-tuned.toml", "--json", "--out", out_dir.to_str().unwrap()][..], extra].concat());
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{extra:?}: {e}: {}", stderr(&out)));
+        assert_eq!(v["ok"], false, "{extra:?}");
+    }
+    assert_eq!(rip(&["sweep"]).status.code(), Some(2), "no model");
+    assert_eq!(rip(&["sweep", "merge", "--out", "x"]).status.code(), Some(2), "no shard folders");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The paper's Table II: erecting time (s) per Ki at Kp = 100, Kd = 8e-8, three trials and the
+/// mean (Ki, [trials], mean).
+const PAPER: [(u32, [u32; 3], u32); 10] = [
+    (1, [50, 65, 55], 57),
+    (10, [65, 65, 70], 67),
+    (50, [70, 85, 65], 73),
+    (75, [90, 85, 100], 92),
+    (100, [100, 85, 80], 88),
+    (250, [115, 100, 135], 117),
+    (500, [120, 115, 120], 118),
+    (750, [130, 150, 140], 140),
+    (1000, [180, 175, 185], 180),
+    (2000, [180, 180, 175], 178),
+];
+
+/// The command docs/table-ii.md names.
+const TABLE_II: &str = "rip sweep examples/paper-rip.toml --set pid.ki=1,10,50,75,100,250,500,750,1000,2000 \
+                        --set \"scenario.upright_hold.duration=200 s\" --seeds 1..3 --scenario upright_hold";
+
+#[test]
+fn table_ii_page_is_what_its_command_gives() {
+    let dir = scratch("table-ii");
+    let ki: Vec<String> = PAPER.iter().map(|p| p.0.to_string()).collect();
+    let out = rip(&[
+        "sweep",
+        "examples/paper-rip.toml",
+        "--set",
+        &format!("pid.ki={}", ki.join(",")),
+        "--set",
+        "scenario.upright_hold.duration=200 s",
+        "--seeds",
+        "1..3",
+        "--scenario",
+        "upright_hold",
+        "--quiet",
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let runs: Value = serde_json::from_slice(&std::fs::read(dir.join("o/runs.json")).unwrap()).unwrap();
+    let mut table = String::from(
+        "| Ki | paper: trials 1, 2, 3 (s) | paper: mean (s) | rip: seeds 1, 2, 3 (s) | rip: median (s) |\n|---:|---|---:|---|---:|\n",
+    );
+    for (i, (ki, trials, mean)) in PAPER.iter().enumerate() {
+        let mut ours: Vec<f64> = runs["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["point"] == i)
+            .map(|r| r["metrics"]["upright_time_s"].as_f64().unwrap())
+            .collect();
+        let shown: Vec<String> = ours.iter().map(|t| format!("{t:.2}")).collect();
+        ours.sort_by(f64::total_cmp);
+        let t = trials.map(|t| t.to_string()).join(", ");
+        table.push_str(&format!("| {ki} | {t} | {mean} | {} | {:.2} |\n", shown.join(", "), ours[1]));
+    }
+    let page_path = root().join("docs/table-ii.md");
+    let page = std::fs::read_to_string(&page_path).unwrap_or_default();
+    let (begin, end) = ("<!-- table-ii:begin -->\n", "<!-- table-ii:end -->");
+    let regenerated = match (page.find(begin), page.find(end)) {
+        (Some(a), Some(b)) => format!("{}{table}{}", &page[..a + begin.len()], &page[b..]),
+        _ => panic!("docs/table-ii.md has no {begin:?} … {end:?} block"),
+    };
+    assert!(page.contains(&TABLE_II.split_whitespace().collect::<Vec<_>>().join(" ")), "the page names its command");
+    if std::env::var_os("RIP_BLESS").is_some() {
+        std::fs::write(&page_path, &regenerated).unwrap();
+    } else {
+        assert!(page == regenerated, "docs/table-ii.md is stale: RIP_BLESS=1 cargo test --test sweep_cli table_ii");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
