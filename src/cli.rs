@@ -58,6 +58,16 @@ pub enum Command {
     /// shards into the same files, byte for byte, as the whole sweep. Exits 0 when the sweep ran
     /// (failing points are results, counted in the output), 2 for an invalid model or arguments.
     Sweep(SweepArgs),
+    /// Tune the model's controller gains and write them back into the model file.
+    ///
+    /// --pid tunes kp, ki and kd of every pid block against the nonlinear simulation (friction,
+    /// quantisation, noise, the dead zone and the gate), over the model's scenarios × --seeds,
+    /// with its requirements as the objective; the start comes from the linear analysis. The
+    /// gains are written into the file in place, its comments and layout kept (--dry-run prints
+    /// them instead). Exits 0 when the tuned gains pass every requirement on every seed, 1 when
+    /// no gains were found that do (the file is then left as it was), 2 for an invalid model or
+    /// arguments.
+    Tune(TuneArgs),
     /// Generate code: the C core, and for a chip its firmware, with trace.json.
     ///
     /// Writes into a temporary folder and renames it into place, so the output folder holds a
@@ -311,4 +321,36 @@ pub struct MergeArgs {
     /// Print one JSON object on stdout, as `rip sweep --json`.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `rip tune`.
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// The model file; the tuned gains are written back into it.
+    pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Tune the gains of the model's pid blocks against the nonlinear simulation.
+    #[arg(long, required = true)]
+    pub pid: bool,
+    /// Noise seeds each candidate runs every scenario with: `1..20`, `1,5,9` [default: 1..20].
+    #[arg(long, value_name = "SEEDS", default_value = "1..20")]
+    pub seeds: String,
+    /// Tune on this scenario only [default: every scenario with requirements].
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// At most this many closed-loop evaluations (each runs every scenario × seed).
+    #[arg(long, value_name = "N", default_value_t = 150)]
+    pub max_evals: usize,
+    /// Print the tuned gains as TOML instead of writing them into the model file.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Print one JSON object on stdout: {"ok", "file", "written", "evaluations", "gains": [{"block",
+    /// "param", "before", "after"}], "before" and "after": {"cost", "runs", "passed", "failed",
+    /// "scenarios": [{"name", "min_upright_time_s", "max_tilt_rad"}], "moving_radius"}, "snippet"}.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress display.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -36,6 +36,7 @@ fn main() {
         cli::Command::Sim(a) => commands::sim::run(&a),
         cli::Command::Analyze(a) => commands::analyze::run(&a),
         cli::Command::Sweep(a) => commands::sweep::run(&a),
+        cli::Command::Tune(a) => commands::tune::run(&a),
         cli::Command::Gen(a) => commands::r#gen::run(&a),
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),

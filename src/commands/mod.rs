@@ -9,6 +9,7 @@ pub mod pil;
 pub mod schema;
 pub mod sim;
 pub mod sweep;
+pub mod tune;
 pub mod verify;
 
 use crate::cli::Overrides;

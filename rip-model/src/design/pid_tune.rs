@@ -1,0 +1,381 @@
+//! `rip tune --pid`: the gains of the model's PID blocks tuned against the nonlinear simulation —
+//! friction, quantisation, noise, the dead zone and the gate included — over its scenarios and
+//! several noise seeds, with its requirements as the objective.
+//!
+//! 1. **Start** (single-PID models): a grid of gains around the model's own, in the PID's natural
+//!    terms (kp over six decades, Td = kd/kp from T to 50 T, Ti = kp/ki from 3 T to 1000 T, T the
+//!    period), ranked by the linear analysis (`rip analyze`'s largest moving |z|); the best few and
+//!    the model's own gains are then simulated, and the best of those starts the search.
+//! 2. **Search**: Nelder–Mead (argmin) on the logarithms of the gains (their signs kept), each
+//!    evaluation simulating every scenario × seed in parallel. The cost is, per run, the amount by
+//!    which each failed requirement misses its bound (relative to the bound) weighted ×100, plus
+//!    ITAE of the tilt (`∫ t·|tilt| dt / D²`, in degrees) and a tenth of the effort (`∫ Va² dt` over
+//!    D·Vsupply²), averaged over the runs. A run that fails a requirement always costs more than
+//!    any run that passes them all.
+//!
+//! Deterministic: the same model, seeds and budget give the same gains.
+
+use crate::explore::overrides::{Setting, apply, document};
+use crate::ir::{BlockKind, Model, Scenario};
+use crate::sim::report::{Run, run};
+use crate::sim::{ModelController, RequirementResult};
+use crate::source::SourceFile;
+use crate::syntax::edit::Step;
+use rayon::prelude::*;
+
+/// One tuned gain: which block and parameter, and how file units map to the IR's SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gain {
+    /// The PID block's id.
+    pub block: String,
+    /// `kp`, `ki` or `kd`.
+    pub param: &'static str,
+    /// The block's index in the model.
+    pub index: usize,
+    /// SI value per unit of the file's value (the block's `unit` scaling).
+    pub scale: f64,
+    /// The value in the file, in its units.
+    pub start: f64,
+}
+
+/// What one gain vector did, over every scenario × seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Score {
+    /// The cost minimised.
+    pub cost: f64,
+    /// Runs whose behaviour passed, of [`Score::runs`].
+    pub passed: usize,
+    /// Runs simulated.
+    pub runs: usize,
+    /// Runs with at least one failed requirement (or a plant that blew up).
+    pub failed: usize,
+    /// Per scenario (in model order): the smallest upright time over the seeds, s, and the largest
+    /// |tilt|, rad.
+    pub worst: Vec<(String, f64, f64)>,
+}
+
+impl Score {
+    /// Every run passed its requirements.
+    pub fn all_pass(&self) -> bool {
+        self.runs > 0 && self.passed == self.runs
+    }
+}
+
+/// What the tuner found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The tuned gains.
+    pub gains: Vec<Gain>,
+    /// Their values in file units, rounded to four significant digits (what is written back).
+    pub values: Vec<f64>,
+    /// The model's own gains, scored.
+    pub before: Score,
+    /// The tuned gains, scored (after rounding).
+    pub after: Score,
+    /// The starting point of the search and its score.
+    pub start: (Vec<f64>, Score),
+    /// Closed-loop evaluations (each simulating every scenario × seed).
+    pub evaluations: usize,
+}
+
+/// Options of a tuning run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Noise seeds every evaluation runs (each scenario once per seed).
+    pub seeds: Vec<u64>,
+    /// Only this scenario [default: all].
+    pub scenario: Option<String>,
+    /// At most this many closed-loop evaluations of the search.
+    pub max_evaluations: usize,
+}
+
+/// The PID gains of `model` (kp, ki, kd of every `pid` block, in block order) with their file
+/// scaling, found by writing 1 into each in `source` and checking it.
+///
+/// # Errors
+/// No PID block, or the scaled model does not check.
+pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
+    let pids: Vec<usize> = model.blocks.iter().enumerate().filter(|(_, b)| matches!(b.kind, BlockKind::Pid { .. })).map(|(i, _)| i).collect();
+    if pids.is_empty() {
+        return Err(format!("model `{}` has no pid block to tune", model.name));
+    }
+    let doc = document(source, &[]).map_err(|e| e.to_string())?;
+    let settings: Vec<Setting> = pids
+        .iter()
+        .flat_map(|&i| {
+            ["kp", "ki", "kd"].map(|p| Setting {
+                arg: format!("{}.{p}=1", model.blocks[i].id),
+                path: ["blocks", &model.blocks[i].id, p].iter().map(|s| Step::Key((*s).to_owned())).collect(),
+                value: "1".into(),
+            })
+        })
+        .collect();
+    let unit = crate::check_source(apply(source, &doc, &settings).map_err(|e| e.to_string())?)
+        .model
+        .ok_or("the model does not check with its gains set to 1")?;
+    let mut out = Vec::new();
+    for &i in &pids {
+        let (BlockKind::Pid { params: now, .. }, BlockKind::Pid { params: one, .. }) = (&model.blocks[i].kind, &unit.blocks[i].kind) else {
+            return Err("the blocks moved when the gains were set".into());
+        };
+        for (param, si, scale) in [("kp", now.kp, one.kp), ("ki", now.ki, one.ki), ("kd", now.kd, one.kd)] {
+            out.push(Gain { block: model.blocks[i].id.clone(), param, index: i, scale, start: si / scale });
+        }
+    }
+    Ok(out)
+}
+
+/// `model` with the gains set to `values` (file units).
+pub fn with_gains(model: &Model, gains: &[Gain], values: &[f64]) -> Model {
+    let mut m = model.clone();
+    for (g, &v) in gains.iter().zip(values) {
+        if let BlockKind::Pid { params, .. } = &mut m.blocks[g.index].kind {
+            let si = v * g.scale;
+            match g.param {
+                "kp" => params.kp = si,
+                "ki" => params.ki = si,
+                _ => params.kd = si,
+            }
+        }
+    }
+    m
+}
+
+/// How far the failed requirements of a run miss their bounds, each relative to its bound.
+fn shortfall(results: &[RequirementResult]) -> f64 {
+    results
+        .iter()
+        .filter(|r| r.verdict.is_fail())
+        .map(|r| {
+            let q = &r.requirement;
+            let rel = |bound: f64, by: f64| (by / bound.abs().max(1e-9)).clamp(0.0, 10.0);
+            match r.value {
+                // The event never happened: only a max can fail, by a whole bound.
+                None => 1.0,
+                Some(v) => {
+                    let low = q.min.map_or(0.0, |min| rel(min, min - v));
+                    let high = q.max.map_or(0.0, |max| rel(max, v - max));
+                    (low + high).max(0.01)
+                }
+            }
+        })
+        .sum()
+}
+
+/// The cost of one run: see the module's documentation.
+fn run_cost(r: &Run, supply: f64) -> f64 {
+    let d = r.metrics.duration_s.max(1e-9);
+    let itae: f64 = r.trace.rows.iter().map(|row| row.t * row.tilt.abs().to_degrees()).sum::<f64>() * r.trace.period / (d * d);
+    let effort = r.metrics.effort_v2s / (d * supply * supply);
+    let diverged = if r.metrics.diverged_s.is_some() { 10.0 } else { 0.0 };
+    100.0 * (shortfall(&r.requirements) + diverged) + itae + 0.1 * effort
+}
+
+/// Scores `model` over `scenarios` × `seeds`, the runs in parallel.
+pub fn score(model: &Model, scenarios: &[Scenario], seeds: &[u64]) -> Score {
+    let plant = model.plant.as_ref();
+    let supply = plant.map_or(1.0, |p| p.bridge.supply_voltage.max(1e-9));
+    let jobs: Vec<(usize, u64)> = (0..scenarios.len()).flat_map(|s| seeds.iter().map(move |&k| (s, k))).collect();
+    let runs: Vec<Option<Run>> = jobs
+        .par_iter()
+        .map(|&(s, seed)| {
+            let sc = Scenario { seed, ..scenarios[s].clone() };
+            let mut c = ModelController::new(model).ok()?;
+            run(model, &sc, &mut c, false).ok()
+        })
+        .collect();
+    let mut cost = 0.0;
+    let (mut passed, mut failed) = (0, 0);
+    let mut worst: Vec<(String, f64, f64)> = scenarios.iter().map(|s| (s.name.clone(), f64::INFINITY, 0.0)).collect();
+    for (&(s, _), r) in jobs.iter().zip(&runs) {
+        let Some(r) = r else {
+            cost += 1e4;
+            failed += 1;
+            continue;
+        };
+        cost += run_cost(r, supply);
+        let b = r.behaviour();
+        passed += usize::from(b.is_pass());
+        failed += usize::from(b.is_fail());
+        worst[s].1 = worst[s].1.min(r.metrics.upright_time_s);
+        worst[s].2 = worst[s].2.max(r.metrics.max_tilt_rad);
+    }
+    Score { cost: cost / jobs.len().max(1) as f64, passed, runs: jobs.len(), failed, worst }
+}
+
+/// `x` to four significant digits: what is written into the file.
+pub fn round4(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() { x } else { format!("{x:.3e}").parse().unwrap_or(x) }
+}
+
+/// The starting candidates of a single-PID model: the grid of the module's documentation, ranked
+/// by the linear closed loop's largest moving |z|, best first (at most `keep`).
+fn linear_candidates(model: &Model, gains: &[Gain], keep: usize) -> Vec<Vec<f64>> {
+    let [kp, _, _] = [gains[0].start, gains[1].start, gains[2].start];
+    let t = model.period;
+    let base = if kp == 0.0 { 1.0 } else { kp };
+    // ki and kd in file units for a given kp: their scales relative to kp's.
+    let (si_kp, si_ki, si_kd) = (gains[0].scale, gains[1].scale, gains[2].scale);
+    let mut scored: Vec<(f64, Vec<f64>)> = Vec::new();
+    for e in -8..=4 {
+        let kp = base * 10f64.powf(f64::from(e) * 0.5);
+        for td in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0] {
+            for ti in [3.0, 10.0, 30.0, 100.0, 1000.0] {
+                // kd = kp·Td and ki = kp/Ti in SI, back to file units.
+                let kd = kp * si_kp * td * t / si_kd;
+                let ki = kp * si_kp / (ti * t) / si_ki;
+                let values = vec![kp, ki, kd];
+                let m = with_gains(model, gains, &values);
+                if let Ok(a) = crate::analyze::analyze(&m) {
+                    if let Some(cl) = a.closed_loop {
+                        if cl.moving_radius.is_finite() {
+                            scored.push((cl.moving_radius, values));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored.into_iter().take(keep).map(|(_, v)| v).collect()
+}
+
+struct Problem<'a> {
+    model: &'a Model,
+    gains: &'a [Gain],
+    signs: Vec<f64>,
+    scenarios: &'a [Scenario],
+    seeds: &'a [u64],
+    evaluations: &'a std::sync::atomic::AtomicUsize,
+    progress: &'a (dyn Fn(usize, &Score) + Sync),
+}
+
+impl Problem<'_> {
+    fn values(&self, theta: &[f64]) -> Vec<f64> {
+        theta.iter().zip(&self.signs).map(|(t, s)| s * t.clamp(-60.0, 60.0).exp()).collect()
+    }
+}
+
+impl argmin::core::CostFunction for Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, theta: &Self::Param) -> Result<f64, argmin::core::Error> {
+        let s = score(&with_gains(self.model, self.gains, &self.values(theta)), self.scenarios, self.seeds);
+        let n = self.evaluations.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        (self.progress)(n, &s);
+        Ok(s.cost)
+    }
+}
+
+/// Tunes the PID gains of `model` (checked from `source`). `progress` is told each evaluation's
+/// number and score.
+///
+/// # Errors
+/// No PID block, no plant, an unknown scenario, no scenario, no seeds.
+pub fn tune(source: &SourceFile, model: &Model, opts: &Options, progress: &(dyn Fn(usize, &Score) + Sync)) -> Result<Outcome, String> {
+    if model.plant.is_none() {
+        return Err(format!("model `{}` has no [plant]: there is nothing to tune against", model.name));
+    }
+    let scenarios: Vec<Scenario> = match &opts.scenario {
+        Some(name) => vec![model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?],
+        None => model.scenarios.clone(),
+    };
+    if scenarios.is_empty() {
+        return Err(format!("model `{}` has no [[scenario]]: its requirements are the objective", model.name));
+    }
+    if scenarios.iter().all(|s| s.requirements.is_empty()) {
+        return Err("no scenario declares a requirement: add [[scenario.require]] to say what the tuning must achieve".into());
+    }
+    if opts.seeds.is_empty() {
+        return Err("no seeds to tune over".into());
+    }
+    let gains = gains(source, model)?;
+    let own: Vec<f64> = gains.iter().map(|g| g.start).collect();
+    let before = score(model, &scenarios, &opts.seeds);
+    let evaluations = std::sync::atomic::AtomicUsize::new(0);
+    // Candidates: the model's own gains (zeros nudged off zero) and the linear analysis' best.
+    let mut candidates = vec![own.iter().map(|&v| if v == 0.0 { 1e-3 } else { v }).collect::<Vec<_>>()];
+    if gains.len() == 3 {
+        candidates.extend(linear_candidates(model, &gains, 4));
+    }
+    let mut start: Option<(Vec<f64>, Score)> = None;
+    for c in candidates {
+        let s = score(&with_gains(model, &gains, &c), &scenarios, &opts.seeds);
+        let n = evaluations.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress(n, &s);
+        if start.as_ref().is_none_or(|(_, best)| s.cost < best.cost) {
+            start = Some((c, s));
+        }
+    }
+    let (start_values, start_score) = start.expect("at least the model's own gains");
+    let signs: Vec<f64> = start_values.iter().map(|v| v.signum()).collect();
+    let theta0: Vec<f64> = start_values.iter().map(|v| v.abs().ln()).collect();
+    let problem = Problem { model, gains: &gains, signs: signs.clone(), scenarios: &scenarios, seeds: &opts.seeds, evaluations: &evaluations, progress };
+    // The simplex: the start and a step of ×1.65 along each gain.
+    let mut simplex = vec![theta0.clone()];
+    for i in 0..theta0.len() {
+        let mut v = theta0.clone();
+        v[i] += 0.5;
+        simplex.push(v);
+    }
+    let used = evaluations.load(std::sync::atomic::Ordering::Relaxed);
+    let budget = opts.max_evaluations.saturating_sub(used).max(theta0.len() + 2);
+    let solver = argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-4).map_err(|e| e.to_string())?;
+    // Each iteration costs one to two evaluations (n + 1 on a shrink); the first costs n + 1.
+    let iterations = (budget.saturating_sub(theta0.len() + 1) as u64).max(1);
+    let result = argmin::core::Executor::new(problem, solver).configure(|s| s.max_iters(iterations)).run().map_err(|e| e.to_string())?;
+    let state = result.state();
+    let best_theta = argmin::core::State::get_best_param(state).cloned().unwrap_or(theta0);
+    let best: Vec<f64> =
+        best_theta.iter().zip(&signs).map(|(t, s)| round4(s * t.clamp(-60.0, 60.0).exp())).collect();
+    // The search's best is kept only if it beats the start, both rounded as they would be written.
+    let start_rounded: Vec<f64> = start_values.iter().map(|&v| round4(v)).collect();
+    let after_best = score(&with_gains(model, &gains, &best), &scenarios, &opts.seeds);
+    let after_start = score(&with_gains(model, &gains, &start_rounded), &scenarios, &opts.seeds);
+    let (values, after) = if after_best.cost <= after_start.cost { (best, after_best) } else { (start_rounded, after_start) };
+    Ok(Outcome { gains, values, before, after, start: (start_values, start_score), evaluations: evaluations.into_inner() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tuned() -> (SourceFile, Model) {
+        let src = SourceFile::new("t.toml", include_str!("../../../examples/paper-rip-tuned.toml"));
+        let m = crate::check_source(src.clone()).model.unwrap();
+        (src, m)
+    }
+
+    #[test]
+    fn gains_map_file_units_to_si() {
+        let (src, m) = tuned();
+        let g = gains(&src, &m).unwrap();
+        let names: Vec<String> = g.iter().map(|g| format!("{}.{}", g.block, g.param)).collect();
+        assert_eq!(names, ["pid.kp", "pid.ki", "pid.kd"]);
+        let starts: Vec<f64> = g.iter().map(|g| g.start).collect();
+        for (s, want) in starts.iter().zip([1.0, 10.0, 0.05]) {
+            assert!((s - want).abs() < 1e-12 * want, "{starts:?}");
+        }
+        // `unit = "%"`: one file unit is 0.01 of the command.
+        assert!((g[0].scale - 0.01).abs() < 1e-15);
+        let m2 = with_gains(&m, &g, &[2.0, 10.0, 0.05]);
+        let BlockKind::Pid { params, .. } = &m2.blocks[g[0].index].kind else { panic!() };
+        assert!((params.kp - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_failed_requirement_costs_more_than_any_pass() {
+        let (_, m) = tuned();
+        let scenarios: Vec<Scenario> =
+            m.scenarios.iter().map(|s| Scenario { duration: s.duration.min(3.0), ..s.clone() }).collect();
+        let g = gains(&SourceFile::new("t.toml", include_str!("../../../examples/paper-rip-tuned.toml")), &m).unwrap();
+        let good = score(&m, &scenarios, &[1, 2]);
+        // The sign reversed: the rod falls.
+        let bad = score(&with_gains(&m, &g, &[-1.0, -10.0, -0.05]), &scenarios, &[1, 2]);
+        assert!(good.failed == 0 && bad.failed > 0, "{good:?} {bad:?}");
+        assert!(bad.cost > 100.0 * 0.01 && bad.cost > good.cost * 10.0, "{good:?} {bad:?}");
+        assert_eq!(round4(0.051234567), 0.05123);
+        assert_eq!(round4(1234.5678), 1235.0);
+    }
+}
