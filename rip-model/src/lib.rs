@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod analyze;
+pub mod design;
 pub mod diagnostic;
 pub mod display;
 pub mod elaborate;

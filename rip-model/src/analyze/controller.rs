@@ -384,6 +384,12 @@ impl LinearController {
         self.signals.get(id)?.as_ref().map(|s| s.value)
     }
 
+    /// Block `id`'s linearised output as a row over `[s; y]`: its dependence on the controller's
+    /// states (first [`Self::states`] entries) and on the sensor counts.
+    pub fn row(&self, id: BlockId) -> Option<&[f64]> {
+        Some(self.signals.get(id)?.as_ref()?.row.as_slice())
+    }
+
     /// How block `id`'s output changes *within the step* per count on each sensor (its
     /// feedthrough from the sensors, ignoring its dependence on the controller's states).
     pub fn sensitivity(&self, id: BlockId) -> Option<Vec<f64>> {

@@ -11,6 +11,7 @@
 pub mod advice;
 pub mod controller;
 pub mod explain;
+pub mod margins;
 pub mod signs;
 
 use std::f64::consts::PI;
@@ -125,6 +126,10 @@ pub struct Analysis {
     pub gain_effects: Vec<GainEffect>,
     /// The plant's sign conventions.
     pub sign_conventions: SignConventions,
+    /// The loop broken at the actuator, when there is a loop ([`margins`]).
+    pub loop_transfer: Option<margins::LoopTransfer>,
+    /// Its margins and Nyquist count, when there is a loop.
+    pub margins: Option<margins::Margins>,
     /// Warnings, in a fixed order.
     pub warnings: Vec<Warning>,
 }
@@ -214,7 +219,7 @@ impl PlantLoop {
 
 /// The drive's slope about zero command, V per unit command, and the voltage step it makes as
 /// the command leaves zero (dead-zone compensation), V, for the model's `hbridge`.
-fn bridge_gain(model: &Model, plant: &PlantParams) -> (f64, f64) {
+pub(crate) fn bridge_gain(model: &Model, plant: &PlantParams) -> (f64, f64) {
     let hb = model.blocks.iter().find_map(|b| match &b.kind {
         BlockKind::HBridge { params, .. } => Some(params),
         _ => None,
@@ -367,6 +372,8 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
     };
     let feedthrough: Vec<f64> = if ctl.enabled { ctl.d.row(0).iter().copied().collect() } else { Vec::new() };
     let sign_conventions = SignConventions::of(model, plant, &lin.b, &feedthrough);
+    let loop_transfer = closed_loop.as_ref().map(|_| margins::LoopTransfer::new(&plant_loop, &ctl, model.period));
+    let margins = loop_transfer.as_ref().map(margins::margins);
 
     let mut analysis = Analysis {
         model: model.name.clone(),
@@ -383,6 +390,8 @@ pub fn analyze(model: &Model) -> Result<Analysis, String> {
         sign_check,
         gain_effects,
         sign_conventions,
+        loop_transfer,
+        margins,
         warnings: Vec::new(),
     };
     analysis.warnings = warnings(model, plant, &ctl, &analysis, kb, relay_step);
@@ -600,7 +609,8 @@ impl Analysis {
     /// "flipped_moving_spectral_radius", "reversed"} or null, "gain_advice": [{"block", "gain",
     /// "value_si", "probe", "raised_value_si", "lowered_value_si", "moving_spectral_radius", "raised",
     /// "lowered", "direction", "advice"}], "sign_conventions": {…} (see [`SignConventions::to_json`]),
-    /// "warnings": [{"code","block","message"}]}`. A, B, Ad and Bd are row-major arrays of rows;
+    /// "warnings": [{"code","block","message"}], "margins": see [`margins::Margins::to_json`], or
+    /// null}`. A, B, Ad and Bd are row-major arrays of rows;
     /// "moving_spectral_radius" leaves out the poles fixed at z = 1 ([`FIXED_AT_ONE`]).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
@@ -648,6 +658,10 @@ impl Analysis {
                 "advice": e.advice(),
             })).collect::<Vec<_>>(),
             "sign_conventions": self.sign_conventions.to_json(),
+            "margins": match (&self.margins, &self.loop_transfer) {
+                (Some(m), Some(l)) => m.to_json(l),
+                _ => serde_json::Value::Null,
+            },
             "warnings": self.warnings.iter().map(|w| serde_json::json!({
                 "code": w.code, "block": w.block, "message": w.message,
             })).collect::<Vec<_>>(),
@@ -712,6 +726,12 @@ impl Analysis {
                             "not clearly better: the sign is not the problem"
                         }
                     );
+                }
+                if let Some(m) = &self.margins {
+                    let _ = writeln!(o, "\nloop broken at the actuator (L(z) at z = e^{{jωT}}, 0 < ω ≤ π/T):");
+                    for line in m.lines(self.period) {
+                        let _ = writeln!(o, "  {line}");
+                    }
                 }
                 if !self.gain_effects.is_empty() {
                     let _ = writeln!(
