@@ -67,8 +67,9 @@ impl LoopTransfer {
     /// `L(z)`; infinite at a pole.
     pub fn at(&self, z: Complex<f64>) -> Complex<f64> {
         let n = self.a.nrows();
-        let m = DMatrix::from_fn(n, n, |i, j| Complex::new(if i == j { z.re } else { 0.0 }, if i == j { z.im } else { 0.0 }))
-            - self.a.map(|v| Complex::new(v, 0.0));
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            Complex::new(if i == j { z.re } else { 0.0 }, if i == j { z.im } else { 0.0 })
+        }) - self.a.map(|v| Complex::new(v, 0.0));
         let b = self.b.map(|v| Complex::new(v, 0.0));
         match m.lu().solve(&b) {
             Some(x) => (self.c.map(|v| Complex::new(v, 0.0)) * x)[0],
@@ -208,9 +209,10 @@ impl Margins {
     /// margin is either infinite (no crossing) or meaningless (`nyquist_stable` false).
     pub fn to_json(&self, l: &LoopTransfer) -> serde_json::Value {
         let gm = |m: Option<Margin>| {
-            m.map_or(serde_json::Value::Null, |m| {
-                serde_json::json!({ "ratio": m.value, "db": db(m.value), "omega_rad_s": m.omega })
-            })
+            m.map_or(
+                serde_json::Value::Null,
+                |m| serde_json::json!({ "ratio": m.value, "db": db(m.value), "omega_rad_s": m.omega }),
+            )
         };
         serde_json::json!({
             "broken_at": "the command into the bridge",
@@ -299,17 +301,58 @@ fn bisect(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Every ω in the grid's brackets where `f` changes sign, refined.
+/// Golden-section search for the extremum of `f` on `[lo, hi]` towards zero's other side:
+/// the maximum when `f` is negative there, the minimum when positive.
+fn extremum(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, negative: bool) -> f64 {
+    let g = |w: f64| if negative { -f(w) } else { f(w) };
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut g1, mut g2) = (g(x1), g(x2));
+    for _ in 0..120 {
+        if g1 < g2 {
+            hi = x2;
+            (x2, g2) = (x1, g1);
+            x1 = hi - r * (hi - lo);
+            g1 = g(x1);
+        } else {
+            lo = x1;
+            (x1, g1) = (x2, g2);
+            x2 = lo + r * (hi - lo);
+            g2 = g(x2);
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Every ω in the grid's brackets where `f` changes sign, refined; a pair of crossings closer
+/// than the grid (a bump of `f` that just reaches zero between samples) is found by searching
+/// the extremum at each local minimum of |f| on the grid.
 fn roots(grid: &[f64], f: &impl Fn(f64) -> f64) -> Vec<f64> {
     let v: Vec<f64> = grid.iter().map(|&w| f(w)).collect();
     let mut out = Vec::new();
+    let ok = |x: f64| x.is_finite();
     for i in 0..grid.len() - 1 {
         if v[i] == 0.0 {
             out.push(grid[i]);
-        } else if v[i].is_finite() && v[i + 1].is_finite() && (v[i] > 0.0) != (v[i + 1] > 0.0) && v[i + 1] != 0.0 {
+        } else if ok(v[i]) && ok(v[i + 1]) && (v[i] > 0.0) != (v[i + 1] > 0.0) && v[i + 1] != 0.0 {
             out.push(bisect(f, grid[i], grid[i + 1]));
+        } else if i > 0
+            && ok(v[i - 1])
+            && ok(v[i])
+            && ok(v[i + 1])
+            && (v[i - 1] > 0.0) == (v[i] > 0.0)
+            && v[i].abs() < v[i - 1].abs()
+            && v[i].abs() <= v[i + 1].abs()
+        {
+            let m = extremum(f, grid[i - 1], grid[i + 1], v[i] < 0.0);
+            if (f(m) > 0.0) != (v[i] > 0.0) {
+                out.push(bisect(f, grid[i - 1], m));
+                out.push(bisect(f, m, grid[i + 1]));
+            }
         }
     }
+    out.sort_by(f64::total_cmp);
+    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
     out
 }
 
@@ -336,9 +379,8 @@ fn encirclements(l: &LoopTransfer) -> i64 {
 /// The margins of loop `l`.
 pub fn margins(l: &LoopTransfer) -> Margins {
     let top = l.nyquist_frequency();
-    let grid: Vec<f64> = (0..SEARCH_POINTS)
-        .map(|i| top * 10f64.powf(-6.0 * (1.0 - i as f64 / (SEARCH_POINTS - 1) as f64)))
-        .collect();
+    let grid: Vec<f64> =
+        (0..SEARCH_POINTS).map(|i| top * 10f64.powf(-6.0 * (1.0 - i as f64 / (SEARCH_POINTS - 1) as f64))).collect();
     let gain = |w: f64| l.at_frequency(w).norm() - 1.0;
     let imag = |w: f64| l.at_frequency(w).im;
     let mut phase: Vec<Crossing> = Vec::new();
@@ -347,12 +389,10 @@ pub fn margins(l: &LoopTransfer) -> Margins {
     if start.re.is_finite() && start.re < 0.0 {
         phase.push(Crossing { omega: 0.0, margin: 1.0 / start.norm() });
     }
-    phase.extend(roots(&grid, &imag)
-        .into_iter()
-        .filter_map(|w| {
-            let v = l.at_frequency(w);
-            (v.re < 0.0).then(|| Crossing { omega: w, margin: 1.0 / v.norm() })
-        }));
+    phase.extend(roots(&grid, &imag).into_iter().filter_map(|w| {
+        let v = l.at_frequency(w);
+        (v.re < 0.0).then(|| Crossing { omega: w, margin: 1.0 / v.norm() })
+    }));
     // At ω = π/T, z = −1 and L is real: a crossover there when it is negative.
     let end = l.at_frequency(top);
     if end.re < 0.0 && phase.last().is_none_or(|c| (c.omega - top).abs() > 1e-9 * top) {
@@ -365,8 +405,7 @@ pub fn margins(l: &LoopTransfer) -> Margins {
             Crossing { omega: w, margin: deg.rem_euclid(360.0) - 180.0 }
         })
         .collect();
-    let open_loop_unstable =
-        l.a.complex_eigenvalues().iter().filter(|z| z.norm() > 1.0 + NYQUIST_EPSILON).count();
+    let open_loop_unstable = l.a.complex_eigenvalues().iter().filter(|z| z.norm() > 1.0 + NYQUIST_EPSILON).count();
     let n = encirclements(l);
     Margins {
         open_loop_unstable,

@@ -100,7 +100,11 @@ fn equivalent(ctl: &LinearController, dp: &DesignPlant, r: &[f64]) -> Result<[f6
     };
     let (h, d) = (&h1 * &dp.plant_loop.cy, &dh1 * &dp.plant_loop.cy * dp.period);
     let out = [h[0], d[0], h[2], d[2]];
-    if out.iter().all(|v| v.is_finite()) { Ok(out) } else { Err("the controller's equivalent gain is not finite".into()) }
+    if out.iter().all(|v| v.is_finite()) {
+        Ok(out)
+    } else {
+        Err("the controller's equivalent gain is not finite".into())
+    }
 }
 
 /// The controller's equivalent gain: `command ≈ −Keq·x` at low frequency.

@@ -51,13 +51,17 @@ impl DesignPlant {
     /// # Errors
     /// When the model has no `[plant]` or its linearisation is not finite.
     pub fn of(model: &Model) -> Result<Self, String> {
-        let plant = model.plant.as_ref().ok_or_else(|| format!("model `{}` has no [plant] to design on", model.name))?;
+        let plant =
+            model.plant.as_ref().ok_or_else(|| format!("model `{}` has no [plant] to design on", model.name))?;
         let lin = linearize_upright(plant);
         let (kb, _) = bridge_gain(model, plant);
         let plant_loop = PlantLoop::new(model, plant, &lin.a, &lin.b, kb);
         let all = lin.a.iter().chain(lin.b.iter()).chain(plant_loop.ad.iter()).chain(plant_loop.bd.iter());
         if !all.chain(std::iter::once(&kb)).all(|v| v.is_finite()) || kb == 0.0 {
-            return Err(format!("model `{}`: the linearised plant or the bridge's gain is not finite or zero", model.name));
+            return Err(format!(
+                "model `{}`: the linearised plant or the bridge's gain is not finite or zero",
+                model.name
+            ));
         }
         Ok(Self { period: model.period, a: lin.a, b: lin.b, ad: plant_loop.ad, bd: plant_loop.bd, kb, plant_loop })
     }

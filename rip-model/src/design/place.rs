@@ -42,7 +42,11 @@ fn characteristic(poles: &[Complex<f64>]) -> Result<Vec<f64>, String> {
 pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Result<DMatrix<f64>, String> {
     let n = a.nrows();
     if !a.is_square() || b.shape() != (n, 1) {
-        return Err(format!("place: single-input only: A must be n×n and B n×1 (A {:?}, B {:?})", a.shape(), b.shape()));
+        return Err(format!(
+            "place: single-input only: A must be n×n and B n×1 (A {:?}, B {:?})",
+            a.shape(),
+            b.shape()
+        ));
     }
     if poles.len() != n {
         return Err(format!("place: {} poles requested for {n} states", poles.len()));

@@ -17,6 +17,10 @@ use nalgebra::DMatrix;
 /// Largest relative residual ‖Res(X)‖ / (‖Q‖ + ‖AᵀX‖ + ‖XA‖ …) a solution may leave.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-9;
 
+/// A closed-loop eigenvalue closer than this to the stability boundary (relative) means the
+/// solution found is not the stabilising one: a mode Q does not weight sits on the boundary.
+pub const BOUNDARY: f64 = 1e-8;
+
 /// The solution of a Riccati equation and the LQR gain it gives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lqr {
@@ -157,7 +161,7 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     }
     let k = ri * b.transpose() * &x;
     let worst = (a - b * &k).complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    if !(worst < 0.0) {
+    if !(worst < -BOUNDARY * a.norm().max(1.0)) {
         return Err(format!(
             "CARE: the solution does not stabilise the loop (an eigenvalue of A − BK at Re = {worst:.2e}): (A, B) is \
              not stabilisable or Q does not weight an unstable mode"
@@ -209,7 +213,7 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     let s = inverse(r + b.transpose() * &x * b, "R + BᵀXB")?;
     let k = s * b.transpose() * &x * a;
     let worst = (a - b * &k).complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-    if !(worst < 1.0) {
+    if !(worst < 1.0 - BOUNDARY) {
         return Err(format!(
             "DARE: the solution does not stabilise the loop (an eigenvalue of A − BK at |z| = {worst:.6}): (A, B) is \
              not stabilisable or Q does not weight a mode on or outside the unit circle"
