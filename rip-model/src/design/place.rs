@@ -105,7 +105,7 @@ fn check(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>, poles: &[Complex<
             .map(|(i, z)| (i, (z - p).norm()))
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .ok_or("place: fewer eigenvalues than poles")?;
-        if !(gap <= tol) {
+        if gap.is_nan() || gap > tol {
             return Err(format!(
                 "place: the placed loop has eigenvalues {got:?}, {gap:.1e} from the requested pole {p}: the pair \
                  (A, B) is too close to uncontrollable for this request"
