@@ -156,3 +156,30 @@ fn human_numbers_are_rounded_with_units() {
         assert!(!long, "unrounded number in: {l}");
     }
 }
+
+/// The margins of the loop broken at the actuator: stable examples have finite margins and a
+/// Nyquist count that matches the rod's one unstable pole; the paper's unstable loop has none,
+/// and the text says why instead of printing margins that would lie.
+#[test]
+fn margins_are_reported_and_withheld_when_the_loop_is_unstable() {
+    let v = analyze_json("examples/state-feedback.toml");
+    let m = &v["margins"];
+    assert_eq!(m["open_loop_unstable_poles"], 1, "{m}");
+    assert_eq!(m["encirclements_ccw"], 1, "{m}");
+    assert_eq!(m["nyquist_stable"], true, "{m}");
+    let pm = m["phase_margin"]["deg"].as_f64().unwrap();
+    let gm = m["gain_margin"]["ratio"].as_f64().unwrap();
+    let dm = m["delay_margin"]["s"].as_f64().unwrap();
+    assert!((30.0..70.0).contains(&pm) && gm > 1.0 && dm > 0.0, "{m}");
+    assert!(m["lower_gain_margin"]["ratio"].as_f64().unwrap() < 1.0, "{m}");
+    assert_eq!(m["loop"]["A"].as_array().unwrap().len(), 8, "4 plant + 4 controller states");
+    let v = analyze_json("examples/paper-rip.toml");
+    let m = &v["margins"];
+    assert_eq!(m["nyquist_stable"], false, "{m}");
+    assert_eq!(m["closed_loop_unstable_poles"], 2, "{m}");
+    assert!(m["gain_margin"].is_null() && m["phase_margin"].is_null() && m["delay_margin"].is_null(), "{m}");
+    let text = analyze_text("examples/paper-rip.toml");
+    assert!(text.contains("margins: none: the loop is unstable"), "{text}");
+    let text = analyze_text("examples/encoder-cascade.toml");
+    assert!(text.contains("phase margin: ") && text.contains("delay margin: "), "{text}");
+}
