@@ -62,11 +62,13 @@ pub enum Command {
     ///
     /// --pid tunes kp, ki and kd of every pid block against the nonlinear simulation (friction,
     /// quantisation, noise, the dead zone and the gate), over the model's scenarios × --seeds,
-    /// with its requirements as the objective; the start comes from the linear analysis. The
-    /// gains are written into the file in place, its comments and layout kept (--dry-run prints
-    /// them instead). Exits 0 when the tuned gains pass every requirement on every seed, 1 when
-    /// no gains were found that do (the file is then left as it was), 2 for an invalid model or
-    /// arguments.
+    /// with its requirements as the objective; the start comes from the linear analysis. --lqr
+    /// and --place design on the linearised plant (as `rip analyze` sees it) and map the gain
+    /// onto the model's blocks. Before and after are compared on poles, margins and the
+    /// simulated scenarios × seeds. The gains are written into the file in place, its comments and
+    /// layout kept (--dry-run prints them instead); --pid writes only gains that pass. Exits 0
+    /// when the new gains pass every requirement on every seed, 1 when they do not, 2 for an
+    /// invalid model or arguments.
     Tune(TuneArgs),
     /// Generate code: the C core, and for a chip its firmware, with trace.json.
     ///
@@ -325,14 +327,28 @@ pub struct MergeArgs {
 
 /// `rip tune`.
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("method").required(true).args(["pid", "lqr", "place"])))]
 pub struct TuneArgs {
     /// The model file; the tuned gains are written back into it.
     pub model: PathBuf,
     #[command(flatten)]
     pub overrides: Overrides,
     /// Tune the gains of the model's pid blocks against the nonlinear simulation.
-    #[arg(long, required = true)]
+    #[arg(long, group = "method")]
     pub pid: bool,
+    /// Design a linear-quadratic regulator: Q the diagonal weights of [arm angle, arm rate, tilt,
+    /// tilt rate] (SI: rad, rad/s), R the weight of the motor voltage (per V²), for example
+    /// `--lqr 1,0.1,100,1 0.1`; mapped onto the model's state_feedback block or PD–PD cascade.
+    #[arg(long, group = "method", num_args = 2, value_names = ["Q", "R"], allow_hyphen_values = true)]
+    pub lqr: Option<Vec<String>>,
+    /// Place the closed-loop poles of the plant's four states: z (or s with --continuous),
+    /// complex as a±bi, for example `--place 0.95,0.9,0.85+0.05i,0.85-0.05i`.
+    #[arg(long, group = "method", value_name = "POLES", allow_hyphen_values = true)]
+    pub place: Option<String>,
+    /// Design --lqr or --place on the continuous plant (s) instead of its zero-order-hold
+    /// discretisation at the model's period (z).
+    #[arg(long)]
+    pub continuous: bool,
     /// Noise seeds each candidate runs every scenario with: `1..20`, `1,5,9` [default: 1..20].
     #[arg(long, value_name = "SEEDS", default_value = "1..20")]
     pub seeds: String,
@@ -340,7 +356,7 @@ pub struct TuneArgs {
     #[arg(long, value_name = "NAME")]
     pub scenario: Option<String>,
     /// At most this many closed-loop evaluations (each runs every scenario × seed).
-    #[arg(long, value_name = "N", default_value_t = 150)]
+    #[arg(long, value_name = "N", default_value_t = 100)]
     pub max_evals: usize,
     /// Print the tuned gains as TOML instead of writing them into the model file.
     #[arg(long)]

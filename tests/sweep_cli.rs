@@ -120,8 +120,19 @@ fn shards_merge_into_the_whole_sweep_byte_for_byte() {
     let other = dir.join("other");
     let mut args = GRID.to_vec();
     args[3] = "pid.kd=0.02,0.05,0.2";
-    assert_eq!(rip(&[&args[..], &["--shard", "3/3", "--out", other.to_str().unwrap()]].concat()).status.code(), Some(0));
-    let out = rip(&["sweep", "merge", shards[0].to_str().unwrap(), shards[1].to_str().unwrap(), other.to_str().unwrap(), "--out", m2.to_str().unwrap()]);
+    assert_eq!(
+        rip(&[&args[..], &["--shard", "3/3", "--out", other.to_str().unwrap()]].concat()).status.code(),
+        Some(0)
+    );
+    let out = rip(&[
+        "sweep",
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--out",
+        m2.to_str().unwrap(),
+    ]);
     assert!(stderr(&out).contains("is a shard of another sweep"), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -155,7 +166,12 @@ fn json_gives_the_rows_and_the_spec() {
     for key in ["median", "min", "max", "count"] {
         assert!(rows[0]["metrics"]["upright_time_s"].get(key).is_some(), "{key}");
     }
-    assert_eq!(rows[0]["behaviour"]["pass"].as_u64().unwrap() + rows[0]["behaviour"]["fail"].as_u64().unwrap() + rows[0]["behaviour"]["not_checked"].as_u64().unwrap(), 2);
+    assert_eq!(
+        rows[0]["behaviour"]["pass"].as_u64().unwrap()
+            + rows[0]["behaviour"]["fail"].as_u64().unwrap()
+            + rows[0]["behaviour"]["not_checked"].as_u64().unwrap(),
+        2
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -176,12 +192,18 @@ fn bad_arguments_are_refused_before_anything_runs() {
         (&["--scenario", "tapp"], "has no scenario `tapp`; did you mean `tap`?"),
     ];
     for (extra, want) in cases {
-        let out = rip(&[&["sweep", "examples/paper-rip-tuned.toml", "--out", out_dir.to_str().unwrap()][..], extra].concat());
+        let out =
+            rip(&[&["sweep", "examples/paper-rip-tuned.toml", "--out", out_dir.to_str().unwrap()][..], extra].concat());
         assert_eq!(out.status.code(), Some(2), "{extra:?}: {}", stderr(&out));
         assert!(stderr(&out).contains(want), "{extra:?}: {}", stderr(&out));
         assert!(!out_dir.exists(), "{extra:?}: nothing written");
-        let out = rip(&[&["sweep", "examples/paper-rip-tuned.toml", "--json", "--out", out_dir.to_str().unwrap()][..], extra].concat());
-        let v: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{extra:?}: {e}: {}", stderr(&out)));
+        let out = rip(&[
+            &["sweep", "examples/paper-rip-tuned.toml", "--json", "--out", out_dir.to_str().unwrap()][..],
+            extra,
+        ]
+        .concat());
+        let v: Value =
+            serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{extra:?}: {e}: {}", stderr(&out)));
         assert_eq!(v["ok"], false, "{extra:?}");
     }
     assert_eq!(rip(&["sweep"]).status.code(), Some(2), "no model");

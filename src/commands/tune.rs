@@ -1,18 +1,36 @@
-//! `rip tune MODEL --pid [--seeds S] [--scenario NAME] [--max-evals N] [--dry-run] [--json]`:
-//! tunes the model's PID gains ([`rip_model::design::pid_tune`]) and writes them back into the
-//! model file, its comments and layout kept.
+//! `rip tune MODEL (--pid | --lqr Q R | --place POLES) [--continuous] [--seeds S] [--scenario NAME]
+//! [--max-evals N] [--dry-run] [--json]`: new gains for the model's blocks
+//! ([`rip_model::design`]), compared before and after (poles, margins, the simulated scenarios ×
+//! seeds), written back into the model file with its comments and layout kept.
 
 use crate::cli::TuneArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
-use rip_model::design::pid_tune::{self, Options, Outcome, Score};
+use num_complex::Complex;
+use rip_model::design::pid_tune::{self, Options, Score, round4};
 use rip_model::explore::grid::parse_seeds;
 use rip_model::ir::Model;
 use rip_model::load::{Loaded, read_model};
-use rip_model::syntax::edit::{Document, Step};
-use rip_model::{display, terminal};
+use rip_model::syntax::edit::{Document, Step, parse_value};
+use rip_model::{SourceFile, display, terminal};
 use serde_json::{Value, json};
 use std::path::Path;
+
+/// One parameter the method changes, in the model file's units.
+struct Change {
+    block: String,
+    param: String,
+    before: Vec<f64>,
+    after: Vec<f64>,
+}
+
+impl Change {
+    /// The value as the file writes it: a number, or an array for `gains`.
+    fn toml(&self) -> String {
+        let v: Vec<String> = self.after.iter().map(ToString::to_string).collect();
+        if self.param == "gains" { format!("[{}]", v.join(", ")) } else { v.join("") }
+    }
+}
 
 /// Runs the command.
 pub fn run(args: &TuneArgs) -> Exit {
@@ -30,117 +48,237 @@ pub fn run(args: &TuneArgs) -> Exit {
     }
 }
 
-fn tune(args: &TuneArgs, source: &rip_model::SourceFile, model: &Model) -> Result<Exit, String> {
+fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, String> {
     let seeds = parse_seeds(&args.seeds)?;
-    let opts = Options { seeds, scenario: args.scenario.clone(), max_evaluations: args.max_evals };
-    let progress = Progress::new(args.quiet || args.json);
-    let runs = opts.seeds.len();
-    let outcome = pid_tune::tune(source, model, &opts, &|n, s: &Score| {
-        progress.stage(format!("evaluation {n}/{}: {}/{} runs pass, cost {:.4}", opts.max_evaluations, s.passed, s.runs, s.cost));
-    })?;
-    drop(progress);
+    let scenarios: Vec<_> = match &args.scenario {
+        Some(name) => vec![
+            model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?,
+        ],
+        None => model.scenarios.clone(),
+    };
+    let (method, changes, notes, evaluations) = if args.pid {
+        let opts = Options { seeds: seeds.clone(), scenario: args.scenario.clone(), max_evaluations: args.max_evals };
+        let progress = Progress::new(args.quiet || args.json);
+        let outcome = pid_tune::tune(source, model, &opts, &|n, s: &Score| {
+            progress.stage(format!(
+                "evaluation {n}/{}: {}/{} runs pass, cost {:.4}",
+                opts.max_evaluations, s.passed, s.runs, s.cost
+            ));
+        })?;
+        let changes = outcome
+            .gains
+            .iter()
+            .zip(&outcome.values)
+            .map(|(g, v)| Change {
+                block: g.block.clone(),
+                param: g.param.into(),
+                before: vec![g.start],
+                after: vec![*v],
+            })
+            .collect();
+        ("pid (Nelder–Mead on the nonlinear simulation)".to_owned(), changes, Vec::new(), Some(outcome.evaluations))
+    } else {
+        let tuned = if let Some(lqr) = &args.lqr {
+            let q = floats(&lqr[0], "--lqr Q")?;
+            let r = floats(&lqr[1], "--lqr R")?;
+            let [r] = r.as_slice() else { return Err(format!("--lqr R: one weight, not {}", r.len())) };
+            rip_model::design::lqr_for_model(model, &q, *r, !args.continuous)?
+        } else {
+            let poles = poles(args.place.as_deref().unwrap_or_default())?;
+            rip_model::design::place_for_model(model, &poles, !args.continuous)?
+        };
+        let mut changes = Vec::new();
+        for s in &tuned.settings {
+            let after = rip_model::design::mapping::in_file_units(source, model, s)?.into_iter().map(round4).collect();
+            let prev = rip_model::design::Setting { values: s.previous.clone(), ..s.clone() };
+            let before = rip_model::design::mapping::in_file_units(source, model, &prev)?;
+            changes.push(Change { block: s.block.clone(), param: s.param.clone(), before, after });
+        }
+        (tuned.method.clone(), changes, tuned.notes.clone(), None)
+    };
     // Written into the file as it is on disk: the --set overrides were for the tuning only.
     let original = match read_model(&args.model).map_err(|e| e.to_string())? {
         Loaded::Text(s) => s,
         Loaded::Refused(_) => return Err(format!("{} changed while it was being tuned", args.model.display())),
     };
     let mut doc = Document::parse(&original.text).map_err(|e| e.to_string())?;
-    for (g, v) in outcome.gains.iter().zip(&outcome.values) {
-        let path: Vec<Step> = ["blocks", &g.block, g.param].iter().map(|s| Step::Key((*s).to_owned())).collect();
-        doc.set(&path, rip_model::syntax::edit::parse_value(&v.to_string())).map_err(|e| e.to_string())?;
+    let mut tuned_source = Document::parse(&source.text).map_err(|e| e.to_string())?;
+    for c in &changes {
+        let path: Vec<Step> = ["blocks", &c.block, &c.param].iter().map(|s| Step::Key((*s).to_owned())).collect();
+        doc.set(&path, parse_value(&c.toml())).map_err(|e| e.to_string())?;
+        tuned_source.set(&path, parse_value(&c.toml())).map_err(|e| e.to_string())?;
     }
     let text = doc.text();
-    // The file as it will be written must check, and give the tuned model.
-    let recheck = rip_model::check_source(rip_model::SourceFile::new(original.name.clone(), text.clone()));
-    if recheck.model.is_none() {
-        return Err("the tuned gains do not check in the model file (a bug: please report it)".into());
-    }
-    let snippet = snippet(&original.text, &text, &original.name);
-    let pass = outcome.after.all_pass();
-    let write = pass && !args.dry_run;
+    // The "after" model is the one the file will hold: checked from the edited text (with the
+    // same --set overrides the "before" had), not patched in memory.
+    let after_model = rip_model::check_source(SourceFile::new(source.name.clone(), tuned_source.text()))
+        .model
+        .ok_or("the new gains do not check in the model file (a bug: please report it)")?;
+    let before = pid_tune::score(model, &scenarios, &seeds);
+    let after = pid_tune::score(&after_model, &scenarios, &seeds);
+    let pass = after.all_pass();
+    let write = !args.dry_run && (pass || !args.pid);
     if write {
         write_in_place(&args.model, &text)?;
     }
-    let before_r = moving_radius(model);
-    let after_r = moving_radius(&pid_tune::with_gains(model, &outcome.gains, &outcome.values));
+    let snippet = snippet(&original.text, &text, &original.name);
+    let (la, lb) = (rip_model::analyze::analyze(model).ok(), rip_model::analyze::analyze(&after_model).ok());
     if args.json {
-        let gains: Vec<Value> = outcome
-            .gains
+        let changes: Vec<Value> = changes
             .iter()
-            .zip(&outcome.values)
-            .map(|(g, v)| json!({ "block": g.block, "param": g.param, "before": g.start, "after": v }))
+            .map(|c| json!({ "block": c.block, "param": c.param, "before": c.before, "after": c.after }))
             .collect();
         let out = json!({
-            "ok": true, "file": args.model.display().to_string(), "written": write, "passed": pass,
-            "evaluations": outcome.evaluations, "seeds": opts.seeds, "gains": gains,
-            "before": score_json(&outcome.before, before_r), "after": score_json(&outcome.after, after_r),
-            "snippet": snippet,
+            "ok": true, "file": args.model.display().to_string(), "method": method, "written": write, "passed": pass,
+            "evaluations": evaluations, "seeds": seeds, "gains": changes, "notes": notes,
+            "before": score_json(&before, la.as_ref()), "after": score_json(&after, lb.as_ref()), "snippet": snippet,
         });
         println!("{}", terminal::safe_json(&out.to_string()));
     } else {
-        table(&outcome, runs, before_r, after_r);
+        println!("method: {method}");
+        if let Some(n) = evaluations {
+            println!("{n} closed-loop evaluations, each {} scenario(s) × {} seed(s)", scenarios.len(), seeds.len());
+        }
+        for n in &notes {
+            println!("note: {n}");
+        }
+        println!();
+        table(&changes, &before, &after, la.as_ref(), lb.as_ref());
         if write {
-            println!("\nwrote the tuned gains into {}", args.model.display());
-        } else if pass {
+            println!("\nwrote the new gains into {}", args.model.display());
+        } else if args.dry_run {
             println!("\n{snippet}");
-        } else {
+        }
+        if !pass {
             println!(
-                "\nno gains found that pass every requirement on every seed in {} evaluations; {} left as it was.\n\
-                 The best found are above (--dry-run shows them as TOML); the failing runs say which requirement\n\
-                 holds them back. More evaluations (--max-evals) or a controller structure with more\n\
+                "\nthe new gains do not pass every requirement on every seed{}. The failing scenarios above say which\n\
+                 requirement holds them back; more evaluations (--max-evals), other weights, or a controller with more\n\
                  measurements (an encoder on the arm, examples/encoder-cascade.toml) may be needed.",
-                outcome.evaluations,
-                args.model.display()
+                if args.pid && !args.dry_run {
+                    format!("; {} is left as it was", args.model.display())
+                } else {
+                    String::new()
+                }
             );
         }
     }
     Ok(if pass { Exit::Ok } else { Exit::Failed })
 }
 
-/// The largest |z| the gains can move, from the linear analysis, if there is a linear loop.
-fn moving_radius(model: &Model) -> Option<f64> {
-    rip_model::analyze::analyze(model).ok()?.closed_loop.map(|c| c.moving_radius)
+fn floats(text: &str, what: &str) -> Result<Vec<f64>, String> {
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("{what}: `{}` is not a number", s.trim()))
+        })
+        .collect()
 }
 
-fn score_json(s: &Score, radius: Option<f64>) -> Value {
+/// `0.9,0.8+0.1i,0.8-0.1i`: real numbers or `a±bi`.
+fn poles(text: &str) -> Result<Vec<Complex<f64>>, String> {
+    if text.trim().is_empty() {
+        return Err("--place: no poles given".into());
+    }
+    text.split(',')
+        .map(|p| {
+            let p = p.trim();
+            let bad = || format!("--place: `{p}` is not a pole (write 0.9 or 0.8+0.1i)");
+            let Some(body) = p.strip_suffix('i') else {
+                return p.parse::<f64>().map(|re| Complex::new(re, 0.0)).map_err(|_| bad());
+            };
+            // The sign that splits real and imaginary parts: the last + or − not at the start or after an `e`.
+            let at = body
+                .char_indices()
+                .rev()
+                .find(|&(i, c)| (c == '+' || c == '-') && i > 0 && !body[..i].ends_with(['e', 'E']))
+                .map(|(i, _)| i)
+                .ok_or_else(bad)?;
+            let re = body[..at].parse::<f64>().map_err(|_| bad())?;
+            let im = match &body[at..] {
+                "+" => 1.0,
+                "-" => -1.0,
+                s => s.parse::<f64>().map_err(|_| bad())?,
+            };
+            Ok(Complex::new(re, im))
+        })
+        .collect()
+}
+
+fn score_json(s: &Score, a: Option<&rip_model::analyze::Analysis>) -> Value {
     let scenarios: Vec<Value> = s
         .worst
         .iter()
         .map(|(name, up, tilt)| json!({ "name": name, "min_upright_time_s": up, "max_tilt_rad": tilt }))
         .collect();
-    json!({ "cost": s.cost, "runs": s.runs, "passed": s.passed, "failed": s.failed, "scenarios": scenarios, "moving_radius": radius })
+    let radius = a.and_then(|a| a.closed_loop.as_ref()).map(|c| c.moving_radius);
+    let margins = a.and_then(|a| a.margins.as_ref());
+    json!({
+        "cost": s.cost, "runs": s.runs, "passed": s.passed, "failed": s.failed, "scenarios": scenarios, "moving_radius": radius,
+        "phase_margin_deg": margins.and_then(|m| m.phase_margin()).map(|m| m.value),
+        "gain_margin": margins.and_then(|m| m.upper_gain_margin()).map(|m| m.value),
+    })
 }
 
-fn table(o: &Outcome, seeds: usize, before_r: Option<f64>, after_r: Option<f64>) {
-    println!(
-        "tuned {} gain(s) over {} scenario(s) × {seeds} seed(s) in {} evaluations\n",
-        o.gains.len(),
-        o.before.worst.len(),
-        o.evaluations
-    );
-    println!("{:<28} {:>22} {:>22}", "", "before", "after");
-    for (g, v) in o.gains.iter().zip(&o.values) {
-        println!("{:<28} {:>22} {:>22}", format!("{}.{}", terminal::safe(&g.block), g.param), display::sig(g.start), display::sig(*v));
+fn table(
+    changes: &[Change],
+    before: &Score,
+    after: &Score,
+    la: Option<&rip_model::analyze::Analysis>,
+    lb: Option<&rip_model::analyze::Analysis>,
+) {
+    let row = |name: &str, a: String, b: String| println!("{name:<30} {a:>32} {b:>32}");
+    row("", "before".into(), "after".into());
+    let list = |v: &[f64]| v.iter().map(|x| display::sig(*x)).collect::<Vec<_>>().join(", ");
+    for c in changes {
+        row(&format!("{}.{}", terminal::safe(&c.block), c.param), list(&c.before), list(&c.after));
     }
-    let radius = |r: Option<f64>| r.map_or("no linear loop".into(), |r| format!("{r:.4}{}", if r < 1.0 { "" } else { " (unstable)" }));
-    println!("{:<28} {:>22} {:>22}", "largest moving |z|", radius(before_r), radius(after_r));
-    for (i, (name, ..)) in o.before.worst.iter().enumerate() {
+    let radius = |a: Option<&rip_model::analyze::Analysis>| match a.and_then(|a| a.closed_loop.as_ref()) {
+        Some(c) => format!("{:.4}{}", c.moving_radius, if c.moving_radius < 1.0 { "" } else { " (unstable)" }),
+        None => "no linear loop".into(),
+    };
+    row("largest moving |z|", radius(la), radius(lb));
+    let margin = |a: Option<&rip_model::analyze::Analysis>,
+                  pick: fn(&rip_model::analyze::margins::Margins) -> Option<String>| {
+        match a.and_then(|a| a.margins.as_ref()) {
+            Some(m) if m.stable() => pick(m).unwrap_or_else(|| "none (unbounded)".into()),
+            Some(_) => "none: unstable".into(),
+            None => "not computed".into(),
+        }
+    };
+    let phase = |m: &rip_model::analyze::margins::Margins| {
+        m.phase_margin().map(|p| format!("{:.1}° at {:.1} rad/s", p.value, p.omega))
+    };
+    let gain = |m: &rip_model::analyze::margins::Margins| {
+        m.upper_gain_margin().map(|g| format!("×{:.2} at {:.1} rad/s", g.value, g.omega))
+    };
+    row("phase margin", margin(la, phase), margin(lb, phase));
+    row("gain margin (upper)", margin(la, gain), margin(lb, gain));
+    for (i, (name, ..)) in before.worst.iter().enumerate() {
         let cell = |s: &Score| {
             let (_, up, tilt) = &s.worst[i];
             format!("upright ≥ {}, |tilt| ≤ {}", display::time(*up), display::deg(*tilt))
         };
-        println!("{:<28} {:>22} {:>22}", format!("{name} (worst seed)"), cell(&o.before), cell(&o.after));
+        row(&format!("{name} (worst seed)"), cell(before), cell(after));
     }
     let verdict = |s: &Score| {
-        let word = if s.all_pass() { "pass" } else if s.failed > 0 { "FAIL" } else { "not checked" };
-        format!("{word} {}/{}", s.passed, s.runs)
+        let word = if s.all_pass() {
+            "pass"
+        } else if s.failed > 0 {
+            "FAIL"
+        } else {
+            "not checked"
+        };
+        format!("{word}: {}/{} runs", s.passed, s.runs)
     };
-    println!("{:<28} {:>22} {:>22}", "behaviour (runs)", verdict(&o.before), verdict(&o.after));
+    row("behaviour", verdict(before), verdict(after));
 }
 
 /// The lines that change, as TOML to paste, each under a comment with its line and old text.
 fn snippet(old: &str, new: &str, name: &str) -> String {
-    let mut out = format!("# tuned by `rip tune --pid`: replace these lines of {name}\n");
+    let mut out = format!("# new gains by `rip tune`: replace these lines of {name}\n");
     for (i, (a, b)) in old.lines().zip(new.lines()).enumerate() {
         if a != b {
             out.push_str(&format!("# line {}, was: {}\n{b}\n", i + 1, a.trim()));
@@ -156,6 +294,7 @@ fn write_in_place(path: &Path, text: &str) -> Result<(), String> {
     let perms = std::fs::metadata(&real).map_err(|e| format!("cannot read {}: {e}", real.display()))?.permissions();
     let dir = real.parent().unwrap_or(Path::new("."));
     let name = real.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let dest = rip_codegen::emit::write_file(dir, &name, text.as_bytes()).map_err(|e| format!("cannot write {}: {e}", real.display()))?;
+    let dest = rip_codegen::emit::write_file(dir, &name, text.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", real.display()))?;
     std::fs::set_permissions(&dest, perms).map_err(|e| format!("cannot set the mode of {}: {e}", dest.display()))
 }

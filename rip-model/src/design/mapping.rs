@@ -351,3 +351,39 @@ pub fn place_for_model(model: &Model, poles: &[Complex<f64>], discrete: bool) ->
     let (z, s) = if discrete { (poles.to_vec(), None) } else { (exp_poles(poles, dp.period), Some(poles.to_vec())) };
     map_gain(model, row4(&k), if discrete { "place (z)" } else { "place (s)" }, z, s)
 }
+
+/// `setting`'s values in the model file's units: the SI values divided by what one file unit of
+/// that parameter comes to in SI (the block's `unit` scaling), found by writing ones into
+/// `source` and checking it.
+///
+/// # Errors
+/// The block or parameter is not in the file, or the edited file does not check.
+pub fn in_file_units(source: &crate::SourceFile, model: &Model, setting: &Setting) -> Result<Vec<f64>, String> {
+    use crate::explore::overrides::{Setting as Edit, apply, document};
+    use crate::syntax::edit::Step;
+    let i = model
+        .blocks
+        .iter()
+        .position(|b| b.id == setting.block)
+        .ok_or_else(|| format!("no block `{}`", setting.block))?;
+    let ones = if setting.param == "gains" {
+        format!("[{}]", vec!["1.0"; setting.values.len()].join(", "))
+    } else {
+        "1.0".to_owned()
+    };
+    let doc = document(source, &[]).map_err(|e| e.to_string())?;
+    let edit = Edit {
+        arg: format!("{}.{}={ones}", setting.block, setting.param),
+        path: ["blocks", &setting.block, &setting.param].iter().map(|s| Step::Key((*s).to_owned())).collect(),
+        value: ones,
+    };
+    let unit = crate::check_source(apply(source, &doc, &[edit]).map_err(|e| e.to_string())?)
+        .model
+        .ok_or_else(|| format!("the model does not check with `{}.{}` set to one", setting.block, setting.param))?;
+    let name: &'static str = match setting.param.as_str() {
+        "kp" => "kp",
+        "kd" => "kd",
+        _ => "gains",
+    };
+    Ok(setting.values.iter().enumerate().map(|(j, v)| v / get(&unit, (i, name, j))).collect())
+}

@@ -7,11 +7,13 @@
 //!    period), ranked by the linear analysis (`rip analyze`'s largest moving |z|); the best few and
 //!    the model's own gains are then simulated, and the best of those starts the search.
 //! 2. **Search**: Nelder–Mead (argmin) on the logarithms of the gains (their signs kept), each
-//!    evaluation simulating every scenario × seed in parallel. The cost is, per run, the amount by
-//!    which each failed requirement misses its bound (relative to the bound) weighted ×100, plus
-//!    ITAE of the tilt (`∫ t·|tilt| dt / D²`, in degrees) and a tenth of the effort (`∫ Va² dt` over
-//!    D·Vsupply²), averaged over the runs. A run that fails a requirement always costs more than
-//!    any run that passes them all.
+//!    evaluation simulating every scenario × seed in parallel. The cost is, per run, 100 for a
+//!    failed behaviour plus 100 × the amount by which each failed requirement misses its bound
+//!    (relative to the bound), plus ITAE of the tilt (`∫ t·|tilt| dt / D²`, in degrees, at most
+//!    90) and a tenth of the effort (`∫ Va² dt` over D·Vsupply², at most 0.1), averaged over the
+//!    runs: a run that fails a requirement always costs more than any run that passes them all.
+//!    The search stops after `max_evaluations`, or 40 evaluations after the first gains that
+//!    pass every run (time enough to lower the ITAE, not to polish it).
 //!
 //! Deterministic: the same model, seeds and budget give the same gains.
 
@@ -95,7 +97,13 @@ pub struct Options {
 /// # Errors
 /// No PID block, or the scaled model does not check.
 pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
-    let pids: Vec<usize> = model.blocks.iter().enumerate().filter(|(_, b)| matches!(b.kind, BlockKind::Pid { .. })).map(|(i, _)| i).collect();
+    let pids: Vec<usize> = model
+        .blocks
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| matches!(b.kind, BlockKind::Pid { .. }))
+        .map(|(i, _)| i)
+        .collect();
     if pids.is_empty() {
         return Err(format!("model `{}` has no pid block to tune", model.name));
     }
@@ -115,7 +123,9 @@ pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
         .ok_or("the model does not check with its gains set to 1")?;
     let mut out = Vec::new();
     for &i in &pids {
-        let (BlockKind::Pid { params: now, .. }, BlockKind::Pid { params: one, .. }) = (&model.blocks[i].kind, &unit.blocks[i].kind) else {
+        let (BlockKind::Pid { params: now, .. }, BlockKind::Pid { params: one, .. }) =
+            (&model.blocks[i].kind, &unit.blocks[i].kind)
+        else {
             return Err("the blocks moved when the gains were set".into());
         };
         for (param, si, scale) in [("kp", now.kp, one.kp), ("ki", now.ki, one.ki), ("kd", now.kd, one.kd)] {
@@ -165,10 +175,13 @@ fn shortfall(results: &[RequirementResult]) -> f64 {
 /// The cost of one run: see the module's documentation.
 fn run_cost(r: &Run, supply: f64) -> f64 {
     let d = r.metrics.duration_s.max(1e-9);
-    let itae: f64 = r.trace.rows.iter().map(|row| row.t * row.tilt.abs().to_degrees()).sum::<f64>() * r.trace.period / (d * d);
+    let itae: f64 =
+        r.trace.rows.iter().map(|row| row.t * row.tilt.abs().to_degrees()).sum::<f64>() * r.trace.period / (d * d);
     let effort = r.metrics.effort_v2s / (d * supply * supply);
     let diverged = if r.metrics.diverged_s.is_some() { 10.0 } else { 0.0 };
-    100.0 * (shortfall(&r.requirements) + diverged) + itae + 0.1 * effort
+    // ITAE ≤ 90 (|tilt| ≤ 180°) and effort ≤ 0.1: a pass costs under 100, a failure over.
+    let failed = if r.behaviour().is_fail() { 100.0 } else { 0.0 };
+    failed + 100.0 * (shortfall(&r.requirements) + diverged) + itae + 0.1 * effort
 }
 
 /// Scores `model` over `scenarios` × `seeds`, the runs in parallel.
@@ -240,8 +253,16 @@ fn linear_candidates(model: &Model, gains: &[Gain], keep: usize) -> Vec<Vec<f64>
     scored.into_iter().take(keep).map(|(_, v)| v).collect()
 }
 
+/// Evaluations the search goes on for after the first gains that pass every run.
+const AFTER_PASS: usize = 40;
+
+/// The cost of a point past the budget: above any simulated cost.
+const EXHAUSTED: f64 = 1e12;
+
 struct Problem<'a> {
     model: &'a Model,
+    budget: usize,
+    first_pass: std::sync::atomic::AtomicUsize,
     gains: &'a [Gain],
     signs: Vec<f64>,
     scenarios: &'a [Scenario],
@@ -261,8 +282,19 @@ impl argmin::core::CostFunction for Problem<'_> {
     type Output = f64;
 
     fn cost(&self, theta: &Self::Param) -> Result<f64, argmin::core::Error> {
+        use std::sync::atomic::Ordering::Relaxed;
+        // Past the budget every point costs the same, unsimulated: the simplex collapses onto the
+        // best vertex and the solver stops on its tolerance.
+        let done = self.evaluations.load(Relaxed);
+        let passed_at = self.first_pass.load(Relaxed);
+        if done >= self.budget || (passed_at > 0 && done >= passed_at + AFTER_PASS) {
+            return Ok(EXHAUSTED);
+        }
         let s = score(&with_gains(self.model, self.gains, &self.values(theta)), self.scenarios, self.seeds);
-        let n = self.evaluations.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        let n = self.evaluations.fetch_add(1, Relaxed) + 1;
+        if s.all_pass() && passed_at == 0 {
+            self.first_pass.store(n, Relaxed);
+        }
         (self.progress)(n, &s);
         Ok(s.cost)
     }
@@ -273,19 +305,28 @@ impl argmin::core::CostFunction for Problem<'_> {
 ///
 /// # Errors
 /// No PID block, no plant, an unknown scenario, no scenario, no seeds.
-pub fn tune(source: &SourceFile, model: &Model, opts: &Options, progress: &(dyn Fn(usize, &Score) + Sync)) -> Result<Outcome, String> {
+pub fn tune(
+    source: &SourceFile,
+    model: &Model,
+    opts: &Options,
+    progress: &(dyn Fn(usize, &Score) + Sync),
+) -> Result<Outcome, String> {
     if model.plant.is_none() {
         return Err(format!("model `{}` has no [plant]: there is nothing to tune against", model.name));
     }
     let scenarios: Vec<Scenario> = match &opts.scenario {
-        Some(name) => vec![model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?],
+        Some(name) => vec![
+            model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?,
+        ],
         None => model.scenarios.clone(),
     };
     if scenarios.is_empty() {
         return Err(format!("model `{}` has no [[scenario]]: its requirements are the objective", model.name));
     }
     if scenarios.iter().all(|s| s.requirements.is_empty()) {
-        return Err("no scenario declares a requirement: add [[scenario.require]] to say what the tuning must achieve".into());
+        return Err(
+            "no scenario declares a requirement: add [[scenario.require]] to say what the tuning must achieve".into()
+        );
     }
     if opts.seeds.is_empty() {
         return Err("no seeds to tune over".into());
@@ -311,7 +352,22 @@ pub fn tune(source: &SourceFile, model: &Model, opts: &Options, progress: &(dyn 
     let (start_values, start_score) = start.expect("at least the model's own gains");
     let signs: Vec<f64> = start_values.iter().map(|v| v.signum()).collect();
     let theta0: Vec<f64> = start_values.iter().map(|v| v.abs().ln()).collect();
-    let problem = Problem { model, gains: &gains, signs: signs.clone(), scenarios: &scenarios, seeds: &opts.seeds, evaluations: &evaluations, progress };
+    let first_pass = std::sync::atomic::AtomicUsize::new(if start_score.all_pass() {
+        evaluations.load(std::sync::atomic::Ordering::Relaxed)
+    } else {
+        0
+    });
+    let problem = Problem {
+        model,
+        budget: opts.max_evaluations,
+        first_pass,
+        gains: &gains,
+        signs: signs.clone(),
+        scenarios: &scenarios,
+        seeds: &opts.seeds,
+        evaluations: &evaluations,
+        progress,
+    };
     // The simplex: the start and a step of ×1.65 along each gain.
     let mut simplex = vec![theta0.clone()];
     for i in 0..theta0.len() {
@@ -319,22 +375,32 @@ pub fn tune(source: &SourceFile, model: &Model, opts: &Options, progress: &(dyn 
         v[i] += 0.5;
         simplex.push(v);
     }
-    let used = evaluations.load(std::sync::atomic::Ordering::Relaxed);
-    let budget = opts.max_evaluations.saturating_sub(used).max(theta0.len() + 2);
-    let solver = argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-4).map_err(|e| e.to_string())?;
-    // Each iteration costs one to two evaluations (n + 1 on a shrink); the first costs n + 1.
-    let iterations = (budget.saturating_sub(theta0.len() + 1) as u64).max(1);
-    let result = argmin::core::Executor::new(problem, solver).configure(|s| s.max_iters(iterations)).run().map_err(|e| e.to_string())?;
+    let solver =
+        argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-4).map_err(|e| e.to_string())?;
+    // The budget is counted in evaluations (in `cost`); the iteration cap only bounds the cheap
+    // steps after it is spent.
+    let iterations = 10 * opts.max_evaluations as u64 + 10;
+    let result = argmin::core::Executor::new(problem, solver)
+        .configure(|s| s.max_iters(iterations))
+        .run()
+        .map_err(|e| e.to_string())?;
     let state = result.state();
     let best_theta = argmin::core::State::get_best_param(state).cloned().unwrap_or(theta0);
-    let best: Vec<f64> =
-        best_theta.iter().zip(&signs).map(|(t, s)| round4(s * t.clamp(-60.0, 60.0).exp())).collect();
+    let best: Vec<f64> = best_theta.iter().zip(&signs).map(|(t, s)| round4(s * t.clamp(-60.0, 60.0).exp())).collect();
     // The search's best is kept only if it beats the start, both rounded as they would be written.
     let start_rounded: Vec<f64> = start_values.iter().map(|&v| round4(v)).collect();
     let after_best = score(&with_gains(model, &gains, &best), &scenarios, &opts.seeds);
     let after_start = score(&with_gains(model, &gains, &start_rounded), &scenarios, &opts.seeds);
-    let (values, after) = if after_best.cost <= after_start.cost { (best, after_best) } else { (start_rounded, after_start) };
-    Ok(Outcome { gains, values, before, after, start: (start_values, start_score), evaluations: evaluations.into_inner() })
+    let (values, after) =
+        if after_best.cost <= after_start.cost { (best, after_best) } else { (start_rounded, after_start) };
+    Ok(Outcome {
+        gains,
+        values,
+        before,
+        after,
+        start: (start_values, start_score),
+        evaluations: evaluations.into_inner(),
+    })
 }
 
 #[cfg(test)]
