@@ -148,6 +148,10 @@ struct AnalysisView {
     verdict_class: &'static str,
     radius: String,
     svg: String,
+    /// Bode plot of the loop broken at the actuator, empty without a linear loop.
+    bode: String,
+    /// The margins in words, or why none are given.
+    margins: String,
     poles: Vec<PoleView>,
     warnings: Vec<WarningView>,
 }
@@ -527,6 +531,8 @@ fn analysis_view(model: &Model) -> AnalysisView {
         verdict_class: "not-checked",
         radius: String::new(),
         svg: String::new(),
+        bode: String::new(),
+        margins: String::new(),
         poles: Vec::new(),
         warnings: Vec::new(),
     };
@@ -590,6 +596,10 @@ fn analysis_view(model: &Model) -> AnalysisView {
         }
         None => v.closed_missing = a.closed_loop_missing.clone().unwrap_or_else(|| "not analysed".into()),
     }
+    if let (Some(l), Some(m)) = (&a.loop_transfer, &a.margins) {
+        v.bode = bode(l);
+        v.margins = margins_text(m);
+    }
     v.warnings = a
         .warnings
         .iter()
@@ -600,6 +610,65 @@ fn analysis_view(model: &Model) -> AnalysisView {
         })
         .collect();
     v
+}
+
+/// The Bode plot of `l`: magnitude in dB and phase in degrees (unwrapped) against log10 ω.
+fn bode(l: &rip_model::analyze::margins::LoopTransfer) -> String {
+    let fr = rip_model::analyze::margins::loop_frequency_response(l, 400);
+    let (mut phase, mut last) = (Vec::with_capacity(fr.len()), None::<f64>);
+    for (w, z) in &fr {
+        let mut p = z.arg().to_degrees();
+        if let Some(q) = last {
+            p -= 360.0 * ((p - q) / 360.0).round();
+        }
+        last = Some(p);
+        phase.push((w.log10(), p));
+    }
+    let mag: Vec<(f64, f64)> = fr.iter().map(|(w, z)| (w.log10(), 20.0 * z.norm().max(1e-300).log10())).collect();
+    let x = (mag[0].0, mag[mag.len() - 1].0);
+    let style = svg::Style::solid((31, 119, 180), 2);
+    let chart = |y_label: &str, points: Vec<(f64, f64)>, level: f64, label: &str, limit: (f64, f64)| svg::Chart {
+        x_label: "log10 ω (rad/s)".into(),
+        y_label: y_label.into(),
+        x,
+        y_limit: Some(limit),
+        series: vec![svg::Series { label: "L".into(), style, points }],
+        levels: vec![svg::Level { y: level, label: label.into(), color: (200, 0, 0) }],
+        ..svg::Chart::default()
+    };
+    let charts = [
+        chart("|L| (dB)", mag, 0.0, "0 dB", (-120.0, 120.0)),
+        chart("phase of L (deg)", phase, -180.0, "−180°", (-720.0, 360.0)),
+    ];
+    match svg::stack(&charts, PLOT_W, PLOT_H / 2 + 40) {
+        Ok(s) => responsive(&s, "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\""),
+        Err(e) => format!("<p>{}</p>", esc(&e)),
+    }
+}
+
+/// The margins in one sentence, or why the classic margins are not given.
+fn margins_text(m: &rip_model::analyze::margins::Margins) -> String {
+    if !m.stable() {
+        return format!(
+            "No margins: by the Nyquist count the loop has {} closed-loop pole(s) outside the unit circle ({} open-loop), \
+             so gain and phase margins would not describe a stable loop.",
+            m.closed_loop_unstable, m.open_loop_unstable
+        );
+    }
+    let mut parts = Vec::new();
+    if let Some(p) = m.phase_margin() {
+        parts.push(format!("phase margin {:.1}° at {:.1} rad/s", p.value, p.omega));
+    }
+    match (m.lower_gain_margin(), m.upper_gain_margin()) {
+        (Some(lo), Some(hi)) => parts.push(format!("stable for loop gains ×{:.3} to ×{:.3}", lo.value, hi.value)),
+        (None, Some(hi)) => parts.push(format!("gain margin ×{:.3} at {:.1} rad/s", hi.value, hi.omega)),
+        (Some(lo), None) => parts.push(format!("stable for loop gains above ×{:.3}", lo.value)),
+        (None, None) => parts.push("no gain limit".into()),
+    }
+    if let Some(d) = m.delay_margin() {
+        parts.push(format!("delay margin {}", display::time(d.value)));
+    }
+    format!("Loop broken at the actuator: {}.", parts.join("; "))
 }
 
 fn pil_view(r: &PilRow) -> PilView {
