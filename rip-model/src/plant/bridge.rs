@@ -10,6 +10,7 @@
 //! back-EMF drives a braking current. Coast (tri-state) is not modelled separately.
 
 use crate::plant::params::Bridge;
+use crate::plant::real::Real;
 
 /// What the controller drives: the two direction pins and the enable duty.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -61,18 +62,22 @@ impl Bridge {
     }
 
     /// The voltage the motor actually sees once the bridge's current limit acts: `va` clamped so
-    /// that `|I| = |(v − back_emf)/resistance| ≤ current_limit`.
+    /// that `|I| = |(v − back_emf)/resistance| ≤ current_limit` (see [`limit_voltage`]).
     #[inline]
     pub fn limit_voltage(&self, va: f64, back_emf: f64, resistance: f64) -> f64 {
-        let span = self.current_limit * resistance;
-        let (lo, hi) = (back_emf - span, back_emf + span);
-        // NaN anywhere (a state that blew up) stays NaN for the integrator to report, never a
-        // panic of `f64::clamp`.
-        if lo.is_nan() || hi.is_nan() || lo > hi || va.is_nan() {
-            return f64::NAN;
-        }
-        va.max(lo).min(hi)
+        limit_voltage(self.current_limit, va, back_emf, resistance)
     }
+}
+
+/// `va` clamped to `back_emf ± current_limit·resistance`, lane by lane.
+#[inline(always)]
+pub fn limit_voltage<R: Real>(current_limit: R, va: R, back_emf: R, resistance: R) -> R {
+    let span = current_limit * resistance;
+    let (lo, hi) = (back_emf - span, back_emf + span);
+    // NaN anywhere (a state that blew up) stays NaN for the integrator to report; so does an
+    // empty range (a negative limit or resistance).
+    let bad = lo.is_nan() | hi.is_nan() | lo.gt(hi) | va.is_nan();
+    R::select(bad, R::splat(f64::NAN), va.max(lo).min(hi))
 }
 
 #[cfg(test)]

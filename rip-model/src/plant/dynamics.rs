@@ -4,9 +4,11 @@
 //! State `x = [θ1, θ̇1, θ2, θ̇2, I]`. The motor current `I` is a true state only when the motor has
 //! an inductance; otherwise it follows eq. 8 instantly, `x[4]` stays 0 and is ignored.
 
+use crate::plant::bridge::limit_voltage;
 use crate::plant::furuta::{Eom, Furuta};
-use crate::plant::motor::{Friction, MotorModel, STICK_VELOCITY};
-use crate::plant::params::{Bridge, PlantParams};
+use crate::plant::motor::{MotorModel, STICK_VELOCITY};
+use crate::plant::params::PlantParams;
+use crate::plant::real::{Real, branch};
 
 /// Number of state variables.
 pub const STATE_LEN: usize = 5;
@@ -21,38 +23,59 @@ pub const STATE_NAMES: [&str; STATE_LEN] = [
     "motor current",
 ];
 
-/// What acts on the plant during one integration substep.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Drive {
+/// What acts on the plant during one integration substep (one run's as `f64`, or one run's per
+/// lane of a vector: see [`Real`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive<R: Real = f64> {
     /// Average bridge voltage (before the current limit), V; held over the control period.
-    pub voltage: f64,
+    pub voltage: R,
     /// Disturbance torque on the arm, N·m.
-    pub arm_torque: f64,
+    pub arm_torque: R,
     /// Disturbance torque on the pendulum, N·m.
-    pub pendulum_torque: f64,
+    pub pendulum_torque: R,
     /// The arm is mechanically locked (a stalled motor fault): θ̇1 = θ̈1 = 0.
-    pub arm_locked: bool,
+    pub arm_locked: R::Mask,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Self { voltage: 0.0, arm_torque: 0.0, pendulum_torque: 0.0, arm_locked: false }
+    }
+}
+
+impl<R: Real> Drive<R> {
+    /// One run's drive per lane: lane `i` is `lane(i)`.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a Drive) -> Self {
+        Self {
+            voltage: R::from_fn(|i| lane(i).voltage),
+            arm_torque: R::from_fn(|i| lane(i).arm_torque),
+            pendulum_torque: R::from_fn(|i| lane(i).pendulum_torque),
+            arm_locked: R::mask_from_fn(|i| lane(i).arm_locked),
+        }
+    }
 }
 
 /// With the arm held: the friction torque that holding takes (given the motor torque and the
 /// disturbances), and the accelerations `[0, θ̈2]`.
-fn hold(e: &Eom, motor_torque: f64, d: &Drive) -> (f64, [f64; 2]) {
+#[inline(always)]
+fn hold<R: Real>(e: &Eom<R>, motor_torque: R, d: &Drive<R>) -> (R, [R; 2]) {
     let [acc2, tau_hold] = e.held_arm(d.pendulum_torque);
-    (tau_hold - motor_torque - d.arm_torque, [0.0, acc2])
+    (tau_hold - motor_torque - d.arm_torque, [R::splat(0.0), acc2])
 }
 
-/// The assembled plant ODE.
+/// The assembled plant ODE (one run's as `f64`, or one run's per lane of a vector: see [`Real`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Plant {
-    furuta: Furuta,
-    motor: MotorModel,
-    bridge: Bridge,
+pub struct Plant<R: Real = f64> {
+    furuta: Furuta<R>,
+    motor: MotorModel<R>,
+    /// The bridge's current limit, A.
+    current_limit: R,
 }
 
 impl Plant {
     /// Builds the ODE from the parameters.
     pub fn new(p: &PlantParams) -> Self {
-        Self { furuta: Furuta::new(p), motor: MotorModel::new(&p.motor), bridge: p.bridge.clone() }
+        Self { furuta: Furuta::new(p), motor: MotorModel::new(&p.motor), current_limit: p.bridge.current_limit }
     }
 
     /// The smooth part of the plant: no Coulomb/breakaway friction, no current limit, no
@@ -65,94 +88,112 @@ impl Plant {
         q.bridge.current_limit = f64::INFINITY;
         Self::new(&q)
     }
+}
+
+impl<R: Real> Plant<R> {
+    /// One run's plant per lane: lane `i` is `lane(i)`'s.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a Plant) -> Self {
+        Self {
+            furuta: Furuta::gather(|i| &lane(i).furuta),
+            motor: MotorModel::gather(|i| &lane(i).motor),
+            current_limit: R::from_fn(|i| lane(i).current_limit),
+        }
+    }
 
     /// The mechanical coefficients.
-    pub fn furuta(&self) -> &Furuta {
+    pub fn furuta(&self) -> &Furuta<R> {
         &self.furuta
     }
 
     /// The motor constants.
-    pub fn motor(&self) -> &MotorModel {
+    pub fn motor(&self) -> &MotorModel<R> {
         &self.motor
     }
 
     /// Motor current at state `x` under bridge voltage `voltage`, A: the state `x[4]` with
     /// inductance, else eq. 8 with the bridge's current limit applied.
-    #[inline]
-    pub fn current(&self, x: &State, voltage: f64) -> f64 {
-        match self.motor.inductance {
-            Some(_) => x[4],
-            None => {
-                let emf = self.motor.back_emf(x[1]);
-                let v = self.bridge.limit_voltage(voltage, emf, self.motor.resistance);
-                (v - emf) / self.motor.resistance
-            }
-        }
+    #[inline(always)]
+    pub fn current(&self, x: &[R; STATE_LEN], voltage: R) -> R {
+        let m = &self.motor;
+        branch(
+            m.has_inductance,
+            || x[4],
+            || {
+                let emf = m.back_emf(x[1]);
+                let v = limit_voltage(self.current_limit, voltage, emf, m.resistance);
+                (v - emf) / m.resistance
+            },
+        )
     }
 
     /// `dx/dt` at state `x` under drive `d`.
-    #[inline]
-    pub fn derivative(&self, x: &State, d: &Drive) -> State {
+    #[inline(always)]
+    pub fn derivative(&self, x: &[R; STATE_LEN], d: &Drive<R>) -> [R; STATE_LEN] {
+        let zero = R::splat(0.0);
+        let m = &self.motor;
         let e = self.furuta.eom(&[x[0], x[1], x[2], x[3]]);
         let current = self.current(x, d.voltage);
-        let tau_m = self.motor.torque(current);
-        let solve = |friction: f64| e.accelerations([tau_m + d.arm_torque + friction, d.pendulum_torque]);
-        let acc = if d.arm_locked {
-            hold(&e, tau_m, d).1
-        } else if self.motor.has_friction() {
-            if x[1].abs() > STICK_VELOCITY {
-                // Slipping: kinetic friction against the motion (what `friction` returns here,
-                // without computing the holding torque it does not need).
-                solve(-self.motor.coulomb.copysign(x[1]))
-            } else {
-                let (need, held) = hold(&e, tau_m, d);
-                match self.motor.friction(x[1], need) {
-                    Friction::Stick => held,
-                    Friction::Torque(f) => solve(f),
-                }
-            }
-        } else {
-            solve(0.0)
-        };
-        let di = match self.motor.inductance {
-            Some(l) => {
-                let r = self.motor.current_rate(l, d.voltage, x[4], x[1]);
+        let tau_m = m.torque(current);
+        let solve = |friction: R| e.accelerations([tau_m + d.arm_torque + friction, d.pendulum_torque]);
+        let acc = branch(
+            d.arm_locked,
+            || hold(&e, tau_m, d).1,
+            || {
+                branch(
+                    m.has_friction(),
+                    || {
+                        branch(
+                            x[1].abs().gt(R::splat(STICK_VELOCITY)),
+                            // Slipping: kinetic friction against the motion (without computing
+                            // the holding torque it does not need).
+                            || solve(m.kinetic(x[1])),
+                            || {
+                                let (need, held) = hold(&e, tau_m, d);
+                                let (stick, f) = m.near_rest(need);
+                                branch(stick, || held, || solve(f))
+                            },
+                        )
+                    },
+                    || solve(zero),
+                )
+            },
+        );
+        let di = branch(
+            m.has_inductance,
+            || {
+                let r = m.current_rate(d.voltage, x[4], x[1]);
                 // The bridge chops: at the limit, current cannot grow further.
-                let lim = self.bridge.current_limit;
-                if (x[4] >= lim && r > 0.0) || (x[4] <= -lim && r < 0.0) { 0.0 } else { r }
-            }
-            None => 0.0,
-        };
-        let arm_rate = if d.arm_locked { 0.0 } else { x[1] };
+                let lim = self.current_limit;
+                let chopped = (x[4].ge(lim) & r.gt(zero)) | (x[4].le(-lim) & r.lt(zero));
+                R::select(chopped, zero, r)
+            },
+            || zero,
+        );
+        let arm_rate = R::select(d.arm_locked, zero, x[1]);
         [arm_rate, acc[0], x[3], acc[1], di]
     }
 
     /// Projections after an RK4 substep from `before` to `x`: arm lock, current clamp, and the
     /// stick capture of [`crate::plant::motor`] (θ̇1 → 0 when the arm would stick and its rate is
     /// inside the stick band or changed sign).
-    pub fn settle(&self, before: &State, x: &mut State, d: &Drive) {
-        if self.motor.inductance.is_some() {
-            let lim = self.bridge.current_limit;
-            x[4] = x[4].clamp(-lim, lim);
+    #[inline(always)]
+    pub fn settle(&self, before: &[R; STATE_LEN], x: &mut [R; STATE_LEN], d: &Drive<R>) {
+        let zero = R::splat(0.0);
+        let m = &self.motor;
+        let lim = self.current_limit;
+        x[4] = R::select(m.has_inductance, x[4].clamp(-lim, lim), x[4]);
+        let crossed = before[1].ne(zero) & before[1].signum().ne(x[1].signum());
+        let inside = !(x[1].abs().gt(R::splat(STICK_VELOCITY)) & !crossed);
+        let candidate = !d.arm_locked & m.has_friction() & x[1].ne(zero) & inside;
+        if R::any(candidate) {
+            let mut rest = *x;
+            rest[1] = zero;
+            let e = self.furuta.eom(&[rest[0], zero, rest[2], rest[3]]);
+            let tau_m = m.torque(self.current(&rest, d.voltage));
+            let capture = candidate & hold(&e, tau_m, d).0.abs().le(m.breakaway);
+            x[1] = R::select(capture, zero, x[1]);
         }
-        if d.arm_locked {
-            x[1] = 0.0;
-            return;
-        }
-        if !self.motor.has_friction() || x[1] == 0.0 {
-            return;
-        }
-        let crossed = before[1] != 0.0 && before[1].signum() != x[1].signum();
-        if x[1].abs() > STICK_VELOCITY && !crossed {
-            return;
-        }
-        let mut rest = *x;
-        rest[1] = 0.0;
-        let e = self.furuta.eom(&[rest[0], 0.0, rest[2], rest[3]]);
-        let tau_m = self.motor.torque(self.current(&rest, d.voltage));
-        if hold(&e, tau_m, d).0.abs() <= self.motor.breakaway {
-            x[1] = 0.0;
-        }
+        x[1] = R::select(d.arm_locked, zero, x[1]);
     }
 }
 

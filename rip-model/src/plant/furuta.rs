@@ -13,62 +13,97 @@
 //! ```
 
 use crate::plant::params::PlantParams;
+use crate::plant::real::Real;
 
-/// The constant coefficients of the equations of motion, computed once from [`PlantParams`].
+/// The constant coefficients of the equations of motion, computed once from [`PlantParams`]
+/// (one run's as `f64`, or one run's per lane of a vector: see [`Real`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Furuta {
+pub struct Furuta<R: Real = f64> {
     /// `J1zz + Jrotor + m1 l1² + m2 L1²`: the arm's inertia about the motor axis, rotor included, kg·m².
-    pub arm_inertia: f64,
+    pub arm_inertia: R,
     /// `J2yy + m2 l2²`, kg·m² (multiplies sin²θ2 in M11).
-    pub pend_yy: f64,
+    pub pend_yy: R,
     /// `J2xx`, kg·m² (multiplies cos²θ2 in M11).
-    pub pend_xx: f64,
+    pub pend_xx: R,
     /// `m2 L1 l2`, kg·m²: the arm–pendulum coupling.
-    pub coupling: f64,
+    pub coupling: R,
     /// `J2zz + m2 l2²`, kg·m²: the pendulum's inertia about its pivot.
-    pub pend_inertia: f64,
+    pub pend_inertia: R,
     /// `m2 l2² + J2yy − J2xx`, kg·m²: the gyroscopic/centrifugal coefficient.
-    pub pend_diff: f64,
+    pub pend_diff: R,
     /// `g m2 l2`, N·m: the gravity torque amplitude.
-    pub gravity_torque: f64,
+    pub gravity_torque: R,
     /// Arm viscous damping b1, N·m·s/rad.
-    pub b1: f64,
+    pub b1: R,
     /// Pendulum viscous damping b2, N·m·s/rad.
-    pub b2: f64,
+    pub b2: R,
 }
 
 /// The equations of motion evaluated at one state: `M·q̈ + h = τ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Eom {
+pub struct Eom<R: Real = f64> {
     /// Mass matrix entry M11, kg·m².
-    pub m11: f64,
+    pub m11: R,
     /// Mass matrix entry M12 = M21, kg·m².
-    pub m12: f64,
+    pub m12: R,
     /// Mass matrix entry M22, kg·m².
-    pub m22: f64,
+    pub m22: R,
     /// Velocity, damping and gravity terms of the arm equation, N·m.
-    pub h1: f64,
+    pub h1: R,
     /// Velocity, damping and gravity terms of the pendulum equation, N·m.
-    pub h2: f64,
+    pub h2: R,
 }
 
-impl Eom {
+impl<R: Real> Eom<R> {
     /// Accelerations `[θ̈1, θ̈2]` under joint torques `tau = [τ1, τ2]`, by Cramer's rule on the
     /// 2×2 mass matrix (positive definite for physical parameters, so `det > 0`).
-    #[inline]
-    pub fn accelerations(&self, tau: [f64; 2]) -> [f64; 2] {
+    #[inline(always)]
+    pub fn accelerations(&self, tau: [R; 2]) -> [R; 2] {
         let r1 = tau[0] - self.h1;
         let r2 = tau[1] - self.h2;
-        let inv_det = 1.0 / (self.m11 * self.m22 - self.m12 * self.m12);
+        let inv_det = R::splat(1.0) / (self.m11 * self.m22 - self.m12 * self.m12);
         [(self.m22 * r1 - self.m12 * r2) * inv_det, (self.m11 * r2 - self.m12 * r1) * inv_det]
     }
 
     /// With the arm held (θ̈1 = 0): the pendulum's acceleration and the arm torque that holding
     /// takes, `[θ̈2, τ1_hold]`, given the pendulum torque `tau2`.
-    #[inline]
-    pub fn held_arm(&self, tau2: f64) -> [f64; 2] {
+    #[inline(always)]
+    pub fn held_arm(&self, tau2: R) -> [R; 2] {
         let acc2 = (tau2 - self.h2) / self.m22;
         [acc2, self.m12 * acc2 + self.h1]
+    }
+}
+
+impl<R: Real> Furuta<R> {
+    /// Mass matrix and bias terms at mechanical state `x = [θ1, θ̇1, θ2, θ̇2]`.
+    #[inline(always)]
+    pub fn eom(&self, x: &[R; 4]) -> Eom<R> {
+        let (w1, th2, w2) = (x[1], x[2], x[3]);
+        let (s, c) = crate::plant::trig::sin_cos(th2);
+        let s2 = R::splat(2.0) * s * c; // sin 2θ2 without a second transcendental
+        Eom {
+            m11: self.arm_inertia + self.pend_yy * s * s + self.pend_xx * c * c,
+            m12: self.coupling * c,
+            m22: self.pend_inertia,
+            h1: -self.coupling * s * w2 * w2 + w1 * w2 * s2 * self.pend_diff + self.b1 * w1,
+            h2: R::splat(-0.5) * w1 * w1 * s2 * self.pend_diff + self.b2 * w2 + self.gravity_torque * s,
+        }
+    }
+
+    /// One run's coefficients per lane: lane `i` is `lane(i)`'s.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a Furuta) -> Self {
+        let g = |f: fn(&Furuta) -> f64| R::from_fn(|i| f(lane(i)));
+        Self {
+            arm_inertia: g(|f| f.arm_inertia),
+            pend_yy: g(|f| f.pend_yy),
+            pend_xx: g(|f| f.pend_xx),
+            coupling: g(|f| f.coupling),
+            pend_inertia: g(|f| f.pend_inertia),
+            pend_diff: g(|f| f.pend_diff),
+            gravity_torque: g(|f| f.gravity_torque),
+            b1: g(|f| f.b1),
+            b2: g(|f| f.b2),
+        }
     }
 }
 
@@ -87,21 +122,6 @@ impl Furuta {
             gravity_torque: p.gravity * b.mass * b.com,
             b1: a.damping,
             b2: b.damping,
-        }
-    }
-
-    /// Mass matrix and bias terms at mechanical state `x = [θ1, θ̇1, θ2, θ̇2]`.
-    #[inline]
-    pub fn eom(&self, x: &[f64; 4]) -> Eom {
-        let (w1, th2, w2) = (x[1], x[2], x[3]);
-        let (s, c) = crate::plant::trig::sin_cos(th2);
-        let s2 = 2.0 * s * c; // sin 2θ2 without a second transcendental
-        Eom {
-            m11: self.arm_inertia + self.pend_yy * s * s + self.pend_xx * c * c,
-            m12: self.coupling * c,
-            m22: self.pend_inertia,
-            h1: -self.coupling * s * w2 * w2 + w1 * w2 * s2 * self.pend_diff + self.b1 * w1,
-            h2: -0.5 * w1 * w1 * s2 * self.pend_diff + self.b2 * w2 + self.gravity_torque * s,
         }
     }
 

@@ -7,6 +7,7 @@
 use std::fmt;
 
 use crate::plant::dynamics::{Drive, Plant, STATE_LEN, STATE_NAMES, State};
+use crate::plant::real::Real;
 
 /// The state stopped being finite: where and when.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,30 +35,70 @@ impl fmt::Display for NonFinite {
 
 impl std::error::Error for NonFinite {}
 
-#[inline]
-fn axpy(x: &State, h: f64, k: &State) -> State {
+#[inline(always)]
+fn axpy<R: Real>(x: &[R; STATE_LEN], h: R, k: &[R; STATE_LEN]) -> [R; STATE_LEN] {
     let mut y = *x;
     for i in 0..STATE_LEN {
-        y[i] += h * k[i];
+        y[i] = y[i] + h * k[i];
     }
     y
+}
+
+/// The drives of one RK4 step of length `h` from `t`: at its start, middle and end.
+#[inline(always)]
+pub fn stage_drives(t: f64, h: f64, drive: &impl Fn(f64) -> Drive) -> [Drive; 3] {
+    [drive(t), drive(t + 0.5 * h), drive(t + h)]
 }
 
 /// One classical RK4 step of length `h` from `(t, x)`, without projections.
 #[inline]
 pub fn rk4(plant: &Plant, x: &State, t: f64, h: f64, drive: &impl Fn(f64) -> Drive) -> State {
-    let d0 = drive(t);
-    let dm = drive(t + 0.5 * h);
-    let d1 = drive(t + h);
-    let k1 = plant.derivative(x, &d0);
-    let k2 = plant.derivative(&axpy(x, 0.5 * h, &k1), &dm);
-    let k3 = plant.derivative(&axpy(x, 0.5 * h, &k2), &dm);
-    let k4 = plant.derivative(&axpy(x, h, &k3), &d1);
+    rk4_staged(plant, x, h, &stage_drives(t, h, drive))
+}
+
+/// One classical RK4 step of length `h` from `x` under the drives `d` of [`stage_drives`],
+/// without projections; lane by lane.
+#[inline(always)]
+pub fn rk4_staged<R: Real>(plant: &Plant<R>, x: &[R; STATE_LEN], h: R, d: &[Drive<R>; 3]) -> [R; STATE_LEN] {
+    let half = R::splat(0.5) * h;
+    let k1 = plant.derivative(x, &d[0]);
+    let k2 = plant.derivative(&axpy(x, half, &k1), &d[1]);
+    let k3 = plant.derivative(&axpy(x, half, &k2), &d[1]);
+    let k4 = plant.derivative(&axpy(x, h, &k3), &d[2]);
     let mut y = *x;
     for i in 0..STATE_LEN {
-        y[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        y[i] = y[i] + h / 6.0 * (k1[i] + R::splat(2.0) * (k2[i] + k3[i]) + k4[i]);
     }
     y
+}
+
+/// One substep without the finiteness check, lane by lane: RK4, then stick capture / current
+/// clamp / arm lock, then the arm stops `(min, max)` (inelastic: the angle is clamped and
+/// velocity into the stop is zeroed). A lane without stops has `(−∞, +∞)`, which never acts.
+#[inline(always)]
+pub fn substep<R: Real>(plant: &Plant<R>, stops: Option<(R, R)>, x: &mut [R; STATE_LEN], h: R, d: &[Drive<R>; 3]) {
+    let before = *x;
+    *x = rk4_staged(plant, x, h, d);
+    plant.settle(&before, x, &d[2]);
+    if let Some((lo, hi)) = stops {
+        let zero = R::splat(0.0);
+        let below = x[0].lt(lo);
+        let above = !below & x[0].gt(hi);
+        x[0] = R::select(below, lo, R::select(above, hi, x[0]));
+        x[1] = R::select(below, x[1].max(zero), R::select(above, x[1].min(zero), x[1]));
+    }
+}
+
+/// [`NonFinite`] for the first state variable of `x` that is NaN or infinite at `time`.
+///
+/// # Errors
+/// That [`NonFinite`].
+#[inline]
+pub fn check_finite(x: &State, time: f64) -> Result<(), NonFinite> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(NonFinite { time, index, variable: STATE_NAMES[index], value: x[index] }),
+    }
 }
 
 /// One substep: RK4, then stick capture / current clamp / arm lock, then the arm stops
@@ -74,22 +115,8 @@ pub fn step(
     h: f64,
     drive: &impl Fn(f64) -> Drive,
 ) -> Result<(), NonFinite> {
-    let before = *x;
-    *x = rk4(plant, x, t, h, drive);
-    plant.settle(&before, x, &drive(t + h));
-    if let Some((lo, hi)) = stops {
-        if x[0] < lo {
-            x[0] = lo;
-            x[1] = x[1].max(0.0);
-        } else if x[0] > hi {
-            x[0] = hi;
-            x[1] = x[1].min(0.0);
-        }
-    }
-    match x.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(NonFinite { time: t + h, index, variable: STATE_NAMES[index], value: x[index] }),
-    }
+    substep(plant, stops, x, h, &stage_drives(t, h, drive));
+    check_finite(x, t + h)
 }
 
 /// RK4 over control periods: a plant, its arm stops, and the substep count.

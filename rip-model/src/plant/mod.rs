@@ -2,7 +2,8 @@
 //!
 //! The pipeline inside this module: [`params`] (what the plant is, SI, as elaboration of `[plant]`
 //! produces it) → [`furuta`], [`motor`], [`bridge`], [`sensors`] (the parts) → [`dynamics`] (the
-//! parts assembled into one ODE) → [`integrate`] (fixed-step RK4). [`linearize`] gives the upright
+//! parts assembled into one ODE) → [`integrate`] (fixed-step RK4), all written over [`real::Real`] so
+//! one run (`f64`) and a batch of runs in SIMD lanes share every formula. [`linearize`] gives the upright
 //! linear model for analysis. The closed loop that runs a controller against the plant is
 //! [`crate::sim`].
 
@@ -13,6 +14,7 @@ pub mod integrate;
 pub mod linearize;
 pub mod motor;
 pub mod params;
+pub mod real;
 pub mod sensors;
 pub mod trig;
 

@@ -18,6 +18,7 @@
 //! sub-breakaway torque therefore stays at exactly the same angle.
 
 use crate::plant::params::Motor;
+use crate::plant::real::Real;
 
 /// Half-width of the velocity band in which the arm may stick, rad/s. Small against any motion
 /// of interest (0.06 °/s); captures that jump across it are caught by the sign-change rule.
@@ -32,21 +33,24 @@ pub enum Friction {
     Torque(f64),
 }
 
-/// Motor constants, flattened for the ODE's inner loop.
+/// Motor constants, flattened for the ODE's inner loop (one run's as `f64`, or one run's per
+/// lane of a vector: see [`Real`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MotorModel {
+pub struct MotorModel<R: Real = f64> {
     /// Armature resistance, Ω.
-    pub resistance: f64,
-    /// Armature inductance, H, if modelled.
-    pub inductance: Option<f64>,
+    pub resistance: R,
+    /// Whether the armature inductance is modelled (`[plant.motor] inductance`).
+    pub has_inductance: R::Mask,
+    /// Armature inductance, H, where [`MotorModel::has_inductance`]; 0 elsewhere.
+    pub inductance: R,
     /// `N·Kt`, torque per ampere at the arm, N·m/A.
-    pub torque_per_amp: f64,
+    pub torque_per_amp: R,
     /// `Kv·N`, back-EMF per arm rad/s, V·s/rad.
-    pub emf_per_rad_s: f64,
+    pub emf_per_rad_s: R,
     /// Coulomb friction at the arm, N·m.
-    pub coulomb: f64,
+    pub coulomb: R,
     /// Breakaway friction at the arm, N·m.
-    pub breakaway: f64,
+    pub breakaway: R,
 }
 
 impl MotorModel {
@@ -54,7 +58,8 @@ impl MotorModel {
     pub fn new(m: &Motor) -> Self {
         Self {
             resistance: m.resistance,
-            inductance: m.inductance,
+            has_inductance: m.inductance.is_some(),
+            inductance: m.inductance.unwrap_or(0.0),
             torque_per_amp: m.gear_ratio * m.torque_constant,
             emf_per_rad_s: m.gear_ratio * m.back_emf_constant,
             coulomb: m.coulomb_friction,
@@ -62,47 +67,77 @@ impl MotorModel {
         }
     }
 
-    /// Back-EMF at arm rate `omega1`, V.
-    #[inline]
-    pub fn back_emf(&self, omega1: f64) -> f64 {
-        self.emf_per_rad_s * omega1
-    }
-
-    /// Steady-state armature current (eq. 8) under terminal voltage `va`, A.
-    #[inline]
-    pub fn current(&self, va: f64, omega1: f64) -> f64 {
-        (va - self.back_emf(omega1)) / self.resistance
-    }
-
-    /// `dI/dt` with inductance `l`, A/s.
-    #[inline]
-    pub fn current_rate(&self, l: f64, va: f64, current: f64, omega1: f64) -> f64 {
-        (va - self.resistance * current - self.back_emf(omega1)) / l
-    }
-
-    /// Torque at the arm from armature current `current`, N·m.
-    #[inline]
-    pub fn torque(&self, current: f64) -> f64 {
-        self.torque_per_amp * current
-    }
-
-    /// Whether any Coulomb or breakaway friction is modelled.
-    #[inline]
-    pub fn has_friction(&self) -> bool {
-        self.coulomb > 0.0 || self.breakaway > 0.0
-    }
-
     /// Friction at arm rate `omega1`, given the torque `hold` that friction would have to supply
     /// to keep the arm's acceleration at zero (only consulted near rest).
     #[inline]
     pub fn friction(&self, omega1: f64, hold: f64) -> Friction {
         if omega1.abs() > STICK_VELOCITY {
-            Friction::Torque(-self.coulomb.copysign(omega1))
-        } else if hold.abs() <= self.breakaway {
-            Friction::Stick
+            Friction::Torque(self.kinetic(omega1))
         } else {
-            Friction::Torque(self.coulomb.copysign(hold))
+            match self.near_rest(hold) {
+                (true, _) => Friction::Stick,
+                (false, f) => Friction::Torque(f),
+            }
         }
+    }
+}
+
+impl<R: Real> MotorModel<R> {
+    /// One run's constants per lane: lane `i` is `lane(i)`'s.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a MotorModel) -> Self {
+        let g = |f: fn(&MotorModel) -> f64| R::from_fn(|i| f(lane(i)));
+        Self {
+            resistance: g(|m| m.resistance),
+            has_inductance: R::mask_from_fn(|i| lane(i).has_inductance),
+            inductance: g(|m| m.inductance),
+            torque_per_amp: g(|m| m.torque_per_amp),
+            emf_per_rad_s: g(|m| m.emf_per_rad_s),
+            coulomb: g(|m| m.coulomb),
+            breakaway: g(|m| m.breakaway),
+        }
+    }
+
+    /// Back-EMF at arm rate `omega1`, V.
+    #[inline(always)]
+    pub fn back_emf(&self, omega1: R) -> R {
+        self.emf_per_rad_s * omega1
+    }
+
+    /// Steady-state armature current (eq. 8) under terminal voltage `va`, A.
+    #[inline(always)]
+    pub fn current(&self, va: R, omega1: R) -> R {
+        (va - self.back_emf(omega1)) / self.resistance
+    }
+
+    /// `dI/dt` with the inductance, A/s.
+    #[inline(always)]
+    pub fn current_rate(&self, va: R, current: R, omega1: R) -> R {
+        (va - self.resistance * current - self.back_emf(omega1)) / self.inductance
+    }
+
+    /// Torque at the arm from armature current `current`, N·m.
+    #[inline(always)]
+    pub fn torque(&self, current: R) -> R {
+        self.torque_per_amp * current
+    }
+
+    /// Whether any Coulomb or breakaway friction is modelled.
+    #[inline(always)]
+    pub fn has_friction(&self) -> R::Mask {
+        self.coulomb.gt(R::splat(0.0)) | self.breakaway.gt(R::splat(0.0))
+    }
+
+    /// Kinetic friction while slipping at arm rate `omega1`: against the motion, N·m.
+    #[inline(always)]
+    pub fn kinetic(&self, omega1: R) -> R {
+        -self.coulomb.copysign(omega1)
+    }
+
+    /// Near rest, given the holding torque `hold`: whether the arm sticks, and otherwise the
+    /// kinetic friction it breaks away against (opposing the holding direction), N·m.
+    #[inline(always)]
+    pub fn near_rest(&self, hold: R) -> (R::Mask, R) {
+        (hold.abs().le(self.breakaway), self.coulomb.copysign(hold))
     }
 }
 

@@ -9,6 +9,8 @@
 
 #![allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit as published
 
+use crate::plant::real::Real;
+
 const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
 // π/2 in 33-bit pieces (fdlibm's pio2_1, pio2_2, pio2_3): n·P1 and n·P2 are exact for n < 2^20.
 const P1: f64 = 1.570_796_326_734_125_614_17;
@@ -31,32 +33,46 @@ const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 /// sin and cos of `x` on [−π/4, π/4] (fdlibm kernels, tail y = 0).
-#[inline]
-fn kernel(x: f64) -> (f64, f64) {
+#[inline(always)]
+fn kernel<R: Real>(x: R) -> (R, R) {
+    let c = R::splat;
     let z = x * x;
-    let s = x + x * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z * r);
-    (s, c)
+    let s = x + x * z * (c(S1) + z * (c(S2) + z * (c(S3) + z * (c(S4) + z * (c(S5) + z * S6)))));
+    let r = z * (c(C1) + z * (c(C2) + z * (c(C3) + z * (c(C4) + z * (c(C5) + z * C6)))));
+    let hz = z * 0.5;
+    let w = c(1.0) - hz;
+    let cos = w + (((c(1.0) - w) - hz) + z * r);
+    (s, cos)
 }
 
-/// `(sin x, cos x)`.
-#[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() >= MEDIUM {
-        return x.sin_cos();
+/// `(sin x, cos x)`, lane by lane.
+#[inline(always)]
+pub fn sin_cos<R: Real>(x: R) -> (R, R) {
+    let far = x.is_nan() | x.abs().ge(R::splat(MEDIUM));
+    if R::all(far) {
+        return library(x);
     }
-    let n = (x * INV_PIO2).round();
+    let n = (x * INV_PIO2).round_small();
     let y = ((x - n * P1) - n * P2) - n * P3;
     let (s, c) = kernel(y);
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    // The quadrant n mod 4, in floats: ⌊n/4⌋ is n/4 − 3/8 rounded (no ties), all exact for
+    // |n| < 2^20.
+    let q = n - ((n * 0.25 - 0.375).round_small() * 4.0);
+    let odd = q.eq(R::splat(1.0)) | q.eq(R::splat(3.0));
+    let (a, b) = (R::select(odd, c, s), R::select(odd, s, c));
+    let sin = R::select(q.ge(R::splat(2.0)), -a, a);
+    let cos = R::select(q.eq(R::splat(1.0)) | q.eq(R::splat(2.0)), -b, b);
+    if R::any(far) {
+        let (ls, lc) = library(x);
+        return (R::select(far, ls, sin), R::select(far, lc, cos));
     }
+    (sin, cos)
+}
+
+/// The C library's `sin` and `cos`, lane by lane.
+#[cold]
+fn library<R: Real>(x: R) -> (R, R) {
+    (R::from_fn(|i| x.lane(i).sin()), R::from_fn(|i| x.lane(i).cos()))
 }
 
 #[cfg(test)]

@@ -7,24 +7,25 @@
 //! scenario's `[[scenario.require]]` bounds against them, and [`report`] writes the trace as CSV,
 //! the plot as SVG, and the results as JSON.
 
+pub mod batch;
 pub mod events;
 pub mod metrics;
 pub mod model_controller;
 pub mod report;
 pub mod requirements;
+mod run_state;
 pub mod svg;
 
-use std::f64::consts::PI;
 use std::fmt;
 
-use crate::ir::{Joint, Scenario};
+use crate::ir::Scenario;
 use crate::plant::bridge::Actuation;
-use crate::plant::dynamics::{Drive, Plant, STATE_NAMES, State};
+use crate::plant::dynamics::{STATE_NAMES, State};
 use crate::plant::integrate::{self, NonFinite};
 use crate::plant::params::PlantParams;
-use crate::plant::sensors::{self, SensorBank};
-use events::{Events, TIME_SLACK};
+use run_state::RunState;
 
+pub use batch::{BatchRun, simulate_batch};
 pub use metrics::Metrics;
 pub use model_controller::ModelController;
 pub use requirements::{RequirementResult, behaviour, behaviour_of, check_requirements};
@@ -229,92 +230,21 @@ pub fn simulate(
     period: f64,
     controller: &mut dyn Controller,
 ) -> Result<Trace, SimError> {
-    validate(scenario, period).map_err(SimError::Invalid)?;
-    let events = Events::new(scenario, p).map_err(SimError::Invalid)?;
-    let plant = Plant::new(p);
-    let sc = scenario;
-    let periods = (sc.duration / period).round() as usize;
-    let h = period / f64::from(sc.substeps);
-    let mut x: State = [sc.initial_arm, 0.0, PI + sc.initial_tilt, sc.initial_rate, 0.0];
-    let mut bank = SensorBank::new(sc.seed);
-    let mut next_impulse = 0;
-    let quiet = events.is_quiet();
-
+    let mut run = RunState::new(p, scenario, period)?;
+    let mut x = run.initial_state();
     controller.reset();
-    let mut pending = Actuation::OFF;
-    let mut counts = Vec::with_capacity(p.sensors.len());
-    let mut burst = Vec::with_capacity(p.sensors.len());
-    let mut rows = Vec::with_capacity(periods.min(1 << 16));
-    let mut diverged = None;
-    let mut final_time = periods as f64 * period;
-    'periods: for k in 0..periods {
-        let t = k as f64 * period;
-        let start = x;
-        events.burst_noise_at(t, &mut burst);
-        bank.sample(&p.sensors, &x, sc.noise, &burst, &mut counts);
-        events.corrupt_counts(t, &mut counts);
-        for (c, s) in counts.iter_mut().zip(&p.sensors) {
-            if let Some(max) = sensors::max_count(s) {
-                *c = (*c).clamp(0, max);
-            }
-        }
-        let commanded = controller.step(&counts);
-        let probe = controller.probe();
-        let act = if sc.delay { std::mem::replace(&mut pending, commanded) } else { commanded };
-        let out = p.bridge.output(&act, events.supply_scale_at(t));
-        rows.push(TraceRow {
-            t,
-            arm: x[0],
-            tilt: sensors::tilt(x[2]),
-            arm_rate: x[1],
-            tilt_rate: x[3],
-            current: plant.current(&x, out.voltage),
-            voltage: out.voltage,
-            actuation: act,
-            shoot_through: out.shoot_through,
-            probe,
-            counts: counts.clone(),
-        });
-        for j in 0..sc.substeps {
-            let ts = t + f64::from(j) * h;
-            while let Some(&(time, joint, impulse)) = events.impulses.get(next_impulse) {
-                if time > ts + TIME_SLACK {
-                    break;
-                }
-                let dq = match joint {
-                    Joint::Arm => [impulse, 0.0],
-                    Joint::Pendulum => [0.0, impulse],
-                };
-                let dw = plant.furuta().impulse_response(x[2], dq);
-                x[1] += dw[0];
-                x[3] += dw[1];
-                next_impulse += 1;
-            }
-            if quiet {
-                // No torques, stalls or sags: the drive is the held voltage alone.
-                let drive = Drive { voltage: out.voltage, ..Drive::default() };
-                if let Err(e) = integrate::step(&plant, p.arm_stops, &mut x, ts, h, &|_| drive) {
-                    (diverged, x, final_time) = (Some(e), start, t);
-                    break 'periods;
-                }
-                continue;
-            }
-            let arm_locked = events.arm_locked_at(ts);
-            if arm_locked {
-                x[1] = 0.0;
-            }
-            let voltage = p.bridge.output(&act, events.supply_scale_at(ts)).voltage;
-            let drive = |tt: f64| {
-                let [arm_torque, pendulum_torque] = events.torque_at(tt);
-                Drive { voltage, arm_torque, pendulum_torque, arm_locked }
-            };
-            if let Err(e) = integrate::step(&plant, p.arm_stops, &mut x, ts, h, &drive) {
-                (diverged, x, final_time) = (Some(e), start, t);
+    'periods: for k in 0..run.periods {
+        run.begin_period(k, &x, controller);
+        for j in 0..run.substeps() {
+            let drives = run.before_substep(j, &mut x);
+            integrate::substep(&run.plant, p.arm_stops, &mut x, run.h, &drives);
+            if let Err(e) = integrate::check_finite(&x, run.substep_time(j) + run.h) {
+                run.diverge(e, &mut x);
                 break 'periods;
             }
         }
     }
-    Ok(Trace { period, rows, final_time, final_state: x, diverged })
+    Ok(run.finish(x))
 }
 
 /// Runs the plant open loop (motor off: both direction pins low) through `scenario`.
@@ -350,7 +280,7 @@ pub fn plain_scenario(name: &str, duration: f64) -> Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind};
+    use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind, Joint};
     use crate::plant::fixtures::paper;
 
     /// Bang-bang on the pot error with a deadband; arbitrary but deterministic and noise-driven.
@@ -631,7 +561,7 @@ mod convergence {
 #[cfg(test)]
 mod hostile {
     use super::*;
-    use crate::ir::{Disturbance, DisturbanceKind};
+    use crate::ir::{Disturbance, DisturbanceKind, Joint};
     use crate::source::SourceFile;
     use proptest::prelude::*;
 

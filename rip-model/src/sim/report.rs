@@ -4,7 +4,9 @@
 use std::fmt::Write as _;
 
 use crate::ir::{Model, Scenario};
-use crate::sim::{Controller, Metrics, RequirementResult, SimError, Trace, check_requirements, simulate};
+use crate::sim::{
+    BatchRun, Controller, Metrics, RequirementResult, SimError, Trace, check_requirements, simulate, simulate_batch,
+};
 
 /// A finished run of one scenario.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,15 +39,22 @@ pub fn run(
     controller: &mut dyn Controller,
     open_loop: bool,
 ) -> Result<Run, SimError> {
-    let plant =
-        model.plant.as_ref().ok_or_else(|| SimError::Invalid(format!("model `{}` has no [plant]", model.name)))?;
-    let trace = simulate(plant, scenario, model.period, controller)?;
-    let gate_limit = crate::analyze::gate_tilt_limit(model);
-    let metrics = Metrics::compute(&trace, gate_limit);
-    // Open loop, the controller is off: its requirements do not apply, and it logs nothing.
-    let requirements = if open_loop { Vec::new() } else { check_requirements(&scenario.requirements, &metrics) };
-    let logged = if open_loop { Vec::new() } else { crate::sim::logged(model) };
-    Ok(Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements, logged })
+    let trace = simulate(plant_of(model)?, scenario, model.period, controller)?;
+    Ok(Run::of(model, scenario, trace, open_loop))
+}
+
+fn plant_of(model: &Model) -> Result<&crate::plant::PlantParams, SimError> {
+    model.plant.as_ref().ok_or_else(|| SimError::Invalid(format!("model `{}` has no [plant]", model.name)))
+}
+
+/// The controller of one run of `model`: its own, through the reference interpreter
+/// ([`crate::sim::ModelController`]), or none when `open_loop`.
+fn controller_of(model: &Model, open_loop: bool) -> Result<Box<dyn Controller>, SimError> {
+    if open_loop {
+        Ok(Box::new(crate::sim::MotorOff))
+    } else {
+        Ok(Box::new(crate::sim::ModelController::new(model).map_err(SimError::Invalid)?))
+    }
 }
 
 /// Runs every scenario in `scenarios` of `model`, in parallel on rayon's pool, each with its own
@@ -53,20 +62,60 @@ pub fn run(
 /// or none when `open_loop`. Results come back in the order of `scenarios`.
 pub fn run_all(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Result<Run, SimError>> {
     use rayon::prelude::*;
-    scenarios
-        .par_iter()
-        .map(|sc| {
-            if open_loop {
-                run(model, sc, &mut crate::sim::MotorOff, true)
-            } else {
-                let mut c = crate::sim::ModelController::new(model).map_err(SimError::Invalid)?;
-                run(model, sc, &mut c, false)
+    scenarios.par_iter().map(|sc| run(model, sc, controller_of(model, open_loop)?.as_mut(), open_loop)).collect()
+}
+
+/// [`run_all`] through the batch simulator ([`crate::sim::batch`]): the same results, bit for
+/// bit, with several scenarios in the SIMD lanes of one core, and chunks of scenarios on
+/// rayon's pool. For many scenarios of one model: sweeps, seeds, Monte Carlo.
+pub fn run_all_batch(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Result<Run, SimError>> {
+    use rayon::prelude::*;
+    let Ok(plant) = plant_of(model) else {
+        return scenarios.iter().map(|_| Err(plant_of(model).unwrap_err())).collect();
+    };
+    // Whole vectors per chunk, and a chunk per thread when there are enough scenarios.
+    let lanes = <crate::sim::batch::Lanes as crate::plant::real::Real>::LANES;
+    let chunk = scenarios.len().div_ceil(rayon::current_num_threads()).max(1).next_multiple_of(lanes);
+    let chunks: Vec<Vec<Result<Run, SimError>>> = scenarios
+        .par_chunks(chunk)
+        .map(|chunk| {
+            let mut out: Vec<Option<Result<Run, SimError>>> = chunk.iter().map(|_| None).collect();
+            let mut controllers: Vec<_> = chunk.iter().map(|_| controller_of(model, open_loop)).collect();
+            let (mut batch, mut which) = (Vec::new(), Vec::new());
+            for (i, c) in controllers.iter_mut().enumerate() {
+                match c {
+                    Ok(c) => {
+                        batch.push(BatchRun {
+                            plant,
+                            scenario: &chunk[i],
+                            period: model.period,
+                            controller: c.as_mut(),
+                        });
+                        which.push(i);
+                    }
+                    Err(e) => out[i] = Some(Err(e.clone())),
+                }
             }
+            for (i, trace) in which.into_iter().zip(simulate_batch(&mut batch)) {
+                out[i] = Some(trace.map(|t| Run::of(model, &chunk[i], t, open_loop)));
+            }
+            out.into_iter().map(|r| r.expect("every scenario has a result")).collect()
         })
-        .collect()
+        .collect();
+    chunks.into_iter().flatten().collect()
 }
 
 impl Run {
+    /// The run of `scenario` of `model` that gave `trace`: its metrics and checked requirements.
+    pub fn of(model: &Model, scenario: &Scenario, trace: Trace, open_loop: bool) -> Self {
+        let gate_limit = crate::analyze::gate_tilt_limit(model);
+        let metrics = Metrics::compute(&trace, gate_limit);
+        // Open loop, the controller is off: its requirements do not apply, and it logs nothing.
+        let requirements = if open_loop { Vec::new() } else { check_requirements(&scenario.requirements, &metrics) };
+        let logged = if open_loop { Vec::new() } else { crate::sim::logged(model) };
+        Run { scenario: scenario.clone(), open_loop, gate_limit, trace, metrics, requirements, logged }
+    }
+
     /// The behaviour verdict: the scenario's requirements (not checked when it declares none,
     /// or when the run was open loop).
     pub fn behaviour(&self) -> crate::verdict::Verdict {

@@ -1,0 +1,586 @@
+//! Many closed loops at once: one run per lane of a SIMD vector, for sweeps, Monte Carlo and
+//! tuning.
+//!
+//! Each lane's result is bit for bit the [`super::simulate`] of the same run. Everything but the
+//! plant's RK4 substep goes through the same [`RunState`] code as the single run, lane by lane
+//! (sensors, controller, trace rows, events); the substep itself is the plant's own generic code
+//! ([`crate::plant::integrate::substep`]) instantiated for the vector [`Lanes`], its state and
+//! coefficients stored as structure of arrays (lane `i` of every vector belongs to run `i`).
+//!
+//! Runs need not match: plants, scenarios, periods, substeps, durations and events may all
+//! differ. A lane whose run ends (or blows up) takes the next run waiting, so more runs than
+//! lanes and ragged tails are fine; when none is left, the lane shadows a busy one until the
+//! batch ends. No run falls back to a separate scalar path: every plant step of every run is a
+//! lane of a vector step ([`BatchStats`] counts them).
+
+use crate::ir::Scenario;
+use crate::plant::dynamics::{Drive, Plant, STATE_LEN, State};
+use crate::plant::integrate;
+use crate::plant::params::PlantParams;
+use crate::plant::real::Real;
+use crate::sim::run_state::RunState;
+use crate::sim::{Controller, SimError, Trace};
+
+/// The vector a batch runs in. Four lanes: on x86-64's baseline (SSE2) `wide` emulates it as two
+/// 128-bit halves, which still keeps two independent chains of dependent operations in flight.
+pub type Lanes = wide::f64x4;
+
+/// One run of a batch: what [`super::simulate`] takes.
+pub struct BatchRun<'a> {
+    /// The plant.
+    pub plant: &'a PlantParams,
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// The control period, s.
+    pub period: f64,
+    /// The controller, reset before its run starts.
+    pub controller: &'a mut dyn Controller,
+}
+
+/// How a batch used its lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BatchStats {
+    /// Lanes per vector.
+    pub lanes: usize,
+    /// Vector substeps taken.
+    pub vector_steps: u64,
+    /// Plant steps (RK4 substeps) of runs, all taken as lanes of those vector steps.
+    pub plant_steps: u64,
+}
+
+impl BatchStats {
+    /// The share of lanes that carried a run: `plant_steps / (lanes · vector_steps)`.
+    pub fn occupancy(&self) -> f64 {
+        self.plant_steps as f64 / (self.lanes as f64 * self.vector_steps as f64).max(1.0)
+    }
+}
+
+/// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of
+/// [`Lanes`]; results come back in the order of `runs`. Single-threaded and deterministic.
+pub fn simulate_batch(runs: &mut [BatchRun<'_>]) -> Vec<Result<Trace, SimError>> {
+    simulate_batch_in::<Lanes>(runs).0
+}
+
+/// [`simulate_batch`] with any vector type `V`, and how it used its lanes.
+pub fn simulate_batch_in<V: Real>(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
+    let mut results: Vec<Option<Result<Trace, SimError>>> = (0..runs.len()).map(|_| None).collect();
+    let mut engine = Engine::<V>::new();
+    let mut queue = 0..runs.len();
+    loop {
+        for i in 0..V::LANES {
+            engine.prepare(i, runs, &mut queue, &mut results);
+        }
+        let Some(busy) = engine.slots.iter().position(Option::is_some) else { break };
+        engine.shadow_idle(busy);
+        engine.step();
+        engine.close_blown_up(&mut results);
+    }
+    let results = results.into_iter().map(|r| r.expect("every run was finished")).collect();
+    (results, engine.stats)
+}
+
+/// A lane's run: its progress and where it is in its period.
+struct Slot<'a> {
+    run: usize,
+    state: RunState<'a>,
+    /// The current control period.
+    k: usize,
+    /// The next substep in it.
+    j: u32,
+}
+
+/// The lanes: per-lane scalar copies of what goes into the vectors, and the vectors.
+struct Engine<'a, V: Real> {
+    slots: Vec<Option<Slot<'a>>>,
+    /// Idle lanes that still need a busy lane's data (see [`Engine::shadow_idle`]).
+    unshadowed: Vec<bool>,
+    /// Each lane's plant; empty until the first run is loaded.
+    plants: Vec<Plant>,
+    stops: Vec<(f64, f64)>,
+    h: Vec<f64>,
+    drives: Vec<[Drive; 3]>,
+    /// The plant state, structure of arrays.
+    x: [V; STATE_LEN],
+    /// `plants` gathered; `None` before the first step.
+    plant: Option<Plant<V>>,
+    stops_v: (V, V),
+    h_v: V,
+    drives_v: [Drive<V>; 3],
+    /// `plants`, `stops` or `h` changed since the vectors were gathered.
+    plants_dirty: bool,
+    /// `drives` changed since the vectors were gathered.
+    drives_dirty: bool,
+    stats: BatchStats,
+}
+
+impl<'a, V: Real> Engine<'a, V> {
+    fn new() -> Self {
+        // Placeholders until the first runs are loaded; every lane is loaded or shadowed
+        // before the first step.
+        let none = (f64::NEG_INFINITY, f64::INFINITY);
+        let drive = [Drive::default(); 3];
+        Self {
+            slots: (0..V::LANES).map(|_| None).collect(),
+            unshadowed: vec![true; V::LANES],
+            plant: None,
+            plants: Vec::new(),
+            stops: vec![none; V::LANES],
+            h: vec![1e-3; V::LANES],
+            drives: vec![drive; V::LANES],
+            x: [V::splat(0.0); STATE_LEN],
+            stops_v: (V::splat(none.0), V::splat(none.1)),
+            h_v: V::splat(1e-3),
+            drives_v: [Drive::gather(|_| &drive[0]); 3],
+            plants_dirty: true,
+            drives_dirty: true,
+            stats: BatchStats { lanes: V::LANES, ..BatchStats::default() },
+        }
+    }
+
+    fn lane_state(&self, i: usize) -> State {
+        std::array::from_fn(|c| self.x[c].lane(i))
+    }
+
+    fn set_lane_state(&mut self, i: usize, s: &State) {
+        for (c, v) in s.iter().enumerate() {
+            self.x[c].set_lane(i, *v);
+        }
+    }
+
+    /// Readies lane `i` for the next vector step: loads a run if it has none (finishing the
+    /// runs that end on the way), starts a control period where one is due, and sets the
+    /// substep's drives.
+    fn prepare(
+        &mut self,
+        i: usize,
+        runs: &mut [BatchRun<'a>],
+        queue: &mut std::ops::Range<usize>,
+        results: &mut [Option<Result<Trace, SimError>>],
+    ) {
+        loop {
+            if self.slots[i].is_none() && !self.load(i, runs, queue, results) {
+                return;
+            }
+            let mut x = self.lane_state(i);
+            let slot = self.slots[i].as_mut().expect("loaded");
+            if slot.j == 0 {
+                if slot.k == slot.state.periods {
+                    let slot = self.slots[i].take().expect("loaded");
+                    results[slot.run] = Some(Ok(slot.state.finish(x)));
+                    self.unshadowed[i] = true;
+                    continue;
+                }
+                slot.state.begin_period(slot.k, &x, &mut *runs[slot.run].controller);
+                self.drives[i] = [slot.state.held_drive(); 3];
+                self.drives_dirty = true;
+            }
+            if slot.state.has_substep_events() {
+                self.drives[i] = slot.state.before_substep(slot.j, &mut x);
+                self.drives_dirty = true;
+                self.set_lane_state(i, &x);
+            }
+            return;
+        }
+    }
+
+    /// Puts the next run of the queue that can start into lane `i`; false if none is left. A run
+    /// that cannot start (an invalid set-up) gets its error at once.
+    fn load(
+        &mut self,
+        i: usize,
+        runs: &mut [BatchRun<'a>],
+        queue: &mut std::ops::Range<usize>,
+        results: &mut [Option<Result<Trace, SimError>>],
+    ) -> bool {
+        for r in queue.by_ref() {
+            let (p, sc, period) = (runs[r].plant, runs[r].scenario, runs[r].period);
+            match RunState::new(p, sc, period) {
+                Err(e) => results[r] = Some(Err(e)),
+                Ok(state) => {
+                    runs[r].controller.reset();
+                    self.set_lane_state(i, &state.initial_state());
+                    if self.plants.is_empty() {
+                        self.plants = vec![state.plant.clone(); V::LANES];
+                    }
+                    self.plants[i] = state.plant.clone();
+                    self.stops[i] = state.stops().unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                    self.h[i] = state.h;
+                    self.plants_dirty = true;
+                    self.slots[i] = Some(Slot { run: r, state, k: 0, j: 0 });
+                    self.unshadowed[i] = false;
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Idle lanes copy busy lane `busy`: stale or blown-up numbers in a lane cost nothing in
+    /// correctness, but a lane that agrees with a busy one keeps the masks uniform, so
+    /// [`crate::plant::real::branch`] computes one side only.
+    fn shadow_idle(&mut self, busy: usize) {
+        for i in 0..V::LANES {
+            if self.slots[i].is_none() && self.unshadowed[i] {
+                let x = self.lane_state(busy);
+                self.set_lane_state(i, &x);
+                self.plants[i] = self.plants[busy].clone();
+                self.stops[i] = self.stops[busy];
+                self.h[i] = self.h[busy];
+                self.drives[i] = self.drives[busy];
+                (self.plants_dirty, self.drives_dirty, self.unshadowed[i]) = (true, true, false);
+            }
+        }
+    }
+
+    /// One substep of every lane.
+    fn step(&mut self) {
+        if self.plants_dirty {
+            self.plant = Some(Plant::gather(|i| &self.plants[i]));
+            self.stops_v = (V::from_fn(|i| self.stops[i].0), V::from_fn(|i| self.stops[i].1));
+            self.h_v = V::from_fn(|i| self.h[i]);
+            self.plants_dirty = false;
+        }
+        if self.drives_dirty {
+            self.drives_v = std::array::from_fn(|s| Drive::gather(|i| &self.drives[i][s]));
+            self.drives_dirty = false;
+        }
+        let plant = self.plant.as_ref().expect("gathered above");
+        integrate::substep(plant, Some(self.stops_v), &mut self.x, self.h_v, &self.drives_v);
+        let busy = self.slots.iter().filter(|s| s.is_some()).count();
+        self.stats.vector_steps += 1;
+        self.stats.plant_steps += busy as u64;
+    }
+
+    /// After a step: ends the runs whose state stopped being finite, and moves the others on.
+    fn close_blown_up(&mut self, results: &mut [Option<Result<Trace, SimError>>]) {
+        let finite = self.x.iter().fold(V::mask_from_fn(|_| true), |m, v| m & v.is_finite());
+        let all_finite = V::all(finite);
+        for i in 0..V::LANES {
+            if self.slots[i].is_none() {
+                continue;
+            }
+            if !all_finite && !V::mask_lane(finite, i) {
+                let mut x = self.lane_state(i);
+                let mut slot = self.slots[i].take().expect("busy");
+                let time = slot.state.substep_time(slot.j) + slot.state.h;
+                let e = integrate::check_finite(&x, time).expect_err("a lane that is not finite");
+                slot.state.diverge(e, &mut x);
+                self.set_lane_state(i, &x);
+                results[slot.run] = Some(Ok(slot.state.finish(x)));
+                self.unshadowed[i] = true;
+                continue;
+            }
+            let slot = self.slots[i].as_mut().expect("busy");
+            slot.j += 1;
+            if slot.j == slot.state.substeps() {
+                (slot.j, slot.k) = (0, slot.k + 1);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind, Joint, Model};
+    use crate::sim::{ModelController, MotorOff, plain_scenario, simulate};
+    use proptest::prelude::*;
+
+    fn tuned() -> Model {
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip-tuned.toml"));
+        let c = crate::check_source(crate::source::SourceFile::new("examples/paper-rip-tuned.toml", text));
+        c.model.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+    }
+
+    /// One run to compare: a plant, a scenario, and whether the model's controller is in the loop.
+    #[derive(Debug, Clone)]
+    struct Case {
+        plant: PlantParams,
+        scenario: Scenario,
+        closed: bool,
+    }
+
+    fn controller(m: &Model, closed: bool) -> Box<dyn Controller> {
+        if closed { Box::new(ModelController::new(m).expect("wired")) } else { Box::new(MotorOff) }
+    }
+
+    /// Debug text, which spells every `f64` so that it reads back to the same bits (signed zeros
+    /// included; NaN payloads are the one thing it does not show).
+    fn text(r: &Result<Trace, SimError>) -> String {
+        format!("{r:?}")
+    }
+
+    /// Each case through `simulate`, then all of them through the batch in lanes of `V`.
+    fn both<V: Real>(m: &Model, cases: &[Case]) -> (Vec<String>, Vec<String>, BatchStats) {
+        let single = cases
+            .iter()
+            .map(|c| text(&simulate(&c.plant, &c.scenario, m.period, controller(m, c.closed).as_mut())))
+            .collect();
+        let mut ctls: Vec<_> = cases.iter().map(|c| controller(m, c.closed)).collect();
+        let mut runs: Vec<BatchRun> = cases
+            .iter()
+            .zip(&mut ctls)
+            .map(|(c, ctl)| BatchRun {
+                plant: &c.plant,
+                scenario: &c.scenario,
+                period: m.period,
+                controller: ctl.as_mut(),
+            })
+            .collect();
+        let (results, stats) = simulate_batch_in::<V>(&mut runs);
+        (single, results.iter().map(text).collect(), stats)
+    }
+
+    fn assert_lanes_match<V: Real>(m: &Model, cases: &[Case]) -> BatchStats {
+        let (single, batch, stats) = both::<V>(m, cases);
+        assert_eq!(single.len(), batch.len());
+        for (k, (a, b)) in single.iter().zip(&batch).enumerate() {
+            assert!(
+                a == b,
+                "run {k} differs: {:?}\n single {}\n batch  {}",
+                cases[k],
+                &a[..a.len().min(400)],
+                &b[..b.len().min(400)]
+            );
+        }
+        stats
+    }
+
+    fn events(seed: u64) -> (Vec<Disturbance>, Vec<Fault>) {
+        let ch = || "ADCINA0".to_string();
+        let at = 0.1 + (seed % 7) as f64 * 0.05;
+        (
+            vec![
+                Disturbance { joint: Joint::Pendulum, at, kind: DisturbanceKind::Impulse { impulse: 2e-3 } },
+                Disturbance { joint: Joint::Arm, at: at + 0.1, kind: DisturbanceKind::Impulse { impulse: -1e-3 } },
+                Disturbance {
+                    joint: Joint::Arm,
+                    at: at + 0.2,
+                    kind: DisturbanceKind::Step { torque: 0.3, duration: Some(0.1) },
+                },
+                Disturbance {
+                    joint: Joint::Pendulum,
+                    at: at + 0.25,
+                    kind: DisturbanceKind::Step { torque: -0.01, duration: None },
+                },
+            ],
+            vec![
+                Fault {
+                    at: at + 0.05,
+                    duration: Some(0.2),
+                    kind: FaultKind::NoiseBurst { channel: ch(), noise: 5e-3 },
+                },
+                Fault { at: at + 0.3, duration: Some(0.1), kind: FaultKind::AdcJump { channel: ch(), counts: 40 } },
+                Fault {
+                    at: at + 0.35,
+                    duration: Some(0.05),
+                    kind: FaultKind::AdcStuck { channel: ch(), counts: 2000 },
+                },
+                Fault { at: at + 0.4, duration: Some(0.2), kind: FaultKind::SupplySag { supply: 0.6 } },
+                Fault { at: at + 0.5, duration: Some(0.15), kind: FaultKind::MotorStall },
+            ],
+        )
+    }
+
+    /// A run of the tuned example with its plant perturbed, from `tilt`, for `duration`.
+    #[allow(clippy::too_many_arguments)]
+    fn case(
+        base: &PlantParams,
+        scale: [f64; 8],
+        extras: u8,
+        tilt: f64,
+        seed: u64,
+        substeps: u32,
+        duration: f64,
+        closed: bool,
+    ) -> Case {
+        let mut p = base.clone();
+        p.arm.mass *= scale[0];
+        p.pendulum.mass *= scale[1];
+        p.pendulum.com *= scale[2];
+        p.arm.length *= scale[3];
+        p.motor.breakaway_torque *= scale[4];
+        p.motor.coulomb_friction *= scale[4] * scale[5].min(1.0);
+        p.motor.resistance *= scale[6];
+        p.bridge.current_limit *= scale[7];
+        p.pendulum.damping *= scale[5];
+        if extras & 1 != 0 {
+            p.motor.inductance = Some(1e-3 * scale[6]);
+        }
+        if extras & 2 != 0 {
+            p.arm_stops = Some((-0.05 * scale[3], 0.08 * scale[0]));
+        }
+        let mut sc = Scenario {
+            initial_tilt: tilt,
+            initial_rate: tilt * scale[2],
+            seed,
+            substeps,
+            noise: extras & 4 == 0,
+            delay: extras & 8 != 0,
+            ..plain_scenario("case", duration)
+        };
+        if extras & 16 != 0 {
+            (sc.disturbances, sc.faults) = events(seed);
+        }
+        Case { plant: p, scenario: sc, closed }
+    }
+
+    /// Runs of different durations and set-ups, more than there are lanes (7 on 4, so the last
+    /// vector is ragged), including one that cannot start and one that lasts no period at all.
+    fn mixed(m: &Model) -> Vec<Case> {
+        let base = m.plant.clone().expect("a plant");
+        let one = [1.0; 8];
+        let mut cases = vec![
+            case(&base, one, 0, 0.02, 1, 10, 1.2, true),
+            case(&base, one, 0, 0.02, 2, 10, 0.3, true),
+            case(&base, [1.2, 0.8, 1.1, 0.9, 0.5, 1.5, 1.1, 0.7], 1 | 2 | 16, -0.05, 3, 7, 0.9, true),
+            case(&base, one, 4 | 8 | 16, 0.1, 4, 3, 0.75, true),
+            case(&base, one, 0, 0.5, 5, 10, 0.6, false),
+            case(&base, one, 0, 0.0, 6, 10, 0.0, true),
+            case(&base, one, 16, 0.01, 7, 12, 1.05, true),
+        ];
+        cases[1].scenario.faults.push(Fault {
+            at: 0.0,
+            duration: None,
+            kind: FaultKind::AdcStuck { channel: "nowhere".into(), counts: 0 },
+        });
+        cases
+    }
+
+    #[test]
+    fn seven_mixed_runs_on_four_lanes_match_simulate() {
+        let m = tuned();
+        let cases = mixed(&m);
+        let (single, batch, stats) = both::<Lanes>(&m, &cases);
+        assert_eq!(single, batch);
+        assert!(batch[1].starts_with("Err(Invalid"), "{}", batch[1]);
+        assert!(batch[5].contains("rows: []"), "{}", &batch[5][..200]);
+        // Every plant step was a lane of a vector step; the lanes were mostly busy.
+        let steps: u64 = [120 * 10, 90 * 7, 75 * 3, 60 * 10, 105 * 12].iter().sum();
+        assert_eq!(stats.plant_steps, steps);
+        assert!(stats.occupancy() > 0.5, "{stats:?}");
+    }
+
+    #[test]
+    fn every_lane_width_matches_simulate() {
+        let m = tuned();
+        let cases = mixed(&m);
+        assert_lanes_match::<f64>(&m, &cases);
+        assert_lanes_match::<wide::f64x2>(&m, &cases);
+        assert_lanes_match::<wide::f64x8>(&m, &cases);
+    }
+
+    #[test]
+    fn a_lane_with_another_seed_differs() {
+        // The comparison can fail: change one run's seed in the batch only.
+        let m = tuned();
+        let cases = mixed(&m);
+        let mut other = cases.clone();
+        other[0].scenario.seed = 99;
+        let (single, _, _) = both::<Lanes>(&m, &cases);
+        let (_, batch, _) = both::<Lanes>(&m, &other);
+        assert_ne!(single[0], batch[0]);
+        assert_eq!(single[2..], batch[2..], "the other lanes are untouched");
+    }
+
+    #[test]
+    fn a_run_that_blows_up_stops_only_its_own_lane() {
+        let m = tuned();
+        let mut cases = mixed(&m);
+        cases[3].plant.motor.inductance = Some(0.0); // dI/dt = 0/0 on the first evaluation
+        let (single, batch, _) = both::<Lanes>(&m, &cases);
+        assert_eq!(single, batch);
+        assert!(batch[3].contains("diverged: Some"), "{}", &batch[3][..300]);
+        assert!(batch.iter().filter(|t| t.contains("diverged: Some")).count() == 1);
+    }
+
+    /// Any finite value, from tiny to huge, of either sign, and the edges (as `sim::hostile`).
+    fn finite() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            Just(0.0),
+            Just(f64::MAX),
+            Just(-f64::MAX),
+            Just(f64::MIN_POSITIVE),
+            (-300i32..300, -9.99f64..9.99).prop_map(|(e, m)| m * 10f64.powi(e)),
+        ]
+    }
+
+    fn scale() -> impl Strategy<Value = [f64; 8]> {
+        proptest::array::uniform8(0.5f64..2.0)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 32,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(12),
+            ..ProptestConfig::default()
+        })]
+
+        /// Lanes of random runs (plants perturbed, tilts, seeds, noise, substeps, durations,
+        /// delays, events, inductance, arm stops, open and closed loop) equal `simulate`.
+        #[test]
+        fn random_runs_match_simulate(
+            specs in proptest::collection::vec(
+                (scale(), 0u8..32, -0.3f64..0.3, any::<u64>(), 1u32..12, 0u32..80, any::<bool>()),
+                1..10,
+            ),
+        ) {
+            let m = tuned();
+            let base = m.plant.clone().expect("a plant");
+            let cases: Vec<Case> = specs
+                .iter()
+                .map(|&(s, extras, tilt, seed, substeps, periods, open)| {
+                    case(&base, s, extras, tilt, seed, substeps, f64::from(periods) * 0.01, !open)
+                })
+                .collect();
+            let (single, batch, _) = both::<Lanes>(&m, &cases);
+            prop_assert_eq!(single, batch);
+        }
+
+        /// Hostile plants (as `sim::hostile`) never panic the batch, and still match `simulate`.
+        #[test]
+        fn hostile_runs_never_panic_and_match(
+            which in 0usize..14,
+            value in finite(),
+            tilt in finite(),
+            impulse in finite(),
+            inductance in any::<bool>(),
+        ) {
+            let m = tuned();
+            let mut p = m.plant.clone().expect("a plant");
+            if inductance {
+                p.motor.inductance = Some(1e-3);
+            }
+            let slot: &mut f64 = match which {
+                0 => &mut p.gravity,
+                1 => &mut p.arm.mass,
+                2 => &mut p.arm.length,
+                3 => &mut p.pendulum.mass,
+                4 => &mut p.pendulum.com,
+                5 => &mut p.pendulum.damping,
+                6 => &mut p.arm.damping,
+                7 => &mut p.motor.torque_constant,
+                8 => &mut p.motor.resistance,
+                9 => &mut p.motor.gear_ratio,
+                10 => &mut p.motor.breakaway_torque,
+                11 => &mut p.bridge.supply_voltage,
+                12 => &mut p.bridge.current_limit,
+                _ => &mut p.pendulum.inertia[2],
+            };
+            *slot = value;
+            let sc = Scenario {
+                initial_tilt: tilt,
+                disturbances: vec![Disturbance { joint: Joint::Pendulum, at: 0.1, kind: DisturbanceKind::Impulse { impulse } }],
+                ..plain_scenario("hostile", 0.3)
+            };
+            let calm = m.plant.clone().expect("a plant");
+            let cases = vec![
+                Case { plant: p.clone(), scenario: sc.clone(), closed: true },
+                Case { plant: calm, scenario: plain_scenario("calm", 0.2), closed: true },
+                Case { plant: p, scenario: sc, closed: false },
+            ];
+            let (single, batch, _) = both::<Lanes>(&m, &cases);
+            prop_assert_eq!(single, batch);
+        }
+    }
+}
