@@ -77,7 +77,9 @@ pub fn limit_voltage<R: Real>(current_limit: R, va: R, back_emf: R, resistance: 
     // NaN anywhere (a state that blew up) stays NaN for the integrator to report; so does an
     // empty range (a negative limit or resistance).
     let bad = lo.is_nan() | hi.is_nan() | lo.gt(hi) | va.is_nan();
-    R::select(bad, R::splat(f64::NAN), va.max(lo).min(hi))
+    // `va.max(lo).min(hi)` where nothing is NaN (the NaN cases are replaced anyway).
+    let v = R::select(va.lt(lo), lo, va);
+    R::select(bad, R::splat(f64::NAN), R::select(hi.lt(v), hi, v))
 }
 
 #[cfg(test)]

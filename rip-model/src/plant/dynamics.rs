@@ -63,6 +63,20 @@ fn hold<R: Real>(e: &Eom<R>, motor_torque: R, d: &Drive<R>) -> (R, [R; 2]) {
     (tau_hold - motor_torque - d.arm_torque, [R::splat(0.0), acc2])
 }
 
+/// The accelerations with friction torque `friction` on the arm.
+#[inline(always)]
+fn solve<R: Real>(e: &Eom<R>, tau_m: R, friction: R, d: &Drive<R>) -> [R; 2] {
+    e.accelerations([tau_m + d.arm_torque + friction, d.pendulum_torque])
+}
+
+/// Near rest: held if friction can hold the arm, else breaking away against kinetic friction.
+#[inline(always)]
+fn near_rest<R: Real>(e: &Eom<R>, m: &MotorModel<R>, tau_m: R, d: &Drive<R>) -> [R; 2] {
+    let (need, held) = hold(e, tau_m, d);
+    let (stick, f) = m.near_rest(need);
+    branch!(R, stick, held, solve(e, tau_m, f, d))
+}
+
 /// The assembled plant ODE (one run's as `f64`, or one run's per lane of a vector: see [`Real`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plant<R: Real = f64> {
@@ -115,15 +129,11 @@ impl<R: Real> Plant<R> {
     #[inline(always)]
     pub fn current(&self, x: &[R; STATE_LEN], voltage: R) -> R {
         let m = &self.motor;
-        branch(
-            m.has_inductance,
-            || x[4],
-            || {
-                let emf = m.back_emf(x[1]);
-                let v = limit_voltage(self.current_limit, voltage, emf, m.resistance);
-                (v - emf) / m.resistance
-            },
-        )
+        branch!(R, m.has_inductance, x[4], {
+            let emf = m.back_emf(x[1]);
+            let v = limit_voltage(self.current_limit, voltage, emf, m.resistance);
+            (v - emf) / m.resistance
+        })
     }
 
     /// `dx/dt` at state `x` under drive `d`.
@@ -134,43 +144,39 @@ impl<R: Real> Plant<R> {
         let e = self.furuta.eom(&[x[0], x[1], x[2], x[3]]);
         let current = self.current(x, d.voltage);
         let tau_m = m.torque(current);
-        let solve = |friction: R| e.accelerations([tau_m + d.arm_torque + friction, d.pendulum_torque]);
-        let acc = branch(
-            d.arm_locked,
-            || hold(&e, tau_m, d).1,
-            || {
-                branch(
-                    m.has_friction(),
-                    || {
-                        branch(
-                            x[1].abs().gt(R::splat(STICK_VELOCITY)),
-                            // Slipping: kinetic friction against the motion (without computing
-                            // the holding torque it does not need).
-                            || solve(m.kinetic(x[1])),
-                            || {
-                                let (need, held) = hold(&e, tau_m, d);
-                                let (stick, f) = m.near_rest(need);
-                                branch(stick, || held, || solve(f))
-                            },
-                        )
-                    },
-                    || solve(zero),
-                )
-            },
-        );
-        let di = branch(
-            m.has_inductance,
-            || {
-                let r = m.current_rate(d.voltage, x[4], x[1]);
-                // The bridge chops: at the limit, current cannot grow further.
-                let lim = self.current_limit;
-                let chopped = (x[4].ge(lim) & r.gt(zero)) | (x[4].le(-lim) & r.lt(zero));
-                R::select(chopped, zero, r)
-            },
-            || zero,
-        );
+        let acc = branch!(R, d.arm_locked, hold(&e, tau_m, d).1, self.free_arm(&e, tau_m, x[1], d));
+        let di = branch!(R, m.has_inductance, self.current_rate(x, d.voltage), zero);
         let arm_rate = R::select(d.arm_locked, zero, x[1]);
         [arm_rate, acc[0], x[3], acc[1], di]
+    }
+
+    /// Accelerations with the arm free to turn at rate `w1`: friction as the motor model says.
+    #[inline(always)]
+    fn free_arm(&self, e: &Eom<R>, tau_m: R, w1: R, d: &Drive<R>) -> [R; 2] {
+        let m = &self.motor;
+        branch!(
+            R,
+            m.has_friction,
+            branch!(
+                R,
+                w1.abs().gt(R::splat(STICK_VELOCITY)),
+                // Slipping: kinetic friction against the motion (without computing the holding
+                // torque it does not need).
+                solve(e, tau_m, m.kinetic(w1), d),
+                near_rest(e, m, tau_m, d)
+            ),
+            solve(e, tau_m, R::splat(0.0), d)
+        )
+    }
+
+    /// `dI/dt` with the inductance; at the bridge's limit, the current cannot grow further.
+    #[inline(always)]
+    fn current_rate(&self, x: &[R; STATE_LEN], voltage: R) -> R {
+        let zero = R::splat(0.0);
+        let r = self.motor.current_rate(voltage, x[4], x[1]);
+        let lim = self.current_limit;
+        let chopped = (x[4].ge(lim) & r.gt(zero)) | (x[4].le(-lim) & r.lt(zero));
+        R::select(chopped, zero, r)
     }
 
     /// Projections after an RK4 substep from `before` to `x`: arm lock, current clamp, and the
@@ -184,7 +190,7 @@ impl<R: Real> Plant<R> {
         x[4] = R::select(m.has_inductance, x[4].clamp(-lim, lim), x[4]);
         let crossed = before[1].ne(zero) & before[1].signum().ne(x[1].signum());
         let inside = !(x[1].abs().gt(R::splat(STICK_VELOCITY)) & !crossed);
-        let candidate = !d.arm_locked & m.has_friction() & x[1].ne(zero) & inside;
+        let candidate = !d.arm_locked & m.has_friction & x[1].ne(zero) & inside;
         if R::any(candidate) {
             let mut rest = *x;
             rest[1] = zero;

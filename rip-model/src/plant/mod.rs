@@ -17,6 +17,7 @@ pub mod params;
 pub mod real;
 pub mod sensors;
 pub mod trig;
+pub mod x4;
 
 pub use bridge::{Actuation, BridgeOutput};
 pub use dynamics::{Drive, Plant, State};

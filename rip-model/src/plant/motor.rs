@@ -51,6 +51,8 @@ pub struct MotorModel<R: Real = f64> {
     pub coulomb: R,
     /// Breakaway friction at the arm, N·m.
     pub breakaway: R,
+    /// Whether any Coulomb or breakaway friction is modelled (`coulomb > 0 || breakaway > 0`).
+    pub has_friction: R::Mask,
 }
 
 impl MotorModel {
@@ -64,6 +66,7 @@ impl MotorModel {
             emf_per_rad_s: m.gear_ratio * m.back_emf_constant,
             coulomb: m.coulomb_friction,
             breakaway: m.breakaway_torque,
+            has_friction: m.coulomb_friction > 0.0 || m.breakaway_torque > 0.0,
         }
     }
 
@@ -94,6 +97,7 @@ impl<R: Real> MotorModel<R> {
             emf_per_rad_s: g(|m| m.emf_per_rad_s),
             coulomb: g(|m| m.coulomb),
             breakaway: g(|m| m.breakaway),
+            has_friction: R::mask_from_fn(|i| lane(i).has_friction),
         }
     }
 
@@ -119,12 +123,6 @@ impl<R: Real> MotorModel<R> {
     #[inline(always)]
     pub fn torque(&self, current: R) -> R {
         self.torque_per_amp * current
-    }
-
-    /// Whether any Coulomb or breakaway friction is modelled.
-    #[inline(always)]
-    pub fn has_friction(&self) -> R::Mask {
-        self.coulomb.gt(R::splat(0.0)) | self.breakaway.gt(R::splat(0.0))
     }
 
     /// Kinetic friction while slipping at arm rate `omega1`: against the motion, N·m.

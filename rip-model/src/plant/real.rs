@@ -6,7 +6,7 @@
 //! of the batch performs exactly the floating-point operations of the single run, in the same
 //! order: plain `+ − × ÷` (no fused multiply–add, which Rust never forms on its own), and the few
 //! helpers below, whose results are defined bit for bit (no "either zero" or "either NaN"
-//! latitude). Branches become masks: [`branch`] runs only the side that some lane needs, and
+//! latitude). Branches become masks: `branch!` evaluates only the side that some lane needs, and
 //! blends when lanes disagree, so a scalar `Real` still branches as before.
 
 use std::fmt::Debug;
@@ -53,10 +53,18 @@ pub trait Real:
     fn mask_from_fn(f: impl FnMut(usize) -> bool) -> Self::Mask;
     /// Mask lane `i`.
     fn mask_lane(m: Self::Mask, i: usize) -> bool;
+    /// Bit `i` set where lane `i` of `m` is true.
+    fn bitmask(m: Self::Mask) -> u32;
     /// Every lane of `m` is true.
-    fn all(m: Self::Mask) -> bool;
+    #[inline(always)]
+    fn all(m: Self::Mask) -> bool {
+        Self::bitmask(m) == (1 << Self::LANES) - 1
+    }
     /// Some lane of `m` is true.
-    fn any(m: Self::Mask) -> bool;
+    #[inline(always)]
+    fn any(m: Self::Mask) -> bool {
+        Self::bitmask(m) != 0
+    }
     /// Per lane: `t` where `m`, else `f`.
     fn select(m: Self::Mask, t: Self, f: Self) -> Self;
 
@@ -147,17 +155,24 @@ impl<R: Real, A: Blend<R>, B: Blend<R>> Blend<R> for (A, B) {
     }
 }
 
-/// `if m { t() } else { f() }` per lane: only the side some lane takes is computed.
-#[inline(always)]
-pub fn branch<R: Real, T: Blend<R>>(m: R::Mask, t: impl FnOnce() -> T, f: impl FnOnce() -> T) -> T {
-    if R::all(m) {
-        t()
-    } else if !R::any(m) {
-        f()
-    } else {
-        T::blend(m, t(), f())
-    }
+/// `if m { t } else { f }` per lane, for vectors of [`Real`] `R`: only the side that some lane
+/// takes is evaluated, and the two are blended where lanes disagree. For `R = f64` it is a plain
+/// `if`. A macro rather than a function taking closures, so that both sides are always compiled
+/// in place (a closure called from several inlined copies of the plant stays a call).
+macro_rules! branch {
+    ($R:ty, $m:expr, $t:expr, $f:expr $(,)?) => {{
+        let m = $m;
+        let bits = <$R as $crate::plant::real::Real>::bitmask(m);
+        let t = if bits != 0 { Some($t) } else { None };
+        let f = if bits == (1 << <$R as $crate::plant::real::Real>::LANES) - 1 { None } else { Some($f) };
+        match (t, f) {
+            (Some(t), Some(f)) => $crate::plant::real::Blend::<$R>::blend(m, t, f),
+            (Some(v), None) | (None, Some(v)) => v,
+            (None, None) => unreachable!("a mask is all true, or some lane is false"),
+        }
+    }};
 }
+pub(crate) use branch;
 
 impl Real for f64 {
     type Mask = bool;
@@ -188,12 +203,8 @@ impl Real for f64 {
         m
     }
     #[inline(always)]
-    fn all(m: bool) -> bool {
-        m
-    }
-    #[inline(always)]
-    fn any(m: bool) -> bool {
-        m
+    fn bitmask(m: bool) -> u32 {
+        u32::from(m)
     }
     #[inline(always)]
     fn select(m: bool, t: f64, f: f64) -> f64 {
@@ -274,12 +285,8 @@ macro_rules! wide_real {
                 m.as_array()[i].to_bits() != 0
             }
             #[inline(always)]
-            fn all(m: Self) -> bool {
-                m.all()
-            }
-            #[inline(always)]
-            fn any(m: Self) -> bool {
-                m.any()
+            fn bitmask(m: Self) -> u32 {
+                m.to_bitmask()
             }
             #[inline(always)]
             fn select(m: Self, t: Self, f: Self) -> Self {
@@ -322,6 +329,7 @@ macro_rules! wide_real {
                 <$t>::is_nan(self)
             }
             #[inline(always)]
+            #[allow(clippy::eq_op)] // x − x on purpose
             fn is_finite(self) -> Self {
                 // x − x is 0 exactly when x is finite (∞ − ∞ and NaN give NaN); two float
                 // operations where `wide`'s integer test is slow without SSE4.1.
@@ -404,18 +412,34 @@ mod tests {
     fn branch_blends_only_when_lanes_disagree() {
         let m = f64x4::mask_from_fn(|i| i % 2 == 0);
         let mut calls = 0;
-        let v: f64x4 = branch(
+        let v: f64x4 = branch!(
+            f64x4,
             m,
-            || {
+            {
                 calls += 1;
                 f64x4::splat(1.0)
             },
-            || f64x4::splat(2.0),
+            f64x4::splat(2.0)
         );
         assert_eq!(v.to_array(), [1.0, 2.0, 1.0, 2.0]);
         assert_eq!(calls, 1);
+        // A side no lane takes is not evaluated.
+        let mut untaken = 0;
         let all = f64x4::mask_from_fn(|_| true);
-        let w: f64x4 = branch(all, || f64x4::splat(3.0), || unreachable!("no lane takes it"));
+        let w: f64x4 = branch!(f64x4, all, f64x4::splat(3.0), {
+            untaken += 1;
+            f64x4::splat(4.0)
+        });
         assert_eq!(w.to_array(), [3.0; 4]);
+        let (a, b): (f64, [f64; 2]) = branch!(
+            f64,
+            false,
+            {
+                untaken += 1;
+                (0.0, [0.0; 2])
+            },
+            (1.0, [2.0, 3.0])
+        );
+        assert_eq!((a, b, untaken), (1.0, [2.0, 3.0], 0));
     }
 }

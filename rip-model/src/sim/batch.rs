@@ -18,12 +18,18 @@ use crate::plant::dynamics::{Drive, Plant, STATE_LEN, State};
 use crate::plant::integrate;
 use crate::plant::params::PlantParams;
 use crate::plant::real::Real;
+#[cfg(target_arch = "x86_64")]
+use crate::plant::x4::X4;
 use crate::sim::run_state::RunState;
 use crate::sim::{Controller, SimError, Trace};
 
-/// The vector a batch runs in. Four lanes: on x86-64's baseline (SSE2) `wide` emulates it as two
-/// 128-bit halves, which still keeps two independent chains of dependent operations in flight.
+/// The portable vector a batch runs in: four lanes, which `wide` builds from two SSE2 halves on
+/// x86-64's baseline. On a CPU with AVX2, [`simulate_batch`] runs the same four lanes as
+/// [`X4`] in a copy of the substep compiled for AVX2 instead.
 pub type Lanes = wide::f64x4;
+
+/// A vector substep ([`integrate::substep`] for lanes `V`), compiled for some CPU.
+type Kernel<V> = fn(&Plant<V>, Option<(V, V)>, &mut [V; STATE_LEN], V, &[Drive<V>; 3]);
 
 /// One run of a batch: what [`super::simulate`] takes.
 pub struct BatchRun<'a> {
@@ -40,6 +46,8 @@ pub struct BatchRun<'a> {
 /// How a batch used its lanes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BatchStats {
+    /// The substep's instructions: `"avx2"` or `"portable"` (`wide`, as compiled).
+    pub kernel: &'static str,
     /// Lanes per vector.
     pub lanes: usize,
     /// Vector substeps taken.
@@ -55,16 +63,67 @@ impl BatchStats {
     }
 }
 
-/// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of
-/// [`Lanes`]; results come back in the order of `runs`. Single-threaded and deterministic.
+/// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of a
+/// vector (four; AVX2 instructions where the CPU has them); results come back in the order of
+/// `runs`. Single-threaded and deterministic: the same bits on every CPU.
 pub fn simulate_batch(runs: &mut [BatchRun<'_>]) -> Vec<Result<Trace, SimError>> {
-    simulate_batch_in::<Lanes>(runs).0
+    simulate_batch_with_stats(runs).0
 }
 
-/// [`simulate_batch`] with any vector type `V`, and how it used its lanes.
+/// [`simulate_batch`], and how it used its lanes.
+pub fn simulate_batch_with_stats(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return run_lanes::<X4>(runs, avx2::substep, "avx2");
+    }
+    run_lanes::<Lanes>(runs, integrate::substep::<Lanes>, "portable")
+}
+
+/// [`simulate_batch`] in lanes of any vector type `V`, with its instructions as compiled
+/// (portable), and how it used its lanes.
 pub fn simulate_batch_in<V: Real>(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
+    run_lanes::<V>(runs, integrate::substep::<V>, "portable")
+}
+
+/// The substep for [`X4`], compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+
+    /// [`integrate::substep`] in AVX2 instructions. Handed out by [`simulate_batch_with_stats`]
+    /// only once the CPU is known to have AVX2.
+    pub(super) fn substep(
+        plant: &Plant<X4>,
+        stops: Option<(X4, X4)>,
+        x: &mut [X4; STATE_LEN],
+        h: X4,
+        d: &[Drive<X4>; 3],
+    ) {
+        // SAFETY: this kernel is only used after `is_x86_feature_detected!("avx2")`.
+        unsafe { substep_avx2(plant, stops, x, h, d) }
+    }
+
+    /// The whole substep is `#[inline(always)]` down to the lane operations, so it is all
+    /// compiled here, with AVX2; no fused multiply–add is formed (Rust never contracts).
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn substep_avx2(
+        plant: &Plant<X4>,
+        stops: Option<(X4, X4)>,
+        x: &mut [X4; STATE_LEN],
+        h: X4,
+        d: &[Drive<X4>; 3],
+    ) {
+        integrate::substep(plant, stops, x, h, d);
+    }
+}
+
+fn run_lanes<V: Real>(
+    runs: &mut [BatchRun<'_>],
+    kernel: Kernel<V>,
+    name: &'static str,
+) -> (Vec<Result<Trace, SimError>>, BatchStats) {
     let mut results: Vec<Option<Result<Trace, SimError>>> = (0..runs.len()).map(|_| None).collect();
-    let mut engine = Engine::<V>::new();
+    let mut engine = Engine::<V>::new(kernel, name);
     let mut queue = 0..runs.len();
     loop {
         for i in 0..V::LANES {
@@ -110,11 +169,12 @@ struct Engine<'a, V: Real> {
     plants_dirty: bool,
     /// `drives` changed since the vectors were gathered.
     drives_dirty: bool,
+    kernel: Kernel<V>,
     stats: BatchStats,
 }
 
 impl<'a, V: Real> Engine<'a, V> {
-    fn new() -> Self {
+    fn new(kernel: Kernel<V>, name: &'static str) -> Self {
         // Placeholders until the first runs are loaded; every lane is loaded or shadowed
         // before the first step.
         let none = (f64::NEG_INFINITY, f64::INFINITY);
@@ -133,7 +193,8 @@ impl<'a, V: Real> Engine<'a, V> {
             drives_v: [Drive::gather(|_| &drive[0]); 3],
             plants_dirty: true,
             drives_dirty: true,
-            stats: BatchStats { lanes: V::LANES, ..BatchStats::default() },
+            kernel,
+            stats: BatchStats { kernel: name, lanes: V::LANES, ..BatchStats::default() },
         }
     }
 
@@ -161,9 +222,14 @@ impl<'a, V: Real> Engine<'a, V> {
             if self.slots[i].is_none() && !self.load(i, runs, queue, results) {
                 return;
             }
-            let mut x = self.lane_state(i);
             let slot = self.slots[i].as_mut().expect("loaded");
-            if slot.j == 0 {
+            // Most substeps of most runs need nothing here: no period starts, no events.
+            let (starts, events) = (slot.j == 0, slot.state.has_substep_events());
+            if !starts && !events {
+                return;
+            }
+            let mut x: State = std::array::from_fn(|c| self.x[c].lane(i));
+            if starts {
                 if slot.k == slot.state.periods {
                     let slot = self.slots[i].take().expect("loaded");
                     results[slot.run] = Some(Ok(slot.state.finish(x)));
@@ -174,7 +240,7 @@ impl<'a, V: Real> Engine<'a, V> {
                 self.drives[i] = [slot.state.held_drive(); 3];
                 self.drives_dirty = true;
             }
-            if slot.state.has_substep_events() {
+            if events {
                 self.drives[i] = slot.state.before_substep(slot.j, &mut x);
                 self.drives_dirty = true;
                 self.set_lane_state(i, &x);
@@ -217,7 +283,7 @@ impl<'a, V: Real> Engine<'a, V> {
 
     /// Idle lanes copy busy lane `busy`: stale or blown-up numbers in a lane cost nothing in
     /// correctness, but a lane that agrees with a busy one keeps the masks uniform, so
-    /// [`crate::plant::real::branch`] computes one side only.
+    /// the plant's `branch!` computes one side only.
     fn shadow_idle(&mut self, busy: usize) {
         for i in 0..V::LANES {
             if self.slots[i].is_none() && self.unshadowed[i] {
@@ -245,7 +311,7 @@ impl<'a, V: Real> Engine<'a, V> {
             self.drives_dirty = false;
         }
         let plant = self.plant.as_ref().expect("gathered above");
-        integrate::substep(plant, Some(self.stops_v), &mut self.x, self.h_v, &self.drives_v);
+        (self.kernel)(plant, Some(self.stops_v), &mut self.x, self.h_v, &self.drives_v);
         let busy = self.slots.iter().filter(|s| s.is_some()).count();
         self.stats.vector_steps += 1;
         self.stats.plant_steps += busy as u64;
@@ -310,8 +376,16 @@ mod tests {
         format!("{r:?}")
     }
 
-    /// Each case through `simulate`, then all of them through the batch in lanes of `V`.
+    type Runner = fn(&mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats);
+
+    /// Each case through `simulate`, then all of them through the batch in lanes of `V` with the
+    /// portable kernel.
     fn both<V: Real>(m: &Model, cases: &[Case]) -> (Vec<String>, Vec<String>, BatchStats) {
+        both_with(m, cases, simulate_batch_in::<V>)
+    }
+
+    /// Each case through `simulate`, then all of them through the batch as `run` does it.
+    fn both_with(m: &Model, cases: &[Case], run: Runner) -> (Vec<String>, Vec<String>, BatchStats) {
         let single = cases
             .iter()
             .map(|c| text(&simulate(&c.plant, &c.scenario, m.period, controller(m, c.closed).as_mut())))
@@ -327,7 +401,7 @@ mod tests {
                 controller: ctl.as_mut(),
             })
             .collect();
-        let (results, stats) = simulate_batch_in::<V>(&mut runs);
+        let (results, stats) = run(&mut runs);
         (single, results.iter().map(text).collect(), stats)
     }
 
@@ -451,7 +525,8 @@ mod tests {
     fn seven_mixed_runs_on_four_lanes_match_simulate() {
         let m = tuned();
         let cases = mixed(&m);
-        let (single, batch, stats) = both::<Lanes>(&m, &cases);
+        let (single, batch, stats) = both_with(&m, &cases, simulate_batch_with_stats);
+        eprintln!("kernel: {}", stats.kernel);
         assert_eq!(single, batch);
         assert!(batch[1].starts_with("Err(Invalid"), "{}", batch[1]);
         assert!(batch[5].contains("rows: []"), "{}", &batch[5][..200]);
@@ -467,7 +542,9 @@ mod tests {
         let cases = mixed(&m);
         assert_lanes_match::<f64>(&m, &cases);
         assert_lanes_match::<wide::f64x2>(&m, &cases);
+        assert_lanes_match::<Lanes>(&m, &cases);
         assert_lanes_match::<wide::f64x8>(&m, &cases);
+        assert_lanes_match::<crate::plant::x4::X4>(&m, &cases);
     }
 
     #[test]
@@ -477,8 +554,8 @@ mod tests {
         let cases = mixed(&m);
         let mut other = cases.clone();
         other[0].scenario.seed = 99;
-        let (single, _, _) = both::<Lanes>(&m, &cases);
-        let (_, batch, _) = both::<Lanes>(&m, &other);
+        let (single, _, _) = both_with(&m, &cases, simulate_batch_with_stats);
+        let (_, batch, _) = both_with(&m, &other, simulate_batch_with_stats);
         assert_ne!(single[0], batch[0]);
         assert_eq!(single[2..], batch[2..], "the other lanes are untouched");
     }
@@ -488,7 +565,7 @@ mod tests {
         let m = tuned();
         let mut cases = mixed(&m);
         cases[3].plant.motor.inductance = Some(0.0); // dI/dt = 0/0 on the first evaluation
-        let (single, batch, _) = both::<Lanes>(&m, &cases);
+        let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
         assert_eq!(single, batch);
         assert!(batch[3].contains("diverged: Some"), "{}", &batch[3][..300]);
         assert!(batch.iter().filter(|t| t.contains("diverged: Some")).count() == 1);
@@ -533,8 +610,10 @@ mod tests {
                     case(&base, s, extras, tilt, seed, substeps, f64::from(periods) * 0.01, !open)
                 })
                 .collect();
-            let (single, batch, _) = both::<Lanes>(&m, &cases);
-            prop_assert_eq!(single, batch);
+            let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
+            prop_assert_eq!(&single, &batch);
+            let (_, portable, _) = both::<Lanes>(&m, &cases);
+            prop_assert_eq!(single, portable);
         }
 
         /// Hostile plants (as `sim::hostile`) never panic the batch, and still match `simulate`.
@@ -579,8 +658,10 @@ mod tests {
                 Case { plant: calm, scenario: plain_scenario("calm", 0.2), closed: true },
                 Case { plant: p, scenario: sc, closed: false },
             ];
-            let (single, batch, _) = both::<Lanes>(&m, &cases);
-            prop_assert_eq!(single, batch);
+            let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
+            prop_assert_eq!(&single, &batch);
+            let (_, portable, _) = both::<Lanes>(&m, &cases);
+            prop_assert_eq!(single, portable);
         }
     }
 }

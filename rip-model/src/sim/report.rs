@@ -299,6 +299,43 @@ mod tests {
         assert!(open.logged.is_empty() && !open.csv(&["ADCINA0"]).contains("log_"));
     }
 
+    /// The batch path gives `run_all`'s runs exactly, closed and open loop, for every scenario of
+    /// every example, with extra seeds so that the lanes fill and spill over.
+    #[test]
+    fn run_all_batch_is_run_all() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples");
+        let mut names: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        names.sort();
+        for n in &names {
+            let path = format!("{dir}/{n}");
+            let c = check(&std::fs::read_to_string(&path).unwrap());
+            let model = c.model.unwrap_or_else(|| panic!("{n}: {:?}", c.diagnostics));
+            let scenarios: Vec<Scenario> = model
+                .scenarios
+                .iter()
+                .flat_map(|sc| {
+                    (0..3).map(move |s| Scenario { seed: sc.seed + s, duration: sc.duration.min(3.0), ..sc.clone() })
+                })
+                .collect();
+            for open_loop in [false, true] {
+                let (a, b) = (run_all(&model, &scenarios, open_loop), run_all_batch(&model, &scenarios, open_loop));
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "{n}, open loop {open_loop}");
+            }
+        }
+        // Without a plant, every scenario says so, as `run_all` does.
+        let mut model = check(PAPER).model.unwrap();
+        model.plant = None;
+        let scenarios = model.scenarios.clone();
+        assert_eq!(
+            format!("{:?}", run_all(&model, &scenarios, false)),
+            format!("{:?}", run_all_batch(&model, &scenarios, false))
+        );
+    }
+
     #[test]
     fn log_must_be_a_boolean() {
         let c = check(&PAPER.replace("{ kind = \"pid\"", "{ log = \"yes\", kind = \"pid\""));
