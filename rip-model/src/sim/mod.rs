@@ -5,7 +5,8 @@
 //! scenario is the model's own [`crate::ir::Scenario`]; [`events`] resolves its disturbances and
 //! faults against the plant. [`metrics`] condenses a [`Trace`], [`requirements`] checks the
 //! scenario's `[[scenario.require]]` bounds against them, and [`report`] writes the trace as CSV,
-//! the plot as SVG, and the results as JSON.
+//! the plot as SVG, and the results as JSON. [`batch`] runs many closed loops at once in SIMD
+//! lanes, bit for bit as [`simulate`] (both step a run through the same `run_state`).
 
 pub mod batch;
 pub mod events;
