@@ -117,7 +117,7 @@ pub trait Real:
     }
 
     /// `f64::round` (half away from zero, the sign kept, −0.3 → −0) for |self| < 2⁵¹, with
-    /// additions only: round to nearest even by [`ROUNDER`], then move the ties that went
+    /// additions only: round to nearest even by adding and subtracting 1.5·2⁵², then move the ties that went
     /// towards zero one further out. Larger magnitudes give an unspecified value.
     #[inline]
     fn round_small(self) -> Self {

@@ -2,7 +2,7 @@
 //! tuning.
 //!
 //! Each lane's result is bit for bit the [`super::simulate`] of the same run. Everything but the
-//! plant's RK4 substep goes through the same [`RunState`] code as the single run, lane by lane
+//! plant's RK4 substep goes through the same `RunState` code as the single run, lane by lane
 //! (sensors, controller, trace rows, events); the substep itself is the plant's own generic code
 //! ([`crate::plant::integrate::substep`]) instantiated for the vector [`Lanes`], its state and
 //! coefficients stored as structure of arrays (lane `i` of every vector belongs to run `i`).
