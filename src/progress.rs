@@ -38,9 +38,9 @@ impl Progress {
         Progress { bar }
     }
 
-    /// Counts one more done; callable from any thread.
-    pub fn inc(&self) {
-        self.bar.inc(1);
+    /// Counts `n` more done; callable from any thread.
+    pub fn inc(&self, n: usize) {
+        self.bar.inc(n as u64);
     }
 
     /// Names the stage now running.

@@ -641,7 +641,10 @@ fn bode(l: &rip_model::analyze::margins::LoopTransfer) -> String {
         chart("phase of L (deg)", phase, -180.0, "−180°", (-720.0, 360.0)),
     ];
     match svg::stack(&charts, PLOT_W, PLOT_H / 2 + 40) {
-        Ok(s) => responsive(&s, "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\""),
+        Ok(s) => responsive(
+            &s,
+            "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\"",
+        ),
         Err(e) => format!("<p>{}</p>", esc(&e)),
     }
 }

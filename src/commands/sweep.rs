@@ -66,7 +66,7 @@ fn sweep(args: &SweepArgs, path: &Path) -> Result<Exit, String> {
     let _lock = super::output::claim(&out, args.force)?;
     let runs = shard.runs(plan.grid.runs()).count();
     let progress = Progress::counter(args.quiet || args.json, runs as u64, "runs");
-    let records = plan.run(shard, &|| progress.inc());
+    let records = plan.run(shard, &|n| progress.inc(n));
     drop(progress);
     let mut spec = plan.spec.clone();
     let tree = if whole {

@@ -19,11 +19,10 @@
 
 use crate::explore::overrides::{Setting, apply, document};
 use crate::ir::{BlockKind, Model, Scenario};
-use crate::sim::report::{Run, run};
-use crate::sim::{ModelController, RequirementResult};
+use crate::sim::RequirementResult;
+use crate::sim::report::Run;
 use crate::source::SourceFile;
 use crate::syntax::edit::Step;
-use rayon::prelude::*;
 
 /// One tuned gain: which block and parameter, and how file units map to the IR's SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,14 +188,9 @@ pub fn score(model: &Model, scenarios: &[Scenario], seeds: &[u64]) -> Score {
     let plant = model.plant.as_ref();
     let supply = plant.map_or(1.0, |p| p.bridge.supply_voltage.max(1e-9));
     let jobs: Vec<(usize, u64)> = (0..scenarios.len()).flat_map(|s| seeds.iter().map(move |&k| (s, k))).collect();
-    let runs: Vec<Option<Run>> = jobs
-        .par_iter()
-        .map(|&(s, seed)| {
-            let sc = Scenario { seed, ..scenarios[s].clone() };
-            let mut c = ModelController::new(model).ok()?;
-            run(model, &sc, &mut c, false).ok()
-        })
-        .collect();
+    let runs_of: Vec<Scenario> = jobs.iter().map(|&(s, seed)| Scenario { seed, ..scenarios[s].clone() }).collect();
+    let pairs: Vec<(&Model, &Scenario)> = runs_of.iter().map(|sc| (model, sc)).collect();
+    let runs: Vec<Option<Run>> = crate::sim::report::run_many(&pairs, false).into_iter().map(Result::ok).collect();
     let mut cost = 0.0;
     let (mut passed, mut failed) = (0, 0);
     let mut worst: Vec<(String, f64, f64)> = scenarios.iter().map(|s| (s.name.clone(), f64::INFINITY, 0.0)).collect();

@@ -8,7 +8,7 @@
 use super::grid::Grid;
 use super::overrides::OverrideError;
 use super::shard::Shard;
-use crate::ir::Model;
+use crate::ir::{Model, Scenario};
 use crate::source::SourceFile;
 use crate::{Checked, check_source};
 use serde_json::{Value, json};
@@ -118,55 +118,63 @@ fn sha256(text: &str) -> String {
 }
 
 impl Plan {
-    /// Runs the runs of `shard`, in parallel on rayon's pool; `done` is called after each run
-    /// (for a progress bar). The records come back in run order, then scenario order.
-    pub fn run(&self, shard: Shard, done: &(dyn Fn() + Sync)) -> Vec<Value> {
-        use rayon::prelude::*;
+    /// Runs the runs of `shard` through the batch simulator (several runs in the lanes of each
+    /// core, chunks on rayon's pool); `done` is called after each chunk's runs with how many
+    /// finished (for a progress bar). The records come back in run order, then scenario order.
+    pub fn run(&self, shard: Shard, done: &(dyn Fn(usize) + Sync)) -> Vec<Value> {
         let runs: Vec<usize> = shard.runs(self.grid.runs()).collect();
-        runs.par_iter()
-            .map(|&run| {
-                let records = self.records(run);
-                done();
-                records
-            })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .flatten()
-            .collect()
+        // Slices of a few hundred runs keep memory bounded (a trace per run is alive until its
+        // record is made) and the progress bar moving.
+        let mut records = Vec::with_capacity(runs.len() * self.scenarios.len());
+        for slice in runs.chunks(256) {
+            let jobs: Vec<(usize, Scenario)> = slice
+                .iter()
+                .flat_map(|&run| {
+                    let (point, seed) = self.grid.run(run);
+                    let model = &self.models[point];
+                    self.scenarios.iter().map(move |name| {
+                        let mut sc = model.scenario(name).expect("every point has the first point's scenarios").clone();
+                        if let Some(seed) = seed {
+                            sc.seed = seed;
+                        }
+                        (run, sc)
+                    })
+                })
+                .collect();
+            let pairs: Vec<(&Model, &Scenario)> =
+                jobs.iter().map(|(run, sc)| (&self.models[self.grid.run(*run).0], sc)).collect();
+            let outcomes = crate::sim::report::run_many(&pairs, false);
+            for ((run, sc), outcome) in jobs.iter().zip(outcomes) {
+                records.push(self.record(*run, sc, outcome));
+            }
+            done(slice.len());
+        }
+        records
     }
 
-    /// The records of run `run`: one per scenario.
-    fn records(&self, run: usize) -> Vec<Value> {
-        let (point, seed) = self.grid.run(run);
-        let model = &self.models[point];
+    /// The record of run `run` of scenario `sc`.
+    fn record(
+        &self,
+        run: usize,
+        sc: &Scenario,
+        outcome: Result<crate::sim::report::Run, crate::sim::SimError>,
+    ) -> Value {
+        let point = self.grid.run(run).0;
         let values: Vec<&str> =
             self.grid.axes.iter().zip(self.grid.indices(point)).map(|(a, i)| a.values[i].as_str()).collect();
-        self.scenarios
-            .iter()
-            .map(|name| {
-                let mut sc = model.scenario(name).expect("every point has the first point's scenarios").clone();
-                if let Some(seed) = seed {
-                    sc.seed = seed;
-                }
-                let head = json!({ "run": run, "point": point, "values": values, "seed": sc.seed, "scenario": name });
-                let outcome = crate::sim::ModelController::new(model)
-                    .map_err(crate::sim::SimError::Invalid)
-                    .and_then(|mut c| crate::sim::report::run(model, &sc, &mut c, false));
-                let mut record = head;
-                match outcome {
-                    Ok(r) => {
-                        record["metrics"] = r.metrics.to_json();
-                        record["requirements"] = r.requirements.iter().map(|q| q.to_json()).collect();
-                        record["behaviour"] = json!(r.behaviour().status);
-                    }
-                    Err(e) => {
-                        record["error"] = json!(e.to_string());
-                        record["behaviour"] = json!(crate::verdict::Status::NotChecked);
-                    }
-                }
-                record
-            })
-            .collect()
+        let mut record = json!({ "run": run, "point": point, "values": values, "seed": sc.seed, "scenario": sc.name });
+        match outcome {
+            Ok(r) => {
+                record["metrics"] = r.metrics.to_json();
+                record["requirements"] = r.requirements.iter().map(|q| q.to_json()).collect();
+                record["behaviour"] = json!(r.behaviour().status);
+            }
+            Err(e) => {
+                record["error"] = json!(e.to_string());
+                record["behaviour"] = json!(crate::verdict::Status::NotChecked);
+            }
+        }
+        record
     }
 }
 
@@ -200,7 +208,7 @@ mod tests {
         let set = ["pid.kd=0.05,0.02".to_owned(), "scenario.tap.duration=0.5 s".to_owned()];
         let p = plan(&paper(), &set, vec![1, 2], Some("tap")).unwrap();
         assert_eq!(p.grid.runs(), 4);
-        let all = p.run(Shard::WHOLE, &|| {});
+        let all = p.run(Shard::WHOLE, &|_| {});
         let runs: Vec<u64> = all.iter().map(|r| r["run"].as_u64().unwrap()).collect();
         assert_eq!(runs, [0, 1, 2, 3]);
         assert_eq!(all[1]["values"], json!(["0.05", "0.5 s"]));
@@ -208,7 +216,7 @@ mod tests {
         assert_ne!(all[0]["metrics"], all[1]["metrics"], "another seed, other noise");
         assert_ne!(all[0]["metrics"], all[2]["metrics"], "another kd, another run");
         // A shard computes exactly its runs' records.
-        let second = p.run(Shard { index: 2, count: 2 }, &|| {});
+        let second = p.run(Shard { index: 2, count: 2 }, &|_| {});
         assert_eq!(second, [all[1].clone(), all[3].clone()]);
     }
 }

@@ -69,37 +69,42 @@ pub fn run_all(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Re
 /// bit, with several scenarios in the SIMD lanes of one core, and chunks of scenarios on
 /// rayon's pool. For many scenarios of one model: sweeps, seeds, Monte Carlo.
 pub fn run_all_batch(model: &Model, scenarios: &[Scenario], open_loop: bool) -> Vec<Result<Run, SimError>> {
+    let jobs: Vec<(&Model, &Scenario)> = scenarios.iter().map(|s| (model, s)).collect();
+    run_many(&jobs, open_loop)
+}
+
+/// Runs each `(model, scenario)` of `jobs` (models may differ: the points of a sweep, the
+/// candidates of a tuner) through the batch simulator, in chunks of whole vectors on rayon's pool;
+/// results in the order of `jobs`, each bit for bit what [`run`] gives.
+pub fn run_many(jobs: &[(&Model, &Scenario)], open_loop: bool) -> Vec<Result<Run, SimError>> {
     use rayon::prelude::*;
-    let Ok(plant) = plant_of(model) else {
-        return scenarios.iter().map(|_| Err(plant_of(model).unwrap_err())).collect();
-    };
-    // Whole vectors per chunk, and a chunk per thread when there are enough scenarios.
+    // Whole vectors per chunk, and a chunk per thread when there are enough jobs.
     let lanes = <crate::sim::batch::Lanes as crate::plant::real::Real>::LANES;
-    let chunk = scenarios.len().div_ceil(rayon::current_num_threads()).max(1).next_multiple_of(lanes);
-    let chunks: Vec<Vec<Result<Run, SimError>>> = scenarios
+    let chunk = jobs.len().div_ceil(rayon::current_num_threads()).clamp(1, 16 * lanes).next_multiple_of(lanes);
+    let chunks: Vec<Vec<Result<Run, SimError>>> = jobs
         .par_chunks(chunk)
         .map(|chunk| {
             let mut out: Vec<Option<Result<Run, SimError>>> = chunk.iter().map(|_| None).collect();
-            let mut controllers: Vec<_> = chunk.iter().map(|_| controller_of(model, open_loop)).collect();
+            let mut controllers: Vec<_> = chunk
+                .iter()
+                .map(|(m, _)| Ok((plant_of(m)?, controller_of(m, open_loop)?)))
+                .collect::<Vec<Result<_, SimError>>>();
             let (mut batch, mut which) = (Vec::new(), Vec::new());
             for (i, c) in controllers.iter_mut().enumerate() {
+                let (model, scenario) = chunk[i];
                 match c {
-                    Ok(c) => {
-                        batch.push(BatchRun {
-                            plant,
-                            scenario: &chunk[i],
-                            period: model.period,
-                            controller: c.as_mut(),
-                        });
+                    Ok((plant, c)) => {
+                        batch.push(BatchRun { plant, scenario, period: model.period, controller: c.as_mut() });
                         which.push(i);
                     }
                     Err(e) => out[i] = Some(Err(e.clone())),
                 }
             }
             for (i, trace) in which.into_iter().zip(simulate_batch(&mut batch)) {
-                out[i] = Some(trace.map(|t| Run::of(model, &chunk[i], t, open_loop)));
+                let (model, scenario) = chunk[i];
+                out[i] = Some(trace.map(|t| Run::of(model, scenario, t, open_loop)));
             }
-            out.into_iter().map(|r| r.expect("every scenario has a result")).collect()
+            out.into_iter().map(|r| r.expect("every job has a result")).collect()
         })
         .collect();
     chunks.into_iter().flatten().collect()
