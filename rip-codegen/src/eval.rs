@@ -1,10 +1,13 @@
-//! Running a [`Program`] in Rust, in its own arithmetic (f32, no fused multiply-add).
+//! Running a [`Program`] in Rust, in its own arithmetic (f32 with no fused multiply-add, or the
+//! fixed point of [`crate::program::Q`]: "MIL-fixed").
 //!
 //! This is what the generated code computes, statement for statement, without a compiler: the
 //! tests check the compiled C against it bit for bit, and it against the f64 reference
 //! interpreter (`rip_model::interp`) to float32 tolerance, block by block.
 
-use crate::program::{BinaryOp, Expr, ExprKind, Place, Program, Rounding, Scalar, Stmt, UnaryOp, Value, Var};
+use crate::program::{
+    BinaryOp, Expr, ExprKind, Place, Program, Rounding, Scalar, Stmt, UnaryOp, Value, Var, shr_half_up,
+};
 
 /// A program's state between steps, and its values during one.
 #[derive(Debug, Clone)]
@@ -87,6 +90,7 @@ impl<'p> Machine<'p> {
             ExprKind::Unary(op, a) => match (op, self.eval(a)) {
                 (UnaryOp::Neg, Value::F32(x)) => Value::F32(-x),
                 (UnaryOp::Neg, Value::I32(x)) => Value::I32(-x),
+                (UnaryOp::Neg, Value::Fixed(x, q)) => Value::Fixed(x.wrapping_neg(), q),
                 (UnaryOp::Not, Value::Bool(b)) => Value::Bool(!b),
                 (op, v) => unreachable!("{op:?} of {v:?}"),
             },
@@ -107,6 +111,14 @@ impl<'p> Machine<'p> {
                 }
             }
             ExprKind::Convert(a, rounding) => convert(self.eval(a), e.ty, *rounding),
+            ExprKind::FixedMul(a, b, p) => {
+                let (Value::Fixed(x, _), Value::Fixed(y, _), Scalar::Fixed(q)) = (self.eval(a), self.eval(b), e.ty)
+                else {
+                    unreachable!("a fixed-point product of fixed-point operands")
+                };
+                // Narrow products provably fit 32 bits: the same value as the 64-bit one.
+                Value::Fixed(shr_half_up(i64::from(x) * i64::from(y), p.shift) as i32, q)
+            }
         }
     }
 }
@@ -134,6 +146,16 @@ fn binary(op: BinaryOp, a: Value, b: Value) -> Value {
             Ge => Value::Bool(x >= y),
             _ => unreachable!("{op:?} on i32"),
         },
+        (Value::Fixed(x, q), Value::Fixed(y, r)) if q == r => match op {
+            // The range analysis proves these do not overflow; wrapping is what the chip does.
+            Add => Value::Fixed(x.wrapping_add(y), q),
+            Sub => Value::Fixed(x.wrapping_sub(y), q),
+            Lt => Value::Bool(x < y),
+            Le => Value::Bool(x <= y),
+            Gt => Value::Bool(x > y),
+            Ge => Value::Bool(x >= y),
+            _ => unreachable!("{op:?} on fixed point"),
+        },
         (Value::U16(x), Value::U16(y)) => match op {
             Lt => Value::Bool(x < y),
             Le => Value::Bool(x <= y),
@@ -151,6 +173,16 @@ fn convert(v: Value, to: Scalar, rounding: Rounding) -> Value {
         (Value::I32(n), Scalar::F32, _) => Value::F32(n as f32),
         (Value::U16(n), Scalar::I32, Rounding::Exact) => Value::I32(i32::from(n)),
         (Value::F32(x), Scalar::U16, Rounding::NearestNonNegative) => Value::U16((x + 0.5) as u16),
+        (Value::Fixed(x, from), Scalar::Fixed(to), _) if to.frac >= from.frac => {
+            Value::Fixed(x.wrapping_mul(1 << (to.frac - from.frac)), to)
+        }
+        (Value::Fixed(x, from), Scalar::Fixed(to), Rounding::HalfUp) => {
+            Value::Fixed(shr_half_up(i64::from(x), from.frac - to.frac) as i32, to)
+        }
+        (Value::Fixed(x, from), Scalar::Fixed(to), Rounding::Floor) => Value::Fixed(x >> (from.frac - to.frac), to),
+        (Value::U16(n), Scalar::Fixed(q), Rounding::Exact) => Value::Fixed(i32::from(n).wrapping_mul(1 << q.frac), q),
+        (Value::I32(n), Scalar::Fixed(q), Rounding::Exact) => Value::Fixed(n.wrapping_mul(1 << q.frac), q),
+        (Value::Fixed(x, q), Scalar::U16, Rounding::HalfUp) => Value::U16(shr_half_up(i64::from(x), q.frac) as u16),
         (v, t, r) => unreachable!("conversion of {v:?} to {t:?} ({r:?})"),
     }
 }

@@ -5,11 +5,12 @@
 //! and an ordered list of [`Group`]s, one per live block, each a list of [`Stmt`]s over a small
 //! typed expression language ([`Expr`]).
 //!
-//! Every expression carries its [`Scalar`] type. Today the arithmetic type is always
-//! [`Scalar::F32`] ([`Numeric::Float32`]); a fixed-point mode adds a `Q` variant to [`Scalar`]
-//! and [`Value`] and a lowering that emits it, and each backend learns to print the new type and
-//! its operators in one place, without changing how programs are walked.
+//! Every expression carries its [`Scalar`] type. The arithmetic type is [`Scalar::F32`]
+//! ([`Numeric::Float32`]) or, after [`crate::lower::fixed`], a fixed-point [`Scalar::Fixed`]
+//! ([`Numeric::Fixed`]) whose semantics are stated once, on [`Q`], and implemented alike by
+//! [`crate::eval`], the C backend and the Rust backend.
 
+use serde::Serialize;
 use std::fmt;
 
 /// The arithmetic of a program.
@@ -17,13 +18,68 @@ use std::fmt;
 pub enum Numeric {
     /// IEEE 754 single precision, no fused multiply-add.
     Float32,
+    /// Two's-complement fixed point, one [`Q`] format per signal, chosen by range analysis.
+    Fixed,
 }
 
 impl fmt::Display for Numeric {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Numeric::Float32 => f.write_str("float32"),
+            Numeric::Fixed => f.write_str("fixed point"),
         }
+    }
+}
+
+/// A fixed-point format: a signed two's-complement word of `word` bits whose raw integer `r`
+/// stands for `r · 2^-frac`.
+///
+/// The arithmetic on it, the same in every backend:
+/// - `+`, `−`, unary `−`, comparisons: both operands and the result in one format, exact (the
+///   range analysis proves the result fits);
+/// - [`ExprKind::FixedMul`]: the exact product of the raw values (in 32 bits when the analysis
+///   proves it fits, else in 64), divided by `2^shift` rounding to nearest, ties toward +∞;
+/// - [`ExprKind::Convert`] between formats: multiplying by `2^(to − from)` when that is exact, else
+///   dividing by `2^(from − to)` with the same rounding; from an integer, `n · 2^frac`; to `u16`,
+///   the same rounding to a whole number.
+///
+/// No step shifts a negative value right in C (implementation-defined in C99): the backends
+/// print the division as a helper that shifts only non-negative numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Q {
+    /// Word size in bits (32).
+    pub word: u8,
+    /// Fractional bits.
+    pub frac: u8,
+}
+
+impl Q {
+    /// A 32-bit format with `frac` fractional bits.
+    pub fn q32(frac: u8) -> Q {
+        Q { word: 32, frac }
+    }
+
+    /// The value of one step of the raw integer.
+    pub fn resolution(self) -> f64 {
+        (-f64::from(self.frac)).exp2()
+    }
+
+    /// The real number a raw value stands for.
+    pub fn real(self, raw: i32) -> f64 {
+        f64::from(raw) * self.resolution()
+    }
+}
+
+/// `x / 2^s` rounded to nearest, ties toward +∞: the one rounding of the fixed-point arithmetic.
+/// It is `⌊x / 2^s⌋` plus the first bit shifted out.
+pub fn shr_half_up(x: i64, s: u8) -> i64 {
+    if s == 0 { x } else { (x >> s) + ((x >> (s - 1)) & 1) }
+}
+
+impl fmt::Display for Q {
+    /// TI's notation: `Q12.19` is 1 sign bit, 12 integer bits and 19 fractional bits.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Q{}.{}", i32::from(self.word) - 1 - i32::from(self.frac), self.frac)
     }
 }
 
@@ -38,6 +94,8 @@ pub enum Scalar {
     U16,
     /// A signed 32-bit integer (encoder counts).
     I32,
+    /// A fixed-point number.
+    Fixed(Q),
 }
 
 impl Scalar {
@@ -48,6 +106,7 @@ impl Scalar {
             Scalar::Bool => Value::Bool(false),
             Scalar::U16 => Value::U16(0),
             Scalar::I32 => Value::I32(0),
+            Scalar::Fixed(q) => Value::Fixed(0, q),
         }
     }
 }
@@ -63,6 +122,8 @@ pub enum Value {
     U16(u16),
     /// A signed 32-bit integer.
     I32(i32),
+    /// A fixed-point number: its raw integer and format.
+    Fixed(i32, Q),
 }
 
 impl Value {
@@ -73,6 +134,7 @@ impl Value {
             Value::Bool(_) => Scalar::Bool,
             Value::U16(_) => Scalar::U16,
             Value::I32(_) => Scalar::I32,
+            Value::Fixed(_, q) => Scalar::Fixed(*q),
         }
     }
 }
@@ -174,6 +236,19 @@ pub enum Rounding {
     Exact,
     /// Float → integer, rounding to nearest with ties up; the operand is known to be ≥ 0 and to fit.
     NearestNonNegative,
+    /// Fixed point → a format with fewer fractional bits or an integer: to nearest, ties toward +∞.
+    HalfUp,
+    /// Fixed point → a format with fewer fractional bits, toward −∞ (exact comparisons).
+    Floor,
+}
+
+/// How [`ExprKind::FixedMul`] forms its product.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Product {
+    /// The product needs 64 bits (otherwise it provably fits in 32).
+    pub wide: bool,
+    /// Fractional bits dropped from the product, rounding half up.
+    pub shift: u8,
 }
 
 /// A typed expression.
@@ -200,6 +275,8 @@ pub enum ExprKind {
     Select(Box<Expr>, Box<Expr>, Box<Expr>),
     /// Conversion of the operand to [`Expr::ty`].
     Convert(Box<Expr>, Rounding),
+    /// Fixed-point product, in [`Expr::ty`]'s format (see [`Q`]).
+    FixedMul(Box<Expr>, Box<Expr>, Product),
 }
 
 impl Expr {
@@ -370,4 +447,65 @@ pub struct Program {
     /// Where each block's output is after a step (a local, or a folded constant), by block
     /// index; bridges have none. For tests and debuggers that compare with the reference.
     pub block_values: Vec<(usize, Expr)>,
+    /// Bounds the lowering knows for states that interval arithmetic cannot bound by itself
+    /// (a PID integrator under clamp anti-windup); the fixed-point pass saturates them there.
+    pub state_bounds: Vec<StateBound>,
+    /// The fixed-point formats, one per signal and state ([`Numeric::Fixed`] only).
+    pub fixed: Vec<FixedChoice>,
+    /// Worst-case deviation of each bridge's command from exact arithmetic on the same inputs
+    /// ([`Numeric::Fixed`] only): `per_step + growth · k` after `k` steps.
+    pub command_error: Option<ErrorBound>,
+}
+
+/// An invariant of a state: it stays within `[lo − s, hi + s]`, `s` the sum of the largest
+/// magnitudes of the `slack` expressions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateBound {
+    /// The state.
+    pub state: StateId,
+    /// Lower end before the slack.
+    pub lo: f64,
+    /// Upper end before the slack.
+    pub hi: f64,
+    /// Expressions whose magnitude widens the bound.
+    pub slack: Vec<Expr>,
+    /// Why it holds, one line.
+    pub why: String,
+}
+
+/// What the fixed-point pass chose for one signal or state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedChoice {
+    /// Where it is stored.
+    pub place: Place,
+    /// Its name in the generated code.
+    pub signal: String,
+    /// The block it belongs to.
+    pub origin: Origin,
+    /// Its proven range.
+    pub lo: f64,
+    /// Its proven range.
+    pub hi: f64,
+    /// The format.
+    pub q: Q,
+    /// Stores saturate at the range (a bound interval arithmetic does not prove by itself).
+    pub saturated: Option<String>,
+    /// Worst-case quantisation error against exact arithmetic on the same inputs, one step.
+    pub error: f64,
+}
+
+/// A deviation bound that may grow with the steps a state has accumulated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorBound {
+    /// Bound in one step.
+    pub per_step: f64,
+    /// Growth per step (an integrator adds its rounding every step).
+    pub growth: f64,
+}
+
+impl ErrorBound {
+    /// The bound after `k` steps.
+    pub fn after(self, k: usize) -> f64 {
+        self.per_step + self.growth * k as f64
+    }
 }

@@ -29,6 +29,9 @@ pub struct Model {
     pub schedule: Vec<BlockId>,
     /// The chosen default target.
     pub target: Option<TargetConfig>,
+    /// `numeric` in `[model]`: the arithmetic of the generated code; `None` leaves it to the
+    /// target (float32 on every built-in target).
+    pub numeric: Option<Numeric>,
     /// The plant, if the model describes one.
     pub plant: Option<PlantParams>,
     /// Scenarios, in model order.
@@ -296,6 +299,15 @@ pub struct TargetConfig {
     pub telemetry: Option<f64>,
     /// Serial baud rate.
     pub baud: u32,
+}
+
+/// The arithmetic of the generated code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Numeric {
+    /// IEEE 754 single precision (software float on chips without an FPU).
+    Float32,
+    /// 32-bit fixed point, with formats chosen by range analysis.
+    Fixed,
 }
 
 /// Watchdog handling.

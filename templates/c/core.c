@@ -4,7 +4,7 @@
 {%- endfor %}
  */
 #include "{{ name }}.h"
-
+{{ helpers }}
 void {{ name }}_init({{ name }}_state *state)
 {
 {{ init }}}

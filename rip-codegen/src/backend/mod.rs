@@ -81,3 +81,61 @@ mod tests {
         assert_eq!(super::frequency(20e3), "20 kHz");
     }
 }
+
+/// Which fixed-point helpers a program's step uses: the 32-bit floor shift, the 32-bit and the
+/// 64-bit rounding shift.
+pub fn fixed_helpers(prog: &crate::program::Program) -> (bool, bool, bool) {
+    use crate::program::{ExprKind, Rounding, Scalar, Stmt};
+    fn expr(e: &crate::program::Expr, used: &mut (bool, bool, bool)) {
+        match &e.kind {
+            ExprKind::Const(_) | ExprKind::Read(_) => {}
+            ExprKind::Unary(_, a) => expr(a, used),
+            ExprKind::Convert(a, r) => {
+                if *r == Rounding::HalfUp && matches!(a.ty, Scalar::Fixed(q) if q.frac > 0) {
+                    used.1 = true;
+                }
+                if *r == Rounding::Floor {
+                    used.0 = true;
+                }
+                expr(a, used);
+            }
+            ExprKind::Binary(_, a, b) => {
+                expr(a, used);
+                expr(b, used);
+            }
+            ExprKind::FixedMul(a, b, p) => {
+                match (p.wide, p.shift) {
+                    (_, 0) => {}
+                    (false, _) => used.1 = true,
+                    (true, _) => used.2 = true,
+                }
+                expr(a, used);
+                expr(b, used);
+            }
+            ExprKind::Select(c, a, b) => {
+                expr(c, used);
+                expr(a, used);
+                expr(b, used);
+            }
+        }
+    }
+    fn stmts(s: &[Stmt], used: &mut (bool, bool, bool)) {
+        for s in s {
+            match s {
+                Stmt::Let(_, e) | Stmt::Assign(_, e) => expr(e, used),
+                Stmt::If(c, a, b) => {
+                    expr(c, used);
+                    stmts(a, used);
+                    stmts(b, used);
+                }
+            }
+        }
+    }
+    let mut used = (false, false, false);
+    for g in &prog.step {
+        stmts(&g.stmts, &mut used);
+    }
+    // The rounding shift is the floor shift plus a bit.
+    used.0 |= used.1;
+    used
+}

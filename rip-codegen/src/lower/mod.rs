@@ -14,6 +14,7 @@
 
 mod blocks;
 mod bridge;
+pub mod fixed;
 pub mod fold;
 mod ints;
 mod names;
@@ -68,7 +69,10 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
     }
     cx.end_of_step();
     prune::prune(&mut cx.prog);
-    Ok(cx.prog)
+    match model.numeric {
+        Some(rip_model::ir::Numeric::Fixed) => fixed::fix(&cx.prog, model),
+        _ => Ok(cx.prog),
+    }
 }
 
 /// The file name without folders, so traceability comments do not depend on where rip ran.
@@ -145,6 +149,9 @@ impl<'m> Cx<'m> {
             sensors: vec![],
             bridges: vec![],
             block_values: vec![],
+            state_bounds: vec![],
+            fixed: vec![],
+            command_error: None,
         };
         Cx {
             model,

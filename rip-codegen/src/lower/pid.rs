@@ -211,6 +211,18 @@ fn positional(
         let u = out.expr();
         match (integ, anti_windup) {
             (Some(integ), AntiWindup::Clamp) if clamp_aw => {
+                // Integrating stops at the limit, so I never leaves [lo − |P| − |D|, hi + |P| + |D|]
+                // (it only grows to u − P − D with u inside the limits): the fixed-point pass
+                // holds it there, where interval arithmetic alone cannot see it.
+                if let (Place::State(state), Some(lo), Some(hi)) = (integ, lo, hi) {
+                    cx.prog.state_bounds.push(crate::program::StateBound {
+                        state,
+                        lo: f64::from(lo),
+                        hi: f64::from(hi),
+                        slack: [prop.clone(), deriv.clone()].into_iter().flatten().collect(),
+                        why: "clamp anti-windup: I stays within the output limits widened by |P| + |D|".into(),
+                    });
+                }
                 // Saturated, and integrating pushes further in: integrate only up to the limit,
                 // and never back past where the integral was.
                 let inc = inc.clone().expect("clamp anti-windup with ki != 0 has an increment");

@@ -16,7 +16,7 @@ fn reads(e: &Expr, read: &mut [bool]) {
         ExprKind::Read(Var::Local(i)) => read[*i] = true,
         ExprKind::Read(_) => {}
         ExprKind::Unary(_, a) | ExprKind::Convert(a, _) => reads(a, read),
-        ExprKind::Binary(_, a, b) => {
+        ExprKind::Binary(_, a, b) | ExprKind::FixedMul(a, b, _) => {
             reads(a, read);
             reads(b, read);
         }
@@ -106,7 +106,7 @@ pub fn reads_inputs(prog: &Program) -> bool {
             ExprKind::Const(_) => false,
             ExprKind::Read(v) => matches!(v, Var::Input(_)),
             ExprKind::Unary(_, a) | ExprKind::Convert(a, _) => expr(a),
-            ExprKind::Binary(_, a, b) => expr(a) || expr(b),
+            ExprKind::Binary(_, a, b) | ExprKind::FixedMul(a, b, _) => expr(a) || expr(b),
             ExprKind::Select(c, a, b) => expr(c) || expr(a) || expr(b),
         }
     }

@@ -52,7 +52,7 @@ fn as_i64(v: Value) -> i64 {
     match v {
         Value::Bool(b) => i64::from(b),
         Value::U16(n) => i64::from(n),
-        Value::I32(n) => i64::from(n),
+        Value::I32(n) | Value::Fixed(n, _) => i64::from(n),
         Value::F32(x) => x as i64,
     }
 }

@@ -21,7 +21,7 @@ fn size_align(t: Scalar) -> usize {
     match t {
         Scalar::Bool => 1,
         Scalar::U16 => 2,
-        Scalar::I32 | Scalar::F32 => 4,
+        Scalar::I32 | Scalar::F32 | Scalar::Fixed(_) => 4,
     }
 }
 
@@ -48,7 +48,9 @@ pub fn read(buf: &[u8], at: usize, t: Scalar) -> u32 {
     match t {
         Scalar::Bool => u32::from(buf[at]),
         Scalar::U16 => u32::from(u16::from_ne_bytes([buf[at], buf[at + 1]])),
-        Scalar::I32 | Scalar::F32 => u32::from_ne_bytes([buf[at], buf[at + 1], buf[at + 2], buf[at + 3]]),
+        Scalar::I32 | Scalar::F32 | Scalar::Fixed(_) => {
+            u32::from_ne_bytes([buf[at], buf[at + 1], buf[at + 2], buf[at + 3]])
+        }
     }
 }
 
@@ -56,7 +58,7 @@ fn write(buf: &mut [u8], at: usize, t: Scalar, v: i64) {
     match t {
         Scalar::Bool => buf[at] = u8::from(v != 0),
         Scalar::U16 => buf[at..at + 2].copy_from_slice(&(v.clamp(0, 0xFFFF) as u16).to_ne_bytes()),
-        Scalar::I32 => {
+        Scalar::I32 | Scalar::Fixed(_) => {
             buf[at..at + 4].copy_from_slice(&(v.clamp(i32::MIN.into(), i32::MAX.into()) as i32).to_ne_bytes())
         }
         Scalar::F32 => buf[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes()),

@@ -9,7 +9,7 @@ fn rust_ty(t: Scalar) -> &'static str {
         Scalar::F32 => "f32",
         Scalar::Bool => "bool",
         Scalar::U16 => "u16",
-        Scalar::I32 => "i32",
+        Scalar::I32 | Scalar::Fixed(_) => "i32",
     }
 }
 

@@ -147,7 +147,9 @@ pub fn float_ops(prog: &Program) -> usize {
         match &e.kind {
             ExprKind::Const(_) | ExprKind::Read(_) => 0,
             ExprKind::Unary(_, a) | ExprKind::Convert(a, _) => expr(a) + usize::from(e.ty == Scalar::F32),
-            ExprKind::Binary(_, a, b) => expr(a) + expr(b) + usize::from(a.ty == Scalar::F32),
+            ExprKind::Binary(_, a, b) | ExprKind::FixedMul(a, b, _) => {
+                expr(a) + expr(b) + usize::from(a.ty == Scalar::F32)
+            }
             ExprKind::Select(c, a, b) => expr(c) + expr(a).max(expr(b)),
         }
     }

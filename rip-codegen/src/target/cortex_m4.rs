@@ -282,7 +282,7 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
 pub(crate) fn ctype(t: Scalar) -> &'static str {
     match t {
         Scalar::U16 => "uint16_t",
-        Scalar::I32 => "int32_t",
+        Scalar::I32 | Scalar::Fixed(_) => "int32_t",
         Scalar::F32 => "float",
         Scalar::Bool => "bool",
     }

@@ -18,7 +18,7 @@ pub mod reader;
 pub mod scenario;
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::ir::{Block, BlockKind, Model, SignalType, TargetConfig, Watchdog};
+use crate::ir::{Block, BlockKind, Model, Numeric, SignalType, TargetConfig, Watchdog};
 use crate::span::Span;
 use crate::spec::sections;
 use crate::syntax::Value;
@@ -183,6 +183,11 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
         blocks,
         schedule: schedule?,
         target: target_config,
+        numeric: match model_section.str("numeric") {
+            Some("fixed") => Some(Numeric::Fixed),
+            Some("float32") => Some(Numeric::Float32),
+            _ => None,
+        },
         plant: None,
         scenarios: Vec::new(),
     };

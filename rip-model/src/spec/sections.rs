@@ -39,6 +39,13 @@ pub const MODEL: SectionSpec = SectionSpec {
         ),
         p("period", Quantity(Dim::TIME), Required, "Control period T: the step runs once per period."),
         p("description", Text, Optional, "One paragraph, copied into generated headers."),
+        p(
+            "numeric",
+            Choice(&["float32", "fixed"]),
+            Derived("the target's: `float32` on every built-in target"),
+            "Arithmetic of the generated code: `float32`, or `fixed` (32-bit fixed point for chips \
+             without an FPU, each signal in the Q format range analysis proves cannot overflow).",
+        ),
     ],
 };
 

@@ -12,7 +12,7 @@ pub fn c_type(t: Scalar) -> &'static str {
         Scalar::F32 => "float",
         Scalar::Bool => "bool",
         Scalar::U16 => "uint16_t",
-        Scalar::I32 => "int32_t",
+        Scalar::I32 | Scalar::Fixed(_) => "int32_t",
     }
 }
 
@@ -24,8 +24,51 @@ pub fn c_value(v: Value) -> String {
         Value::F32(x) => format!("{x:?}f"),
         Value::Bool(b) => (if b { "true" } else { "false" }).to_string(),
         Value::U16(n) => format!("{n}u"),
-        Value::I32(n) => format!("INT32_C({n})"),
+        Value::I32(n) | Value::Fixed(n, _) => format!("INT32_C({n})"),
     }
+}
+
+/// `x` divided by `2^s` with rip's rounding, or `x` itself for `s = 0`.
+fn shr_text(x: &str, s: u8) -> String {
+    if s == 0 { x.to_string() } else { format!("rip_q_shr({x}, {s}u)") }
+}
+
+/// `/* Q12.19 in [-2047, 2048] */`, and why a store saturates.
+pub fn fixed_note(c: &crate::program::FixedChoice) -> String {
+    let sat = if c.saturated.is_some() { ", saturated" } else { "" };
+    format!("/* {} in [{}, {}]{sat} */", c.q, crate::lower::num(c.lo), crate::lower::num(c.hi))
+}
+
+/// The fixed-point helpers a program uses, as C (empty for a float program).
+pub fn helpers(prog: &Program) -> String {
+    let (floor, narrow, wide) = crate::backend::fixed_helpers(prog);
+    let mut s = String::new();
+    if floor {
+        s.push_str(concat!(
+            "\n/* x / 2^s rounded toward -infinity, 1 <= s <= 31. C99 leaves >> of a negative number\n",
+            " * implementation-defined, so a negative x is shifted as -1 - x >= 0:\n",
+            " * floor(x / 2^s) = -1 - floor((-1 - x) / 2^s). */\n",
+            "static int32_t rip_q_floor(int32_t x, unsigned s)\n{\n",
+            "    return x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n}\n",
+        ));
+    }
+    if narrow {
+        s.push_str(concat!(
+            "\n/* rip's fixed-point rounding: x / 2^s to nearest, ties toward +infinity: the floor plus the\n",
+            " * first bit shifted out. */\n",
+            "static int32_t rip_q_shr(int32_t x, unsigned s)\n{\n",
+            "    return rip_q_floor(x, s) + (int32_t)(((uint32_t)x >> (s - 1u)) & 1u);\n}\n",
+        ));
+    }
+    if wide {
+        s.push_str(concat!(
+            "\n/* The same for a 64-bit product, whose rounded quotient fits 32 bits (rip's range analysis). */\n",
+            "static int32_t rip_q_shr64(int64_t x, unsigned s)\n{\n",
+            "    const int64_t down = x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n",
+            "    return (int32_t)(down + (int64_t)(((uint64_t)x >> (s - 1u)) & 1u));\n}\n",
+        ));
+    }
+    s
 }
 
 const PRIMARY: u8 = 16;
@@ -112,13 +155,54 @@ impl<'a> Printer<'a> {
                 let f = self.operand(f, 4);
                 (format!("{c} ? {t} : {f}"), 3)
             }
-            ExprKind::Convert(a, rounding) => {
-                let ty = c_type(e.ty);
-                match rounding {
-                    Rounding::Exact => (format!("({ty}){}", self.operand(a, UNARY)), UNARY),
-                    Rounding::NearestNonNegative => (format!("({ty})({} + 0.5f)", self.operand(a, 12)), UNARY),
+            ExprKind::Convert(a, rounding) => match (a.ty, e.ty) {
+                (Scalar::Fixed(from), Scalar::Fixed(to)) if to.frac >= from.frac => {
+                    (format!("{} * INT32_C({})", self.operand(a, 13), 1u32 << (to.frac - from.frac)), 13)
+                }
+                (Scalar::Fixed(from), Scalar::Fixed(to)) => {
+                    let f = if *rounding == Rounding::Floor { "rip_q_floor" } else { "rip_q_shr" };
+                    (format!("{f}({}, {}u)", self.expr(a), from.frac - to.frac), PRIMARY)
+                }
+                (Scalar::Fixed(from), ty) => (format!("({}){}", c_type(ty), shr_text(&self.expr(a), from.frac)), UNARY),
+                (from, Scalar::Fixed(to)) => {
+                    let cast = if from == Scalar::I32 {
+                        self.operand(a, UNARY)
+                    } else {
+                        format!("(int32_t){}", self.operand(a, UNARY))
+                    };
+                    if to.frac == 0 {
+                        (cast, if from == Scalar::I32 { PRIMARY.min(self.print(a).1) } else { UNARY })
+                    } else {
+                        (format!("{cast} * INT32_C({})", 1u32 << to.frac), 13)
+                    }
+                }
+                _ => {
+                    let ty = c_type(e.ty);
+                    match rounding {
+                        Rounding::Exact | Rounding::HalfUp | Rounding::Floor => {
+                            (format!("({ty}){}", self.operand(a, UNARY)), UNARY)
+                        }
+                        Rounding::NearestNonNegative => (format!("({ty})({} + 0.5f)", self.operand(a, 12)), UNARY),
+                    }
+                }
+            },
+            ExprKind::FixedMul(a, b, p) => {
+                let l = self.operand(a, 13);
+                let r = self.operand(b, 14);
+                match (p.wide, p.shift) {
+                    (false, 0) => (format!("{l} * {r}"), 13),
+                    (false, s) => (format!("rip_q_shr({l} * {r}, {s}u)"), PRIMARY),
+                    (true, s) => (format!("rip_q_shr64((int64_t){} * {r}, {s}u)", self.operand(a, UNARY)), PRIMARY),
                 }
             }
+        }
+    }
+
+    /// A line comment for a statement writing `place`: its fixed-point format and range.
+    fn note(&self, place: Place) -> String {
+        match self.prog.fixed.iter().find(|c| c.place == place) {
+            Some(c) => format!(" {}", fixed_note(c)),
+            None => String::new(),
         }
     }
 
@@ -135,11 +219,21 @@ impl<'a> Printer<'a> {
                 Stmt::Let(id, value) => {
                     let local = &self.prog.locals[*id];
                     let qual = if local.mutable { "" } else { "const " };
-                    let _ =
-                        writeln!(out, "{mark}{pad}{qual}{} {} = {};", c_type(local.ty), local.name, self.expr(value));
+                    let note = self.note(Place::Local(*id));
+                    let _ = writeln!(
+                        out,
+                        "{mark}{pad}{qual}{} {} = {};{note}",
+                        c_type(local.ty),
+                        local.name,
+                        self.expr(value)
+                    );
                 }
                 Stmt::Assign(place, value) => {
-                    let _ = writeln!(out, "{mark}{pad}{} = {};", self.place(*place), self.expr(value));
+                    let note = match place {
+                        Place::State(_) => self.note(*place),
+                        _ => String::new(),
+                    };
+                    let _ = writeln!(out, "{mark}{pad}{} = {};{note}", self.place(*place), self.expr(value));
                 }
                 Stmt::If(cond, then, otherwise) => {
                     let _ = writeln!(out, "{mark}{pad}if ({}) {{", self.expr(cond));

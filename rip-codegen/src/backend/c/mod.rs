@@ -56,6 +56,7 @@ struct CoreH<'a> {
 struct CoreC<'a> {
     banner: &'a [String],
     name: &'a str,
+    helpers: String,
     init: String,
     step: String,
 }
@@ -73,12 +74,29 @@ fn banner(prog: &Program, meta: &Meta, file: &str, what: &str) -> Vec<String> {
     b.extend([
         format!(" Target:  {}", meta.target),
         format!(" Period:  {}: call {}_step() once every period.", duration(prog.period), prog.name),
-        format!(" Numbers: {}. Build with FP contraction off (gcc: -ffp-contract=off), so the results", prog.numeric),
-        "          match rip's simulation of the same code bit for bit.".to_string(),
+    ]);
+    b.extend(numbers(prog));
+    b.extend([
         String::new(),
         " Generated: change the model and run `rip gen` again instead of editing this file.".to_string(),
     ]);
     b
+}
+
+/// The banner's `Numbers:` lines.
+fn numbers(prog: &Program) -> Vec<String> {
+    let lines: &[&str] = match prog.numeric {
+        crate::program::Numeric::Float32 => &[
+            " Numbers: float32. Build with FP contraction off (gcc: -ffp-contract=off), so the results",
+            "          match rip's simulation of the same code bit for bit.",
+        ],
+        crate::program::Numeric::Fixed => &[
+            " Numbers: 32-bit fixed point, no float: each signal in the Q format that range analysis",
+            "          proves cannot overflow (`rip gen --explain-fixed`), every narrowing rounded to",
+            "          nearest, ties up; the results match rip's simulation of this code bit for bit.",
+        ],
+    };
+    lines.iter().map(|l| l.to_string()).collect()
 }
 
 /// Aligned field declarations of one struct.
@@ -163,8 +181,13 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
         structs,
         period: duration(prog.period),
     };
-    let c =
-        CoreC { banner: &banner(prog, meta, &c_name, "controller core"), name, init: init(prog), step: step(prog, &p) };
+    let c = CoreC {
+        banner: &banner(prog, meta, &c_name, "controller core"),
+        name,
+        helpers: expr::helpers(prog),
+        init: init(prog),
+        step: step(prog, &p),
+    };
     vec![
         Marked { path: h_name, text: h.render().expect("the core header template renders") },
         Marked { path: c_name, text: c.render().expect("the core source template renders") },

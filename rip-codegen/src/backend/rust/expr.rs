@@ -18,7 +18,7 @@ pub fn rust_type(t: Scalar) -> TokenStream {
         Scalar::F32 => quote!(f32),
         Scalar::Bool => quote!(bool),
         Scalar::U16 => quote!(u16),
-        Scalar::I32 => quote!(i32),
+        Scalar::I32 | Scalar::Fixed(_) => quote!(i32),
     }
 }
 
@@ -37,12 +37,12 @@ pub fn rust_value(v: Value) -> TokenStream {
             let l = Literal::u16_suffixed(n);
             quote!(#l)
         }
-        Value::I32(n) if n < 0 => {
+        Value::I32(n) | Value::Fixed(n, _) if n < 0 => {
             let body = Literal::i64_suffixed(-i64::from(n)).to_string().replace("i64", "i32");
             let body = lit(body);
             quote!(-#body)
         }
-        Value::I32(n) => {
+        Value::I32(n) | Value::Fixed(n, _) => {
             let l = Literal::i32_suffixed(n);
             quote!(#l)
         }
@@ -103,8 +103,8 @@ impl<'a> Printer<'a> {
     fn print(&self, e: &Expr) -> (TokenStream, u8) {
         match &e.kind {
             ExprKind::Const(v) => {
-                let negative =
-                    matches!(v, Value::F32(x) if x.is_sign_negative()) || matches!(v, Value::I32(n) if *n < 0);
+                let negative = matches!(v, Value::F32(x) if x.is_sign_negative())
+                    || matches!(v, Value::I32(n) | Value::Fixed(n, _) if *n < 0);
                 (rust_value(*v), if negative { UNARY } else { PRIMARY })
             }
             ExprKind::Read(v) => (self.var(*v), PRIMARY),
@@ -157,6 +157,31 @@ impl<'a> Printer<'a> {
                 };
                 (quote!(if #c { #t } else #f), 3)
             }
+            ExprKind::Convert(a, Rounding::Floor) => {
+                let (Scalar::Fixed(f), Scalar::Fixed(t)) = (a.ty, e.ty) else { unreachable!("a fixed-point floor") };
+                let (x, s) = (self.operand(a, 12), Literal::u32_unsuffixed(u32::from(f.frac - t.frac)));
+                (quote!(#x >> #s), 11)
+            }
+            ExprKind::Convert(a, _) if matches!(a.ty, Scalar::Fixed(_)) || matches!(e.ty, Scalar::Fixed(_)) => {
+                self.fixed_convert(a, e.ty)
+            }
+            ExprKind::FixedMul(a, b, p) => {
+                let s = Literal::u32_unsuffixed(u32::from(p.shift));
+                match (p.wide, p.shift) {
+                    (false, 0) => {
+                        let (l, r) = (self.operand(a, 13), self.operand(b, 14));
+                        (quote!(#l * #r), 13)
+                    }
+                    (false, _) => {
+                        let (l, r) = (self.operand(a, 13), self.operand(b, 14));
+                        (quote!(rip_q_shr(#l * #r, #s)), PRIMARY)
+                    }
+                    (true, _) => {
+                        let (l, r) = (self.expr(a), self.expr(b));
+                        (quote!(rip_q_shr64(i64::from(#l) * i64::from(#r), #s)), PRIMARY)
+                    }
+                }
+            }
             ExprKind::Convert(a, rounding) => {
                 let ty = rust_type(e.ty);
                 match rounding {
@@ -166,12 +191,52 @@ impl<'a> Printer<'a> {
                     }
                     // `(x + 0.5) as u16`, exactly as the C core's `(uint16_t)(x + 0.5f)`: `as`
                     // truncates toward zero, and x is known to be ≥ 0 and in range.
-                    Rounding::NearestNonNegative => {
+                    Rounding::NearestNonNegative | Rounding::HalfUp | Rounding::Floor => {
                         let inner = self.operand(a, 12);
                         (quote!((#inner + 0.5f32) as #ty), CAST)
                     }
                 }
             }
+        }
+    }
+
+    /// Conversions into, out of and between fixed-point formats (see [`crate::program::Q`]).
+    fn fixed_convert(&self, a: &Expr, to: Scalar) -> (TokenStream, u8) {
+        let pow = |d: u8| Literal::i32_unsuffixed(1 << d);
+        match (a.ty, to) {
+            (Scalar::Fixed(f), Scalar::Fixed(t)) if t.frac >= f.frac => {
+                let (l, k) = (self.operand(a, 13), pow(t.frac - f.frac));
+                (quote!(#l * #k), 13)
+            }
+            (Scalar::Fixed(f), Scalar::Fixed(t)) => {
+                let (x, s) = (self.expr(a), Literal::u32_unsuffixed(u32::from(f.frac - t.frac)));
+                (quote!(rip_q_shr(#x, #s)), PRIMARY)
+            }
+            (Scalar::Fixed(f), ty) => {
+                let ty = rust_type(ty);
+                if f.frac == 0 {
+                    let x = self.operand(a, CAST);
+                    (quote!(#x as #ty), CAST)
+                } else {
+                    let (x, s) = (self.expr(a), Literal::u32_unsuffixed(u32::from(f.frac)));
+                    (quote!(rip_q_shr(#x, #s) as #ty), CAST)
+                }
+            }
+            (from, Scalar::Fixed(t)) => {
+                let x = if from == Scalar::I32 {
+                    self.operand(a, 13)
+                } else {
+                    let x = self.expr(a);
+                    quote!(i32::from(#x))
+                };
+                if t.frac == 0 {
+                    (x, if from == Scalar::I32 { 13 } else { PRIMARY })
+                } else {
+                    let k = pow(t.frac);
+                    (quote!(#x * #k), 13)
+                }
+            }
+            _ => unreachable!("a fixed-point conversion"),
         }
     }
 

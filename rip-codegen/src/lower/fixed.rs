@@ -1,0 +1,930 @@
+//! Fixed point: ranges, formats, arithmetic.
+//!
+//! [`fix`] turns a float32 step program into a fixed-point one ([`Numeric::Fixed`]):
+//!
+//! 1. **Ranges.** Interval arithmetic over the step, from what the program states: ADC counts
+//!    limited to their bits, constants, gains, limits and saturations (a `select` on a comparison
+//!    narrows the compared value in each arm, so a clamp's output is the clamp's range). States
+//!    start at their initial value and are widened by running the step until nothing grows. A state
+//!    that still grows and has a [`StateBound`] from the lowering (a PID integrator under clamp
+//!    anti-windup) is held there by a saturating store; one that has none is refused at its block.
+//! 2. **Formats.** Every signal and state gets the 32-bit [`Q`] format with the most fractional
+//!    bits whose range, with a margin for rounding ([`MARGIN`]), cannot overflow. A range beyond
+//!    ±2³¹ (no fractional bit left) is refused at the block that computes it.
+//! 3. **Arithmetic.** Sums are exact in the format of their result; a product of a constant and a
+//!    signal is formed in 32 bits when the constant keeps at least [`MIN_CONST_BITS`] significant
+//!    bits that way, else in 64; every narrowing rounds to nearest, ties toward +∞ (see [`Q`]).
+//!    Comparisons with a constant compare raw integers exactly. `a·b > 0` is a sign test.
+//! 4. **Errors.** Each value carries a worst-case bound on its distance from exact arithmetic on
+//!    the same inputs: ½ unit of every rounding plus each constant's quantisation, propagated to
+//!    first order. States accumulate theirs, so the command's bound grows with the steps
+//!    ([`ErrorBound`]).
+
+use crate::error::CodegenError;
+use crate::program::{
+    BinaryOp, ErrorBound, Expr, ExprKind, FixedChoice, Local, Numeric, Place, Product, Program, Q, Rounding, Scalar,
+    Stmt, UnaryOp, Value, Var,
+};
+use rip_model::ir::{BlockKind, Model};
+
+/// Relative margin on every range, for the rounding the fixed-point values add to the exact ones.
+pub const MARGIN: f64 = 1.0 / 65536.0;
+/// A constant multiplied in 32 bits keeps at least this many significant bits.
+pub const MIN_CONST_BITS: u32 = 16;
+/// The most fractional bits of any format (so that a product's shift stays below 64).
+const MAX_FRAC: i32 = 30;
+/// Steps of widening before a growing state counts as unbounded.
+const ROUNDS: usize = 24;
+/// The largest raw magnitude a format may reach, leaving room for a rounding step.
+const RAW_MAX: f64 = 2_147_483_644.0;
+
+/// A closed interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iv {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl Iv {
+    fn point(x: f64) -> Iv {
+        Iv { lo: x, hi: x }
+    }
+    fn hull(self, o: Iv) -> Iv {
+        Iv { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
+    fn meet(self, o: Iv) -> Iv {
+        let (lo, hi) = (self.lo.max(o.lo), self.hi.min(o.hi));
+        if lo <= hi { Iv { lo, hi } } else { self }
+    }
+    fn mag(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+    fn contains(self, o: Iv) -> bool {
+        self.lo <= o.lo && o.hi <= self.hi
+    }
+    fn bool() -> Iv {
+        Iv { lo: 0.0, hi: 1.0 }
+    }
+}
+
+/// The most fractional bits for values in `iv` (`None`: not even 0 fit).
+pub fn frac_bits(iv: Iv) -> Option<u8> {
+    let m = iv.mag() * (1.0 + MARGIN);
+    if !m.is_finite() {
+        return None;
+    }
+    if m == 0.0 {
+        return Some(MAX_FRAC as u8);
+    }
+    let f = ((RAW_MAX / m).log2().floor() as i32).min(MAX_FRAC);
+    (f >= 0).then_some(f as u8)
+}
+
+fn raw(x: f64, q: Q) -> i32 {
+    (x * f64::from(q.frac).exp2()).round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+}
+
+fn fixed(x: f64, q: Q) -> Expr {
+    Expr::constant(Value::Fixed(raw(x, q), q))
+}
+
+fn f32_const(e: &Expr) -> Option<f64> {
+    match e.kind {
+        ExprKind::Const(Value::F32(x)) => Some(f64::from(x)),
+        _ => None,
+    }
+}
+
+/// Where a value is kept between statements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Local(usize),
+    State(usize),
+}
+
+fn slot(v: Var) -> Option<Slot> {
+    match v {
+        Var::Local(i) => Some(Slot::Local(i)),
+        Var::State(i) => Some(Slot::State(i)),
+        _ => None,
+    }
+}
+
+/// Ranges and errors at one point of the step.
+#[derive(Debug, Clone)]
+struct Env {
+    locals: Vec<Option<(Iv, f64)>>,
+    state: Vec<(Iv, f64)>,
+}
+
+impl Env {
+    fn get(&self, s: Slot) -> Option<(Iv, f64)> {
+        match s {
+            Slot::Local(i) => self.locals[i],
+            Slot::State(i) => Some(self.state[i]),
+        }
+    }
+    fn set(&mut self, s: Slot, v: (Iv, f64)) {
+        match s {
+            Slot::Local(i) => self.locals[i] = Some(v),
+            Slot::State(i) => self.state[i] = v,
+        }
+    }
+    fn join(&mut self, o: &Env) {
+        let j = |a: (Iv, f64), b: (Iv, f64)| (a.0.hull(b.0), a.1.max(b.1));
+        for (a, b) in self.locals.iter_mut().zip(&o.locals) {
+            *a = match (*a, *b) {
+                (Some(x), Some(y)) => Some(j(x, y)),
+                (x, y) => x.or(y),
+            };
+        }
+        for (a, b) in self.state.iter_mut().zip(&o.state) {
+            *a = j(*a, *b);
+        }
+    }
+}
+
+/// A fixed-point expression with its range and error.
+struct Fx {
+    e: Expr,
+    iv: Iv,
+    err: f64,
+}
+
+/// The walk over the step, analysing (`build` false) or also translating.
+struct Walker<'p> {
+    prog: &'p Program,
+    env: Env,
+    /// Narrowings that hold in the arm being walked: an expression and its range there.
+    refine: Vec<(Expr, Iv)>,
+    /// Everything each slot held in the step (its format covers it).
+    seen_local: Vec<Option<Iv>>,
+    seen_state: Vec<Option<Iv>>,
+    /// Formats, once chosen.
+    q_local: Vec<Option<Q>>,
+    q_state: Vec<Option<Q>>,
+    /// States stored through a saturation, with their bound.
+    saturate: Vec<Option<Iv>>,
+    /// Count roundings and constant errors (off: propagate incoming state errors only).
+    rounding: f64,
+    /// Locals added by the translation (saturated stores).
+    new_locals: Vec<Local>,
+    /// The group being walked, for errors.
+    group: usize,
+    err_local: Vec<f64>,
+}
+
+fn is_float(ty: Scalar) -> bool {
+    ty == Scalar::F32
+}
+
+impl<'p> Walker<'p> {
+    fn fail(&self, msg: String) -> CodegenError {
+        let o = &self.prog.step[self.group].origin;
+        CodegenError::at_block(&o.id, o.line, msg)
+    }
+
+    fn q_of(&self, iv: Iv, what: &str) -> Result<Q, CodegenError> {
+        frac_bits(iv).map(Q::q32).ok_or_else(|| {
+            self.fail(format!(
+                "{what} ranges over [{}, {}], which does not fit a 32-bit fixed-point word",
+                sig(iv.lo),
+                sig(iv.hi)
+            ))
+            .with_help("lower the gains or limits that feed it, or use `numeric = \"float32\"`")
+        })
+    }
+
+    /// The range of a float expression here (refinements applied).
+    fn range(&self, e: &Expr) -> Iv {
+        let iv = self.range_raw(e);
+        self.refine.iter().filter(|(r, _)| r == e).fold(iv, |acc, (_, r)| acc.meet(*r))
+    }
+
+    fn range_raw(&self, e: &Expr) -> Iv {
+        match &e.kind {
+            ExprKind::Const(v) => match *v {
+                Value::F32(x) => Iv::point(f64::from(x)),
+                Value::U16(n) => Iv::point(f64::from(n)),
+                Value::I32(n) => Iv::point(f64::from(n)),
+                Value::Fixed(r, q) => Iv::point(q.real(r)),
+                Value::Bool(_) => Iv::bool(),
+            },
+            ExprKind::Read(v) => match *v {
+                Var::Input(i) => match self.prog.inputs[i].ty {
+                    Scalar::U16 => Iv { lo: 0.0, hi: 65535.0 },
+                    _ => Iv { lo: f64::from(i32::MIN), hi: f64::from(i32::MAX) },
+                },
+                Var::Param(i) => {
+                    let p = &self.prog.params[i];
+                    match p.value {
+                        Value::U16(_) if p.overridable => Iv { lo: 0.0, hi: 65535.0 },
+                        v => self.range_raw(&Expr::constant(v)),
+                    }
+                }
+                Var::Output(_) => Iv::bool(),
+                v => {
+                    let s = slot(v).expect("locals and states");
+                    self.env.get(s).map_or(Iv::bool(), |(iv, _)| iv)
+                }
+            },
+            ExprKind::Unary(UnaryOp::Neg, a) => {
+                let a = self.range(a);
+                Iv { lo: -a.hi, hi: -a.lo }
+            }
+            ExprKind::Unary(UnaryOp::Not, _) => Iv::bool(),
+            ExprKind::Binary(op, a, b) => {
+                let (x, y) = (self.range(a), self.range(b));
+                match op {
+                    BinaryOp::Add => Iv { lo: x.lo + y.lo, hi: x.hi + y.hi },
+                    BinaryOp::Sub => Iv { lo: x.lo - y.hi, hi: x.hi - y.lo },
+                    BinaryOp::Mul => {
+                        let p = [x.lo * y.lo, x.lo * y.hi, x.hi * y.lo, x.hi * y.hi];
+                        let p = p.map(|v| if v.is_nan() { 0.0 } else { v });
+                        Iv {
+                            lo: p.iter().copied().fold(f64::INFINITY, f64::min),
+                            hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                        }
+                    }
+                    BinaryOp::Div => Iv { lo: f64::NEG_INFINITY, hi: f64::INFINITY },
+                    _ => Iv::bool(),
+                }
+            }
+            ExprKind::Select(c, t, f) => {
+                let (rt, rf) = self.narrowed(c);
+                let t = self.with(rt, |w| w.range(t));
+                let f = self.with(rf, |w| w.range(f));
+                t.hull(f)
+            }
+            ExprKind::Convert(a, _) => self.range(a),
+            ExprKind::FixedMul(..) => unreachable!("the analysis reads float programs"),
+        }
+    }
+
+    fn with<T>(&self, extra: Vec<(Expr, Iv)>, f: impl FnOnce(&Walker) -> T) -> T {
+        if extra.is_empty() {
+            return f(self);
+        }
+        // A shallow copy with more refinements; the walker is small and the programs are.
+        let mut w = Walker { refine: self.refine.clone(), ..self.clone_view() };
+        w.refine.extend(extra);
+        f(&w)
+    }
+
+    fn clone_view(&self) -> Walker<'p> {
+        Walker {
+            prog: self.prog,
+            env: self.env.clone(),
+            refine: self.refine.clone(),
+            seen_local: vec![],
+            seen_state: vec![],
+            q_local: self.q_local.clone(),
+            q_state: self.q_state.clone(),
+            saturate: self.saturate.clone(),
+            rounding: self.rounding,
+            new_locals: vec![],
+            group: self.group,
+            err_local: vec![],
+        }
+    }
+
+    /// What condition `c` says about its operands when it holds, and when it does not.
+    fn narrowed(&self, c: &Expr) -> (Vec<(Expr, Iv)>, Vec<(Expr, Iv)>) {
+        let inf = f64::INFINITY;
+        match &c.kind {
+            ExprKind::Unary(UnaryOp::Not, a) => {
+                let (t, f) = self.narrowed(a);
+                (f, t)
+            }
+            ExprKind::Binary(BinaryOp::And, a, b) => {
+                let (mut t, _) = self.narrowed(a);
+                t.extend(self.narrowed(b).0);
+                (t, vec![])
+            }
+            ExprKind::Binary(BinaryOp::Or, a, b) => {
+                let (_, mut f) = self.narrowed(a);
+                f.extend(self.narrowed(b).1);
+                (vec![], f)
+            }
+            ExprKind::Binary(op, a, b) if op.is_comparison() => {
+                let (x, y) = (self.range(a), self.range(b));
+                // a < b: a ≤ max b and b ≥ min a (closed ends: the formats only need bounds).
+                let below = |a: &Expr, b: &Expr, x: Iv, y: Iv| {
+                    vec![((*a).clone(), Iv { lo: -inf, hi: y.hi }), ((*b).clone(), Iv { lo: x.lo, hi: inf })]
+                };
+                match op {
+                    BinaryOp::Lt | BinaryOp::Le => (below(a, b, x, y), below(b, a, y, x)),
+                    _ => (below(b, a, y, x), below(a, b, x, y)),
+                }
+            }
+            _ => (vec![], vec![]),
+        }
+    }
+
+    // ---- statements ----
+
+    fn stmts(&mut self, stmts: &[Stmt], build: bool) -> Result<Vec<Stmt>, CodegenError> {
+        let mut out = Vec::new();
+        for s in stmts {
+            match s {
+                Stmt::Let(id, e) | Stmt::Assign(Place::Local(id), e) => {
+                    let place = Place::Local(*id);
+                    let v = self.value(e, place, build)?;
+                    let st = if matches!(s, Stmt::Let(..)) { Stmt::Let(*id, v) } else { Stmt::Assign(place, v) };
+                    out.push(st);
+                }
+                Stmt::Assign(Place::State(i), e) => {
+                    let v = self.value(e, Place::State(*i), build)?;
+                    match (build, self.saturate[*i]) {
+                        (true, Some(b)) if is_float(self.prog.state[*i].ty) => {
+                            // Held at its bound: `next = v; state = next < lo ? lo : (next > hi ? hi : next)`.
+                            let q = self.q_state[*i].expect("formats are chosen");
+                            let name = format!("{}_next", self.prog.state[*i].name);
+                            let id = self.prog.locals.len() + self.new_locals.len();
+                            self.new_locals.push(Local { name, ty: Scalar::Fixed(q), mutable: false });
+                            out.push(Stmt::Let(id, v));
+                            let next = super::fold::read(Var::Local(id), Scalar::Fixed(q));
+                            let (lo, hi) = (fixed(b.lo, q), fixed(b.hi, q));
+                            let hi_sel =
+                                super::fold::select(super::fold::gt(next.clone(), hi.clone()), hi, next.clone());
+                            out.push(Stmt::Assign(
+                                Place::State(*i),
+                                super::fold::select(super::fold::lt(next, lo.clone()), lo, hi_sel),
+                            ));
+                        }
+                        _ => out.push(Stmt::Assign(Place::State(*i), v)),
+                    }
+                    if let Some(b) = self.saturate[*i] {
+                        let (iv, err) = self.env.state[*i];
+                        self.env.state[*i] = (iv.meet(b), err);
+                        self.seen_state[*i] = self.seen_state[*i].map(|s| s.meet(b));
+                    }
+                }
+                Stmt::Assign(p @ Place::Output(_), e) => {
+                    let v = if build { self.fx(e)?.e } else { e.clone() };
+                    out.push(Stmt::Assign(*p, v));
+                }
+                Stmt::If(c, t, f) => {
+                    let c2 = if build { self.fx(c)?.e } else { c.clone() };
+                    let (rt, rf) = self.narrowed(c);
+                    let saved = self.refine.len();
+                    let before = self.env.clone();
+                    self.refine.extend(rt);
+                    let t2 = self.stmts(t, build)?;
+                    self.refine.truncate(saved);
+                    let after_t = std::mem::replace(&mut self.env, before);
+                    self.refine.extend(rf);
+                    let f2 = self.stmts(f, build)?;
+                    self.refine.truncate(saved);
+                    self.env.join(&after_t);
+                    out.push(Stmt::If(c2, t2, f2));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The value stored into `place`, in its format; records its range.
+    fn value(&mut self, e: &Expr, place: Place, build: bool) -> Result<Expr, CodegenError> {
+        let s = slot(place.var()).expect("locals and states");
+        if !is_float(e.ty) {
+            let iv = self.range(e);
+            self.env.set(s, (iv, 0.0));
+            return Ok(if build { self.fx(e)?.e } else { e.clone() });
+        }
+        let iv = self.range(e);
+        let seen = match s {
+            Slot::Local(i) => &mut self.seen_local[i],
+            Slot::State(i) => &mut self.seen_state[i],
+        };
+        *seen = Some(seen.map_or(iv, |x| x.hull(iv)));
+        if !build {
+            self.env.set(s, (iv, 0.0));
+            return Ok(e.clone());
+        }
+        let q = match s {
+            Slot::Local(i) => self.q_local[i],
+            Slot::State(i) => self.q_state[i],
+        }
+        .expect("formats are chosen before the translation");
+        let v = self.fx(e)?;
+        let v = self.rescale(v, q);
+        if let Slot::Local(i) = s {
+            self.err_local[i] = self.err_local[i].max(v.err);
+        }
+        self.env.set(s, (iv, v.err));
+        Ok(v.e)
+    }
+
+    // ---- expressions ----
+
+    fn round_err(&self, q: Q) -> f64 {
+        0.5 * q.resolution() * self.rounding
+    }
+
+    /// `v` in format `q`.
+    fn rescale(&self, v: Fx, q: Q) -> Fx {
+        let Scalar::Fixed(from) = v.e.ty else { unreachable!("rescale of a fixed value") };
+        if from == q {
+            return v;
+        }
+        if let ExprKind::Const(Value::Fixed(r, _)) = v.e.kind {
+            let x = from.real(r);
+            let c = fixed(x, q);
+            let err = v.err + (x - self.range_raw(&c).lo).abs() * self.rounding;
+            return Fx { e: c, iv: v.iv, err };
+        }
+        let rounding = if q.frac < from.frac { Rounding::HalfUp } else { Rounding::Exact };
+        let err = v.err + if q.frac < from.frac { self.round_err(q) } else { 0.0 };
+        Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::Convert(Box::new(v.e), rounding) }, iv: v.iv, err }
+    }
+
+    fn fx(&self, e: &Expr) -> Result<Fx, CodegenError> {
+        let iv = self.range(e);
+        let out = |e: Expr, err: f64| Ok(Fx { e, iv, err });
+        match &e.kind {
+            ExprKind::Const(Value::F32(x)) => {
+                let q = self.q_of(iv, "a constant")?;
+                let c = fixed(f64::from(*x), q);
+                let err = (f64::from(*x) - self.range_raw(&c).lo).abs() * self.rounding;
+                out(c, err)
+            }
+            ExprKind::Const(_) => out(e.clone(), 0.0),
+            ExprKind::Read(v) => {
+                let (ty, err) = match slot(*v) {
+                    Some(Slot::Local(i)) if is_float(e.ty) => (
+                        Scalar::Fixed(self.q_local[i].expect("formats")),
+                        self.env.get(Slot::Local(i)).map_or(0.0, |x| x.1),
+                    ),
+                    Some(Slot::State(i)) if is_float(e.ty) => {
+                        (Scalar::Fixed(self.q_state[i].expect("formats")), self.env.state[i].1)
+                    }
+                    _ => (e.ty, 0.0),
+                };
+                out(Expr { ty, kind: e.kind.clone() }, err)
+            }
+            ExprKind::Unary(op, a) => {
+                let a = self.fx(a)?;
+                out(Expr { ty: a.e.ty, kind: ExprKind::Unary(*op, Box::new(a.e)) }, a.err)
+            }
+            ExprKind::Binary(BinaryOp::And | BinaryOp::Or, a, b) => {
+                let ExprKind::Binary(op, ..) = e.kind else { unreachable!() };
+                let (a, b) = (self.fx(a)?, self.fx(b)?);
+                out(Expr { ty: Scalar::Bool, kind: ExprKind::Binary(op, Box::new(a.e), Box::new(b.e)) }, 0.0)
+            }
+            ExprKind::Binary(op, a, b) if op.is_comparison() && is_float(a.ty) => self.compare(*op, a, b),
+            ExprKind::Binary(_, a, _) if !is_float(a.ty) => out(e.clone(), 0.0),
+            ExprKind::Binary(op @ (BinaryOp::Add | BinaryOp::Sub), a, b) => {
+                let (ca, cb) = (f32_const(a), f32_const(b));
+                let (fa, fb) =
+                    (ca.is_none().then(|| self.fx(a)).transpose()?, cb.is_none().then(|| self.fx(b)).transpose()?);
+                let frac_of = |f: &Option<Fx>| match f.as_ref().map(|f| f.e.ty) {
+                    Some(Scalar::Fixed(q)) => i32::from(q.frac),
+                    _ => -1,
+                };
+                let want = self.q_of(iv, "a sum")?;
+                let widest = frac_of(&fa).max(frac_of(&fb));
+                let q = if widest >= 0 { Q::q32(want.frac.min(widest as u8)) } else { want };
+                let side = |f: Option<Fx>, c: Option<f64>| match (f, c) {
+                    (Some(f), _) => self.rescale(f, q),
+                    (None, Some(c)) => {
+                        let k = fixed(c, q);
+                        let err = (c - self.range_raw(&k).lo).abs() * self.rounding;
+                        Fx { e: k, iv: Iv::point(c), err }
+                    }
+                    (None, None) => unreachable!("an operand"),
+                };
+                let (a, b) = (side(fa, ca), side(fb, cb));
+                out(
+                    Expr { ty: Scalar::Fixed(q), kind: ExprKind::Binary(*op, Box::new(a.e), Box::new(b.e)) },
+                    a.err + b.err,
+                )
+            }
+            ExprKind::Binary(BinaryOp::Mul, a, b) => self.mul(a, b, iv),
+            ExprKind::Binary(..) => {
+                Err(self.fail("fixed point has no division; this block needs `numeric = \"float32\"`".into()))
+            }
+            ExprKind::Select(c, t, f) => {
+                let c2 = self.fx(c)?;
+                let (rt, rf) = self.narrowed(c);
+                if !is_float(e.ty) {
+                    let t = self.with(rt, |w| w.fx(t))?;
+                    let f = self.with(rf, |w| w.fx(f))?;
+                    return out(
+                        Expr { ty: e.ty, kind: ExprKind::Select(Box::new(c2.e), Box::new(t.e), Box::new(f.e)) },
+                        0.0,
+                    );
+                }
+                let (ct, cf) = (f32_const(t), f32_const(f));
+                let ft = ct.is_none().then(|| self.with(rt, |w| w.fx(t))).transpose()?;
+                let ff = cf.is_none().then(|| self.with(rf, |w| w.fx(f))).transpose()?;
+                let frac = |f: &Option<Fx>| match f.as_ref().map(|f| f.e.ty) {
+                    Some(Scalar::Fixed(q)) => i32::from(q.frac),
+                    _ => -1,
+                };
+                let want = self.q_of(iv, "a selected value")?;
+                let widest = frac(&ft).max(frac(&ff));
+                let q = if widest >= 0 { Q::q32(want.frac.min(widest as u8)) } else { want };
+                let arm = |f: Option<Fx>, c: Option<f64>| match (f, c) {
+                    (Some(f), _) => self.rescale(f, q),
+                    (None, Some(c)) => {
+                        let k = fixed(c, q);
+                        let err = (c - self.range_raw(&k).lo).abs() * self.rounding;
+                        Fx { e: k, iv: Iv::point(c), err }
+                    }
+                    (None, None) => unreachable!("an arm"),
+                };
+                let (t, f) = (arm(ft, ct), arm(ff, cf));
+                let err = t.err.max(f.err);
+                out(
+                    Expr { ty: Scalar::Fixed(q), kind: ExprKind::Select(Box::new(c2.e), Box::new(t.e), Box::new(f.e)) },
+                    err,
+                )
+            }
+            ExprKind::Convert(a, _) if is_float(e.ty) => {
+                // An integer read as a number: Q0, exact.
+                let a = self.fx(a)?;
+                out(Expr { ty: Scalar::Fixed(Q::q32(0)), kind: ExprKind::Convert(Box::new(a.e), Rounding::Exact) }, 0.0)
+            }
+            ExprKind::Convert(a, r) if is_float(a.ty) => {
+                let a = self.fx(a)?;
+                let rounding = if *r == Rounding::NearestNonNegative { Rounding::HalfUp } else { *r };
+                let err = a.err;
+                out(Expr { ty: e.ty, kind: ExprKind::Convert(Box::new(a.e), rounding) }, err)
+            }
+            ExprKind::Convert(..) => out(e.clone(), 0.0),
+            ExprKind::FixedMul(..) => unreachable!("the analysis reads float programs"),
+        }
+    }
+
+    fn mul(&self, a: &Expr, b: &Expr, iv: Iv) -> Result<Fx, CodegenError> {
+        let want = self.q_of(iv, "a product")?;
+        let (c, x) = match (f32_const(a), f32_const(b)) {
+            (Some(c), _) => (Some(c), b),
+            (_, Some(c)) => (Some(c), a),
+            _ => (None, b),
+        };
+        let fxx = self.fx(x)?;
+        let Scalar::Fixed(qx) = fxx.e.ty else { unreachable!("a fixed operand") };
+        let Some(c) = c else {
+            // Two signals: a 64-bit product.
+            let fa = self.fx(a)?;
+            let Scalar::Fixed(qa) = fa.e.ty else { unreachable!("a fixed operand") };
+            let total = qa.frac + qx.frac;
+            let q = Q::q32(want.frac.min(total));
+            let (ra, rb) = (fa.iv.mag(), fxx.iv.mag());
+            let err =
+                ra * fxx.err + rb * fa.err + fa.err * fxx.err + if q.frac < total { self.round_err(q) } else { 0.0 };
+            let p = Product { wide: true, shift: total - q.frac };
+            return Ok(Fx {
+                e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(fa.e), Box::new(fxx.e), p) },
+                iv,
+                err,
+            });
+        };
+        if c == 0.0 {
+            return Ok(Fx { e: fixed(0.0, want), iv, err: 0.0 });
+        }
+        // The constant's format: as many bits as its own value allows, fewer if that makes a
+        // 32-bit product possible without dropping below MIN_CONST_BITS.
+        let own = frac_bits(Iv::point(c)).expect("a float32 constant fits") as i32;
+        let x_raw = fxx.iv.mag() * (1.0 + MARGIN) * f64::from(qx.frac).exp2() + 1.0;
+        let narrow = ((RAW_MAX / x_raw / c.abs()).log2().floor() as i32).min(own);
+        let (fc, wide) = if narrow >= 0 && c.abs() * f64::from(narrow).exp2() >= f64::from(MIN_CONST_BITS - 1).exp2() {
+            (narrow, false)
+        } else {
+            (own, true)
+        };
+        let total = (fc + i32::from(qx.frac)) as u8;
+        let q = Q::q32(want.frac.min(total));
+        let qc = Q::q32(fc as u8);
+        let k = fixed(c, qc);
+        let cq = self.range_raw(&k).lo;
+        let round = if q.frac < total { self.round_err(q) } else { 0.0 };
+        let err = (c - cq).abs() * fxx.iv.mag() * self.rounding + cq.abs() * fxx.err + round;
+        let p = Product { wide, shift: total - q.frac };
+        Ok(Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(k), Box::new(fxx.e), p) }, iv, err })
+    }
+
+    fn compare(&self, op: BinaryOp, a: &Expr, b: &Expr) -> Result<Fx, CodegenError> {
+        let iv = Iv::bool();
+        let cmp = |a: Expr, b: Expr| Expr { ty: Scalar::Bool, kind: ExprKind::Binary(op, Box::new(a), Box::new(b)) };
+        // `x·y > 0`: both positive or both negative, exactly.
+        if let (BinaryOp::Gt, ExprKind::Binary(BinaryOp::Mul, x, y), Some(0.0)) = (op, &a.kind, f32_const(b))
+            && f32_const(x).is_none()
+            && f32_const(y).is_none()
+        {
+            let (x, y) = (self.fx(x)?.e, self.fx(y)?.e);
+            let zero = |e: &Expr| Expr::constant(e.ty.zero());
+            let pos = super::fold::and(super::fold::gt(x.clone(), zero(&x)), super::fold::gt(y.clone(), zero(&y)));
+            let neg = super::fold::and(super::fold::lt(x.clone(), zero(&x)), super::fold::lt(y.clone(), zero(&y)));
+            let e = Expr { ty: Scalar::Bool, kind: ExprKind::Binary(BinaryOp::Or, Box::new(pos), Box::new(neg)) };
+            return Ok(Fx { e, iv, err: 0.0 });
+        }
+        match (f32_const(a), f32_const(b)) {
+            (None, Some(c)) => {
+                let x = self.fx(a)?;
+                Ok(Fx { e: cmp(x.e.clone(), exact_bound(op, c, &x.e)), iv, err: 0.0 })
+            }
+            (Some(c), None) => {
+                let x = self.fx(b)?;
+                Ok(Fx { e: cmp(exact_bound(mirror(op), c, &x.e), x.e.clone()), iv, err: 0.0 })
+            }
+            _ => {
+                let (x, y) = (self.fx(a)?, self.fx(b)?);
+                let (Scalar::Fixed(qa), Scalar::Fixed(qb)) = (x.e.ty, y.e.ty) else { unreachable!("fixed operands") };
+                let fine = if qa.frac >= qb.frac { qa } else { qb };
+                let fits = |f: &Fx| frac_bits(f.iv).is_some_and(|fr| fr >= fine.frac);
+                if fits(&x) && fits(&y) {
+                    return Ok(Fx { e: cmp(self.rescale(x, fine).e, self.rescale(y, fine).e), iv, err: 0.0 });
+                }
+                // Compare on the coarser grid, exactly: with b on it and s dropped bits,
+                // a < b·2^s ⟺ ⌊a/2^s⌋ < b, a ≤ b·2^s ⟺ ⌈a/2^s⌉ ≤ b (and their negations).
+                let (fine_left, coarse) = if qa.frac >= qb.frac { (true, qb) } else { (false, qa) };
+                let op_f = if fine_left { op } else { mirror(op) };
+                let (f, c) = if fine_left { (x.e, y.e) } else { (y.e, x.e) };
+                let down =
+                    |e: Expr| Expr { ty: Scalar::Fixed(coarse), kind: ExprKind::Convert(Box::new(e), Rounding::Floor) };
+                let f = match op_f {
+                    BinaryOp::Lt | BinaryOp::Ge => down(f),
+                    _ => super::fold::neg(down(super::fold::neg(f))),
+                };
+                let e = Expr { ty: Scalar::Bool, kind: ExprKind::Binary(op_f, Box::new(f), Box::new(c)) };
+                Ok(Fx { e, iv, err: 0.0 })
+            }
+        }
+    }
+}
+
+/// `x op c` on the grid of `x`'s format, exactly: `x < c` is `raw < ⌈c·2^f⌉`, `x ≤ c` is
+/// `raw ≤ ⌊c·2^f⌋`, and so on.
+fn exact_bound(op: BinaryOp, c: f64, x: &Expr) -> Expr {
+    let Scalar::Fixed(q) = x.ty else { unreachable!("a fixed operand") };
+    let s = c * f64::from(q.frac).exp2();
+    let r = match op {
+        BinaryOp::Lt | BinaryOp::Ge => s.ceil(),
+        _ => s.floor(),
+    };
+    Expr::constant(Value::Fixed(r.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32, q))
+}
+
+fn mirror(op: BinaryOp) -> BinaryOp {
+    match op {
+        BinaryOp::Lt => BinaryOp::Gt,
+        BinaryOp::Le => BinaryOp::Ge,
+        BinaryOp::Gt => BinaryOp::Lt,
+        BinaryOp::Ge => BinaryOp::Le,
+        o => o,
+    }
+}
+
+fn sig(x: f64) -> String {
+    crate::lower::num(x)
+}
+
+/// The bridge commands' and duties' error bounds of a fixed program.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Errors {
+    /// The first bridge's command.
+    pub command: ErrorBound,
+}
+
+/// Translates a float32 program (as [`crate::lower::lower`] makes it) into fixed point.
+///
+/// # Errors
+/// At the block of the first signal whose range does not fit, or of a state that grows without
+/// bound.
+pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
+    let init: Vec<(Iv, f64)> = prog
+        .state
+        .iter()
+        .map(|f| match f.init {
+            Some(Value::F32(x)) => (Iv::point(f64::from(x)), 0.0),
+            _ => (Iv::bool(), 0.0),
+        })
+        .collect();
+    let mut w = Walker {
+        prog,
+        env: Env { locals: vec![None; prog.locals.len()], state: init.clone() },
+        refine: vec![],
+        seen_local: vec![None; prog.locals.len()],
+        seen_state: vec![None; prog.state.len()],
+        q_local: vec![None; prog.locals.len()],
+        q_state: vec![None; prog.state.len()],
+        saturate: vec![None; prog.state.len()],
+        rounding: 1.0,
+        new_locals: vec![],
+        group: 0,
+        err_local: vec![0.0; prog.locals.len()],
+    };
+    // 1. State ranges: widen until stable; bound what keeps growing, or refuse it.
+    let mut states: Vec<Iv> = init.iter().map(|s| s.0).collect();
+    let mut bounded_once = false;
+    loop {
+        let mut stable = false;
+        let mut growing = vec![false; states.len()];
+        for _ in 0..ROUNDS {
+            w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
+            walk(&mut w, false)?;
+            let next: Vec<Iv> = states
+                .iter()
+                .zip(&w.env.state)
+                .zip(&w.seen_state)
+                .map(|((s, e), seen)| seen.map_or(s.hull(e.0), |x| x.hull(s.hull(e.0))))
+                .collect();
+            growing = states.iter().zip(&next).map(|(a, b)| !a.contains(*b)).collect();
+            states = next;
+            if !growing.contains(&true) {
+                stable = true;
+                break;
+            }
+        }
+        if stable {
+            break;
+        }
+        if bounded_once {
+            let i = growing.iter().position(|&g| g).expect("a growing state");
+            return Err(unbounded(prog, i));
+        }
+        for i in (0..states.len()).filter(|&i| growing[i]) {
+            let Some(b) = prog.state_bounds.iter().find(|b| b.state == i) else { return Err(unbounded(prog, i)) };
+            let slack: f64 = b.slack.iter().map(|e| w.range(e).mag()).sum();
+            let iv = Iv { lo: b.lo - slack, hi: b.hi + slack }.hull(init[i].0);
+            w.saturate[i] = Some(iv);
+            states[i] = iv;
+        }
+        bounded_once = true;
+    }
+    // 2. Formats from everything each slot held.
+    w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
+    w.seen_local = vec![None; prog.locals.len()];
+    w.seen_state = vec![None; prog.state.len()];
+    walk(&mut w, false)?;
+    for (i, seen) in w.seen_local.clone().iter().enumerate() {
+        if let Some(iv) = seen {
+            w.group = group_of_local(prog, i).unwrap_or(0);
+            w.q_local[i] = Some(w.q_of(*iv, &format!("`{}`", prog.locals[i].name))?);
+        }
+    }
+    for (i, f) in prog.state.iter().enumerate().filter(|(_, f)| is_float(f.ty)) {
+        let iv = w.seen_state[i].map_or(states[i], |s| s.hull(states[i]));
+        states[i] = iv;
+        w.group = prog.step.iter().position(|g| g.origin.block == f.origin.block).unwrap_or(0);
+        w.q_state[i] = Some(w.q_of(iv, &format!("`{}`", f.name))?);
+    }
+    // 3. The translation, then the errors: one step from exact states, and what those errors
+    //    become one step later (the growth).
+    let start = |err: &[f64]| Env {
+        locals: vec![None; prog.locals.len()],
+        state: states.iter().zip(err).map(|(&s, &e)| (s, e)).collect(),
+    };
+    let zero = vec![0.0; prog.state.len()];
+    w.env = start(&zero);
+    let step = walk(&mut w, true)?;
+    let new_locals = std::mem::take(&mut w.new_locals);
+    let per_step_state: Vec<f64> = w.env.state.iter().map(|s| s.1).collect();
+    let command_local = command_local(prog, model);
+    let per_step = command_local.map_or(0.0, |i| w.err_local[i]);
+    let err_local_step = std::mem::replace(&mut w.err_local, vec![0.0; prog.locals.len()]);
+    w.rounding = 0.0;
+    w.env = start(&per_step_state);
+    walk(&mut w, true)?;
+    let growth = command_local.map_or(0.0, |i| w.err_local[i]);
+
+    let mut out = prog.clone();
+    out.numeric = Numeric::Fixed;
+    for (g, stmts) in out.step.iter_mut().zip(step) {
+        g.stmts = stmts;
+    }
+    for (l, q) in out.locals.iter_mut().zip(&w.q_local) {
+        if let Some(q) = q {
+            l.ty = Scalar::Fixed(*q);
+        }
+    }
+    out.locals.extend(new_locals);
+    for (i, f) in out.state.iter_mut().enumerate() {
+        if let (Some(q), Some(Value::F32(x))) = (w.q_state[i], f.init) {
+            f.ty = Scalar::Fixed(q);
+            f.init = Some(Value::Fixed(raw(f64::from(x), q), q));
+        }
+    }
+    out.block_values = prog
+        .block_values
+        .iter()
+        .map(|(b, e)| {
+            let e = match (&e.kind, e.ty) {
+                (ExprKind::Read(Var::Local(i)), Scalar::F32) => super::fold::read(Var::Local(*i), out.locals[*i].ty),
+                (ExprKind::Const(Value::F32(x)), _) => {
+                    let x = f64::from(*x);
+                    fixed(x, Q::q32(frac_bits(Iv::point(x)).unwrap_or(0)))
+                }
+                _ => e.clone(),
+            };
+            (*b, e)
+        })
+        .collect();
+    out.state_bounds.clear();
+    let mut choices = Vec::new();
+    for (i, l) in prog.locals.iter().enumerate() {
+        if let (Some(q), Some(iv), Some(g)) = (w.q_local[i], w.seen_local[i], group_of_local(prog, i)) {
+            choices.push(FixedChoice {
+                place: Place::Local(i),
+                signal: l.name.clone(),
+                origin: prog.step[g].origin.clone(),
+                lo: iv.lo,
+                hi: iv.hi,
+                q,
+                saturated: None,
+                error: err_local_step[i],
+            });
+        }
+    }
+    for (i, f) in prog.state.iter().enumerate() {
+        if let Some(q) = w.q_state[i] {
+            let why =
+                w.saturate[i].and_then(|_| prog.state_bounds.iter().find(|b| b.state == i)).map(|b| b.why.clone());
+            choices.push(FixedChoice {
+                place: Place::State(i),
+                signal: f.name.clone(),
+                origin: f.origin.clone(),
+                lo: states[i].lo,
+                hi: states[i].hi,
+                q,
+                saturated: why,
+                error: per_step_state[i],
+            });
+        }
+    }
+    out.fixed = choices;
+    out.command_error = Some(ErrorBound { per_step, growth });
+    Ok(out)
+}
+
+fn walk(w: &mut Walker, build: bool) -> Result<Vec<Vec<Stmt>>, CodegenError> {
+    let prog = w.prog;
+    if !build {
+        w.seen_local = vec![None; prog.locals.len()];
+        w.seen_state = vec![None; prog.state.len()];
+    }
+    let mut out = Vec::new();
+    for (gi, g) in prog.step.iter().enumerate() {
+        w.group = gi;
+        w.refine.clear();
+        out.push(w.stmts(&g.stmts, build)?);
+    }
+    Ok(out)
+}
+
+fn group_of_local(prog: &Program, id: usize) -> Option<usize> {
+    fn declares(s: &[Stmt], id: usize) -> bool {
+        s.iter().any(|s| match s {
+            Stmt::Let(i, _) => *i == id,
+            Stmt::If(_, a, b) => declares(a, id) || declares(b, id),
+            Stmt::Assign(..) => false,
+        })
+    }
+    prog.step.iter().position(|g| declares(&g.stmts, id))
+}
+
+fn command_local(prog: &Program, model: &Model) -> Option<usize> {
+    let bridge = prog.bridges.first()?;
+    let BlockKind::HBridge { input, .. } = model.blocks[bridge.origin.block].kind else { return None };
+    prog.block_values.iter().find(|(b, _)| *b == input).and_then(|(_, e)| match e.kind {
+        ExprKind::Read(Var::Local(i)) => Some(i),
+        _ => None,
+    })
+}
+
+fn unbounded(prog: &Program, i: usize) -> CodegenError {
+    let f = &prog.state[i];
+    CodegenError::at_block(
+        &f.origin.id,
+        f.origin.line,
+        format!("the range of `{}` ({}) grows without bound, so no fixed-point format can hold it", f.name, f.doc),
+    )
+    .with_help("bound it (a PID: `out_min`/`out_max` with `anti_windup = \"clamp\"`), or use `numeric = \"float32\"`")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_take_the_most_fractional_bits_that_fit() {
+        assert_eq!(frac_bits(Iv { lo: -1.0, hi: 1.0 }), Some(30));
+        assert_eq!(frac_bits(Iv { lo: -2047.0, hi: 2048.0 }), Some(19));
+        assert_eq!(frac_bits(Iv { lo: 0.0, hi: 4095.0 }), Some(19));
+        assert_eq!(frac_bits(Iv { lo: 0.0, hi: 3e9 }), None);
+        assert_eq!(Q::q32(19).to_string(), "Q12.19");
+    }
+
+    #[test]
+    fn comparisons_with_constants_are_exact_on_the_grid() {
+        let x = super::super::fold::read(Var::Local(0), Scalar::Fixed(Q::q32(2)));
+        // x < 0.3 on a grid of 0.25: raw < 2 (0.25 < 0.3, 0.5 is not).
+        assert_eq!(exact_bound(BinaryOp::Lt, 0.3, &x).as_const(), Some(Value::Fixed(2, Q::q32(2))));
+        assert_eq!(exact_bound(BinaryOp::Le, 0.3, &x).as_const(), Some(Value::Fixed(1, Q::q32(2))));
+    }
+}
