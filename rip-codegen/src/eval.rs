@@ -182,7 +182,7 @@ fn convert(v: Value, to: Scalar, rounding: Rounding) -> Value {
         (Value::Fixed(x, from), Scalar::Fixed(to), Rounding::Floor) => Value::Fixed(x >> (from.frac - to.frac), to),
         (Value::U16(n), Scalar::Fixed(q), Rounding::Exact) => Value::Fixed(i32::from(n).wrapping_mul(1 << q.frac), q),
         (Value::I32(n), Scalar::Fixed(q), Rounding::Exact) => Value::Fixed(n.wrapping_mul(1 << q.frac), q),
-        (Value::Fixed(x, q), Scalar::U16, Rounding::HalfUp) => Value::U16(shr_half_up(i64::from(x), q.frac) as u16),
+        (Value::Fixed(x, q), Scalar::U16, _) => Value::U16(shr_half_up(i64::from(x), q.frac) as u16),
         (v, t, r) => unreachable!("conversion of {v:?} to {t:?} ({r:?})"),
     }
 }

@@ -162,6 +162,11 @@ struct Walker<'p> {
     /// Everything each slot held in the step (its format covers it).
     seen_local: Vec<Option<Iv>>,
     seen_state: Vec<Option<Iv>>,
+    /// What each state's stores held before saturation (its format covers it).
+    store_state: Vec<Option<Iv>>,
+    /// The most fractional bits any value stored into a slot carries (more would be zeros).
+    nat_local: Vec<Option<u8>>,
+    nat_state: Vec<Option<u8>>,
     /// Formats, once chosen.
     q_local: Vec<Option<Q>>,
     q_state: Vec<Option<Q>>,
@@ -174,6 +179,18 @@ struct Walker<'p> {
     /// The group being walked, for errors.
     group: usize,
     err_local: Vec<f64>,
+}
+
+/// Bits of the largest raw magnitude of `v` (fractional: log₂ of it, margin included).
+fn magnitude_bits(v: &Fx) -> f64 {
+    (v.iv.mag() * (1.0 + MARGIN) * f64::from(frac(v.e.ty)).exp2() + 1.0).log2()
+}
+
+fn frac(ty: Scalar) -> u8 {
+    match ty {
+        Scalar::Fixed(q) => q.frac,
+        _ => 0,
+    }
 }
 
 fn is_float(ty: Scalar) -> bool {
@@ -280,6 +297,9 @@ impl<'p> Walker<'p> {
             refine: self.refine.clone(),
             seen_local: vec![],
             seen_state: vec![],
+            store_state: vec![],
+            nat_local: vec![],
+            nat_state: vec![],
             q_local: self.q_local.clone(),
             q_state: self.q_state.clone(),
             saturate: self.saturate.clone(),
@@ -336,9 +356,10 @@ impl<'p> Walker<'p> {
                     out.push(st);
                 }
                 Stmt::Assign(Place::State(i), e) => {
+                    let inside = self.saturate[*i].is_some_and(|b| b.contains(self.range(e)));
                     let v = self.value(e, Place::State(*i), build)?;
                     match (build, self.saturate[*i]) {
-                        (true, Some(b)) if is_float(self.prog.state[*i].ty) => {
+                        (true, Some(b)) if is_float(self.prog.state[*i].ty) && !inside => {
                             // Held at its bound: `next = v; state = next < lo ? lo : (next > hi ? hi : next)`.
                             let q = self.q_state[*i].expect("formats are chosen");
                             let name = format!("{}_next", self.prog.state[*i].name);
@@ -400,6 +421,9 @@ impl<'p> Walker<'p> {
             Slot::State(i) => &mut self.seen_state[i],
         };
         *seen = Some(seen.map_or(iv, |x| x.hull(iv)));
+        if let Slot::State(i) = s {
+            self.store_state[i] = Some(self.store_state[i].map_or(iv, |x| x.hull(iv)));
+        }
         if !build {
             self.env.set(s, (iv, 0.0));
             return Ok(e.clone());
@@ -409,7 +433,14 @@ impl<'p> Walker<'p> {
             Slot::State(i) => self.q_state[i],
         }
         .expect("formats are chosen before the translation");
-        let v = self.fx(e)?;
+        let v = self.fx_to(e, q)?;
+        if let (Scalar::Fixed(n), false) = (v.e.ty, v.e.as_const().is_some()) {
+            let nat = match s {
+                Slot::Local(i) => &mut self.nat_local[i],
+                Slot::State(i) => &mut self.nat_state[i],
+            };
+            *nat = Some(nat.map_or(n.frac, |x| x.max(n.frac)));
+        }
         let v = self.rescale(v, q);
         if let Slot::Local(i) = s {
             self.err_local[i] = self.err_local[i].max(v.err);
@@ -476,33 +507,18 @@ impl<'p> Walker<'p> {
             }
             ExprKind::Binary(op, a, b) if op.is_comparison() && is_float(a.ty) => self.compare(*op, a, b),
             ExprKind::Binary(_, a, _) if !is_float(a.ty) => out(e.clone(), 0.0),
-            ExprKind::Binary(op @ (BinaryOp::Add | BinaryOp::Sub), a, b) => {
-                let (ca, cb) = (f32_const(a), f32_const(b));
-                let (fa, fb) =
-                    (ca.is_none().then(|| self.fx(a)).transpose()?, cb.is_none().then(|| self.fx(b)).transpose()?);
-                let frac_of = |f: &Option<Fx>| match f.as_ref().map(|f| f.e.ty) {
-                    Some(Scalar::Fixed(q)) => i32::from(q.frac),
-                    _ => -1,
-                };
+            ExprKind::Binary(BinaryOp::Add | BinaryOp::Sub, ..) => {
+                // A chain of sums is formed in one format, the result's, so that only its terms
+                // round (once each) and the additions are exact.
+                let mut leaves = Vec::new();
+                self.leaves(e, &mut leaves)?;
+                let widest = leaves.iter().filter_map(|l| l.as_ref().map(|f| frac(f.e.ty))).max();
                 let want = self.q_of(iv, "a sum")?;
-                let widest = frac_of(&fa).max(frac_of(&fb));
-                let q = if widest >= 0 { Q::q32(want.frac.min(widest as u8)) } else { want };
-                let side = |f: Option<Fx>, c: Option<f64>| match (f, c) {
-                    (Some(f), _) => self.rescale(f, q),
-                    (None, Some(c)) => {
-                        let k = fixed(c, q);
-                        let err = (c - self.range_raw(&k).lo).abs() * self.rounding;
-                        Fx { e: k, iv: Iv::point(c), err }
-                    }
-                    (None, None) => unreachable!("an operand"),
-                };
-                let (a, b) = (side(fa, ca), side(fb, cb));
-                out(
-                    Expr { ty: Scalar::Fixed(q), kind: ExprKind::Binary(*op, Box::new(a.e), Box::new(b.e)) },
-                    a.err + b.err,
-                )
+                let q = Q::q32(widest.map_or(want.frac, |w| want.frac.min(w)));
+                let mut leaves = leaves.into_iter();
+                self.chain(e, q, &mut leaves)
             }
-            ExprKind::Binary(BinaryOp::Mul, a, b) => self.mul(a, b, iv),
+            ExprKind::Binary(BinaryOp::Mul, a, b) => self.mul(a, b, iv, None),
             ExprKind::Binary(..) => {
                 Err(self.fail("fixed point has no division; this block needs `numeric = \"float32\"`".into()))
             }
@@ -549,7 +565,20 @@ impl<'p> Walker<'p> {
                 out(Expr { ty: Scalar::Fixed(Q::q32(0)), kind: ExprKind::Convert(Box::new(a.e), Rounding::Exact) }, 0.0)
             }
             ExprKind::Convert(a, r) if is_float(a.ty) => {
-                let a = self.fx(a)?;
+                // A product rounded to a whole number is formed in Q0 directly: one rounding.
+                let a = match &a.kind {
+                    ExprKind::Binary(BinaryOp::Mul, x, y) => {
+                        let p = self.mul(x, y, self.range(a), Some(Q::q32(0)))?;
+                        if let ExprKind::Convert(..) = e.kind {
+                            return out(
+                                Expr { ty: e.ty, kind: ExprKind::Convert(Box::new(p.e), Rounding::Exact) },
+                                p.err,
+                            );
+                        }
+                        p
+                    }
+                    _ => self.fx(a)?,
+                };
                 let rounding = if *r == Rounding::NearestNonNegative { Rounding::HalfUp } else { *r };
                 let err = a.err;
                 out(Expr { ty: e.ty, kind: ExprKind::Convert(Box::new(a.e), rounding) }, err)
@@ -559,44 +588,115 @@ impl<'p> Walker<'p> {
         }
     }
 
-    fn mul(&self, a: &Expr, b: &Expr, iv: Iv) -> Result<Fx, CodegenError> {
-        let want = self.q_of(iv, "a product")?;
+    /// `e` for a store in format `q`: a sum is formed in `q` itself when it fits.
+    fn fx_to(&self, e: &Expr, q: Q) -> Result<Fx, CodegenError> {
+        if let ExprKind::Binary(BinaryOp::Add | BinaryOp::Sub, ..) = e.kind
+            && is_float(e.ty)
+            && frac_bits(self.range(e)).is_some_and(|f| f >= q.frac)
+        {
+            let mut leaves = Vec::new();
+            self.leaves(e, &mut leaves)?;
+            if leaves.iter().flatten().all(|l| frac(l.e.ty) >= q.frac) {
+                return self.chain(e, q, &mut leaves.into_iter());
+            }
+        }
+        self.fx(e)
+    }
+
+    /// The terms of a chain of float sums, translated (`None` for a constant), left to right.
+    fn leaves(&self, e: &Expr, out: &mut Vec<Option<Fx>>) -> Result<(), CodegenError> {
+        match &e.kind {
+            ExprKind::Binary(BinaryOp::Add | BinaryOp::Sub, a, b) if is_float(e.ty) => {
+                self.leaves(a, out)?;
+                self.leaves(b, out)
+            }
+            _ if f32_const(e).is_some() => {
+                out.push(None);
+                Ok(())
+            }
+            _ => {
+                out.push(Some(self.fx(e)?));
+                Ok(())
+            }
+        }
+    }
+
+    /// The chain `e` in format `q`, its terms taken from `leaves` in order.
+    fn chain(&self, e: &Expr, q: Q, leaves: &mut impl Iterator<Item = Option<Fx>>) -> Result<Fx, CodegenError> {
+        let iv = self.range(e);
+        match &e.kind {
+            ExprKind::Binary(op @ (BinaryOp::Add | BinaryOp::Sub), a, b) if is_float(e.ty) => {
+                if frac_bits(iv).is_none_or(|f| f < q.frac) {
+                    // A partial sum wider than the result: never the case for the lowering's sums.
+                    return Err(self.fail("a partial sum does not fit its sum's format".into()));
+                }
+                let (a, b) = (self.chain(a, q, leaves)?, self.chain(b, q, leaves)?);
+                let e = Expr { ty: Scalar::Fixed(q), kind: ExprKind::Binary(*op, Box::new(a.e), Box::new(b.e)) };
+                Ok(Fx { e, iv, err: a.err + b.err })
+            }
+            _ => match leaves.next().expect("one leaf per term") {
+                Some(f) => Ok(self.rescale(f, q)),
+                None => {
+                    let c = f32_const(e).expect("a constant leaf");
+                    let k = fixed(c, q);
+                    let err = (c - self.range_raw(&k).lo).abs() * self.rounding;
+                    Ok(Fx { e: k, iv, err })
+                }
+            },
+        }
+    }
+
+    /// `a·b`, in format `to` if given, else in the most fractional bits its range allows.
+    fn mul(&self, a: &Expr, b: &Expr, iv: Iv, to: Option<Q>) -> Result<Fx, CodegenError> {
+        let want = match to {
+            Some(q) => q,
+            None => self.q_of(iv, "a product")?,
+        };
         let (c, x) = match (f32_const(a), f32_const(b)) {
             (Some(c), _) => (Some(c), b),
             (_, Some(c)) => (Some(c), a),
             _ => (None, b),
         };
         let fxx = self.fx(x)?;
-        let Scalar::Fixed(qx) = fxx.e.ty else { unreachable!("a fixed operand") };
         let Some(c) = c else {
-            // Two signals: a 64-bit product.
+            // Two signals: in 32 bits when their magnitudes, shortened to at most
+            // 31 − MIN_CONST_BITS bits by dropping fractional bits, fit; else in 64.
             let fa = self.fx(a)?;
-            let Scalar::Fixed(qa) = fa.e.ty else { unreachable!("a fixed operand") };
-            let total = qa.frac + qx.frac;
+            let (fa, fb) = (self.shorten(fa, 31 - MIN_CONST_BITS), self.shorten(fxx, 31 - MIN_CONST_BITS));
+            let wide = magnitude_bits(&fa) + magnitude_bits(&fb) > 31.0;
+            let (fa, fb) = if wide { (self.fx(a)?, self.fx(x)?) } else { (fa, fb) };
+            let total = frac(fa.e.ty) + frac(fb.e.ty);
             let q = Q::q32(want.frac.min(total));
-            let (ra, rb) = (fa.iv.mag(), fxx.iv.mag());
+            let (ra, rb) = (fa.iv.mag(), fb.iv.mag());
             let err =
-                ra * fxx.err + rb * fa.err + fa.err * fxx.err + if q.frac < total { self.round_err(q) } else { 0.0 };
-            let p = Product { wide: true, shift: total - q.frac };
-            return Ok(Fx {
-                e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(fa.e), Box::new(fxx.e), p) },
-                iv,
-                err,
-            });
+                ra * fb.err + rb * fa.err + fa.err * fb.err + if q.frac < total { self.round_err(q) } else { 0.0 };
+            let p = Product { wide: wide && q.frac < total, shift: total - q.frac };
+            let e = Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(fa.e), Box::new(fb.e), p) };
+            return Ok(Fx { e, iv, err });
         };
         if c == 0.0 {
             return Ok(Fx { e: fixed(0.0, want), iv, err: 0.0 });
         }
         // The constant's format: as many bits as its own value allows, fewer if that makes a
-        // 32-bit product possible without dropping below MIN_CONST_BITS.
+        // 32-bit product possible with at least MIN_CONST_BITS left to it, after dropping
+        // fractional bits of the signal down to 31 − MIN_CONST_BITS if it has more.
         let own = frac_bits(Iv::point(c)).expect("a float32 constant fits") as i32;
-        let x_raw = fxx.iv.mag() * (1.0 + MARGIN) * f64::from(qx.frac).exp2() + 1.0;
-        let narrow = ((RAW_MAX / x_raw / c.abs()).log2().floor() as i32).min(own);
-        let (fc, wide) = if narrow >= 0 && c.abs() * f64::from(narrow).exp2() >= f64::from(MIN_CONST_BITS - 1).exp2() {
-            (narrow, false)
-        } else {
-            (own, true)
+        let try_narrow = |fx: &Fx| {
+            let x_raw = (magnitude_bits(fx)).exp2();
+            let fc = ((RAW_MAX / x_raw / c.abs()).log2().floor() as i32).min(own);
+            (fc >= 0 && c.abs() * f64::from(fc).exp2() >= f64::from(MIN_CONST_BITS - 1).exp2()).then_some(fc)
         };
+        let (fxx, fc, wide) = match try_narrow(&fxx) {
+            Some(fc) => (fxx, fc, false),
+            None => {
+                let short = self.shorten(fxx, 31 - MIN_CONST_BITS);
+                match try_narrow(&short) {
+                    Some(fc) => (short, fc, false),
+                    None => (self.fx(x)?, own, true),
+                }
+            }
+        };
+        let qx = Q::q32(frac(fxx.e.ty));
         let total = (fc + i32::from(qx.frac)) as u8;
         let q = Q::q32(want.frac.min(total));
         let qc = Q::q32(fc as u8);
@@ -604,8 +704,20 @@ impl<'p> Walker<'p> {
         let cq = self.range_raw(&k).lo;
         let round = if q.frac < total { self.round_err(q) } else { 0.0 };
         let err = (c - cq).abs() * fxx.iv.mag() * self.rounding + cq.abs() * fxx.err + round;
-        let p = Product { wide, shift: total - q.frac };
+        let p = Product { wide: wide && q.frac < total, shift: total - q.frac };
         Ok(Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(k), Box::new(fxx.e), p) }, iv, err })
+    }
+
+    /// `v` with fractional bits dropped (rounding) until its raw magnitude needs at most `bits`
+    /// bits, or all fractional bits are gone.
+    fn shorten(&self, v: Fx, bits: u32) -> Fx {
+        let excess = (magnitude_bits(&v) - f64::from(bits)).ceil();
+        if excess <= 0.0 {
+            return v;
+        }
+        let f = frac(v.e.ty);
+        let keep = (i32::from(f) - excess as i32).max(0) as u8;
+        self.rescale(v, Q::q32(keep))
     }
 
     fn compare(&self, op: BinaryOp, a: &Expr, b: &Expr) -> Result<Fx, CodegenError> {
@@ -711,6 +823,9 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         refine: vec![],
         seen_local: vec![None; prog.locals.len()],
         seen_state: vec![None; prog.state.len()],
+        store_state: vec![None; prog.state.len()],
+        nat_local: vec![None; prog.locals.len()],
+        nat_state: vec![None; prog.state.len()],
         q_local: vec![None; prog.locals.len()],
         q_state: vec![None; prog.state.len()],
         saturate: vec![None; prog.state.len()],
@@ -761,6 +876,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
     w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
     w.seen_local = vec![None; prog.locals.len()];
     w.seen_state = vec![None; prog.state.len()];
+    w.store_state = vec![None; prog.state.len()];
     walk(&mut w, false)?;
     for (i, seen) in w.seen_local.clone().iter().enumerate() {
         if let Some(iv) = seen {
@@ -773,6 +889,33 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         states[i] = iv;
         w.group = prog.step.iter().position(|g| g.origin.block == f.origin.block).unwrap_or(0);
         w.q_state[i] = Some(w.q_of(iv, &format!("`{}`", f.name))?);
+    }
+    // Fewer fractional bits where every value stored carries fewer (an integer stays Q0), until
+    // no format changes: narrowing one can only narrow the values computed from it.
+    for (i, f) in prog.state.iter().enumerate().filter(|&(i, f)| is_float(f.ty) && w.saturate[i].is_some()) {
+        let iv = w.store_state[i].map_or(states[i], |x| x.hull(states[i]));
+        w.group = prog.step.iter().position(|g| g.origin.block == f.origin.block).unwrap_or(0);
+        w.q_state[i] = Some(w.q_of(iv, &format!("`{}`", f.name))?);
+    }
+    for _ in 0..ROUNDS {
+        w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
+        w.nat_local = vec![None; prog.locals.len()];
+        w.nat_state = vec![None; prog.state.len()];
+        w.store_state = vec![None; prog.state.len()];
+        walk(&mut w, true)?;
+        w.new_locals.clear();
+        let mut changed = false;
+        for (q, n) in w.q_local.iter_mut().zip(&w.nat_local).chain(w.q_state.iter_mut().zip(&w.nat_state)) {
+            if let (Some(qq), Some(n)) = (q.as_mut(), n)
+                && *n < qq.frac
+            {
+                qq.frac = *n;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
     }
     // 3. The translation, then the errors: one step from exact states, and what those errors
     //    become one step later (the growth).

@@ -189,6 +189,11 @@ impl SilController {
         &self.bridges
     }
 
+    /// The latest step's raw readings, in the program's input order.
+    pub fn last_raw(&self) -> &[i64] {
+        &self.raw
+    }
+
     /// The latest step's bridges.
     pub fn bridges(&self) -> &[BridgeState] {
         &self.bridges

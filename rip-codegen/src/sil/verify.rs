@@ -24,8 +24,9 @@ use super::controller::{BridgeState, Kind, SilController};
 use super::safety::{self, Property, StepChecks};
 use super::windup;
 use super::{SilError, Unit};
+use crate::eval::Machine;
 use crate::pil::PilRow;
-use crate::program::{Expr, ExprKind, Program, Scalar, Stmt};
+use crate::program::{Expr, ExprKind, Numeric, Program, Scalar, Stmt, Value};
 use rip_model::ir::{Model, Scenario};
 use rip_model::plant::sensors;
 use rip_model::sim::{Controller, Metrics, ModelController, RequirementResult};
@@ -338,6 +339,7 @@ pub fn verify_with(
     sequences.extend(random_sequences(model, random_steps, 0x5EED));
 
     // The deviation table.
+    let longest = sequences.iter().map(|(_, r)| r.len()).max().unwrap_or(0);
     let mut pairs = Vec::new();
     let mut idx = Vec::new();
     for s in &sides {
@@ -348,16 +350,37 @@ pub fn verify_with(
             crate::program::Value::U16(p) => f64::from(p),
             _ => 1.0,
         });
-        let rule = format!("0.5 count rounding + P·N·ε·2 (P = {period}, N = {n}, ε = 2^-24)");
+        let (delta, tolerance, rule) = match prog.command_error {
+            // Fixed point: the formats' worst-case command error after the longest sequence,
+            // plus the duty's own roundings (its operand shortened to 15 bits, its product).
+            Some(err) => {
+                let d = err.after(longest);
+                let t = 0.5 + 1.0 + period * d;
+                let rule = format!(
+                    "0.5 count rounding + 1 count of duty rounding + P·δ (P = {period}, δ = {:.2e} + {:.2e}·k, k ≤ {longest}: from the Q formats)",
+                    err.per_step, err.growth
+                );
+                (d, t, rule)
+            }
+            None => (
+                delta,
+                0.5 + period * delta,
+                format!("0.5 count rounding + P·N·ε·2 (P = {period}, N = {n}, ε = 2^-24)"),
+            ),
+        };
         let base = pairs.len();
-        pairs.push(Pair::new("MIL", s.kind.label(), "duty", 0.5 + period * delta, rule));
+        pairs.push(Pair::new("MIL", s.kind.label(), "duty", tolerance, rule));
         for pin in ["pin_a", "pin_b"] {
             pairs.push(Pair::new(
                 "MIL",
                 s.kind.label(),
                 pin,
                 0.0,
-                format!("exact, except where |MIL command| ≤ N·ε·2 = {delta:.2e}"),
+                if prog.command_error.is_some() {
+                    format!("exact, except where |MIL command| ≤ δ = {delta:.2e}")
+                } else {
+                    format!("exact, except where |MIL command| ≤ N·ε·2 = {delta:.2e}")
+                },
             ));
         }
         idx.push((base, period, delta));
@@ -372,8 +395,21 @@ pub fn verify_with(
             "bit-identical (every field's raw bits)".into(),
         ));
     }
+    // Fixed point: MIL-fixed (the step program run by `eval`) against each code, bit for bit.
+    let fixed_base = pairs.len();
+    let fixed_sides: Vec<usize> = (0..sides.len()).filter(|&i| units[i].program.numeric == Numeric::Fixed).collect();
+    for &i in &fixed_sides {
+        pairs.push(Pair::new(
+            "MIL-fixed",
+            sides[i].kind.label(),
+            "outputs",
+            0.0,
+            "bit-identical (duty counts and pins of every step)".into(),
+        ));
+    }
     for (i, (name, rows)) in sequences.iter().enumerate() {
         progress(format!("verify: deviation table, sequence {} of {} ({name})", i + 1, sequences.len()));
+        let mut machines: Vec<Machine> = fixed_sides.iter().map(|&i| Machine::new(&units[i].program)).collect();
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
         mil.reset();
         for s in &mut sides {
@@ -399,6 +435,22 @@ pub fn verify_with(
                 pairs[base].record((f64::from(b.duty) - act.duty * period).abs(), period, name, k);
                 pairs[base + 1].record(f64::from(u8::from(b.a != act.in1)), 1.0, name, k);
                 pairs[base + 2].record(f64::from(u8::from(b.b != act.in2)), 1.0, name, k);
+            }
+            for (j, (&si, m)) in fixed_sides.iter().zip(&mut machines).enumerate() {
+                let raw = sides[si].ctl.last_raw().to_vec();
+                let out = m.step(&raw).to_vec();
+                let got = sides[si].ctl.bridges().first().copied().unwrap_or_default();
+                let diff = units[si].program.bridges.first().map_or(0, |br| {
+                    let want = (out[br.duty], out[br.a], out[br.b]);
+                    let duty = match want.0 {
+                        Value::U16(d) => u32::from(d),
+                        _ => u32::MAX,
+                    };
+                    usize::from(duty != got.duty)
+                        + usize::from(want.1 != Value::Bool(got.a))
+                        + usize::from(want.2 != Value::Bool(got.b))
+                });
+                pairs[fixed_base + j].record(diff as f64, 3.0, name, k);
             }
             if let Some((c, r)) = bit_pair {
                 let bits = |s: &Side| (s.ctl.state_bits().unwrap_or_default(), s.ctl.output_bits().unwrap_or_default());

@@ -565,7 +565,11 @@ pub fn check(
         for it in &mut integ {
             it.advance(reference.signals(it.block));
             if let Some(bits) = &bits {
-                let ok = it.check(f64::from(f32::from_bits(bits[it.field])));
+                let value = match ctl.program().state[it.field].ty {
+                    crate::program::Scalar::Fixed(q) => q.real(bits[it.field] as i32),
+                    _ => f64::from(f32::from_bits(bits[it.field])),
+                };
+                let ok = it.check(value);
                 bounded.check(ok, "saturation hold", k);
             }
         }

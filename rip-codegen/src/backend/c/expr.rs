@@ -36,7 +36,8 @@ fn shr_text(x: &str, s: u8) -> String {
 /// `/* Q12.19 in [-2047, 2048] */`, and why a store saturates.
 pub fn fixed_note(c: &crate::program::FixedChoice) -> String {
     let sat = if c.saturated.is_some() { ", saturated" } else { "" };
-    format!("/* {} in [{}, {}]{sat} */", c.q, crate::lower::num(c.lo), crate::lower::num(c.hi))
+    // `+ 0.0` prints −0 as 0.
+    format!("/* {} in [{}, {}]{sat} */", c.q, crate::lower::num(c.lo + 0.0), crate::lower::num(c.hi + 0.0))
 }
 
 /// The fixed-point helpers a program uses, as C (empty for a float program).
