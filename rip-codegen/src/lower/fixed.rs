@@ -925,6 +925,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
     };
     let zero = vec![0.0; prog.state.len()];
     w.env = start(&zero);
+    w.err_local = vec![0.0; prog.locals.len()];
     let step = walk(&mut w, true)?;
     let new_locals = std::mem::take(&mut w.new_locals);
     let per_step_state: Vec<f64> = w.env.state.iter().map(|s| s.1).collect();
