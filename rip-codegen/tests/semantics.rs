@@ -79,7 +79,7 @@ fn as_long(v: Value) -> i64 {
     match v {
         Value::U16(n) => i64::from(n),
         Value::Bool(b) => i64::from(b),
-        Value::I32(n) => i64::from(n),
+        Value::I32(n) | Value::Fixed(n, _) => i64::from(n),
         Value::F32(x) => panic!("a float output {x}"),
     }
 }

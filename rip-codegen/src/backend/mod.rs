@@ -71,17 +71,6 @@ fn trim(v: f64) -> String {
     s.to_string()
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn durations_read_naturally() {
-        assert_eq!(super::duration(0.01), "10 ms");
-        assert_eq!(super::duration(0.005), "5 ms");
-        assert_eq!(super::duration(250e-6), "250 us");
-        assert_eq!(super::frequency(20e3), "20 kHz");
-    }
-}
-
 /// Which fixed-point helpers a program's step uses: the 32-bit floor shift, the 32-bit and the
 /// 64-bit rounding shift.
 pub fn fixed_helpers(prog: &crate::program::Program) -> (bool, bool, bool) {
@@ -138,4 +127,15 @@ pub fn fixed_helpers(prog: &crate::program::Program) -> (bool, bool, bool) {
     // The rounding shift is the floor shift plus a bit.
     used.0 |= used.1;
     used
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn durations_read_naturally() {
+        assert_eq!(super::duration(0.01), "10 ms");
+        assert_eq!(super::duration(0.005), "5 ms");
+        assert_eq!(super::duration(250e-6), "250 us");
+        assert_eq!(super::frequency(20e3), "20 kHz");
+    }
 }

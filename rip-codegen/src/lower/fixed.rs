@@ -97,6 +97,9 @@ fn f32_const(e: &Expr) -> Option<f64> {
     }
 }
 
+/// Expressions and the ranges they are narrowed to in one arm of a condition.
+type Narrowings = Vec<(Expr, Iv)>;
+
 /// Where a value is kept between statements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Slot {
@@ -311,7 +314,7 @@ impl<'p> Walker<'p> {
     }
 
     /// What condition `c` says about its operands when it holds, and when it does not.
-    fn narrowed(&self, c: &Expr) -> (Vec<(Expr, Iv)>, Vec<(Expr, Iv)>) {
+    fn narrowed(&self, c: &Expr) -> (Narrowings, Narrowings) {
         let inf = f64::INFINITY;
         match &c.kind {
             ExprKind::Unary(UnaryOp::Not, a) => {
