@@ -245,7 +245,7 @@ fn build_refuses_foreign_folders_and_concurrent_builds() {
     rustix::fs::flock(&lock, rustix::fs::FlockOperation::NonBlockingLockExclusive).unwrap();
     let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("another rip build is writing"), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("another rip is writing"), "{}", text(&o.stderr));
     assert!(!held.exists());
     drop(lock);
     // A successful build leaves no scratch folder or lock beside its output.
