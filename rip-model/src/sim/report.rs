@@ -78,9 +78,10 @@ pub fn run_all_batch(model: &Model, scenarios: &[Scenario], open_loop: bool) -> 
 /// results in the order of `jobs`, each bit for bit what [`run`] gives.
 pub fn run_many(jobs: &[(&Model, &Scenario)], open_loop: bool) -> Vec<Result<Run, SimError>> {
     use rayon::prelude::*;
-    // Whole vectors per chunk, and a chunk per thread when there are enough jobs.
+    // Whole vectors per chunk, and about four chunks per thread, so that long and short runs
+    // even out across the threads.
     let lanes = <crate::sim::batch::Lanes as crate::plant::real::Real>::LANES;
-    let chunk = jobs.len().div_ceil(rayon::current_num_threads()).clamp(1, 16 * lanes).next_multiple_of(lanes);
+    let chunk = jobs.len().div_ceil(4 * rayon::current_num_threads()).clamp(1, 16 * lanes).next_multiple_of(lanes);
     let chunks: Vec<Vec<Result<Run, SimError>>> = jobs
         .par_chunks(chunk)
         .map(|chunk| {
