@@ -246,6 +246,10 @@ pub struct GenArgs {
     /// Output folder [default: out/<model name>/<target>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Also print the fixed-point formats (`numeric = "fixed"`): per signal and state its block,
+    /// proven range, Q format, resolution and worst-case quantisation error per step.
+    #[arg(long)]
+    pub explain_fixed: bool,
 }
 
 /// `--set`, shared by every command that reads a model.

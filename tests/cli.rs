@@ -264,3 +264,38 @@ fn build_refuses_foreign_folders_and_concurrent_builds() {
         assert!(mine.join("report.html").is_file() && !mine.join("notes.txt").exists());
     }
 }
+
+/// `rip gen --explain-fixed` prints one row per fixed-point signal, the same entries trace.json
+/// records; on a float32 model the flag is refused.
+#[test]
+fn explain_fixed_prints_the_formats_trace_json_records() {
+    let dir = scratch("explain-fixed");
+    let out = dir.join("f2812");
+    let o = rip(&["gen", "examples/paper-rip-tuned-fixed.toml", "--explain-fixed", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    let trace: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("trace.json")).unwrap()).unwrap();
+    let fixed = trace["fixed"].as_array().expect("trace.json records the formats");
+    assert!(!fixed.is_empty());
+    for f in fixed {
+        let row = stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == f["signal"].as_str())
+            .unwrap_or_else(|| panic!("no row for {f} in\n{stdout}"));
+        assert!(row.contains(f["format"].as_str().unwrap()), "{row}");
+        assert!(row.contains(&format!("({})", f["line"])), "{row}");
+        assert_eq!(row.contains("saturates"), !f["saturated"].is_null(), "{row}");
+    }
+    assert!(stdout.lines().next().unwrap().starts_with("signal"), "{stdout}");
+    // A float32 model: nothing to explain, and nothing written.
+    let o =
+        rip(&["gen", "examples/paper-rip-tuned.toml", "--explain-fixed", "--out", dir.join("float").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("computes in float32"), "{}", text(&o.stderr));
+    assert!(!dir.join("float").exists());
+    let float = rip(&["gen", "examples/paper-rip-tuned.toml", "--out", dir.join("float").to_str().unwrap()]);
+    let trace: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("float/trace.json")).unwrap()).unwrap();
+    assert!(float.status.success() && trace.get("fixed").is_none(), "float32 traces are unchanged");
+    let _ = std::fs::remove_dir_all(&dir);
+}

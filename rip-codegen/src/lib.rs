@@ -94,7 +94,7 @@ pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Resul
         }
     }
     let header = TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target.clone() };
-    let (mut files, trace) = trace::collect(model, &header, marked);
+    let (mut files, trace) = trace::collect(model, &header, marked, &program.fixed);
     let json = serde_json::to_string_pretty(&trace).expect("the trace serialises") + "\n";
     files.push(GeneratedFile { path: "trace.json".into(), contents: json.into_bytes() });
     Ok(Generated { files, trace, program })

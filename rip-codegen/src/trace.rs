@@ -47,6 +47,50 @@ pub struct Trace {
     pub files: Vec<FileTrace>,
     /// Block → generated line ranges.
     pub blocks: Vec<BlockTrace>,
+    /// The fixed-point format of every signal and state, with its proven range (only for
+    /// `numeric = "fixed"`; absent otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub fixed: Vec<FixedTrace>,
+}
+
+/// One signal's fixed-point format, as `rip gen --explain-fixed` prints it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FixedTrace {
+    /// Its name in the generated code.
+    pub signal: String,
+    /// The block it belongs to.
+    pub block: String,
+    /// That block's line in the model file.
+    pub line: usize,
+    /// The proven range, in the signal's unit.
+    pub range: [f64; 2],
+    /// TI notation: `Q12.19`.
+    pub format: String,
+    /// The value of one least significant bit.
+    pub resolution: f64,
+    /// Worst-case quantisation error in one step against exact arithmetic on the same inputs.
+    pub error: f64,
+    /// Why stores saturate at the range, when interval arithmetic alone does not prove it.
+    pub saturated: Option<String>,
+}
+
+impl FixedTrace {
+    /// The entries of `choices`, in program order.
+    pub fn of(choices: &[crate::program::FixedChoice]) -> Vec<FixedTrace> {
+        choices
+            .iter()
+            .map(|c| FixedTrace {
+                signal: c.signal.clone(),
+                block: c.origin.id.clone(),
+                line: c.origin.line,
+                range: [c.lo, c.hi],
+                format: c.q.to_string(),
+                resolution: c.q.resolution(),
+                error: c.error,
+                saturated: c.saturated.clone(),
+            })
+            .collect()
+    }
 }
 
 /// The traced ranges of one generated file.
@@ -105,7 +149,12 @@ pub struct TraceHeader {
 }
 
 /// Strips the marks from `files` and builds the trace.
-pub fn collect(model: &Model, header: &TraceHeader, files: Vec<Marked>) -> (Vec<GeneratedFile>, Trace) {
+pub fn collect(
+    model: &Model,
+    header: &TraceHeader,
+    files: Vec<Marked>,
+    fixed: &[crate::program::FixedChoice],
+) -> (Vec<GeneratedFile>, Trace) {
     let mut out = Vec::with_capacity(files.len());
     let mut file_traces = Vec::new();
     let mut block_code: Vec<Vec<CodeRef>> = vec![Vec::new(); model.blocks.len()];
@@ -157,6 +206,7 @@ pub fn collect(model: &Model, header: &TraceHeader, files: Vec<Marked>) -> (Vec<
         target: header.target.clone(),
         files: file_traces,
         blocks,
+        fixed: FixedTrace::of(fixed),
     };
     (out, trace)
 }

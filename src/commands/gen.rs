@@ -1,4 +1,4 @@
-//! `rip gen MODEL [--target TARGET] [--out DIR]`: generate code, atomically.
+//! `rip gen MODEL [--target TARGET] [--out DIR] [--explain-fixed]`: generate code, atomically.
 
 use crate::cli::GenArgs;
 use crate::exit::Exit;
@@ -26,10 +26,20 @@ pub fn run(args: &GenArgs) -> Exit {
         eprintln!("error: unknown target `{}`; known targets: {}", name.escape_debug(), known.join(", "));
         return Exit::Invalid;
     };
+    if args.explain_fixed && model.numeric != Some(rip_model::ir::Numeric::Fixed) {
+        eprintln!(
+            "error: --explain-fixed: model `{}` computes in float32; set `numeric = \"fixed\"` in [model] for fixed point",
+            rip_model::terminal::safe(&model.name)
+        );
+        return Exit::Invalid;
+    }
     let generated = match rip_codegen::generate(&model, checked.source.text.as_bytes(), target) {
         Ok(g) => g,
         Err(e) => return fail(&format!("{}: ", args.model.display()), &e),
     };
+    if args.explain_fixed {
+        print!("{}", explain_fixed(&generated.trace.fixed));
+    }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(&target.name));
     match emit::write_tree(&out, &generated.files) {
         Ok(written) => {
@@ -47,4 +57,27 @@ pub fn run(args: &GenArgs) -> Exit {
 fn fail(context: &str, e: &CodegenError) -> Exit {
     eprintln!("error: {}", rip_model::terminal::safe(&format!("{context}{e}")));
     Exit::Invalid
+}
+
+/// The table of `--explain-fixed`: one line per signal and state, in program order.
+fn explain_fixed(fixed: &[rip_codegen::trace::FixedTrace]) -> String {
+    use rip_model::display::sig;
+    let mut out = format!(
+        "{:<20} {:<16} {:>26} {:>8} {:>12} {:>12}  note\n",
+        "signal", "block (line)", "proven range", "format", "resolution", "error/step"
+    );
+    for f in fixed {
+        let block = format!("{} ({})", f.block, f.line);
+        let range = format!("[{}, {}]", sig(f.range[0]), sig(f.range[1]));
+        let note = f.saturated.as_deref().map_or(String::new(), |why| format!("saturates: {why}"));
+        out.push_str(&format!(
+            "{:<20} {:<16} {range:>26} {:>8} {:>12} {:>12}  {note}\n",
+            rip_model::terminal::safe(&f.signal),
+            rip_model::terminal::safe(&block),
+            f.format,
+            format!("{:.3e}", f.resolution),
+            format!("{:.3e}", f.error),
+        ));
+    }
+    out
 }
