@@ -91,7 +91,9 @@ pub fn run_host_firmware(g: &rip_codegen::Generated, dir: &Path, cc: &Path, inpu
 #[test]
 fn the_f2812_firmware_compiles_and_runs_in_host_mode() {
     let Some(cc) = tools::require_or_skip(tools::GCC) else { return };
-    for example in ["paper-rip", "encoder-cascade"] {
+    // The fixed-point example too: its ISR path compiles under -Wconversion (which includes
+    // -Wfloat-conversion) and -Wdouble-promotion with -Werror, and drives like the float one.
+    for example in ["paper-rip", "encoder-cascade", "paper-rip-tuned-fixed"] {
         let g = common::generate(example, "f2812").expect("the example generates for f2812");
         let dir = common::write_temp(&g, &format!("host-{example}"));
         // Upright, then tilted beyond the gate, then back: the drive follows the paper's Table I.
@@ -104,7 +106,7 @@ fn the_f2812_firmware_compiles_and_runs_in_host_mode() {
             // PWM1 and PWM2 are never both driven high.
             assert!(!(actra & 0x3 == 0x3 && actra & 0xC == 0xC), "both directions at once: {out}");
         }
-        if example == "paper-rip" {
+        if example != "encoder-cascade" {
             // Upright: no drive at all. Leaning (pot 2100 < 2048 + gate): error < 0, reverse (PWM2 high).
             assert_eq!(rows[0][0], 0, "{out}");
             assert_eq!(rows[1][0] & 0xF, 0xC, "reverse on PWM2: {out}");
