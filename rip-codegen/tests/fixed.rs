@@ -62,6 +62,21 @@ fn mil_fixed_and_every_sil_agree_bit_for_bit_and_a_narrowed_format_is_caught() {
     assert_eq!(fixed.len(), 3);
     for p in fixed {
         assert!(p.pass && p.max_abs == 0.0 && p.steps > 1000, "{p:?}");
+        assert_eq!(p.status, rip_model::Status::Pass);
+    }
+    // SIL-C and SIL-Rust are compared field by field in fixed point too (the pair once went
+    // unrecorded: every step's bits landed on another pair).
+    let bits = r.pairs.iter().find(|p| p.output == "state+outputs").expect("the bit pair");
+    assert!(bits.steps > 1000 && bits.status == rip_model::Status::Pass, "{bits:?}");
+    // Against f64, the tolerance the formats give today covers the whole duty range: that
+    // comparison cannot fail, so it is not checked (and says why), never a pass.
+    for p in r.pairs.iter().filter(|p| p.a == "MIL" && p.output == "duty") {
+        assert!(p.tolerance >= p.range && p.status == rip_model::Status::NotChecked, "{p:?}");
+        assert!(
+            r.verdicts.equivalence.not_checked.iter().any(|n| n.contains("cannot fail")),
+            "{}",
+            r.verdicts.terminal(false)
+        );
     }
     assert!(r.verdicts.behaviour.is_pass(), "{}", r.verdicts.terminal(false));
 

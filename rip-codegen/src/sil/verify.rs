@@ -61,8 +61,13 @@ pub struct Pair {
     pub steps: usize,
     /// Steps excused because MIL's command was within the float32 error of 0.
     pub ambiguous: usize,
-    /// Verdict.
+    /// The output's full range, in the unit of `max_abs` (duty: the period in counts; pins: 1).
+    pub range: f64,
+    /// No deviation exceeded the tolerance.
     pub pass: bool,
+    /// The verdict: `not_checked` when no step was compared or when the tolerance covers the
+    /// output's whole range (a comparison that cannot fail checks nothing).
+    pub status: rip_model::Status,
 }
 
 impl Pair {
@@ -79,12 +84,15 @@ impl Pair {
             tolerance_rule: rule,
             steps: 0,
             ambiguous: 0,
+            range: 0.0,
+            status: rip_model::Status::NotChecked,
             pass: true,
         }
     }
 
     fn record(&mut self, dev: f64, range: f64, run: &str, k: usize) {
         self.steps += 1;
+        self.range = self.range.max(range);
         self.max_abs = self.max_abs.max(dev);
         self.max_rel = self.max_rel.max(dev / range);
         if dev > self.tolerance && self.pass {
@@ -386,6 +394,7 @@ pub fn verify_with(
         idx.push((base, period, delta));
     }
     let bit_pair = sides.iter().position(|s| s.kind == Kind::C).zip(sides.iter().position(|s| s.kind == Kind::Rust));
+    let bit_index = pairs.len();
     if bit_pair.is_some() {
         pairs.push(Pair::new(
             "SIL-C",
@@ -459,7 +468,7 @@ pub fn verify_with(
                     + oc.iter().zip(&or).filter(|(x, y)| x != y).count()
                     + (sc.len() != sr.len() || oc.len() != or.len()) as usize;
                 let total = (sc.len() + oc.len()).max(1) as f64;
-                pairs.last_mut().expect("the bit pair").record(diff as f64, total, name, k);
+                pairs[bit_index].record(diff as f64, total, name, k);
             }
         }
     }
@@ -480,6 +489,9 @@ pub fn verify_with(
         safety_props.push(bounded);
         safety_props.push(recovers);
     }
+    for p in &mut pairs {
+        p.status = pair_verdict(p).status;
+    }
     let mut report = Report {
         verdicts: Verdicts::none_checked("not computed"),
         model: model.name.clone(),
@@ -498,6 +510,18 @@ pub fn verify_with(
 }
 
 fn pair_verdict(p: &Pair) -> Verdict {
+    if p.steps == 0 {
+        return Verdict::not_checked(format!(
+            "every step excused ({} within the error of a zero command)",
+            p.ambiguous
+        ));
+    }
+    if p.tolerance >= p.range {
+        return Verdict::not_checked(format!(
+            "the derived tolerance {:.4} covers the whole range {:.4}: this comparison cannot fail ({})",
+            p.tolerance, p.range, p.tolerance_rule
+        ));
+    }
     Verdict::check(p.pass, || {
         format!(
             "max deviation {:.4} over tolerance {:.4}, first at {} step {}",
