@@ -99,6 +99,12 @@ pub fn explain_failure(model: &rip_model::ir::Model, file: &Path, behaviour: &ri
         }
         println!("{line}");
         println!("  (`rip analyze {}` shows the figures and which way each gain should move)", file.display());
+        if model.blocks.iter().any(|b| matches!(b.kind, rip_model::ir::BlockKind::Pid { .. })) {
+            println!(
+                "  (`rip tune {} --pid --dry-run` searches PID gains that pass, against the nonlinear plant)",
+                file.display()
+            );
+        }
     }
 }
 
