@@ -150,6 +150,7 @@ fn rip_build_of_the_paper_model_fails_behaviour_honestly_and_writes_the_report()
     let why = &html[html.find("id=\"why\"").expect("the why paragraph")..];
     assert!(why.contains("relay on the sensor") && why.contains("nothing measures the arm"), "the cause");
     assert!(text.contains("why the behaviour fails:"), "{text}");
+    assert!(text.contains("--pid --dry-run` searches PID gains that pass"), "it points at the tuner: {text}");
     for code in ["MIL", "SIL-C", "SIL-Rust", "SIL-firmware"] {
         assert!(html.contains(&format!("<th>{code}</th>")), "a requirement column for {code}");
     }
