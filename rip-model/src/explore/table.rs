@@ -169,7 +169,9 @@ pub fn json(spec: &Value, rows: &[Row]) -> String {
 }
 
 /// `sweep.csv`: one line per row; the axes by target, then per metric its median, min and max
-/// (empty where there is no value), then the behaviour counts.
+/// (empty where no run had a value) and its count ([`Stats::count`]: runs in which the event never
+/// happened, or for a yes/no metric such as `fell` the runs in which it was yes), then the
+/// behaviour counts.
 pub fn csv(spec: &Value, rows: &[Row]) -> String {
     let mut out = String::from("point");
     for a in spec["axes"].as_array().into_iter().flatten() {
@@ -178,7 +180,7 @@ pub fn csv(spec: &Value, rows: &[Row]) -> String {
     out.push_str(",scenario,runs");
     let keys: Vec<&str> = rows.first().map(|r| r.metrics.iter().map(|(k, _)| k.as_str()).collect()).unwrap_or_default();
     for k in &keys {
-        let _ = write!(out, ",{k}_median,{k}_min,{k}_max");
+        let _ = write!(out, ",{k}_median,{k}_min,{k}_max,{k}_count");
     }
     out.push_str(",behaviour_pass,behaviour_fail,behaviour_not_checked\n");
     let num = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
@@ -192,10 +194,11 @@ pub fn csv(spec: &Value, rows: &[Row]) -> String {
             let s = r.metric(k);
             let _ = write!(
                 out,
-                ",{},{},{}",
+                ",{},{},{},{}",
                 num(s.and_then(|s| s.median)),
                 num(s.and_then(|s| s.min)),
-                num(s.and_then(|s| s.max))
+                num(s.and_then(|s| s.max)),
+                s.map_or(0, |s| s.count)
             );
         }
         let _ = writeln!(out, ",{},{},{}", r.behaviour[0], r.behaviour[1], r.behaviour[2]);
@@ -245,12 +248,12 @@ mod tests {
         let mut lines = csv.lines();
         assert_eq!(
             lines.next().unwrap(),
-            "point,pid.ki,scenario,runs,fall_time_s_median,fall_time_s_min,fall_time_s_max,fell_median,fell_min,\
-             fell_max,upright_time_s_median,upright_time_s_min,upright_time_s_max,behaviour_pass,behaviour_fail,\
-             behaviour_not_checked"
+            "point,pid.ki,scenario,runs,fall_time_s_median,fall_time_s_min,fall_time_s_max,fall_time_s_count,\
+             fell_median,fell_min,fell_max,fell_count,upright_time_s_median,upright_time_s_min,upright_time_s_max,\
+             upright_time_s_count,behaviour_pass,behaviour_fail,behaviour_not_checked"
         );
-        assert_eq!(lines.next().unwrap(), "0,0,s,3,4,3.5,4.5,,,,4,3,9,1,2,0");
-        assert_eq!(lines.next().unwrap(), "1,1,s,2,,,,,,,9,8,10,2,0,0");
+        assert_eq!(lines.next().unwrap(), "0,0,s,3,4,3.5,4.5,1,,,,2,4,3,9,0,1,2,0");
+        assert_eq!(lines.next().unwrap(), "1,1,s,2,,,,2,,,,0,9,8,10,0,2,0,0");
         assert_eq!(quote("a,b"), "\"a,b\"");
     }
 }
