@@ -2,46 +2,17 @@
 //! gives, reaches every command that reads a model, and a bad one is refused with exit 2 before
 //! anything runs.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+#[path = "common/cli.rs"]
+mod cli;
 
-use serde_json::Value;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn rip(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).current_dir(root()).output().expect("rip runs")
-}
-
-fn json(out: &Output) -> Value {
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// A copy of `examples/NAME` with `from` replaced by `to`, in a scratch folder.
-fn edited(name: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string(root().join("examples").join(name)).unwrap();
-    assert!(text.contains(from), "{name} holds {from:?}");
-    let dir = rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-overrides-")
-        .expect("a private folder")
-        .keep();
-    let path = dir.join(name);
-    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
-    path
-}
+use cli::{edited_example, json, rip, root, stderr};
 
 #[test]
 fn a_set_gives_what_editing_the_file_gives() {
     let base = rip(&["sim", "examples/paper-rip-tuned.toml", "--scenario", "tap", "--json"]);
     let set = rip(&["sim", "examples/paper-rip-tuned.toml", "--scenario", "tap", "--json", "--set", "pid.kd=0.02"]);
     assert_eq!(set.status.code(), base.status.code().max(set.status.code()), "{}", stderr(&set));
-    let file = edited("paper-rip-tuned.toml", "kd = 0.05, unit", "kd = 0.02, unit");
+    let file = edited_example("paper-rip-tuned.toml", "kd = 0.05, unit", "kd = 0.02, unit");
     let by_hand = rip(&["sim", file.to_str().unwrap(), "--scenario", "tap", "--json"]);
     assert_eq!(json(&set)["metrics"], json(&by_hand)["metrics"], "--set and an edited file agree");
     assert_ne!(json(&set)["metrics"], json(&base)["metrics"], "the override changed the run");

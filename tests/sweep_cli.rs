@@ -2,45 +2,13 @@
 //! every bad argument refused with exit 2 before anything runs, and the paper's Table II
 //! (docs/table-ii.md) regenerated from the command it names.
 
+#[path = "common/cli.rs"]
+mod cli;
+
+use cli::{rip, root, scratch, stderr, tree};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn rip(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).current_dir(root()).output().expect("rip runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), &format!("rip-sweep-{tag}-"))
-        .expect("a private folder")
-        .keep()
-}
-
-/// Every file under `dir` with its bytes, sorted by path.
-fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut files = Vec::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            if e.file_type().unwrap().is_dir() {
-                todo.push(e.path());
-            } else {
-                files.push((e.path().strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(e.path()).unwrap()));
-            }
-        }
-    }
-    files.sort();
-    files
-}
 
 const GRID: [&str; 11] = [
     "sweep",
@@ -58,7 +26,7 @@ const GRID: [&str; 11] = [
 
 #[test]
 fn shards_merge_into_the_whole_sweep_byte_for_byte() {
-    let dir = scratch("shards");
+    let dir = scratch("sweep-shards");
     let whole = dir.join("whole");
     let out = rip(&[&GRID[..], &["--out", whole.to_str().unwrap()]].concat());
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
@@ -139,7 +107,7 @@ fn shards_merge_into_the_whole_sweep_byte_for_byte() {
 
 #[test]
 fn json_gives_the_rows_and_the_spec() {
-    let dir = scratch("json");
+    let dir = scratch("sweep-json");
     let out = rip(&[
         "sweep",
         "examples/paper-rip-tuned.toml",
@@ -177,7 +145,7 @@ fn json_gives_the_rows_and_the_spec() {
 
 #[test]
 fn bad_arguments_are_refused_before_anything_runs() {
-    let dir = scratch("bad");
+    let dir = scratch("sweep-bad");
     let out_dir = dir.join("o");
     let cases: &[(&[&str], &str)] = &[
         (&["--set", "pdi.ki=1,2"], "--set pdi.ki=1,2: the model has no block or table `pdi`"),
@@ -232,7 +200,7 @@ const TABLE_II: &str = "rip sweep examples/paper-rip.toml --set pid.ki=1,10,50,7
 
 #[test]
 fn table_ii_page_is_what_its_command_gives() {
-    let dir = scratch("table-ii");
+    let dir = scratch("sweep-table-ii");
     let ki: Vec<String> = PAPER.iter().map(|p| p.0.to_string()).collect();
     let out = rip(&[
         "sweep",

@@ -3,34 +3,12 @@
 //! `--dry-run` writes nothing; a search that finds nothing leaves the file alone and exits 1;
 //! bad arguments exit 2.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+#[path = "common/cli.rs"]
+mod cli;
+
+use cli::{edited_example, rip, stderr};
 
 use serde_json::Value;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn rip(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rip")).args(args).current_dir(root()).output().expect("rip runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A copy of `examples/NAME` with `from` replaced by `to`, in a private scratch folder.
-fn copy(name: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string(root().join("examples").join(name)).unwrap();
-    assert!(text.contains(from), "{name} holds {from:?}");
-    let dir = rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-tune-")
-        .expect("a folder")
-        .keep();
-    let path = dir.join(name);
-    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
-    path
-}
 
 /// The lines of `a` and `b` that differ.
 fn changed(a: &str, b: &str) -> Vec<usize> {
@@ -40,7 +18,7 @@ fn changed(a: &str, b: &str) -> Vec<usize> {
 
 #[test]
 fn pid_tuning_makes_a_mistuned_model_pass_and_writes_only_its_gains() {
-    let file = copy("paper-rip-tuned.toml", "kp = 1, ki = 10, kd = 0.05,", "kp = 0.2, ki = 0.5, kd = 0.005,");
+    let file = edited_example("paper-rip-tuned.toml", "kp = 1, ki = 10, kd = 0.05,", "kp = 0.2, ki = 0.5, kd = 0.005,");
     let f = file.to_str().unwrap();
     let sim = |f: &str| rip(&["sim", f, "--scenario", "tap", "--seed", "2", "--json"]);
     assert_eq!(sim(f).status.code(), Some(1), "the mistuned copy fails `tap`");
@@ -72,7 +50,8 @@ fn pid_tuning_makes_a_mistuned_model_pass_and_writes_only_its_gains() {
 #[test]
 fn lqr_gives_the_examples_documented_design_and_dry_run_writes_nothing() {
     // The example's comment: Q = diag(1000, 10, 1e4, 10), R = 1 per V², K = [7.9, 1.0, −1.12, −0.55].
-    let file = copy("state-feedback.toml", "gains = [7.9, 1.0, -1.12, -0.55]", "gains = [1.0, 0.1, -0.1, -0.1]");
+    let file =
+        edited_example("state-feedback.toml", "gains = [7.9, 1.0, -1.12, -0.55]", "gains = [1.0, 0.1, -0.1, -0.1]");
     let f = file.to_str().unwrap();
     let before = std::fs::read_to_string(&file).unwrap();
     let dry = rip(&["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--dry-run"]);
@@ -91,7 +70,8 @@ fn lqr_gives_the_examples_documented_design_and_dry_run_writes_nothing() {
 #[test]
 fn a_search_that_finds_nothing_leaves_the_file_alone() {
     // A motor a hundred times too weak: no PID gains can hold the rod.
-    let file = copy("paper-rip-tuned.toml", "torque_constant = \"0.5 N m/A\"", "torque_constant = \"0.005 N m/A\"");
+    let file =
+        edited_example("paper-rip-tuned.toml", "torque_constant = \"0.5 N m/A\"", "torque_constant = \"0.005 N m/A\"");
     let f = file.to_str().unwrap();
     let before = std::fs::read_to_string(&file).unwrap();
     let out = rip(&["tune", f, "--pid", "--scenario", "tap", "--seeds", "1", "--max-evals", "8", "--quiet"]);

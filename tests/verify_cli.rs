@@ -4,6 +4,10 @@
 //! report renders in headless Chromium at 1280 and 800 px with its verdicts, plots and tables, and
 //! nothing wider than the window.
 
+#[path = "common/cli.rs"]
+mod cli;
+
+use cli::tree;
 use rip_codegen::tools::{self, Tool};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -472,24 +476,6 @@ fn children_mentioning(parent: u32, needle: &str) -> Vec<u32> {
             ppid == Some(parent)
         })
         .collect()
-}
-
-/// Every file under `dir` with its bytes, sorted by path: what a build left there.
-fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut files = Vec::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if e.file_type().unwrap().is_dir() {
-                todo.push(p);
-            } else {
-                files.push((p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    files.sort();
-    files
 }
 
 /// SIGINT while `rip build` runs the chip leaves the previous build in the folder exactly as it

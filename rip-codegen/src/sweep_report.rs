@@ -36,18 +36,6 @@ struct Page {
     version: &'static str,
 }
 
-/// `median [min – max]` of metric `key` in `row`, through `show`; `never` where no run had it.
-fn spread(row: &Row, key: &str, show: fn(f64) -> String) -> String {
-    match row.metric(key) {
-        Some(s) => match (s.median, s.min, s.max) {
-            (Some(m), Some(lo), Some(hi)) if row.runs > 1 => format!("{} [{} – {}]", show(m), show(lo), show(hi)),
-            (Some(m), _, _) => show(m),
-            _ => "never".into(),
-        },
-        None => String::new(),
-    }
-}
-
 /// Renders the page. `plots` are `(file name, svg)` from [`rip_model::explore::plots::plots`].
 pub fn render(spec: &Value, rows: &[Row], plots: &[(String, String)]) -> String {
     let strs = |v: &Value| {
@@ -94,9 +82,9 @@ pub fn render(spec: &Value, rows: &[Row], plots: &[(String, String)]) -> String 
                 point: r.point,
                 values: r.values.clone(),
                 scenario: r.scenario.clone(),
-                upright: spread(r, "upright_time_s", display::time),
-                tilt: spread(r, "max_tilt_rad", display::deg),
-                settling: spread(r, "settling_time_s", display::time),
+                upright: r.spread("upright_time_s", display::time),
+                tilt: r.spread("max_tilt_rad", display::deg),
+                settling: r.spread("settling_time_s", display::time),
                 behaviour,
                 class,
             }

@@ -64,9 +64,7 @@ pub fn check_with(path: &Path, set: &[String]) -> Result<Checked, String> {
         Loaded::Refused(c) => Ok(*c),
         Loaded::Text(source) if set.is_empty() => Ok(rip_model::check_source(source)),
         Loaded::Text(source) => {
-            let settings = overrides::settings(&source, set).map_err(|e| e.to_string())?;
-            let doc = overrides::document(&source, set).map_err(|e| e.to_string())?;
-            Ok(rip_model::check_source(overrides::apply(&source, &doc, &settings).map_err(|e| e.to_string())?))
+            Ok(rip_model::check_source(overrides::edited(&source, set).map_err(|e| e.to_string())?))
         }
     }
 }

@@ -122,13 +122,6 @@ fn report(json: bool, out: &Path, spec: &Value, records: &[Value], whole: bool) 
         for v in &r.values {
             line.push_str(&format!("  {:>12}", terminal::safe(v)));
         }
-        let stat = |key: &str, show: fn(f64) -> String| match r.metric(key) {
-            Some(s) => match (s.median, s.min, s.max) {
-                (Some(m), Some(lo), Some(hi)) => format!("{} [{} – {}]", show(m), show(lo), show(hi)),
-                _ => "never".into(),
-            },
-            None => String::new(),
-        };
         let [pass, fail, unchecked] = r.behaviour;
         let verdict = match (fail, unchecked) {
             (0, 0) => format!("{pass}/{} pass", r.runs),
@@ -138,8 +131,8 @@ fn report(json: bool, out: &Path, spec: &Value, records: &[Value], whole: bool) 
         println!(
             "{line}  {:<14} {:>24} {:>28}  {verdict}",
             r.scenario,
-            stat("upright_time_s", display::time),
-            stat("max_tilt_rad", display::deg)
+            r.spread("upright_time_s", display::time),
+            r.spread("max_tilt_rad", display::deg)
         );
     }
     if rows.len() > SHOWN_ROWS {

@@ -50,13 +50,8 @@ pub fn run(args: &TuneArgs) -> Exit {
 
 fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, String> {
     let seeds = parse_seeds(&args.seeds)?;
-    let scenarios: Vec<_> = match &args.scenario {
-        Some(name) => vec![
-            model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?,
-        ],
-        None => model.scenarios.clone(),
-    };
-    let (method, changes, notes, evaluations) = if args.pid {
+    let scenarios = pid_tune::scenarios(model, args.scenario.as_deref())?;
+    let (method, changes, notes, evaluations, before) = if args.pid {
         let opts = Options { seeds: seeds.clone(), scenario: args.scenario.clone(), max_evaluations: args.max_evals };
         let progress = Progress::new(args.quiet || args.json);
         let outcome = pid_tune::tune(source, model, &opts, &|n, s: &Score| {
@@ -76,7 +71,13 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
                 after: vec![*v],
             })
             .collect();
-        ("pid (Nelder–Mead on the nonlinear simulation)".to_owned(), changes, Vec::new(), Some(outcome.evaluations))
+        (
+            "pid (Nelder–Mead on the nonlinear simulation)".to_owned(),
+            changes,
+            Vec::new(),
+            Some(outcome.evaluations),
+            outcome.before,
+        )
     } else {
         let tuned = if let Some(lqr) = &args.lqr {
             let q = floats(&lqr[0], "--lqr Q")?;
@@ -94,7 +95,7 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
             let before = rip_model::design::mapping::in_file_units(source, model, &prev)?;
             changes.push(Change { block: s.block.clone(), param: s.param.clone(), before, after });
         }
-        (tuned.method.clone(), changes, tuned.notes.clone(), None)
+        (tuned.method.clone(), changes, tuned.notes.clone(), None, pid_tune::score(model, &scenarios, &seeds))
     };
     // Written into the file as it is on disk: the --set overrides were for the tuning only.
     let original = match read_model(&args.model).map_err(|e| e.to_string())? {
@@ -114,7 +115,6 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
     let after_model = rip_model::check_source(SourceFile::new(source.name.clone(), tuned_source.text()))
         .model
         .ok_or("the new gains do not check in the model file (a bug: please report it)")?;
-    let before = pid_tune::score(model, &scenarios, &seeds);
     let after = pid_tune::score(&after_model, &scenarios, &seeds);
     let pass = after.all_pass();
     let write = !args.dry_run && (pass || !args.pid);

@@ -294,6 +294,21 @@ impl argmin::core::CostFunction for Problem<'_> {
     }
 }
 
+/// The scenarios a tuning runs: `name` only, or all of the model's.
+///
+/// # Errors
+/// No scenario `name`.
+pub fn scenarios(model: &Model, name: Option<&str>) -> Result<Vec<Scenario>, String> {
+    match name {
+        Some(name) => model
+            .scenario(name)
+            .cloned()
+            .map(|s| vec![s])
+            .ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name)),
+        None => Ok(model.scenarios.clone()),
+    }
+}
+
 /// Tunes the PID gains of `model` (checked from `source`). `progress` is told each evaluation's
 /// number and score.
 ///
@@ -308,12 +323,7 @@ pub fn tune(
     if model.plant.is_none() {
         return Err(format!("model `{}` has no [plant]: there is nothing to tune against", model.name));
     }
-    let scenarios: Vec<Scenario> = match &opts.scenario {
-        Some(name) => vec![
-            model.scenario(name).cloned().ok_or_else(|| format!("model `{}` has no scenario `{name}`", model.name))?,
-        ],
-        None => model.scenarios.clone(),
-    };
+    let scenarios = scenarios(model, opts.scenario.as_deref())?;
     if scenarios.is_empty() {
         return Err(format!("model `{}` has no [[scenario]]: its requirements are the objective", model.name));
     }

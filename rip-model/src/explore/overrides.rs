@@ -178,14 +178,31 @@ pub fn settings(source: &SourceFile, args: &[String]) -> Result<Vec<Setting>, Ov
     if args.is_empty() {
         return Ok(Vec::new());
     }
-    let doc = document(source, args)?;
+    resolve_all(&document(source, args)?, args)
+}
+
+/// Each of `args` parsed as a single value and resolved in `doc`.
+fn resolve_all(doc: &Document, args: &[String]) -> Result<Vec<Setting>, OverrideError> {
     args.iter()
         .map(|a| {
             let o = Override::parse(a)?;
             let value = o.single()?.to_owned();
-            Ok(Setting { arg: o.arg.clone(), path: o.resolve(&doc)?, value })
+            Ok(Setting { arg: o.arg.clone(), path: o.resolve(doc)?, value })
         })
         .collect()
+}
+
+/// `source` with the single-valued overrides `args` written in (see [`apply`]), the document
+/// parsed once.
+///
+/// # Errors
+/// As [`settings`] and [`apply`].
+pub fn edited(source: &SourceFile, args: &[String]) -> Result<SourceFile, OverrideError> {
+    if args.is_empty() {
+        return Ok(source.clone());
+    }
+    let doc = document(source, args)?;
+    apply(source, &doc, &resolve_all(&doc, args)?)
 }
 
 /// `source` as an editable document.

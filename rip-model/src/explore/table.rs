@@ -156,6 +156,19 @@ impl Row {
         })
     }
 
+    /// `median [min – max]` of metric `key` through `show` (the median alone for one run);
+    /// `never` where no run had a value; empty for an unknown metric.
+    pub fn spread(&self, key: &str, show: fn(f64) -> String) -> String {
+        match self.metric(key) {
+            Some(s) => match (s.median, s.min, s.max) {
+                (Some(m), Some(lo), Some(hi)) if self.runs > 1 => format!("{} [{} – {}]", show(m), show(lo), show(hi)),
+                (Some(m), _, _) => show(m),
+                _ => "never".into(),
+            },
+            None => String::new(),
+        }
+    }
+
     /// The statistics of metric `key`.
     pub fn metric(&self, key: &str) -> Option<&Stats> {
         self.metrics.iter().find(|(k, _)| k == key).map(|(_, s)| s)
