@@ -4,7 +4,7 @@
 
 mod common;
 
-const VERBATIM: &[&str] = &["rip_f281x_regs.h", "rip_f281x_regs.c", "F2812.cmd"];
+const VERBATIM: &[&str] = &["rip_f281x_regs.h", "rip_f281x_regs.c", "rip_codestart.asm", "F2812.cmd"];
 
 /// The emulated chips' examples, each for its own chip, and the files copied verbatim from
 /// templates/c/<target>/.

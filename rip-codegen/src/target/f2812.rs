@@ -1,9 +1,11 @@
 //! The TMS320F2812 firmware (eZdsp F2812): what the paper set up by hand in Simulink's C281x
 //! blocks and Code Composer Studio.
 //!
-//! Start-up disables the watchdog (or slows it and services it every step), copies `ramfuncs`
-//! from flash to L0 SARAM, sets the flash wait states from RAM, locks the PLL at 150 MHz and
-//! clocks EV-A, the ADC and SCI-A. The ADC converts the model's channels continuously on SEQ1;
+//! `code_start` disables the watchdog before the C run-time, as TI's code-start branch does.
+//! Start-up sets every static by code (COFF does not zero them), copies `ramfuncs` from flash to
+//! L0 SARAM, sets the flash wait states from RAM, locks the PLL at 150 MHz, clocks EV-A, the ADC
+//! and SCI-A, and at its end enables the watchdog (serviced every step) unless the model turns
+//! it off. The ADC converts the model's channels continuously on SEQ1;
 //! EV-A GP Timer 1 counts up/down at the bridges' PWM frequency; CPU Timer 0 interrupts once per
 //! period, and its ISR (in `ramfuncs`) reads the ADC results (`ADCRESULTn >> 4`: the F2812's
 //! results are left-justified) and the QEP count, calls `NAME_step`, and writes the compare
@@ -35,8 +37,10 @@ use rip_model::ir::{Model, Watchdog};
 use rip_model::plant::params::Measured;
 use rip_model::target::TargetDesc;
 
-/// Watchdog timeout with WDPS = /64 at the 30 MHz oscillator: 256 · 512 · 64 / OSCCLK.
-const WATCHDOG_PRESCALE: u32 = 64;
+/// The watchdog's dividers after OSCCLK / 512, by WDPS (SPRU078: WDPS = 000 and 001 both
+/// divide by 1); its 8-bit counter resets the chip after 256 of those clocks.
+const WATCHDOG_DIVIDERS: [(u32, &str); 7] =
+    [(1, "001"), (2, "010"), (4, "011"), (8, "100"), (16, "101"), (32, "110"), (64, "111")];
 
 /// What lowering needs from the F2812: the GP Timer 1 period.
 pub struct Info<'t> {
@@ -106,7 +110,7 @@ struct Line {
 struct MainC<'a> {
     banner: Vec<String>,
     name: &'a str,
-    watchdog_serviced: bool,
+    watchdog: Option<WatchdogCfg>,
     pll_div: u64,
     hispcp: u64,
     timer_prd: u64,
@@ -117,10 +121,47 @@ struct MainC<'a> {
     has_pwm: bool,
     pwm_prescale: u32,
     pwm_period: String,
+    t1con_stopped: String,
+    t1con_running: String,
+    enable_pin: String,
     gpamux: Vec<Line>,
     reads: Vec<Line>,
     writes: Vec<Line>,
     telemetry: Option<Telemetry>,
+}
+
+/// The serviced watchdog's set-up.
+struct WatchdogCfg {
+    /// WDCR, as C: WDCHK = 101 and WDPS.
+    wdcr: String,
+    /// WDPS, three binary digits.
+    wdps: &'static str,
+    /// The divider after OSCCLK / 512.
+    divider: u32,
+    /// Time to a reset without service.
+    timeout: String,
+    /// The control period, as text.
+    period: String,
+}
+
+/// The serviced watchdog with the shortest timeout that is still at least two periods, so a
+/// control step that stops running resets the chip as soon as the step's timing allows.
+fn watchdog_for(period: f64, osc: f64) -> Option<WatchdogCfg> {
+    let (divider, wdps) =
+        WATCHDOG_DIVIDERS.into_iter().find(|&(d, _)| period <= watchdog_timeout(d, osc) / 2.0)?;
+    let bits = u16::from_str_radix(wdps, 2).expect("binary digits");
+    Some(WatchdogCfg {
+        wdcr: format!("0x{:04X}u", 0x0028 | bits),
+        wdps,
+        divider,
+        timeout: format!("{:.1} ms", watchdog_timeout(divider, osc) * 1e3),
+        period: duration(period),
+    })
+}
+
+/// 256 counts of OSCCLK / 512 / `divider`.
+fn watchdog_timeout(divider: u32, osc: f64) -> f64 {
+    256.0 * 512.0 * f64::from(divider) / osc
 }
 
 struct Telemetry {
@@ -152,6 +193,7 @@ struct Readme<'a> {
 const REGS_H: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.h");
 const REGS_C: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.c");
 const LINKER: &str = include_str!("../../../templates/c/f2812/F2812.cmd");
+const CODESTART: &str = include_str!("../../../templates/c/f2812/rip_codestart.asm");
 
 fn channel_number(ch: &str) -> Option<u32> {
     let (bank, n) = if let Some(n) = ch.strip_prefix("ADCINA") { (0, n) } else { (8, ch.strip_prefix("ADCINB")?) };
@@ -192,23 +234,26 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         (actual - prog.period) / prog.period * 1e6
     ));
 
-    // Watchdog.
+    // Watchdog: serviced unless the model turns it off.
     let cfg = model.target.as_ref();
-    let watchdog_serviced = cfg.is_some_and(|t| t.watchdog == Watchdog::Serviced);
-    if watchdog_serviced {
-        let timeout = 256.0 * 512.0 * f64::from(WATCHDOG_PRESCALE) / osc as f64;
-        if prog.period > timeout / 2.0 {
+    let watchdog = if cfg.is_none_or(|t| t.watchdog == Watchdog::Serviced) {
+        let Some(w) = watchdog_for(prog.period, osc as f64) else {
             return Err(CodegenError::invalid(format!(
-                "a serviced watchdog times out after {}; the period {} is too long to service it every step",
-                duration(timeout),
+                "the watchdog times out after {} at most; the period {} is too long to service it every step",
+                duration(watchdog_timeout(64, osc as f64)),
                 duration(prog.period)
             ))
-            .with_help("use `watchdog = \"off\"` or a shorter period"));
-        }
-        facts.push(format!("Watchdog: on, OSCCLK/512/64 (times out after {}), serviced every step", duration(timeout)));
+            .with_help("set `watchdog = \"off\"` in [target], or use a shorter period"));
+        };
+        facts.push(format!(
+            "Watchdog: off from code_start until the end of start-up, then on: OSCCLK/512/{} (a reset {} after the last service), serviced every step",
+            w.divider, w.timeout
+        ));
+        Some(w)
     } else {
-        facts.push("Watchdog: disabled at start-up (WDCR = 0x0068)".to_string());
-    }
+        facts.push("Watchdog: disabled by code_start before the C run-time and kept off (WDCR = 0x0068)".to_string());
+        None
+    };
 
     // Sensors.
     let mut adc_channels = Vec::new();
@@ -429,6 +474,9 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         (Some((_, t)), Some(br)) => (t.prescale, format!("{}_{}", name.to_uppercase(), prog.params[br.period].name)),
         _ => (0, "0u".to_string()),
     };
+    // T1CON (SPRU065): FREE = 0, SOFT = 1 (bit 14), TMODE = 01 (bits 12:11), TPS (bits 10:8).
+    let t1con = 0x4800 | (pwm_prescale << 8);
+    let enable_pin = prog.bridges.iter().map(|b| b.pin_enable.as_str()).collect::<Vec<_>>().join(", ");
 
     let mut banner = vec![
         format!(" main.c - F2812 firmware of `{name}`, generated by rip {}.", meta.version),
@@ -447,7 +495,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
     let main = MainC {
         banner,
         name,
-        watchdog_serviced,
+        watchdog,
         pll_div,
         hispcp,
         timer_prd,
@@ -458,6 +506,9 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         has_pwm: !prog.bridges.is_empty(),
         pwm_prescale,
         pwm_period,
+        t1con_stopped: format!("0x{t1con:04X}u"),
+        t1con_running: format!("0x{:04X}u", t1con | 0x0040),
+        enable_pin,
         gpamux,
         reads,
         writes,
@@ -478,6 +529,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         Marked { path: "rip_firmware.h".into(), text: render(fw.render()) },
         Marked { path: "rip_f281x_regs.h".into(), text: REGS_H.to_string() },
         Marked { path: "rip_f281x_regs.c".into(), text: REGS_C.to_string() },
+        Marked { path: "rip_codestart.asm".into(), text: CODESTART.to_string() },
         Marked { path: "F2812.cmd".into(), text: LINKER.to_string() },
         Marked { path: "README.md".into(), text: render(readme.render()) },
     ])

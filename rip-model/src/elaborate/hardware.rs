@@ -344,9 +344,10 @@ fn check_period(t: &TargetDesc, p: f64, span: Span, diags: &mut Diagnostics) {
 }
 
 fn watchdog(t: &TargetDesc, c: &Fields<'_>, p: f64, diags: &mut Diagnostics) {
-    if t.name != "f2812" || c.str("watchdog") != Some("serviced") {
+    if t.name != "f2812" || c.str("watchdog") == Some("off") {
         return;
     }
+    let what = if c.str("watchdog").is_some() { "a serviced watchdog" } else { "the watchdog, serviced by default," };
     let osc = t.cpu.oscillator_hz.unwrap_or(t.cpu.clock_hz) as f64;
     let timeout = 256.0 * 512.0 * F2812_WATCHDOG_PRESCALE / osc;
     if p > timeout / 2.0 {
@@ -355,7 +356,7 @@ fn watchdog(t: &TargetDesc, c: &Fields<'_>, p: f64, diags: &mut Diagnostics) {
                 "target-range",
                 c.span_of("watchdog"),
                 format!(
-                    "a serviced watchdog cannot be served by a {} step: it times out after {}",
+                    "{what} cannot be served by a {} step: it times out after {}",
                     duration(p),
                     duration(timeout)
                 ),

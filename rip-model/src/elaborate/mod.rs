@@ -235,7 +235,7 @@ fn read_target<'v>(
     }
     let config = TargetConfig {
         name: name.to_string(),
-        watchdog: if t.str("watchdog") == Some("serviced") { Watchdog::Serviced } else { Watchdog::Off },
+        watchdog: if t.str("watchdog") == Some("off") { Watchdog::Off } else { Watchdog::Serviced },
         telemetry: t.f64("telemetry"),
         baud: t.int("baud").unwrap_or(115_200) as u32,
     };

@@ -63,8 +63,8 @@ pub const TARGET: SectionSpec = SectionSpec {
         p(
             "watchdog",
             Choice(&["off", "serviced"]),
-            Value("off"),
-            "Disable the watchdog, or service it from the control interrupt.",
+            Value("serviced"),
+            "Service the watchdog from the control interrupt (a reset if the step stops running), or disable it.",
         ),
         p(
             "telemetry",

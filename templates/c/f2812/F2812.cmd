@@ -3,7 +3,8 @@
  * (eZdsp F2812), built with TI cl2000 in Code Composer Studio, COFF ABI.
  *
  * Boot to flash: the program is stored in flash and starts from BEGIN
- * (0x3F7FF6) through the `codestart` branch in rip_f281x_regs.c. Time-critical
+ * (0x3F7FF6) through the `codestart` branch in rip_codestart.asm, which
+ * disables the watchdog before the C run-time (_c_int00). Time-critical
  * code (the flash wait-state set-up, which may not run from flash) goes in
  * `ramfuncs`: loaded into flash, copied to L0 SARAM by the firmware at start-up
  * using _RamfuncsLoadStart/_RamfuncsLoadEnd/_RamfuncsRunStart.
@@ -20,7 +21,7 @@
  */
 
 -stack 0x0300   /* words; .stack must lie in the low 64K (M0/M1)          */
--heap  0x0100   /* words; the generated code does not use the heap        */
+-heap  0x0100   /* words, in H0 (.esysmem) as TI's F2812.cmd has it; unused */
 
 MEMORY
 {
@@ -68,7 +69,7 @@ PAGE 1:    /* data memory */
 SECTIONS
 {
    /* Boot and code, in flash */
-   codestart  : > BEGIN,    PAGE = 0    /* LB _c_int00 (rip_f281x_regs.c) */
+   codestart  : > BEGIN,    PAGE = 0    /* LB to the watchdog disable, then _c_int00 (rip_codestart.asm) */
    .text      : > FLASHC,   PAGE = 0    /* code */
    .cinit     : > FLASHC,   PAGE = 0    /* initial values of global data */
    .pinit     : > FLASHC,   PAGE = 0    /* C++ constructor table (empty for C) */
@@ -86,7 +87,7 @@ SECTIONS
    /* Uninitialised data, in RAM */
    .stack     : > M1SARAM,  PAGE = 1    /* the stack pointer is 16 bits: low 64K only */
    .ebss      : > L1SARAM,  PAGE = 1    /* global and static variables */
-   .esysmem   : > M0SARAM,  PAGE = 1    /* heap */
+   .esysmem   : > H0SARAM,  PAGE = 1    /* heap (malloc), as in TI's F2812.cmd */
 
    /* The run-time library's reset vector would go into boot ROM: not loaded */
    .reset     : > RESET,    PAGE = 0, TYPE = DSECT

@@ -7,10 +7,15 @@
 #include "rip_firmware.h"
 #include "{{ name }}.h"
 
-/* The controller and its last inputs and outputs (read them in the CCS watch window). */
+/* The controller and its last inputs and outputs (read them in the CCS watch window).
+ * Under TI's COFF ABI the run-time start-up (c_int00) does not zero uninitialised statics:
+ * they hold whatever the RAM held. Every static of this file is therefore set by code in
+ * rip_firmware_init() before the first interrupt. */
 static {{ name }}_state controller;
 static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
+static const {{ name }}_in  rip_inputs_none = {0};
+static const {{ name }}_out rip_outputs_none = {0};
 {%- if has_qep %}
 
 /* The QEP counter is 16 bits; its change each step is added to a 32-bit count. */
@@ -25,8 +30,10 @@ static uint16_t rip_telemetry_count;
 {%- endif %}
 
 #if !defined(RIP_HOST)
-/* Linked to run from L0 SARAM (F2812.cmd): the flash set-up may not run from flash, and the
- * control ISR runs without flash wait states. */
+/* Linked to run from L0 SARAM (F2812.cmd): the flash set-up may not run from flash it is
+ * changing (SPRU078), and the ISR's own code runs without wait states. What the ISR calls,
+ * {{ name }}_step() (.text) and the run-time library's software floating point, runs from
+ * flash at the wait states rip_init_flash() sets, with the flash pipeline on. */
 #pragma CODE_SECTION(rip_init_flash, "ramfuncs");
 #pragma CODE_SECTION(rip_timer0_isr, "ramfuncs");
 #endif
@@ -44,28 +51,35 @@ static void rip_spin(uint32_t n)
     }
 #endif
 }
-{% if watchdog_serviced %}
-/* Watchdog: OSCCLK / 512 / 64, reset when the 8-bit counter overflows; serviced every step. */
+
+/* Watchdog off: WDDIS = 1 with the WDCHK check bits 101 (any other WDCHK resets the chip).
+ * code_start (rip_codestart.asm) already did this before the C run-time; it is done again
+ * here for a debugger that loads the program and starts it at _c_int00. */
+static void rip_watchdog_off(void)
+{
+    EALLOW;
+    SysCtrlRegs.WDCR = 0x0068u;
+    EDIS;
+}
+{% if let Some(w) = watchdog %}
+/* Watchdog on: a reset {{ w.timeout }} after the last service unless the control step services
+ * it (every {{ w.period }}). The counter is cleared first, so the first step has the whole
+ * timeout. SCSR keeps its reset value: WDENINT = 0, an overflow resets the chip. */
 static void rip_watchdog_start(void)
 {
     EALLOW;
-    SysCtrlRegs.WDCR = 0x002Fu; /* WDCHK = 101, WDPS = 111: /64 */
+    SysCtrlRegs.WDKEY = 0x0055u;
+    SysCtrlRegs.WDKEY = 0x00AAu;
+    SysCtrlRegs.WDCR = {{ w.wdcr }}; /* WDDIS = 0, WDCHK = 101, WDPS = {{ w.wdps }}: OSCCLK / 512 / {{ w.divider }} */
     EDIS;
 }
 
+/* Clears the watchdog counter: 0x55 then 0xAA to WDKEY. */
 static void rip_watchdog_service(void)
 {
     EALLOW;
     SysCtrlRegs.WDKEY = 0x0055u;
     SysCtrlRegs.WDKEY = 0x00AAu;
-    EDIS;
-}
-{% else %}
-/* Watchdog off: write WDDIS with the WDCHK check bits 101. */
-static void rip_watchdog_off(void)
-{
-    EALLOW;
-    SysCtrlRegs.WDCR = 0x0068u;
     EDIS;
 }
 {% endif %}
@@ -115,7 +129,8 @@ static void rip_init_flash(void)
 #endif
 }
 
-/* An interrupt nobody asked for: stop here in the debugger. */
+/* Every vector the firmware does not use: an interrupt nobody asked for. Stop here in the
+ * debugger (PieCtrlRegs.PIECRTL.bit.PIEVECT holds the address of the vector that was fetched). */
 static interrupt void rip_unexpected_isr(void)
 {
     ESTOP0;
@@ -123,22 +138,28 @@ static interrupt void rip_unexpected_isr(void)
     }
 }
 
-/* PIE: vectors from the PIE table; only TINT0 (group 1, vector 7) enabled. */
+/* PIE: all 128 vectors (SPRU078: 32 CPU vectors, then 12 groups of 8) first point at
+ * rip_unexpected_isr, as TI's DSP281x_DefaultIsr.c does; then TINT0 (group 1, vector 7) at
+ * the control step, the only interrupt enabled. */
 static void rip_init_pie(void)
 {
+    PINT *const vector = (PINT *)(void *)&PieVectTable;
+    uint16_t i;
     DINT;
     IER = 0x0000u;
     IFR = 0x0000u;
-    PieCtrlRegs.PIECTRL.bit.ENPIE = 0u;
+    PieCtrlRegs.PIECRTL.all = 0x0000u; /* ENPIE = 0: vectors from the boot ROM while changing */
     PieCtrlRegs.PIEIER1.all = 0x0000u;
     PieCtrlRegs.PIEIFR1.all = 0x0000u;
     EALLOW;
-    PieVectTable.ILLEGAL = &rip_unexpected_isr;
-    PieVectTable.XNMI = &rip_unexpected_isr;
+    for (i = 0u; i < RIP_PIE_VECTORS; i++) {
+        vector[i] = &rip_unexpected_isr;
+    }
     PieVectTable.TINT0 = &rip_timer0_isr;
     EDIS;
-    PieCtrlRegs.PIECTRL.bit.ENPIE = 1u;
-    PieCtrlRegs.PIEIER1.bit.INTx7 = 1u;
+    PieCtrlRegs.PIECRTL.all = 0x0001u; /* ENPIE = 1 */
+    PieCtrlRegs.PIEIER1.all = 0x0040u; /* INTx7: TINT0 */
+    PieCtrlRegs.PIEACK.all = PIEACK_GROUP1;
     IER |= M_INT1;
 }
 {% if has_adc %}
@@ -163,47 +184,62 @@ static void rip_init_adc(void)
 }
 {% endif %}
 {%- if has_pwm %}
-/* EV-A: GP Timer 1 counts up/down (symmetric PWM) from HSPCLK / {{ 1u32 << pwm_prescale }}; compare values and
- * pin actions are reloaded when the count passes zero, so each period gets one consistent set. */
+/* EV-A (SPRU065), every register written whole. GP Timer 1 counts up/down (symmetric PWM) from
+ * HSPCLK / {{ 1u32 << pwm_prescale }}; the compare values and pin actions are reloaded when the count passes zero, so
+ * each period gets one consistent set.
+ *
+ * Debugger halt: T1CON FREE = 0, SOFT = 1, so on a breakpoint Timer 1 finishes its period and
+ * stops at T1CNT = 0. There every compare output set "active high" is low (it is high only
+ * while T1CNT >= CMPRx, and CMPRx > 0 for any duty below 100 %): {{ enable_pin }}, the bridge
+ * enable, is low and the bridge is off. Pins written as forced levels in ACTRA are not the
+ * timer's to change: the direction pins keep their level (harmless with the enable low), and
+ * a duty of 100 % (enable forced high) stays on while halted.
+ *
+ * PDPINTA: masked (EVAIMRA.PDPINTA = 0, whose reset value is 1). The paper's board wires no
+ * fault line to T1CTRIP/PDPINTA; left enabled, a floating pin would put PWM1..6 in high
+ * impedance at random. See README.md to use it as a hardware trip. */
 static void rip_init_pwm(void)
 {
-    EvaRegs.T1CON.all = 0x0000u;
-    EvaRegs.T1PR = {{ pwm_period }};
+    EvaRegs.T1CON.all = {{ t1con_stopped }}; /* FREE = 0, SOFT = 1, TMODE = 01 up/down, TPS = {{ pwm_prescale }}, TENABLE = 0, HSPCLK, TECMPR = 0 */
     EvaRegs.T1CNT = 0x0000u;
+    EvaRegs.T1PR = {{ pwm_period }};
+    EvaRegs.EXTCONA.all = 0x0000u; /* INDCOE = 0: PWM1..6 enabled together (FCOMPOE), trip by PDPINTA; no QEP index, no EVASOC */
+    EvaRegs.COMCONA.all = 0x0000u; /* CENABLE = 0: CMPRx and ACTRA written directly (no shadow) */
     EvaRegs.CMPR1 = {{ pwm_period }};
     EvaRegs.CMPR2 = {{ pwm_period }};
     EvaRegs.CMPR3 = {{ pwm_period }};
     EvaRegs.ACTRA.all = 0x0000u; /* every PWM pin forced low: motor off */
-    EvaRegs.DBTCONA.all = 0x0000u;
-    EvaRegs.COMCONA.bit.CLD = 0u;
-    EvaRegs.COMCONA.bit.ACTRLD = 0u;
-    EvaRegs.COMCONA.bit.SVENABLE = 0u;
-    EvaRegs.COMCONA.bit.FCOMPOE = 1u;
-    EvaRegs.COMCONA.bit.CENABLE = 1u;
-    EvaRegs.T1CON.bit.TMODE = 1u; /* continuous up/down */
-    EvaRegs.T1CON.bit.TPS = {{ pwm_prescale }}u;
-    EvaRegs.T1CON.bit.TCLKS10 = 0u; /* HSPCLK */
-    EvaRegs.T1CON.bit.TECMPR = 1u;
-{%- if has_qep %}
-    EvaRegs.CAPCONA.all = 0x0000u;
-    EvaRegs.CAPCONA.bit.CAP12EN = 3u; /* CAP1/CAP2 pins feed the QEP decoder */
-    EvaRegs.T2PR = 0xFFFFu;
-    EvaRegs.T2CNT = 0x0000u;
-    EvaRegs.T2CON.all = 0x0000u;
-    EvaRegs.T2CON.bit.TMODE = 3u; /* directional up/down, from the QEP circuit */
-    EvaRegs.T2CON.bit.TCLKS10 = 3u;
-    EvaRegs.T2CON.bit.TENABLE = 1u;
-{%- endif %}
+    EvaRegs.DBTCONA.all = 0x0000u; /* no dead band: the direction pins are static levels */
+    EvaRegs.COMCONA.all = 0x8200u; /* CENABLE = 1, CLD = 00 and ACTRLD = 00 (reload at T1CNT = 0), SVENABLE = 0, FCOMPOE = 1 */
+    EvaRegs.GPTCONA.all = 0x0000u; /* T1PWM/T2PWM unused: TCMPOE = 0, no ADC start from the timers, TxCTRIPE = 0 */
+    EvaRegs.EVAIMRA.all = 0x0000u; /* PDPINTA masked (see above); no compare or Timer 1 interrupts */
+    EvaRegs.EVAIMRB.all = 0x0000u; /* no Timer 2 interrupts */
+    EvaRegs.EVAIMRC.all = 0x0000u; /* no capture interrupts */
+    EvaRegs.EVAIFRA.all = 0x079Fu; /* clear every flag (write 1): PDPINTA, CMP1..3INT, T1P/C/UF/OFINT */
+    EvaRegs.EVAIFRB.all = 0x000Fu; /* T2P/C/UF/OFINT */
+    EvaRegs.EVAIFRC.all = 0x0007u; /* CAP1..3INT */
     EALLOW;
 {%- for g in gpamux %}
 {{ g.mark }}    {{ g.text }}
 {%- endfor %}
+    EDIS;
+    EvaRegs.T1CON.all = {{ t1con_running }}; /* TENABLE = 1 */
+}
+{% endif %}
 {%- if has_qep %}
+/* EV-A QEP1/QEP2 on GP Timer 2 (x4 decoding, 16 bits); rip_timer0_isr() extends it to 32 bits. */
+static void rip_init_qep(void)
+{
+    EvaRegs.CAPCONA.all = 0x6000u; /* CAPRES = 0 (clear), CAP12EN = 11: CAP1/CAP2 pins feed the QEP decoder */
+    EvaRegs.T2PR = 0xFFFFu;
+    EvaRegs.T2CNT = 0x0000u;
+    EvaRegs.T2CON.all = 0x9870u; /* FREE = 1: counts through a debugger halt; TMODE = 11 directional, TCLKS10 = 11 QEP, TENABLE = 1 */
+    rip_qep_last = 0x0000u; /* the arm's position at start-up is its zero */
+    rip_qep_count = 0;
+    EALLOW;
     GpioMuxRegs.GPAMUX.bit.CAP1Q1_GPIOA8 = 1u;
     GpioMuxRegs.GPAMUX.bit.CAP2Q2_GPIOA9 = 1u;
-{%- endif %}
     EDIS;
-    EvaRegs.T1CON.bit.TENABLE = 1u;
 }
 {% endif %}
 {%- if let Some(t) = telemetry %}
@@ -218,6 +254,7 @@ static void rip_init_sci(void)
     SciaRegs.SCIFFTX.all = 0xE040u; /* FIFO on, TX FIFO out of reset */
     SciaRegs.SCIFFCT.all = 0x0000u;
     SciaRegs.SCICTL1.all = 0x0023u; /* out of reset */
+    rip_telemetry_count = 0u;
     EALLOW;
     GpioMuxRegs.GPFMUX.bit.SCITXDA_GPIOF4 = 1u;
     GpioMuxRegs.GPFMUX.bit.SCIRXDA_GPIOF5 = 1u;
@@ -253,25 +290,17 @@ static void rip_send(int32_t v)
 /* CPU Timer 0: TINT0 every period. PRD + 1 = {{ timer_prd + 1 }} SYSCLKOUT cycles. */
 static void rip_init_timer0(void)
 {
-    CpuTimer0Regs.TCR.bit.TSS = 1u;
+    CpuTimer0Regs.TCR.all = 0x0010u; /* TSS = 1: stopped */
     CpuTimer0Regs.PRD.all = {{ timer_prd }}UL;
     CpuTimer0Regs.TPR.all = 0x0000u;
     CpuTimer0Regs.TPRH.all = 0x0000u;
-    CpuTimer0Regs.TCR.bit.TRB = 1u;
-    CpuTimer0Regs.TCR.bit.SOFT = 0u;
-    CpuTimer0Regs.TCR.bit.FREE = 0u; /* stop at a breakpoint */
-    CpuTimer0Regs.TCR.bit.TIF = 1u;
-    CpuTimer0Regs.TCR.bit.TIE = 1u;
-    CpuTimer0Regs.TCR.bit.TSS = 0u;
+    /* TIF = 1 (clear), TIE = 1, FREE = SOFT = 0 (stops at a breakpoint), TRB = 1 (reload), TSS = 0 */
+    CpuTimer0Regs.TCR.all = 0xC020u;
 }
 
 void rip_firmware_init(void)
 {
-{%- if watchdog_serviced %}
-    rip_watchdog_start();
-{%- else %}
     rip_watchdog_off();
-{%- endif %}
     rip_init_clocks();
     rip_copy_ramfuncs();
     rip_init_flash();
@@ -282,10 +311,18 @@ void rip_firmware_init(void)
 {%- if has_pwm %}
     rip_init_pwm();
 {%- endif %}
+{%- if has_qep %}
+    rip_init_qep();
+{%- endif %}
 {%- if telemetry.is_some() %}
     rip_init_sci();
 {%- endif %}
+    inputs = rip_inputs_none;
+    outputs = rip_outputs_none;
     {{ name }}_init(&controller);
+{%- if watchdog.is_some() %}
+    rip_watchdog_start();
+{%- endif %}
     rip_init_timer0();
     EINT;
     ERTM;
@@ -312,7 +349,7 @@ interrupt void rip_timer0_isr(void)
 {{ t.mark }}        rip_send({{ t.value }});
 {{ t.mark }}    }
 {%- endif %}
-{%- if watchdog_serviced %}
+{%- if watchdog.is_some() %}
     rip_watchdog_service();
 {%- endif %}
     PieCtrlRegs.PIEACK.all = PIEACK_GROUP1;

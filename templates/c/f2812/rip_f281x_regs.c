@@ -5,11 +5,10 @@
  *   #pragma DATA_SECTION into a section of its own; F2812.cmd maps each
  *   section onto its peripheral frame, so `AdcRegs` *is* the ADC at 0x7100.
  *   Under the COFF ABI uninitialised globals get no .cinit record, so the
- *   start-up code never writes to the peripherals. (An EABI build would need
- *   these sections marked NOINIT; rip targets COFF, as TI's F281x tools do.)
- *   The file also puts the boot-to-flash entry point, a branch to the C
- *   runtime, into the `codestart` section at 0x3F7FF6 (BEGIN in F2812.cmd);
- *   define RIP_NO_CODESTART if the project supplies its own.
+ *   start-up code never writes to the peripherals. (EABI zero-initialises
+ *   them, and a write of 0 to WDCR resets the chip: rip_f281x_regs.h stops
+ *   an EABI build with #error.) The boot-to-flash entry point is
+ *   rip_codestart.asm.
  *
  * Host (-DRIP_HOST): the blocks are plain zero-initialised objects, so a test
  *   harness can write inputs, run the firmware's ISR and read the outputs.
@@ -103,18 +102,5 @@ struct PIE_VECT_TABLE PieVectTable;
 
 #pragma DATA_SECTION(SciaRegs, "SciaRegsFile");
 volatile struct SCI_REGS SciaRegs;
-
-/* Boot to flash: the boot ROM jumps to 0x3F7FF6, two words before the CSM
- * password locations. Put a long branch to the C runtime entry there. The
- * watchdog is still running at that point (about 4.4 ms to a reset at the
- * reset clock); c_int00 only has .cinit to copy before main(), which must
- * service or disable the watchdog first thing. COFF ABI: C symbols carry a
- * leading underscore. */
-#if defined(__TI_COMPILER_VERSION__) && !defined(RIP_NO_CODESTART)
-asm("        .sect \"codestart\"");
-asm("        .ref  _c_int00");
-asm("        LB    _c_int00");
-asm("        .text");
-#endif
 
 #endif /* RIP_HOST */

@@ -79,6 +79,13 @@ extern volatile uint16_t IFR;
 #error "rip_f281x_regs.h: target mode needs TI cl2000; for a host build define RIP_HOST"
 #endif
 
+#if defined(__TI_EABI__)
+/* Under EABI (--abi=eabi) C symbols lose their leading underscore (rip_codestart.asm branches
+ * to _c_int00), the run-time zero-initialises uninitialised globals, and with them these
+ * register blocks unless every section is NOINIT: a 0 written to WDCR resets the chip. */
+#error "rip_f281x_regs.h: build with the COFF ABI (--abi=coffabi); rip's F2812 start-up and linker file are COFF"
+#endif
+
 #if defined(__TI_STRICT_ANSI_MODE__) && __TI_STRICT_ANSI_MODE__
 /* --strict_ansi drops the bare keywords; the double-underscore forms remain. */
 #define interrupt __interrupt
@@ -133,6 +140,9 @@ extern cregister volatile uint16_t IFR;
 /* An interrupt service routine as stored in the PIE vector table. On the C28x
  * this is a 22-bit code address held in 32 bits (2 words). */
 typedef interrupt void (*PINT)(void);
+
+/* Entries of the PIE vector table (struct PIE_VECT_TABLE). */
+#define RIP_PIE_VECTORS 128u
 
 
 /* ==========================================================================
@@ -1189,7 +1199,7 @@ union PIEIFR_REG {
 };
 
 struct PIE_CTRL_REGS {                   /* address                          */
-    union PIECTRL_REG PIECTRL;           /* 0x0CE0 PIE control               */
+    union PIECTRL_REG PIECRTL;           /* 0x0CE0 PIE control (TI's spelling) */
     union PIEACK_REG  PIEACK;            /* 0x0CE1 acknowledge               */
     union PIEIER_REG  PIEIER1;           /* 0x0CE2 group 1 enable            */
     union PIEIFR_REG  PIEIFR1;           /* 0x0CE3 group 1 flags             */
