@@ -5,7 +5,6 @@
 mod common;
 
 use rip_codegen::tools::{self, Tool};
-use std::path::Path;
 use std::process::Command;
 
 fn core_file(g: &rip_codegen::Generated) -> String {
@@ -50,44 +49,6 @@ fn the_core_compiles_with_avr_gcc() {
     compile_core(tools::AVR_GCC, &["-Os", "-mmcu=atmega328p"]);
 }
 
-/// Builds the host firmware with the test harness and runs it on `input`; returns its output.
-pub fn run_host_firmware(g: &rip_codegen::Generated, dir: &Path, cc: &Path, input: &str) -> String {
-    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/firmware_host.c");
-    let exe = dir.join("firmware_host");
-    // The generated files get every strict flag; the harness (which uses stdio) is compiled apart.
-    let mut objs = Vec::new();
-    for src in ["main.c", "rip_f281x_regs.c", core_file(g).as_str()] {
-        let obj = dir.join(format!("{src}.o"));
-        common::run(
-            Command::new(cc)
-                .current_dir(dir)
-                .args(common::STRICT)
-                .args(["-O2", "-DRIP_HOST", "-c", src, "-o"])
-                .arg(&obj),
-        );
-        objs.push(obj);
-    }
-    common::run(
-        Command::new(cc)
-            .current_dir(dir)
-            .args(["-std=c99", "-Wall", "-Werror", "-DRIP_HOST", "-I."])
-            .arg(&harness)
-            .args(&objs)
-            .arg("-o")
-            .arg(&exe),
-    );
-    let mut child = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("the harness runs");
-    use std::io::Write;
-    child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("input written");
-    let out = child.wait_with_output().expect("the harness finishes");
-    assert!(out.status.success(), "the harness failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).expect("text")
-}
-
 #[test]
 fn the_f2812_firmware_compiles_and_runs_in_host_mode() {
     let Some(cc) = tools::require_or_skip(tools::GCC) else { return };
@@ -97,7 +58,8 @@ fn the_f2812_firmware_compiles_and_runs_in_host_mode() {
         let g = common::generate(example, "f2812").expect("the example generates for f2812");
         let dir = common::write_temp(&g, &format!("host-{example}"));
         // Upright, then tilted beyond the gate, then back: the drive follows the paper's Table I.
-        let out = run_host_firmware(&g, &dir, &cc, "2048\n2100\n2000\n3000\n2048\n");
+        let exe = common::firmware::build(&g.program.name, &dir, &cc, common::firmware::Ram::Zeroed);
+        let out = common::firmware::run(&exe, "2048\n2100\n2000\n3000\n2048\n");
         let rows: Vec<Vec<u32>> =
             out.lines().map(|l| l.split(' ').map(|v| v.parse().expect("a number")).collect()).collect();
         assert_eq!(rows.len(), 5, "{out}");

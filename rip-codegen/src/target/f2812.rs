@@ -147,8 +147,7 @@ struct WatchdogCfg {
 /// The serviced watchdog with the shortest timeout that is still at least two periods, so a
 /// control step that stops running resets the chip as soon as the step's timing allows.
 fn watchdog_for(period: f64, osc: f64) -> Option<WatchdogCfg> {
-    let (divider, wdps) =
-        WATCHDOG_DIVIDERS.into_iter().find(|&(d, _)| period <= watchdog_timeout(d, osc) / 2.0)?;
+    let (divider, wdps) = WATCHDOG_DIVIDERS.into_iter().find(|&(d, _)| period <= watchdog_timeout(d, osc) / 2.0)?;
     let bits = u16::from_str_radix(wdps, 2).expect("binary digits");
     Some(WatchdogCfg {
         wdcr: format!("0x{:04X}u", 0x0028 | bits),

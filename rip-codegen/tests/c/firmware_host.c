@@ -3,26 +3,52 @@
  * then one timer interrupt per line of stdin. Each line gives the raw 12-bit ADC reading of the
  * first channel (and, if the model has an encoder, the QEP counter value); each output line is
  * "ACTRA CMPR1 CMPR2 CMPR3 SCITXBUF".
+ *
+ * With -DRIP_POISON_RAM the firmware's uninitialised statics (moved into the section
+ * rip_ram_bss by objcopy) are filled with 0xA5 before start-up, as stale RAM would be under
+ * TI's COFF ABI, whose start-up does not zero them.
  */
 #include <stdio.h>
+#include <string.h>
 
 #include "rip_f281x_regs.h"
 #include "rip_firmware.h"
+
+#if defined(RIP_POISON_RAM)
+extern unsigned char __start_rip_ram_bss[];
+extern unsigned char __stop_rip_ram_bss[];
+#endif
 
 int main(void)
 {
     unsigned long adc = 0;
     unsigned long qep = 0;
     char line[64];
+    const PINT *vector = (const PINT *)(const void *)&PieVectTable;
+    unsigned i;
+#if defined(RIP_POISON_RAM)
+    size_t n = (size_t)(__stop_rip_ram_bss - __start_rip_ram_bss);
+    if (n == 0u) {
+        fprintf(stderr, "no statics were moved to rip_ram_bss\n");
+        return 2;
+    }
+    memset(__start_rip_ram_bss, 0xA5, n);
+#endif
     rip_host_hw_reset();
     rip_firmware_init();
     if (PieVectTable.TINT0 != &rip_timer0_isr || EvaRegs.T1PR == 0u || CpuTimer0Regs.TCR.bit.TIE != 1u) {
         fprintf(stderr, "start-up did not set up the timer interrupt and the PWM timer\n");
         return 1;
     }
+    for (i = 0; i < RIP_PIE_VECTORS; i++) {
+        if (vector[i] == NULL) {
+            fprintf(stderr, "PIE vector %u has no handler\n", i);
+            return 1;
+        }
+    }
     while (fgets(line, sizeof line, stdin) != NULL) {
-        int n = sscanf(line, "%lu %lu", &adc, &qep);
-        if (n < 1) {
+        int k = sscanf(line, "%lu %lu", &adc, &qep);
+        if (k < 1) {
             continue;
         }
         AdcRegs.ADCRESULT0 = (uint16_t)(adc << 4);

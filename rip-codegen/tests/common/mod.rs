@@ -1,6 +1,8 @@
 //! Helpers shared by the code-generation tests.
 #![allow(dead_code)]
 
+pub mod firmware;
+
 use rip_codegen::Generated;
 use std::path::{Path, PathBuf};
 use std::process::Command;

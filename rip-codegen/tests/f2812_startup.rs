@@ -1,0 +1,71 @@
+//! COFF-safe start-up of the F2812 firmware: under TI's COFF ABI the C run-time does not zero
+//! uninitialised statics, so the firmware must set each one itself. In host mode the statics of
+//! main.c and the core are filled with 0xA5 before start-up; the firmware must then behave
+//! exactly as from zeroed RAM (ACTRA, CMPR1..3 and SCITXBUF after every interrupt).
+
+mod common;
+
+use common::firmware::{self, Ram};
+use rip_codegen::tools;
+
+/// Readings that move the controller: a tilt sweeping through the gate and back, and (for the
+/// encoder) an arm turning both ways and wrapping the 16-bit QEP counter.
+fn readings(steps: usize) -> String {
+    (0..steps)
+        .map(|k| {
+            let pot = 2048 + ((k as i64 * 7) % 61) - 30;
+            let qep = (65_500 + k as i64 * 13 - (k as i64 / 20) * 400).rem_euclid(65_536);
+            format!("{pot} {qep}\n")
+        })
+        .collect()
+}
+
+/// Outputs of `example`'s firmware, from zeroed and from poisoned RAM; with `strip`, the given
+/// lines are first removed from the generated main.c (a mutant).
+fn outputs(example: &str, strip: &[&str]) -> Option<(String, String)> {
+    let cc = tools::require_or_skip(tools::GCC)?;
+    let g = common::generate(example, "f2812").expect("the example generates for f2812");
+    let dir = common::write_temp(&g, &format!("startup-{example}"));
+    if !strip.is_empty() {
+        let main = dir.join("main.c");
+        let text = std::fs::read_to_string(&main).expect("main.c");
+        let kept: String =
+            text.lines().filter(|l| !strip.iter().any(|s| l.trim() == *s)).map(|l| format!("{l}\n")).collect();
+        assert_ne!(kept, text, "the mutant removes something");
+        std::fs::write(&main, kept).expect("main.c written");
+    }
+    let input = readings(120);
+    let zero = firmware::run(&firmware::build(&g.program.name, &dir, &cc, Ram::Zeroed), &input);
+    let poison = firmware::run(&firmware::build(&g.program.name, &dir, &cc, Ram::Poisoned), &input);
+    let _ = std::fs::remove_dir_all(&dir);
+    Some((zero, poison))
+}
+
+#[test]
+fn the_firmware_behaves_the_same_from_ram_filled_with_0xa5_as_from_zeros() {
+    // paper-rip sends telemetry (rip_telemetry_count); encoder-cascade reads QEP1
+    // (rip_qep_last, rip_qep_count).
+    for example in ["paper-rip", "encoder-cascade"] {
+        let Some((zero, poison)) = outputs(example, &[]) else { return };
+        assert_eq!(zero.lines().count(), 120, "{example}: {zero}");
+        assert!(zero.lines().any(|l| !l.starts_with("0 ")), "{example}: the readings drive the bridge: {zero}");
+        assert_eq!(poison, zero, "{example}: the firmware reads a static that start-up does not set");
+    }
+}
+
+#[test]
+fn a_firmware_that_leaves_a_static_to_the_c_run_time_is_caught() {
+    // The mutants: start-up without the lines that set the telemetry counter, and the QEP
+    // extension's last reading and count.
+    let cases: [(&str, &[&str]); 2] = [
+        ("paper-rip", &["rip_telemetry_count = 0u;"]),
+        (
+            "encoder-cascade",
+            &["rip_qep_last = 0x0000u; /* the arm's position at start-up is its zero */", "rip_qep_count = 0;"],
+        ),
+    ];
+    for (example, strip) in cases {
+        let Some((zero, poison)) = outputs(example, strip) else { return };
+        assert_ne!(poison, zero, "{example}: stale RAM went unnoticed without {strip:?}");
+    }
+}
