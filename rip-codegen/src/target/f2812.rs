@@ -186,6 +186,76 @@ struct Readme<'a> {
     file: String,
     sha256: &'a str,
     facts: Vec<String>,
+    compiler: &'static [BuildOption],
+    linker: &'static [BuildOption],
+}
+
+#[derive(Template)]
+#[template(path = "c/f2812/project.projectspec")]
+struct ProjectSpec<'a> {
+    name: &'a str,
+    version: &'a str,
+    title: String,
+    compiler_options: String,
+    linker_options: String,
+    files: Vec<ProjectFile>,
+}
+
+/// A file the CCS project copies in.
+struct ProjectFile {
+    path: String,
+    /// Opened in the editor on import.
+    open: bool,
+}
+
+/// One cl2000 option of the CCS project, and why (printed in the README beside it).
+#[derive(Clone, Copy)]
+pub struct BuildOption {
+    /// As written on the cl2000 command line.
+    pub option: &'static str,
+    /// What it is for.
+    pub why: &'static str,
+}
+
+/// The compiler options (TI C28x compiler, SPRU514).
+pub const COMPILER_OPTIONS: &[BuildOption] = &[
+    BuildOption { option: "-v28", why: "C28x CPU (--silicon_version=28)" },
+    BuildOption {
+        option: "-ml",
+        why: "large memory model (--large_memory_model): data pointers reach the whole 22-bit space; links with rts2800_ml.lib",
+    },
+    BuildOption { option: "--c99", why: "the core is C99: mixed declarations, stdbool.h, stdint.h" },
+    BuildOption { option: "-O2", why: "optimisation level 2 (--opt_level=2)" },
+    BuildOption {
+        option: "-I${PROJECT_ROOT}",
+        why: "the project folder, where the headers are: rip_f281x_regs.h, rip_firmware.h and the core's",
+    },
+    BuildOption {
+        option: "--diag_warning=225",
+        why: "a call to an undeclared function is a warning, as in TI's examples",
+    },
+    BuildOption { option: "--display_error_number", why: "diagnostics carry their number" },
+];
+
+/// The linker options; the stack and heap sizes are in F2812.cmd.
+pub const LINKER_OPTIONS: &[BuildOption] = &[
+    BuildOption {
+        option: "--rom_model",
+        why: "-c: global data initialised from .cinit by the run-time start-up (the program runs from flash)",
+    },
+    BuildOption {
+        option: "--entry_point=code_start",
+        why: "a debugger that loads the program starts where the boot ROM does: the watchdog disable in rip_codestart.asm",
+    },
+    BuildOption { option: "--library=rts2800_ml.lib", why: "the large-memory-model C run-time library" },
+    BuildOption { option: "--reread_libs", why: "resolve references between libraries" },
+    BuildOption { option: "--warn_sections", why: "warn about sections F2812.cmd does not place" },
+    BuildOption { option: "-m${ProjName}.map", why: "the link map" },
+];
+
+/// `s` as XML attribute text.
+fn xml_attr(s: &str) -> String {
+    s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 /// The register header, its definitions and the linker command file, copied as they are.
@@ -193,6 +263,17 @@ const REGS_H: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.h")
 const REGS_C: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.c");
 const LINKER: &str = include_str!("../../../templates/c/f2812/F2812.cmd");
 const CODESTART: &str = include_str!("../../../templates/c/f2812/rip_codestart.asm");
+
+/// The project's files besides the core, in the order the CCS project lists them.
+const PROJECT_FILES: &[&str] = &[
+    "main.c",
+    "rip_firmware.h",
+    "rip_f281x_regs.h",
+    "rip_f281x_regs.c",
+    "rip_codestart.asm",
+    "F2812.cmd",
+    "README.md",
+];
 
 fn channel_number(ch: &str) -> Option<u32> {
     let (bank, n) = if let Some(n) = ch.strip_prefix("ADCINA") { (0, n) } else { (8, ch.strip_prefix("ADCINB")?) };
@@ -520,8 +601,25 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         file: comment(&prog.file, 90),
         sha256: &meta.sha256,
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
+        compiler: COMPILER_OPTIONS,
+        linker: LINKER_OPTIONS,
     };
     let fw = FirmwareH { name, version: meta.version };
+    let join = |opts: &[BuildOption]| xml_attr(&opts.iter().map(|o| o.option).collect::<Vec<_>>().join(" "));
+    let core = [format!("{name}.c"), format!("{name}.h")];
+    let project = ProjectSpec {
+        name,
+        version: meta.version,
+        title: xml_attr(&comment(prog.description.as_deref().unwrap_or(name), 120)),
+        compiler_options: join(COMPILER_OPTIONS),
+        linker_options: join(LINKER_OPTIONS),
+        files: core
+            .iter()
+            .map(String::as_str)
+            .chain(PROJECT_FILES.iter().copied())
+            .map(|p| ProjectFile { path: p.to_string(), open: p == "main.c" || p == "README.md" })
+            .collect(),
+    };
     let render = |r: Result<String, askama::Error>| r.expect("F2812 templates render");
     Ok(vec![
         Marked { path: "main.c".into(), text: render(main.render()) },
@@ -531,6 +629,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         Marked { path: "rip_codestart.asm".into(), text: CODESTART.to_string() },
         Marked { path: "F2812.cmd".into(), text: LINKER.to_string() },
         Marked { path: "README.md".into(), text: render(readme.render()) },
+        Marked { path: format!("{name}.projectspec"), text: render(project.render()) },
     ])
 }
 
