@@ -1,10 +1,14 @@
 //! Snapshots of every generated file, for every example and target, in tests/snapshots/codegen/.
-//! The register header, its definitions and the linker file are copied verbatim from
-//! templates/c/f2812/; they are checked byte for byte against their templates instead.
+//! The register definitions, the code-start branch and the linker file are copied verbatim from
+//! templates/c/f2812/; they are checked byte for byte against their templates instead. The
+//! register header, printed from its table, is the same for every model: one snapshot.
 
 mod common;
 
-const VERBATIM: &[&str] = &["rip_f281x_regs.h", "rip_f281x_regs.c", "rip_codestart.asm", "F2812.cmd"];
+const VERBATIM: &[&str] = &["rip_f281x_regs.c", "rip_codestart.asm", "F2812.cmd"];
+
+/// Generated from the register table alone, whatever the model.
+const REGS_H: &str = "rip_f281x_regs.h";
 
 /// The emulated chips' examples, each for its own chip, and the files copied verbatim from
 /// templates/c/<target>/.
@@ -23,6 +27,7 @@ fn settings() -> insta::Settings {
 #[test]
 fn every_generated_file_matches_its_snapshot() {
     let _guard = settings().bind_to_scope();
+    let mut headers = Vec::new();
     for example in common::EXAMPLES {
         for target in common::TARGETS {
             let name = format!("{example}-{target}");
@@ -35,6 +40,10 @@ fn every_generated_file_matches_its_snapshot() {
                             assert_eq!(text, std::fs::read_to_string(template).unwrap(), "{name}/{} is a copy", f.path);
                             continue;
                         }
+                        if f.path == REGS_H {
+                            headers.push(text);
+                            continue;
+                        }
                         insta::assert_snapshot!(format!("{name}__{}", f.path.replace('.', "_")), text);
                     }
                 }
@@ -42,6 +51,9 @@ fn every_generated_file_matches_its_snapshot() {
             }
         }
     }
+    let first = headers.first().expect("an example generates for f2812");
+    assert!(headers.iter().all(|h| h == first), "{REGS_H} depends on the model");
+    insta::assert_snapshot!("f2812__rip_f281x_regs_h", first);
 }
 
 #[test]

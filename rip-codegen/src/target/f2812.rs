@@ -24,6 +24,13 @@
 //! high/low actions. The third state, both low while the bridge is off, is one Table I cannot
 //! express; the firmware adds it (the MC33887 also turns off with its enable low). PWM4, the
 //! enable, is CMPR2's second output, active high, carrying the duty (Table I's W2).
+//!
+//! ## Files
+//! `rip_f281x_regs.h` is printed by [`regs`] from the register table; `main.c`, `README.md`,
+//! `rip_firmware.h` and `NAME.projectspec` (the CCS project) from their templates;
+//! `rip_f281x_regs.c`, `rip_codestart.asm` and `F2812.cmd` are copied as they are.
+
+pub mod regs;
 
 use super::pwm::{self, PwmTiming};
 use crate::backend::text::comment;
@@ -258,8 +265,24 @@ fn xml_attr(s: &str) -> String {
     s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// The register header, its definitions and the linker command file, copied as they are.
-const REGS_H: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.h");
+/// The register header: the compiler glue around what [`regs::print`] prints from the table.
+#[derive(Template)]
+#[template(path = "c/f2812/rip_f281x_regs.h")]
+struct RegsH<'a> {
+    version: &'a str,
+    registers: String,
+    externs: String,
+    checks: String,
+}
+
+/// The register header for the F2812, printed from its table.
+pub fn regs_header(version: &str) -> String {
+    let p = regs::print(regs::table());
+    let h = RegsH { version, registers: p.registers, externs: p.externs, checks: p.checks };
+    h.render().expect("the register header renders")
+}
+
+/// The register definitions and the linker command file, copied as they are.
 const REGS_C: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.c");
 const LINKER: &str = include_str!("../../../templates/c/f2812/F2812.cmd");
 const CODESTART: &str = include_str!("../../../templates/c/f2812/rip_codestart.asm");
@@ -624,7 +647,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
     Ok(vec![
         Marked { path: "main.c".into(), text: render(main.render()) },
         Marked { path: "rip_firmware.h".into(), text: render(fw.render()) },
-        Marked { path: "rip_f281x_regs.h".into(), text: REGS_H.to_string() },
+        Marked { path: "rip_f281x_regs.h".into(), text: regs_header(meta.version) },
         Marked { path: "rip_f281x_regs.c".into(), text: REGS_C.to_string() },
         Marked { path: "rip_codestart.asm".into(), text: CODESTART.to_string() },
         Marked { path: "F2812.cmd".into(), text: LINKER.to_string() },
