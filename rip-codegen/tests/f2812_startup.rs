@@ -69,3 +69,38 @@ fn a_firmware_that_leaves_a_static_to_the_c_run_time_is_caught() {
         assert_ne!(poison, zero, "{example}: stale RAM went unnoticed without {strip:?}");
     }
 }
+
+/// The F2812 main.c of paper-rip with `edit` applied to its model text.
+fn main_c_of_paper_rip(edit: impl Fn(&str) -> String) -> Result<String, String> {
+    let path = common::root().join("examples/paper-rip.toml");
+    let text = edit(&std::fs::read_to_string(&path).expect("the example"));
+    let checked = rip_model::check_source(rip_model::SourceFile::new("paper-rip.toml", text.clone()));
+    let model = checked.model.ok_or_else(|| format!("{:?}", checked.diagnostics))?;
+    let g = rip_codegen::generate(&model, text.as_bytes(), rip_model::target::find("f2812").expect("f2812"))
+        .map_err(|e| e.to_string())?;
+    let main = g.files.iter().find(|f| f.path == "main.c").expect("main.c");
+    Ok(String::from_utf8(main.contents.clone()).expect("text"))
+}
+
+#[test]
+fn the_watchdog_is_serviced_by_default_and_off_when_the_model_says_so() {
+    // Serviced by default: enabled as start-up's last step, cleared by every control step.
+    let on = main_c_of_paper_rip(str::to_string).expect("generates");
+    let init = &on[on.find("void rip_firmware_init(void)").expect("init")..];
+    let isr = &on[on.find("interrupt void rip_timer0_isr(void)\n{").expect("the ISR")..];
+    assert!(init.find("rip_watchdog_start();") < init.find("rip_init_timer0();"), "enabled before the timer starts");
+    assert!(init.find("rip_watchdog_off();") < init.find("rip_init_clocks();"), "held off during start-up");
+    assert!(isr.contains("rip_watchdog_service();"), "serviced every step");
+    assert!(on.contains("SysCtrlRegs.WDCR = 0x002Cu;"), "OSCCLK / 512 / 8 for a 10 ms step");
+    // `watchdog = "off"`: never enabled.
+    let off = main_c_of_paper_rip(|t| t.replace("[target]\nname = \"f2812\"", "[target]\nname = \"f2812\"\nwatchdog = \"off\""))
+        .expect("generates");
+    assert!(off.contains("rip_watchdog_off();"));
+    assert!(!off.contains("rip_watchdog_start") && !off.contains("rip_watchdog_service"), "{off}");
+}
+
+#[test]
+fn a_step_too_long_for_the_default_watchdog_is_refused_at_check() {
+    let err = main_c_of_paper_rip(|t| t.replace("period = \"10 ms\"", "period = \"200 ms\"")).expect_err("refused");
+    assert!(err.contains("the watchdog, serviced by default, cannot be served by a 200 ms step"), "{err}");
+}

@@ -669,3 +669,21 @@ fn tilt_sensor(model: &Model, prog: &Program) -> Option<usize> {
         Some(0)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_watchdog_gets_the_shortest_timeout_of_at_least_two_periods() {
+        let osc = 30e6;
+        // 256 * 512 * d / 30 MHz: 4.4, 8.7, 17.5, 35.0, 69.9, 139.8, 279.6 ms for d = 1 .. 64.
+        let pick = |period: f64| watchdog_for(period, osc).map(|w| (w.divider, w.wdps, w.wdcr));
+        assert_eq!(pick(0.002), Some((1, "001", "0x0029u".to_string())));
+        assert_eq!(pick(0.005), Some((4, "011", "0x002Bu".to_string())));
+        assert_eq!(pick(0.010), Some((8, "100", "0x002Cu".to_string())));
+        assert_eq!(pick(0.139), Some((64, "111", "0x002Fu".to_string())));
+        assert_eq!(pick(0.140), None, "no timeout of 280 ms or more");
+        assert_eq!(watchdog_for(0.010, osc).map(|w| w.timeout), Some("35.0 ms".to_string()));
+    }
+}

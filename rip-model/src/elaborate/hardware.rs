@@ -311,9 +311,12 @@ pub fn check(
     shared_pins(&bridges, diags);
     let Some(t) = target.filter(|t| t.has_hardware()) else { return };
     if let Some((p, span)) = period {
-        check_period(t, p, span, diags);
+        let timed = check_period(t, p, span, diags);
         if let Some(c) = config {
-            watchdog(t, c, p, diags);
+            if timed {
+                // A period the timer cannot make has its error already.
+                watchdog(t, c, p, diags);
+            }
             telemetry(t, c, p, blocks, built, live, diags);
         }
     }
@@ -321,11 +324,12 @@ pub fn check(
     pwm(t, &bridges, diags);
 }
 
-fn check_period(t: &TargetDesc, p: f64, span: Span, diags: &mut Diagnostics) {
-    let Some(Timer { name: timer, lowest, highest, made, .. }) = step_timer(t, p) else { return };
+/// Whether the target's step timer can time `p`; an error where it cannot.
+fn check_period(t: &TargetDesc, p: f64, span: Span, diags: &mut Diagnostics) -> bool {
+    let Some(Timer { name: timer, lowest, highest, made, .. }) = step_timer(t, p) else { return true };
     let range = format!("{timer} times {} to {}", duration(lowest), duration(highest));
     let d = match made {
-        Ok(_) => return,
+        Ok(_) => return true,
         Err(Unreachable::TooFast | Unreachable::TooSlow) => {
             Diagnostic::error("target-range", span, format!("the {} cannot time a period of {}", t.name, duration(p)))
                 .with_label(range)
@@ -341,13 +345,14 @@ fn check_period(t: &TargetDesc, p: f64, span: Span, diags: &mut Diagnostics) {
         .with_help(format!("choose a period the {} can time, such as {}", t.name, duration_made(nearest))),
     };
     diags.push(d);
+    false
 }
 
 fn watchdog(t: &TargetDesc, c: &Fields<'_>, p: f64, diags: &mut Diagnostics) {
     if t.name != "f2812" || c.str("watchdog") == Some("off") {
         return;
     }
-    let what = if c.str("watchdog").is_some() { "a serviced watchdog" } else { "the watchdog, serviced by default," };
+    let what = if c.given("watchdog") { "a serviced watchdog" } else { "the watchdog, serviced by default," };
     let osc = t.cpu.oscillator_hz.unwrap_or(t.cpu.clock_hz) as f64;
     let timeout = 256.0 * 512.0 * F2812_WATCHDOG_PRESCALE / osc;
     if p > timeout / 2.0 {
