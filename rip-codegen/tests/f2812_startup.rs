@@ -93,8 +93,10 @@ fn the_watchdog_is_serviced_by_default_and_off_when_the_model_says_so() {
     assert!(isr.contains("rip_watchdog_service();"), "serviced every step");
     assert!(on.contains("SysCtrlRegs.WDCR = 0x002Cu;"), "OSCCLK / 512 / 8 for a 10 ms step");
     // `watchdog = "off"`: never enabled.
-    let off = main_c_of_paper_rip(|t| t.replace("[target]\nname = \"f2812\"", "[target]\nname = \"f2812\"\nwatchdog = \"off\""))
-        .expect("generates");
+    let off = main_c_of_paper_rip(|t| {
+        t.replace("[target]\nname = \"f2812\"", "[target]\nname = \"f2812\"\nwatchdog = \"off\"")
+    })
+    .expect("generates");
     assert!(off.contains("rip_watchdog_off();"));
     assert!(!off.contains("rip_watchdog_start") && !off.contains("rip_watchdog_service"), "{off}");
 }

@@ -360,11 +360,7 @@ fn watchdog(t: &TargetDesc, c: &Fields<'_>, p: f64, diags: &mut Diagnostics) {
             Diagnostic::error(
                 "target-range",
                 c.span_of("watchdog"),
-                format!(
-                    "{what} cannot be served by a {} step: it times out after {}",
-                    duration(p),
-                    duration(timeout)
-                ),
+                format!("{what} cannot be served by a {} step: it times out after {}", duration(p), duration(timeout)),
             )
             .with_label(format!("serving it every step needs a period of at most {}", duration(timeout / 2.0)))
             .with_help("use `watchdog = \"off\"`, or a shorter period"),
