@@ -286,6 +286,10 @@ pub struct HBridgeParams {
     pub max_duty: f64,
     /// Zero band, fraction.
     pub deadband: f64,
+    /// The driver part (`generic` or a name in [`crate::spec::drivers::DRIVERS`]).
+    pub driver: String,
+    /// Its limits: the datasheet's, or the model's for `generic`.
+    pub driver_limits: crate::spec::drivers::DriverLimits,
 }
 
 /// `[target]`.

@@ -2,10 +2,12 @@
 
 use super::reader::{self, Fields, Parsed, SignalRef};
 use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::display;
 use crate::ir::{
     AntiWindup, BlockId, BlockKind, DerivativeOn, HBridgeParams, OnDisable, PidForm, PidParams, Rearm, SignalType, Term,
 };
 use crate::span::Span;
+use crate::spec::drivers::{self, DriverLimits};
 use crate::spec::{self, KindSpec, ParamType};
 use crate::suggest::did_you_mean;
 use crate::syntax::{Entry, Table, Value, ValueKind};
@@ -735,7 +737,11 @@ fn build_hbridge(
     let (min_duty, max_duty, deadband) = (duty("min_duty", diags), duty("max_duty", diags), duty("deadband", diags));
     let (min_duty, max_duty, deadband) = (min_duty?, max_duty?, deadband?);
     ordered(min_duty, max_duty, "min_duty", "max_duty", f.span_of("max_duty"), diags);
-    let pwm_frequency = f.f64("pwm_frequency")?;
+    let (driver, driver_limits) = driver(f, diags);
+    let pwm_frequency = match f.f64("pwm_frequency") {
+        Some(x) => x,
+        None => driver_limits.max_pwm_frequency.map_or(20e3, |max| max.min(20e3)),
+    };
     if pwm_frequency <= 0.0 {
         diags.push(Diagnostic::error("out-of-range", f.span_of("pwm_frequency"), "`pwm_frequency` must be positive"));
     } else if cx.period.is_some_and(|p| pwm_frequency * p < 1.0) {
@@ -748,7 +754,181 @@ fn build_hbridge(
             .with_help("raise `pwm_frequency`; bridges usually run at 1–20 kHz"),
         );
     }
-    let params = HBridgeParams { pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband };
+    if pwm_frequency > 0.0 {
+        driver_ratings(f, &driver, &driver_limits, pwm_frequency, min_duty, diags);
+    }
+    let params =
+        HBridgeParams { pin_a, pin_b, pin_enable, pwm_frequency, min_duty, max_duty, deadband, driver, driver_limits };
     let port = |name: &str| b.inputs.iter().find(|(p, _, _)| *p == name).map(|(_, _, s)| *s);
     Some(BlockKind::HBridge { input: port("input")?, enable: port("enable"), params })
+}
+
+/// The generic driver's own limits given with a named driver: each is an error, since the datasheet
+/// fixes them.
+const GENERIC_LIMITS: [&str; 4] = ["max_pwm_frequency", "min_pulse", "max_current", "dead_time"];
+
+/// The bridge's driver and its limits: a named part's datasheet values, or the model's for `generic`.
+fn driver(f: &Fields<'_>, diags: &mut Diagnostics) -> (String, DriverLimits) {
+    let name = f.str("driver").unwrap_or(drivers::GENERIC).to_string();
+    match drivers::named(&name) {
+        Some(d) => {
+            for key in GENERIC_LIMITS.into_iter().filter(|k| f.given(k)) {
+                diags.push(
+                    Diagnostic::error(
+                        "fixed-by-driver",
+                        f.span_of(key),
+                        format!("`{key}` is fixed by the {} datasheet", d.part),
+                    )
+                    .with_label(format!("`driver = \"{}\"` states its own limits", d.name))
+                    .with_note(format!("from {}", d.source))
+                    .with_help(format!(
+                        "remove `{key}`, or write `driver = \"generic\"` to state every limit yourself"
+                    )),
+                );
+            }
+            (name, d.limits)
+        }
+        None => {
+            for key in ["max_pwm_frequency", "min_pulse", "max_current"] {
+                if f.f64(key).is_some_and(|x| x <= 0.0) {
+                    diags.push(Diagnostic::error("out-of-range", f.span_of(key), format!("`{key}` must be positive")));
+                }
+            }
+            if f.f64("dead_time").is_some_and(|x| x < 0.0) {
+                diags.push(Diagnostic::error(
+                    "out-of-range",
+                    f.span_of("dead_time"),
+                    "`dead_time` must not be negative",
+                ));
+            }
+            let limits = DriverLimits {
+                max_pwm_frequency: f.f64("max_pwm_frequency").filter(|x| *x > 0.0),
+                min_pulse: f.f64("min_pulse").filter(|x| *x > 0.0),
+                current_limit: f.f64("max_current").filter(|x| *x > 0.0),
+                dead_time: f.f64("dead_time").filter(|x| *x >= 0.0),
+            };
+            (name, limits)
+        }
+    }
+}
+
+/// "the MC33887" or "this driver" (generic), with where its limit comes from.
+fn driver_words(name: &str) -> (String, String) {
+    match drivers::named(name) {
+        Some(d) => (format!("the {}", d.part), format!("the limit is from {}", d.source)),
+        None => ("this driver".to_string(), "the limit is this block's own, `driver = \"generic\"`".to_string()),
+    }
+}
+
+/// Holds the block's PWM to its driver's ratings: the frequency, and the shortest pulse (the one
+/// at `min_duty`, the smallest non-zero duty the dead-zone compensation commands).
+fn driver_ratings(
+    f: &Fields<'_>,
+    driver: &str,
+    limits: &DriverLimits,
+    pwm_frequency: f64,
+    min_duty: f64,
+    diags: &mut Diagnostics,
+) {
+    let (part, source) = driver_words(driver);
+    if let Some(max) = limits.max_pwm_frequency.filter(|max| pwm_frequency > *max) {
+        let span = if f.given("pwm_frequency") { f.span_of("pwm_frequency") } else { f.span_of("driver") };
+        diags.push(
+            Diagnostic::error(
+                "driver-limit",
+                span,
+                format!(
+                    "{part} is rated to {} PWM, but the bridge runs at {}",
+                    display::hz(max),
+                    display::hz(pwm_frequency)
+                ),
+            )
+            .with_label(format!("at most {}", display::hz(max)))
+            .with_note(source.clone())
+            .with_help(format!("write `pwm_frequency = \"{}\"` or lower", display::hz(max))),
+        );
+    }
+    if let Some(min) = limits.min_pulse.filter(|min| min_duty > 0.0 && min_duty / pwm_frequency < *min) {
+        diags.push(
+            Diagnostic::error(
+                "driver-limit",
+                f.span_of("min_duty"),
+                format!(
+                    "at {} the pulse at `min_duty` lasts {}, shorter than the {} {part} reproduces",
+                    display::hz(pwm_frequency),
+                    micros(min_duty / pwm_frequency),
+                    micros(min)
+                ),
+            )
+            .with_label(format!("the shortest pulse is {}", micros(min)))
+            .with_note(source)
+            .with_help(format!("lower `pwm_frequency` to {} or less", display::hz(min_duty / min))),
+        );
+    }
+}
+
+/// A pulse width in microseconds, as datasheets state them.
+fn micros(x: f64) -> String {
+    format!("{} µs", display::sig(x * 1e6))
+}
+
+#[cfg(test)]
+mod driver_tests {
+    use crate::ir::BlockKind;
+    use crate::source::SourceFile;
+
+    const PAPER: &str = include_str!("../../../examples/paper-rip.toml");
+
+    fn check(text: &str) -> crate::Checked {
+        crate::check_source(SourceFile::new("paper-rip.toml", text.to_string()))
+    }
+
+    fn codes(text: &str) -> Vec<&'static str> {
+        check(text).diagnostics.iter().map(|d| d.code).collect()
+    }
+
+    fn bridge(c: &crate::Checked) -> crate::ir::HBridgeParams {
+        let m = c.model.as_ref().expect("valid");
+        m.blocks
+            .iter()
+            .find_map(|b| if let BlockKind::HBridge { params, .. } = &b.kind { Some(params.clone()) } else { None })
+            .unwrap()
+    }
+
+    #[test]
+    fn the_paper_bridge_is_within_the_mc33887_rating_and_20_khz_is_not() {
+        let ok = check(PAPER);
+        assert_eq!(ok.error_count(), 0);
+        assert_eq!(bridge(&ok).pwm_frequency, 10e3);
+        let fast = PAPER.replace("pwm_frequency = \"10 kHz\"", "pwm_frequency = \"20 kHz\"");
+        assert_eq!(codes(&fast), ["driver-limit"]);
+        // Without `pwm_frequency`, a named driver's rating caps the 20 kHz default.
+        let default = PAPER.replace("pwm_frequency = \"10 kHz\", ", "");
+        assert_eq!(bridge(&check(&default)).pwm_frequency, 10e3);
+        let l298 = default.replace("mc33887", "l298n").replace("current_limit = \"5 A\"", "current_limit = \"2 A\"");
+        assert_eq!(bridge(&check(&l298)).pwm_frequency, 20e3);
+    }
+
+    #[test]
+    fn the_plant_is_held_to_the_drivers_current_and_dead_time() {
+        let l298 = PAPER.replace("mc33887", "l298n");
+        assert_eq!(codes(&l298), ["driver-limit"], "5 A on a 2 A part");
+        let ok = l298.replace("current_limit = \"5 A\"", "current_limit = \"2 A\"");
+        assert_eq!(check(&ok).error_count(), 0);
+        // A generic driver states its own limits; the plant defaults to them and may not beat them.
+        let generic = PAPER.replace(
+            "driver = \"mc33887\"",
+            "driver = \"generic\", max_current = \"3 A\", dead_time = \"30 us\", max_pwm_frequency = \"10 kHz\"",
+        );
+        assert_eq!(codes(&generic), ["driver-limit", "driver-limit"], "5 A > 3 A and 24.8 µs < 30 µs");
+        let no_plant_values = generic.replace("current_limit = \"5 A\"", "").replace("dead_time = \"24.8 us\"", "");
+        let c = check(&no_plant_values);
+        assert_eq!(c.error_count(), 0, "{:?}", c.diagnostics);
+        let plant = c.model.as_ref().unwrap().plant.as_ref().unwrap();
+        assert_eq!(plant.bridge.current_limit, 3.0);
+        assert!((plant.bridge.dead_time - 30e-6).abs() < 1e-15, "{}", plant.bridge.dead_time);
+        // 2 · 60 µs · 10 kHz = 1.2: no duty left.
+        let dead = PAPER.replace("dead_time = \"24.8 us\"", "dead_time = \"60 us\"");
+        assert_eq!(codes(&dead), ["out-of-range"]);
+    }
 }

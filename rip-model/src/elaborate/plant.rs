@@ -2,9 +2,11 @@
 
 use super::reader::{self, Fields};
 use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::ir::HBridgeParams;
 use crate::ir::{Block, BlockKind, Model};
 use crate::plant::{Bridge, Link, Measured, Motor, PlantParams, Sensor, SensorKind};
 use crate::spec::ParamType;
+use crate::spec::drivers::{self, DriverLimits};
 use crate::spec::sections;
 use crate::syntax::Value;
 use crate::target::TargetDesc;
@@ -32,20 +34,25 @@ pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &m
             .with_help("remove one `hbridge`, or remove `[plant]` to generate code without simulating"),
         );
     }
-    let pwm_frequency = model.blocks.iter().find_map(|b| match &b.kind {
-        BlockKind::HBridge { params, .. } => Some(params.pwm_frequency),
+    let hbridge = model.blocks.iter().find_map(|b| match &b.kind {
+        BlockKind::HBridge { params, .. } => Some(params),
         _ => None,
     });
     let bridge = sub("bridge", &sections::BRIDGE, diags).and_then(|s| {
         positive(&s, "supply", diags);
         positive(&s, "current_limit", diags);
         non_negative(&s, "dead_time", diags);
-        Some(Bridge {
+        let limits = hbridge.map_or(DriverLimits::NONE, |h| h.driver_limits);
+        let bridge = Bridge {
             supply_voltage: s.f64("supply")?,
-            current_limit: s.f64("current_limit").unwrap_or(f64::INFINITY),
-            pwm_frequency: pwm_frequency.unwrap_or(20e3),
-            dead_time: s.f64("dead_time")?,
-        })
+            current_limit: s.f64("current_limit").or(limits.current_limit).unwrap_or(f64::INFINITY),
+            pwm_frequency: hbridge.map_or(20e3, |h| h.pwm_frequency),
+            dead_time: s.f64("dead_time").or(limits.dead_time).unwrap_or(0.0),
+        };
+        if let Some(h) = hbridge {
+            driver_limits(&s, h, &bridge, diags);
+        }
+        Some(bridge)
     });
     let stops = match sub("stops", &sections::STOPS, diags) {
         Some(s) => {
@@ -74,6 +81,60 @@ pub fn read(value: &Value, model: &Model, target: Option<&TargetDesc>, diags: &m
         gravity: f.f64("gravity")?,
     };
     (diags.error_count() == before).then_some(plant)
+}
+
+/// Holds `[plant.bridge]` to the `hbridge` block's driver: the plant may not draw more current than
+/// the driver is rated for, nor switch faster than its dead time, and the dead time must leave
+/// some duty at the PWM frequency.
+fn driver_limits(s: &Fields<'_>, h: &HBridgeParams, bridge: &Bridge, diags: &mut Diagnostics) {
+    let (part, source) = match drivers::named(&h.driver) {
+        Some(d) => (format!("the {}", d.part), format!("the limit is from {}", d.source)),
+        None => ("the `hbridge`'s driver".to_string(), "the limit is the `hbridge` block's own".to_string()),
+    };
+    if let Some(max) =
+        h.driver_limits.current_limit.filter(|max| s.given("current_limit") && bridge.current_limit > *max)
+    {
+        diags.push(
+            Diagnostic::error(
+                "driver-limit",
+                s.span_of("current_limit"),
+                format!("{part} is rated for {max} A, but the plant limits the current at {} A", bridge.current_limit),
+            )
+            .with_label(format!("at most {max} A"))
+            .with_note(source.clone())
+            .with_help("lower `current_limit` to the driver's rating, or drive the motor through a bigger driver"),
+        );
+    }
+    if let Some(min) = h.driver_limits.dead_time.filter(|min| s.given("dead_time") && bridge.dead_time < *min) {
+        diags.push(
+            Diagnostic::error(
+                "driver-limit",
+                s.span_of("dead_time"),
+                format!(
+                    "{part} inserts {} µs of dead time per edge; the plant's {} µs would simulate a faster bridge",
+                    crate::display::sig(min * 1e6),
+                    crate::display::sig(bridge.dead_time * 1e6)
+                ),
+            )
+            .with_label(format!("at least {} µs", crate::display::sig(min * 1e6)))
+            .with_note(source),
+        );
+    }
+    if bridge.dead_duty() >= 1.0 {
+        diags.push(
+            Diagnostic::error(
+                "out-of-range",
+                if s.given("dead_time") { s.span_of("dead_time") } else { s.span },
+                format!(
+                    "at {} a dead time of {} µs per edge leaves no duty: the motor never sees a voltage",
+                    crate::display::hz(bridge.pwm_frequency),
+                    crate::display::sig(bridge.dead_time * 1e6)
+                ),
+            )
+            .with_label("2 · dead_time · f_pwm must stay below 1")
+            .with_help("lower the `hbridge`'s `pwm_frequency`"),
+        );
+    }
 }
 
 fn positive(f: &Fields<'_>, name: &str, diags: &mut Diagnostics) {

@@ -186,6 +186,8 @@ fn hbridge_maps_direction_and_dead_zone() {
         min_duty: 0.6,
         max_duty: 1.0,
         deadband: 0.01,
+        driver: "generic".into(),
+        driver_limits: crate::spec::drivers::DriverLimits::NONE,
     };
     let d = |u: f64, en: bool| super::bridge::drive(&p, u, en);
     // The paper's driver: forward on PWM1, reverse on PWM2, |command| from 60 % up to 100 %.

@@ -274,7 +274,42 @@ pub const KINDS: &[KindSpec] = &[
                 Derived("the target's third bridge pin (`PWM4` on the F2812)"),
                 "Enable/duty output (the paper's PWM4).",
             ),
-            p("pwm_frequency", Quantity(Dim::FREQUENCY), Value("20 kHz"), "PWM carrier frequency."),
+            p(
+                "pwm_frequency",
+                Quantity(Dim::FREQUENCY),
+                Derived("20 kHz, or the driver's rated maximum if that is lower"),
+                "PWM carrier frequency; `rip check` holds it to the driver's rating.",
+            ),
+            p(
+                "driver",
+                Choice(super::drivers::DRIVER_NAMES),
+                Value("generic"),
+                "The driver part, whose datasheet limits `rip check` enforces (`mc33887` is the paper's EMS 5A board). `generic` takes its limits from the four parameters below, each optional.",
+            ),
+            p(
+                "max_pwm_frequency",
+                Quantity(Dim::FREQUENCY),
+                Optional,
+                "`generic` driver only: its rated PWM frequency; `pwm_frequency` must not exceed it.",
+            ),
+            p(
+                "min_pulse",
+                Quantity(Dim::TIME),
+                Optional,
+                "`generic` driver only: the shortest pulse it reproduces; the pulse at `min_duty` must not be shorter.",
+            ),
+            p(
+                "max_current",
+                Quantity(Dim::CURRENT),
+                Optional,
+                "`generic` driver only: its rated continuous current; the plant's `current_limit` must not exceed it (and defaults to it).",
+            ),
+            p(
+                "dead_time",
+                Quantity(Dim::TIME),
+                Optional,
+                "`generic` driver only: the dead time it inserts per edge; the plant's `dead_time` must not be shorter (and defaults to it).",
+            ),
             p(
                 "min_duty",
                 Quantity(Dim::NONE),

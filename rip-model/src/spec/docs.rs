@@ -48,6 +48,7 @@ pub fn reference() -> String {
     s.push('\n');
     units_table(&mut s);
     targets_table(&mut s);
+    drivers_table(&mut s);
     s
 }
 
@@ -99,6 +100,29 @@ fn targets_table(s: &mut String) {
             list(t.encoder.as_ref().map(|e| &e.channels)),
             list(t.pwm.as_ref().map(|p| &p.pins)),
             t.pwm.as_ref().map_or("—".to_string(), |p| p.bridge_pins.join(", ")),
+        );
+    }
+    s.push('\n');
+}
+
+fn drivers_table(s: &mut String) {
+    s.push_str("## Bridge drivers\n\nThe parts an `hbridge` block can name as `driver`, with the datasheet limits `rip check` ");
+    s.push_str("enforces (— where the datasheet states none, so nothing is checked). `generic` takes each limit from the ");
+    s.push_str("block's own `max_pwm_frequency`, `min_pulse`, `max_current` and `dead_time`.\n\n");
+    s.push_str("| driver | part | max PWM | min pulse | current | dead time | source |\n|---|---|---|---|---|---|---|\n");
+    let v = |x: Option<f64>, f: fn(f64) -> String| x.map_or("—".to_string(), f);
+    for d in super::drivers::DRIVERS {
+        let l = &d.limits;
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
+            d.name,
+            d.part,
+            v(l.max_pwm_frequency, crate::display::hz),
+            v(l.min_pulse, crate::display::time),
+            v(l.current_limit, |i| format!("{} A", crate::display::sig(i))),
+            v(l.dead_time, crate::display::time),
+            d.source,
         );
     }
     s.push('\n');

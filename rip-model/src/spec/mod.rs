@@ -7,6 +7,7 @@
 
 pub mod blocks;
 pub mod docs;
+pub mod drivers;
 pub mod json_schema;
 pub mod sections;
 

@@ -154,8 +154,18 @@ pub const BRIDGE: SectionSpec = SectionSpec {
     summary: "The H-bridge, as an average-voltage model. Its PWM frequency is the `hbridge` block's.",
     params: &[
         p("supply", Quantity(Dim::VOLTAGE), Required, "Motor supply voltage."),
-        p("current_limit", Quantity(Dim::CURRENT), Optional, "The bridge's current limit (5 A for the EMS 5A)."),
-        p("dead_time", Quantity(Dim::TIME), Value("0 s"), "Dead time per PWM edge; lost duty is 2·dead_time·f_pwm."),
+        p(
+            "current_limit",
+            Quantity(Dim::CURRENT),
+            Derived("the `hbridge` driver's rated current, else none"),
+            "The bridge's current limit (5 A for the EMS 5A); at most the driver's rating.",
+        ),
+        p(
+            "dead_time",
+            Quantity(Dim::TIME),
+            Derived("the `hbridge` driver's dead time, else 0 s"),
+            "Dead time per PWM edge; lost duty is 2·dead_time·f_pwm. At least the driver's dead time.",
+        ),
     ],
 };
 
