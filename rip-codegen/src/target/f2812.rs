@@ -1,9 +1,11 @@
 //! The TMS320F2812 firmware (eZdsp F2812): what the paper set up by hand in Simulink's C281x
 //! blocks and Code Composer Studio.
 //!
-//! Start-up disables the watchdog (or slows it and services it every step), copies `ramfuncs`
-//! from flash to L0 SARAM, sets the flash wait states from RAM, locks the PLL at 150 MHz and
-//! clocks EV-A, the ADC and SCI-A. The ADC converts the model's channels continuously on SEQ1;
+//! `code_start` disables the watchdog before the C run-time, as TI's code-start branch does.
+//! Start-up sets every static by code (COFF does not zero them), copies `ramfuncs` from flash to
+//! L0 SARAM, sets the flash wait states from RAM, locks the PLL at 150 MHz, clocks EV-A, the ADC
+//! and SCI-A, and at its end enables the watchdog (serviced every step) unless the model turns
+//! it off. The ADC converts the model's channels continuously on SEQ1;
 //! EV-A GP Timer 1 counts up/down at the bridges' PWM frequency; CPU Timer 0 interrupts once per
 //! period, and its ISR (in `ramfuncs`) reads the ADC results (`ADCRESULTn >> 4`: the F2812's
 //! results are left-justified) and the QEP count, calls `NAME_step`, and writes the compare
@@ -22,6 +24,13 @@
 //! high/low actions. The third state, both low while the bridge is off, is one Table I cannot
 //! express; the firmware adds it (the MC33887 also turns off with its enable low). PWM4, the
 //! enable, is CMPR2's second output, active high, carrying the duty (Table I's W2).
+//!
+//! ## Files
+//! `rip_f281x_regs.h` is printed by [`regs`] from the register table; `main.c`, `README.md`,
+//! `rip_firmware.h` and `NAME.projectspec` (the CCS project) from their templates;
+//! `rip_f281x_regs.c`, `rip_codestart.asm` and `F2812.cmd` are copied as they are.
+
+pub mod regs;
 
 use super::pwm::{self, PwmTiming};
 use crate::backend::text::comment;
@@ -35,8 +44,10 @@ use rip_model::ir::{Model, Watchdog};
 use rip_model::plant::params::Measured;
 use rip_model::target::TargetDesc;
 
-/// Watchdog timeout with WDPS = /64 at the 30 MHz oscillator: 256 · 512 · 64 / OSCCLK.
-const WATCHDOG_PRESCALE: u32 = 64;
+/// The watchdog's dividers after OSCCLK / 512, by WDPS (SPRU078: WDPS = 000 and 001 both
+/// divide by 1); its 8-bit counter resets the chip after 256 of those clocks.
+const WATCHDOG_DIVIDERS: [(u32, &str); 7] =
+    [(1, "001"), (2, "010"), (4, "011"), (8, "100"), (16, "101"), (32, "110"), (64, "111")];
 
 /// What lowering needs from the F2812: the GP Timer 1 period.
 pub struct Info<'t> {
@@ -106,7 +117,7 @@ struct Line {
 struct MainC<'a> {
     banner: Vec<String>,
     name: &'a str,
-    watchdog_serviced: bool,
+    watchdog: Option<WatchdogCfg>,
     pll_div: u64,
     hispcp: u64,
     timer_prd: u64,
@@ -117,10 +128,46 @@ struct MainC<'a> {
     has_pwm: bool,
     pwm_prescale: u32,
     pwm_period: String,
+    t1con_stopped: String,
+    t1con_running: String,
+    enable_pin: String,
     gpamux: Vec<Line>,
     reads: Vec<Line>,
     writes: Vec<Line>,
     telemetry: Option<Telemetry>,
+}
+
+/// The serviced watchdog's set-up.
+struct WatchdogCfg {
+    /// WDCR, as C: WDCHK = 101 and WDPS.
+    wdcr: String,
+    /// WDPS, three binary digits.
+    wdps: &'static str,
+    /// The divider after OSCCLK / 512.
+    divider: u32,
+    /// Time to a reset without service.
+    timeout: String,
+    /// The control period, as text.
+    period: String,
+}
+
+/// The serviced watchdog with the shortest timeout that is still at least two periods, so a
+/// control step that stops running resets the chip as soon as the step's timing allows.
+fn watchdog_for(period: f64, osc: f64) -> Option<WatchdogCfg> {
+    let (divider, wdps) = WATCHDOG_DIVIDERS.into_iter().find(|&(d, _)| period <= watchdog_timeout(d, osc) / 2.0)?;
+    let bits = u16::from_str_radix(wdps, 2).expect("binary digits");
+    Some(WatchdogCfg {
+        wdcr: format!("0x{:04X}u", 0x0028 | bits),
+        wdps,
+        divider,
+        timeout: format!("{:.1} ms", watchdog_timeout(divider, osc) * 1e3),
+        period: duration(period),
+    })
+}
+
+/// 256 counts of OSCCLK / 512 / `divider`.
+fn watchdog_timeout(divider: u32, osc: f64) -> f64 {
+    256.0 * 512.0 * f64::from(divider) / osc
 }
 
 struct Telemetry {
@@ -146,12 +193,110 @@ struct Readme<'a> {
     file: String,
     sha256: &'a str,
     facts: Vec<String>,
+    compiler: &'static [BuildOption],
+    linker: &'static [BuildOption],
 }
 
-/// The register header, its definitions and the linker command file, copied as they are.
-const REGS_H: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.h");
+#[derive(Template)]
+#[template(path = "c/f2812/project.projectspec")]
+struct ProjectSpec<'a> {
+    name: &'a str,
+    version: &'a str,
+    title: String,
+    compiler_options: String,
+    linker_options: String,
+    files: Vec<ProjectFile>,
+}
+
+/// A file the CCS project copies in.
+struct ProjectFile {
+    path: String,
+    /// Opened in the editor on import.
+    open: bool,
+}
+
+/// One cl2000 option of the CCS project, and why (printed in the README beside it).
+#[derive(Clone, Copy)]
+pub struct BuildOption {
+    /// As written on the cl2000 command line.
+    pub option: &'static str,
+    /// What it is for.
+    pub why: &'static str,
+}
+
+/// The compiler options (TI C28x compiler, SPRU514).
+pub const COMPILER_OPTIONS: &[BuildOption] = &[
+    BuildOption { option: "-v28", why: "C28x CPU (--silicon_version=28)" },
+    BuildOption {
+        option: "-ml",
+        why: "large memory model (--large_memory_model): data pointers reach the whole 22-bit space; links with rts2800_ml.lib",
+    },
+    BuildOption { option: "--c99", why: "the core is C99: mixed declarations, stdbool.h, stdint.h" },
+    BuildOption { option: "-O2", why: "optimisation level 2 (--opt_level=2)" },
+    BuildOption {
+        option: "-I${PROJECT_ROOT}",
+        why: "the project folder, where the headers are: rip_f281x_regs.h, rip_firmware.h and the core's",
+    },
+    BuildOption {
+        option: "--diag_warning=225",
+        why: "a call to an undeclared function is a warning, as in TI's examples",
+    },
+    BuildOption { option: "--display_error_number", why: "diagnostics carry their number" },
+];
+
+/// The linker options; the stack and heap sizes are in F2812.cmd.
+pub const LINKER_OPTIONS: &[BuildOption] = &[
+    BuildOption {
+        option: "--rom_model",
+        why: "-c: global data initialised from .cinit by the run-time start-up (the program runs from flash)",
+    },
+    BuildOption {
+        option: "--entry_point=code_start",
+        why: "a debugger that loads the program starts where the boot ROM does: the watchdog disable in rip_codestart.asm",
+    },
+    BuildOption { option: "--library=rts2800_ml.lib", why: "the large-memory-model C run-time library" },
+    BuildOption { option: "--reread_libs", why: "resolve references between libraries" },
+    BuildOption { option: "--warn_sections", why: "warn about sections F2812.cmd does not place" },
+    BuildOption { option: "-m${ProjName}.map", why: "the link map" },
+];
+
+/// `s` as XML attribute text.
+fn xml_attr(s: &str) -> String {
+    s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The register header: the compiler glue around what [`regs::print`] prints from the table.
+#[derive(Template)]
+#[template(path = "c/f2812/rip_f281x_regs.h")]
+struct RegsH<'a> {
+    version: &'a str,
+    registers: String,
+    externs: String,
+    checks: String,
+}
+
+/// The register header for the F2812, printed from its table.
+pub fn regs_header(version: &str) -> String {
+    let p = regs::print(regs::table());
+    let h = RegsH { version, registers: p.registers, externs: p.externs, checks: p.checks };
+    h.render().expect("the register header renders")
+}
+
+/// The register definitions and the linker command file, copied as they are.
 const REGS_C: &str = include_str!("../../../templates/c/f2812/rip_f281x_regs.c");
 const LINKER: &str = include_str!("../../../templates/c/f2812/F2812.cmd");
+const CODESTART: &str = include_str!("../../../templates/c/f2812/rip_codestart.asm");
+
+/// The project's files besides the core, in the order the CCS project lists them.
+const PROJECT_FILES: &[&str] = &[
+    "main.c",
+    "rip_firmware.h",
+    "rip_f281x_regs.h",
+    "rip_f281x_regs.c",
+    "rip_codestart.asm",
+    "F2812.cmd",
+    "README.md",
+];
 
 fn channel_number(ch: &str) -> Option<u32> {
     let (bank, n) = if let Some(n) = ch.strip_prefix("ADCINA") { (0, n) } else { (8, ch.strip_prefix("ADCINB")?) };
@@ -192,23 +337,26 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         (actual - prog.period) / prog.period * 1e6
     ));
 
-    // Watchdog.
+    // Watchdog: serviced unless the model turns it off.
     let cfg = model.target.as_ref();
-    let watchdog_serviced = cfg.is_some_and(|t| t.watchdog == Watchdog::Serviced);
-    if watchdog_serviced {
-        let timeout = 256.0 * 512.0 * f64::from(WATCHDOG_PRESCALE) / osc as f64;
-        if prog.period > timeout / 2.0 {
+    let watchdog = if cfg.is_none_or(|t| t.watchdog == Watchdog::Serviced) {
+        let Some(w) = watchdog_for(prog.period, osc as f64) else {
             return Err(CodegenError::invalid(format!(
-                "a serviced watchdog times out after {}; the period {} is too long to service it every step",
-                duration(timeout),
+                "the watchdog times out after {} at most; the period {} is too long to service it every step",
+                duration(watchdog_timeout(64, osc as f64)),
                 duration(prog.period)
             ))
-            .with_help("use `watchdog = \"off\"` or a shorter period"));
-        }
-        facts.push(format!("Watchdog: on, OSCCLK/512/64 (times out after {}), serviced every step", duration(timeout)));
+            .with_help("set `watchdog = \"off\"` in [target], or use a shorter period"));
+        };
+        facts.push(format!(
+            "Watchdog: off from code_start until the end of start-up, then on: OSCCLK/512/{} (a reset {} after the last service), serviced every step",
+            w.divider, w.timeout
+        ));
+        Some(w)
     } else {
-        facts.push("Watchdog: disabled at start-up (WDCR = 0x0068)".to_string());
-    }
+        facts.push("Watchdog: disabled by code_start before the C run-time and kept off (WDCR = 0x0068)".to_string());
+        None
+    };
 
     // Sensors.
     let mut adc_channels = Vec::new();
@@ -429,6 +577,9 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         (Some((_, t)), Some(br)) => (t.prescale, format!("{}_{}", name.to_uppercase(), prog.params[br.period].name)),
         _ => (0, "0u".to_string()),
     };
+    // T1CON (SPRU065): FREE = 0, SOFT = 1 (bit 14), TMODE = 01 (bits 12:11), TPS (bits 10:8).
+    let t1con = 0x4800 | (pwm_prescale << 8);
+    let enable_pin = prog.bridges.iter().map(|b| b.pin_enable.as_str()).collect::<Vec<_>>().join(", ");
 
     let mut banner = vec![
         format!(" main.c - F2812 firmware of `{name}`, generated by rip {}.", meta.version),
@@ -447,7 +598,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
     let main = MainC {
         banner,
         name,
-        watchdog_serviced,
+        watchdog,
         pll_div,
         hispcp,
         timer_prd,
@@ -458,6 +609,9 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         has_pwm: !prog.bridges.is_empty(),
         pwm_prescale,
         pwm_period,
+        t1con_stopped: format!("0x{t1con:04X}u"),
+        t1con_running: format!("0x{:04X}u", t1con | 0x0040),
+        enable_pin,
         gpamux,
         reads,
         writes,
@@ -470,16 +624,35 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         file: comment(&prog.file, 90),
         sha256: &meta.sha256,
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
+        compiler: COMPILER_OPTIONS,
+        linker: LINKER_OPTIONS,
     };
     let fw = FirmwareH { name, version: meta.version };
+    let join = |opts: &[BuildOption]| xml_attr(&opts.iter().map(|o| o.option).collect::<Vec<_>>().join(" "));
+    let core = [format!("{name}.c"), format!("{name}.h")];
+    let project = ProjectSpec {
+        name,
+        version: meta.version,
+        title: xml_attr(&comment(prog.description.as_deref().unwrap_or(name), 120)),
+        compiler_options: join(COMPILER_OPTIONS),
+        linker_options: join(LINKER_OPTIONS),
+        files: core
+            .iter()
+            .map(String::as_str)
+            .chain(PROJECT_FILES.iter().copied())
+            .map(|p| ProjectFile { path: p.to_string(), open: p == "main.c" || p == "README.md" })
+            .collect(),
+    };
     let render = |r: Result<String, askama::Error>| r.expect("F2812 templates render");
     Ok(vec![
         Marked { path: "main.c".into(), text: render(main.render()) },
         Marked { path: "rip_firmware.h".into(), text: render(fw.render()) },
-        Marked { path: "rip_f281x_regs.h".into(), text: REGS_H.to_string() },
+        Marked { path: "rip_f281x_regs.h".into(), text: regs_header(meta.version) },
         Marked { path: "rip_f281x_regs.c".into(), text: REGS_C.to_string() },
+        Marked { path: "rip_codestart.asm".into(), text: CODESTART.to_string() },
         Marked { path: "F2812.cmd".into(), text: LINKER.to_string() },
         Marked { path: "README.md".into(), text: render(readme.render()) },
+        Marked { path: format!("{name}.projectspec"), text: render(project.render()) },
     ])
 }
 
@@ -495,4 +668,22 @@ fn tilt_sensor(model: &Model, prog: &Program) -> Option<usize> {
     } else {
         Some(0)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_watchdog_gets_the_shortest_timeout_of_at_least_two_periods() {
+        let osc = 30e6;
+        // 256 * 512 * d / 30 MHz: 4.4, 8.7, 17.5, 35.0, 69.9, 139.8, 279.6 ms for d = 1 .. 64.
+        let pick = |period: f64| watchdog_for(period, osc).map(|w| (w.divider, w.wdps, w.wdcr));
+        assert_eq!(pick(0.002), Some((1, "001", "0x0029u".to_string())));
+        assert_eq!(pick(0.005), Some((4, "011", "0x002Bu".to_string())));
+        assert_eq!(pick(0.010), Some((8, "100", "0x002Cu".to_string())));
+        assert_eq!(pick(0.139), Some((64, "111", "0x002Fu".to_string())));
+        assert_eq!(pick(0.140), None, "no timeout of 280 ms or more");
+        assert_eq!(watchdog_for(0.010, osc).map(|w| w.timeout), Some("35.0 ms".to_string()));
+    }
 }
