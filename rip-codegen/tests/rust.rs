@@ -39,7 +39,9 @@ fn every_example_crate_builds_as_no_std_with_warnings_denied() {
 }
 
 /// A user of the `hal` feature with recording mock pins: it must build against embedded-hal 1.0,
-/// and ticking through a sweep must never set both direction pins at once, even between writes.
+/// `Board::new` must leave both direction pins low and the duty at 0 whatever it was handed, its
+/// error must `Display` which pin failed, and ticking through a sweep must never set both
+/// direction pins at once, even between writes.
 #[test]
 fn hal_glue_builds_and_never_drives_both_pins() {
     let g = common::generate("paper-rip", "rust").expect("rust generates");
@@ -63,7 +65,7 @@ fn hal_glue_builds_and_never_drives_both_pins() {
         "-q",
         "--offline",
     ]));
-    assert!(out.contains("ok: 3 directions seen, never both"), "{out}");
+    assert!(out.contains("ok: off at start, errors named, 3 directions seen, never both"), "{out}");
     let _ = std::fs::remove_dir_all(&base);
 }
 
@@ -95,9 +97,32 @@ impl SetDutyCycle for Pwm {
     fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Self::Error> { self.0 = duty; Ok(()) }
 }
 
+/// A pin that always fails.
+struct Broken;
+#[derive(Debug)]
+struct Fault;
+impl embedded_hal::digital::Error for Fault {
+    fn kind(&self) -> embedded_hal::digital::ErrorKind { embedded_hal::digital::ErrorKind::Other }
+}
+impl PinErrors for Broken { type Error = Fault; }
+impl OutputPin for Broken {
+    fn set_low(&mut self) -> Result<(), Self::Error> { Err(Fault) }
+    fn set_high(&mut self) -> Result<(), Self::Error> { Err(Fault) }
+}
+
 fn main() {
+    // Handed over driving both ways at full duty, `new` turns the bridge off.
+    let pins = RefCell::new(Pins { a: true, b: true, both: false, seen: [false; 3] });
+    let (_, _, pwm) = Board::new(Pin(&pins, true), Pin(&pins, false), Pwm(1000)).unwrap().release();
+    assert_eq!((pins.borrow().a, pins.borrow().b, pwm.0), (false, false, 0), "new leaves the bridge on");
+    // Its errors say which peripheral failed.
     let pins = RefCell::new(Pins { a: false, b: false, both: false, seen: [false; 3] });
-    let mut board = Board::new(Pin(&pins, true), Pin(&pins, false), Pwm(0));
+    let e = Board::new(Pin(&pins, true), Broken, Pwm(0)).err().expect("pin b fails");
+    assert_eq!(e.to_string(), "direction pin b (PWM2): Fault");
+    let e = Board::new(Broken, Pin(&pins, false), Pwm(0)).err().expect("pin a fails");
+    assert_eq!(e.to_string(), "direction pin a (PWM1): Fault");
+
+    let mut board = Board::new(Pin(&pins, true), Pin(&pins, false), Pwm(0)).unwrap();
     for k in 0..400u16 {
         // Sweep the tilt back and forth through upright, inside the gate's band, and now and
         // then outside it, where the drive is off.
@@ -114,7 +139,7 @@ fn main() {
     let p = pins.borrow();
     assert!(!p.both, "both direction pins were high at once");
     assert_eq!(p.seen, [true; 3]);
-    println!("ok: 3 directions seen, never both");
+    println!("ok: off at start, errors named, 3 directions seen, never both");
 }
 "#;
 

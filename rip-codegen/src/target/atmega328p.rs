@@ -8,7 +8,9 @@
 //!   OC1B (PB2, pin 10): `f = f_cpu / (N1 · (ICR1 + 1))`; the core's duty is in counts of
 //!   `ICR1 + 1`, written as `OCR1x = counts − 1` (the output is high for OCR1x + 1 counts), and 0
 //!   disconnects the pin (COM1x1 = 0, low), as fast PWM cannot make 0 % otherwise.
-//! - **Direction**: two GPIO pins (`PD7`, `PB0`, … any free `Pxn`).
+//! - **Direction**: two GPIO pins (`PD7`, `PB0`, … any free `Pxn`), written as the Rust glue
+//!   does: the pin turning off is cleared first, then the other set, each by one `cbi`/`sbi`, so
+//!   the two are never high together, not for one cycle, whether or not they share a port.
 //! - **ADC**: AVcc reference (REFS0), right-adjusted, prescaler 128 (125 kHz, within the
 //!   datasheet's 50–200 kHz for 10 bits), one conversion per channel per step.
 
@@ -290,12 +292,20 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         }
         com_bits.push(com);
         let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
-        for (g, o, what) in [(&pins[0], out(br.a), "forward"), (&pins[1], out(br.b), "reverse")] {
+        let dir = [(&pins[0], out(br.a), "forward"), (&pins[1], out(br.b), "reverse")];
+        writes.push(format!(
+            "/* {}: the direction pin turning off is released before the other is set, so P{}{} and P{}{} are never high together */",
+            br.origin.id, pins[0].port, pins[0].bit, pins[1].port, pins[1].bit
+        ));
+        for (g, o, what) in &dir {
             writes.push(format!(
-                "if ({o}) {{ PORT{p} |= (uint8_t)(1u << {b}); }} else {{ PORT{p} &= (uint8_t)~(1u << {b}); }} /* P{p}{b}: {what} */",
+                "if (!{o}) {{ PORT{p} &= (uint8_t)~(1u << {b}); }} /* P{p}{b}: {what} off */",
                 p = g.port,
                 b = g.bit
             ));
+        }
+        for (g, o, what) in &dir {
+            writes.push(format!("if ({o}) {{ PORT{p} |= (uint8_t)(1u << {b}); }} /* P{p}{b}: {what} */", p = g.port, b = g.bit));
         }
         let duty = out(br.duty);
         writes.push(format!(

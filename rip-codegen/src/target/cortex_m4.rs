@@ -5,8 +5,10 @@
 //! processor clock with `LOAD = f_cpu · period − 1` and runs one step per SysTick interrupt:
 //! ADC reads, `NAME_step`, PWM compare and direction writes, all through `board.h`, whose mps2
 //! implementation keeps them in memory (QEMU has no ADC or PWM) and whose comments name the
-//! STM32 registers of a port. The PWM period is an up-counting timer's: `counts = f_timer / f_pwm`
-//! (TIM1 `ARR = counts − 1` on an STM32).
+//! STM32 registers of a port. The PWM period is an up-counting timer's: `counts = f_timer /
+//! f_pwm` (TIM1 `ARR = counts − 1` on an STM32). The direction pins are written as the Rust glue
+//! does: the pin turning off is released first, then the other set, so the two are never on
+//! together, not even between two writes.
 
 use super::pwm::{self, UpTiming};
 use crate::backend::text::comment;
@@ -222,8 +224,17 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
             pins.push(n);
         }
         let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
-        writes.push(format!("rip_board_pin_write({}u, {}); /* {}: forward */", pins[0], out(br.a), br.pin_a));
-        writes.push(format!("rip_board_pin_write({}u, {}); /* {}: reverse */", pins[1], out(br.b), br.pin_b));
+        let dir = [(pins[0], out(br.a), &br.pin_a, "forward"), (pins[1], out(br.b), &br.pin_b, "reverse")];
+        writes.push(format!(
+            "/* {}: the direction pin turning off is released before the other is set, so {} and {} are never on together */",
+            br.origin.id, br.pin_a, br.pin_b
+        ));
+        for (n, o, pin, what) in &dir {
+            writes.push(format!("if (!{o}) {{ rip_board_pin_write({n}u, false); }} /* {pin}: {what} off */"));
+        }
+        for (n, o, pin, what) in &dir {
+            writes.push(format!("if ({o}) {{ rip_board_pin_write({n}u, true); }} /* {pin}: {what} */"));
+        }
         writes.push(format!("rip_board_pwm_write({}u, {}); /* {}: duty */", pins[2], out(br.duty), br.pin_enable));
         pwm_period = format!("{}_{}", name.to_uppercase(), prog.params[br.period].name);
         facts.push(format!(

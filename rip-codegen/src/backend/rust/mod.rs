@@ -258,6 +258,10 @@ fn hal_glue(prog: &Program) -> TokenStream {
         (ident(&prog.outputs[b.duty].name), ident(&prog.outputs[b.a].name), ident(&prog.outputs[b.b].name));
     let period = ident(&prog.params[b.period].name);
     let pins = doc(&format!("`a` is {}, `b` is {} and `enable` is {} in the model.", b.pin_a, b.pin_b, b.pin_enable));
+    // Display's format strings, naming the model's pins (braces in a name escaped).
+    let says = |what: &str, pin: &str| format!("{what} ({}): {{:?}}", pin.replace('{', "{{").replace('}', "}}"));
+    let (what_a, what_b, what_en) =
+        (says("direction pin a", &b.pin_a), says("direction pin b", &b.pin_b), says("enable PWM", &b.pin_enable));
     quote! {
         /// Glue over embedded-hal 1.0 (feature `hal`): the bridge's two direction pins and its
         /// enable PWM. embedded-hal has no ADC trait, so reading the sensors is the caller's.
@@ -278,6 +282,16 @@ fn hal_glue(prog: &Program) -> TokenStream {
                 Enable(E),
             }
 
+            impl<A: core::fmt::Debug, B: core::fmt::Debug, E: core::fmt::Debug> core::fmt::Display for BoardError<A, B, E> {
+                fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                    match self {
+                        BoardError::PinA(e) => write!(f, #what_a, e),
+                        BoardError::PinB(e) => write!(f, #what_b, e),
+                        BoardError::Enable(e) => write!(f, #what_en, e),
+                    }
+                }
+            }
+
             /// The controller wired to an H-bridge.
             #[doc = #pins]
             pub struct Board<A, B, E> {
@@ -289,9 +303,14 @@ fn hal_glue(prog: &Program) -> TokenStream {
             }
 
             impl<A: OutputPin, B: OutputPin, E: SetDutyCycle> Board<A, B, E> {
-                /// A board with the controller in its initial state.
-                pub fn new(a: A, b: B, enable: E) -> Self {
-                    Board { controller: Controller::new(), a, b, enable }
+                /// A board with the controller in its initial state and the bridge off: the duty
+                /// at 0, then both direction pins low, whatever state they were handed over in.
+                pub fn new(a: A, b: B, enable: E) -> Result<Self, BoardError<A::Error, B::Error, E::Error>> {
+                    let mut board = Board { controller: Controller::new(), a, b, enable };
+                    board.enable.set_duty_cycle_fully_off().map_err(BoardError::Enable)?;
+                    board.a.set_low().map_err(BoardError::PinA)?;
+                    board.b.set_low().map_err(BoardError::PinB)?;
+                    Ok(board)
                 }
 
                 /// One period: runs a step on `inputs` (the raw sensor readings) and drives the
@@ -351,8 +370,10 @@ pub fn crate_files(prog: &Program, meta: &Meta) -> Vec<Marked> {
          - `src/lib.rs`: `#![no_std]`, `#![forbid(unsafe_code)]`, no dependencies. `Controller::new()`,\n  \
          `reset()`, and `step(&mut self, &Inputs) -> Outputs`, to call once every {period}.\n\
          - Feature `hal`: `hal::Board`, generic over embedded-hal 1.0's `OutputPin` (direction pins)\n  \
-         and `SetDutyCycle` (enable PWM). `tick(&inputs)` runs a step and drives the pins; reading\n  \
-         the sensors is yours, since embedded-hal 1.0 has no ADC trait.\n\n\
+         and `SetDutyCycle` (enable PWM). `Board::new` turns the bridge off (duty 0, both pins low);\n  \
+         `tick(&inputs)` runs a step and drives the pins, releasing the direction pin turning off\n  \
+         before setting the other; reading the sensors is yours, since embedded-hal 1.0 has no ADC\n  \
+         trait. `BoardError` says which peripheral failed and implements `Display`.\n\n\
          Every statement is commented with the model block and `file:line` it comes from, and\n\
          `trace.json` maps both ways. Do not edit: change the model and run `rip gen` again.\n",
         file = comment(&prog.file, COMMENT_MAX),
