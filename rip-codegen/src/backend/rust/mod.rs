@@ -268,6 +268,7 @@ fn hal_glue(prog: &Program) -> TokenStream {
         #[cfg(feature = "hal")]
         pub mod hal {
             use super::{Controller, Inputs, Outputs, #period};
+            use core::fmt;
             use embedded_hal::digital::OutputPin;
             use embedded_hal::pwm::SetDutyCycle;
 
@@ -282,8 +283,8 @@ fn hal_glue(prog: &Program) -> TokenStream {
                 Enable(E),
             }
 
-            impl<A: core::fmt::Debug, B: core::fmt::Debug, E: core::fmt::Debug> core::fmt::Display for BoardError<A, B, E> {
-                fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            impl<A: fmt::Debug, B: fmt::Debug, E: fmt::Debug> fmt::Display for BoardError<A, B, E> {
+                fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
                     match self {
                         BoardError::PinA(e) => write!(f, #what_a, e),
                         BoardError::PinB(e) => write!(f, #what_b, e),
