@@ -1,10 +1,15 @@
-//! The H-bridge direction pins of the generated ATmega328P firmware (its `main.c`, the firmware a
-//! user flashes, not the PIL build), traced cycle by cycle on simavr: the ADC is fed readings that
-//! reverse the drive again and again, simavr reports every change of the two pins with its CPU
-//! cycle (`tests/c/simavr_pin_trace.c`), and at no cycle may both be high. The pins are checked on
-//! two ports (the example's PD7 / PB0) and on one (PD7 / PD6), and a mutant with the sets before
-//! the releases must be caught. Missing tools fail under RIP_REQUIRE_TOOLS=1 and are otherwise
-//! skipped with one line.
+//! The H-bridge direction pins of the generated chip firmware (its `main.c`, the firmware a user
+//! flashes, not the PIL build), driven through many reversals on the emulators:
+//!
+//! - ATmega328P, traced cycle by cycle on simavr: the ADC is fed readings that reverse the drive
+//!   again and again, simavr reports every change of the two pins with its CPU cycle
+//!   (`tests/c/simavr_pin_trace.c`), and at no cycle may both be high; on two ports (the
+//!   example's PD7 / PB0) and on one (PD7 / PD6).
+//! - Cortex-M4F on QEMU: a board layer that records every pin write in call order
+//!   (`tests/c/board_trace_mps2.c`) replaces the mps2 one; after no write may both be on.
+//!
+//! Each also runs a mutant with the sets moved before the releases, which must be caught. Missing
+//! tools fail under RIP_REQUIRE_TOOLS=1 and are otherwise skipped with one line.
 
 mod common;
 
@@ -25,8 +30,8 @@ const PATTERN: &[u32] = &[2400, 2600, 2400, 2600, 2600, 2400, 2400, 2400, 2600, 
 /// Conversions (control steps) per run.
 const STEPS: usize = 140;
 
-fn tools_present() -> bool {
-    Chip::Atmega328p.tools().iter().all(|&t| tools::require_or_skip(t).is_some())
+fn tools_present(chip: Chip) -> bool {
+    chip.tools().iter().all(|&t| tools::require_or_skip(t).is_some())
 }
 
 fn scratch(tag: &str) -> PathBuf {
@@ -42,7 +47,14 @@ fn harness() -> &'static Path {
         let dir = scratch("harness");
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/simavr_pin_trace.c");
         let exe = dir.join("simavr_pin_trace");
-        common::run(Command::new("gcc").args(["-O2", "-Wall", "-Wextra", "-Werror"]).arg(&src).arg("-o").arg(&exe).arg("-lsimavr"));
+        common::run(
+            Command::new("gcc")
+                .args(["-O2", "-Wall", "-Wextra", "-Werror"])
+                .arg(&src)
+                .arg("-o")
+                .arg(&exe)
+                .arg("-lsimavr"),
+        );
         exe
     })
 }
@@ -65,8 +77,12 @@ fn with_reverse_pin(pin_b: &str) -> (Model, String) {
 /// turning on rises while the other is still high.
 fn sets_first(main_c: &str) -> String {
     let lines: Vec<&str> = main_c.lines().collect();
-    let is_set = |l: &str| l.trim_start().starts_with("if (outputs.") && l.contains("PORT") && l.contains("|=");
-    let is_release = |l: &str| l.trim_start().starts_with("if (!outputs.") && l.contains("PORT");
+    let is_set = |l: &str| {
+        l.trim_start().starts_with("if (outputs.") && (l.contains("PORT") && l.contains("|=") || l.contains(", true)"))
+    };
+    let is_release = |l: &str| {
+        l.trim_start().starts_with("if (!outputs.") && (l.contains("PORT") || l.contains("rip_board_pin_write"))
+    };
     let first = lines.iter().position(|l| is_release(l)).expect("main.c releases a direction pin");
     let sets: Vec<&str> = lines.iter().copied().filter(|l| is_set(l)).collect();
     assert_eq!(sets.len(), 2, "two direction sets in main.c");
@@ -182,7 +198,7 @@ fn trace(elf: &Path, a: &str, b: &str) -> Trace {
 
 #[test]
 fn direction_pins_are_never_high_together_on_simavr() {
-    if !tools_present() {
+    if !tools_present(Chip::Atmega328p) {
         return;
     }
     for (a, b) in [("PD7", "PB0"), ("PD7", "PD6")] {
@@ -202,4 +218,120 @@ fn direction_pins_are_never_high_together_on_simavr() {
         assert!(!bad.both_high.is_empty(), "{a}/{b}: the trace misses the sets-first mutant: {bad:?}");
         assert!(bad.both_high.iter().all(|&(_, n)| n < 100), "{a}/{b}: the mutant overlaps only briefly: {bad:?}");
     }
+}
+
+/// What the Cortex-M4 write log shows.
+#[derive(Debug, Default)]
+struct Writes {
+    /// Steps run.
+    steps: usize,
+    /// Pin writes recorded.
+    writes: usize,
+    /// Drive reversals: forward to reverse, reverse to forward.
+    reversals: [usize; 2],
+    /// Steps after one of whose writes both pins were on.
+    both_on: Vec<usize>,
+}
+
+/// Builds the Cortex-M4 firmware of the M4 example with the recording board layer (and the
+/// sets-first mutant if asked), runs it on QEMU until it has done its steps, and reads the log.
+fn m4_writes(mutant: bool) -> Writes {
+    let tag = if mutant { "m4-mutant" } else { "m4" };
+    let g = common::generate("paper-rip-m4", "cortex-m4").expect("generates");
+    let dir = common::write_temp(&g, &format!("pins-{tag}"));
+    let main = std::fs::read_to_string(dir.join("main.c")).unwrap();
+    assert!(main.contains("rip_board_pin_write(1u, true); } /* PWM1: forward */"), "PWM1 is forward: {main}");
+    assert!(main.contains("rip_board_pin_write(2u, true); } /* PWM2: reverse */"), "PWM2 is reverse: {main}");
+    if mutant {
+        std::fs::write(dir.join("main.c"), sets_first(&main)).unwrap();
+    }
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/board_trace_mps2.c"),
+        dir.join("board_trace_mps2.c"),
+    )
+    .unwrap();
+    let core = format!("{}.c", g.program.name);
+    pil::compile(Chip::CortexM4, &dir, &["main.c", "board_trace_mps2.c", "startup.c", &core], "trace.elf", true)
+        .unwrap_or_else(|e| panic!("{tag}: {e}"));
+
+    let qemu = tools::QEMU_ARM.find().expect("qemu-system-arm");
+    let mut child = Command::new(qemu)
+        .args(["-M", "mps2-an386", "-display", "none", "-monitor", "none", "-serial", "stdio"])
+        .args(["-icount", "shift=7,sleep=off", "-kernel"])
+        .arg(dir.join("trace.elf"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("QEMU starts");
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::BufRead as _;
+        for line in std::io::BufReader::new(stdout).lines() {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut log = Vec::new();
+    loop {
+        match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+            Ok(Ok(line)) if line == "E" => break,
+            Ok(Ok(line)) => log.push(line),
+            other => {
+                let _ = child.kill();
+                panic!("{tag}: QEMU stopped before the end ({other:?}) after {log:?}");
+            }
+        }
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let mut w = Writes::default();
+    let mut level = [false; 2];
+    let mut driving: Option<usize> = None;
+    for line in &log {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        match f[..] {
+            ["S", _, _] => w.steps += 1,
+            ["W", ch @ ("1" | "2"), l] => {
+                w.writes += 1;
+                level[usize::from(ch == "2")] = l == "1";
+                if level == [true, true] {
+                    w.both_on.push(w.steps);
+                }
+                let now = match level {
+                    [true, false] => Some(0),
+                    [false, true] => Some(1),
+                    _ => None,
+                };
+                if let (Some(was), Some(now)) = (driving, now) {
+                    if was != now {
+                        w.reversals[was] += 1;
+                    }
+                }
+                driving = now.or(driving);
+            }
+            _ => panic!("{tag}: unexpected line {line:?}"),
+        }
+    }
+    w
+}
+
+#[test]
+fn direction_pins_are_never_on_together_on_qemu() {
+    if !tools_present(Chip::CortexM4) {
+        return;
+    }
+    let good = m4_writes(false);
+    eprintln!("PWM1/PWM2: {good:?}");
+    assert_eq!(good.steps, 140, "the board layer's step count");
+    assert!(good.reversals.iter().all(|&n| n >= 20), "the readings must reverse the drive often: {good:?}");
+    assert!(good.both_on.is_empty(), "both direction pins on after a write in steps {:?}", good.both_on);
+
+    let bad = m4_writes(true);
+    eprintln!("PWM1/PWM2 mutant: reversals {:?}, both on in {} steps", bad.reversals, bad.both_on.len());
+    assert!(!bad.both_on.is_empty(), "the write log misses the sets-first mutant: {bad:?}");
 }

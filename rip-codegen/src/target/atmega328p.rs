@@ -305,7 +305,11 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
             ));
         }
         for (g, o, what) in &dir {
-            writes.push(format!("if ({o}) {{ PORT{p} |= (uint8_t)(1u << {b}); }} /* P{p}{b}: {what} */", p = g.port, b = g.bit));
+            writes.push(format!(
+                "if ({o}) {{ PORT{p} |= (uint8_t)(1u << {b}); }} /* P{p}{b}: {what} */",
+                p = g.port,
+                b = g.bit
+            ));
         }
         let duty = out(br.duty);
         writes.push(format!(

@@ -8,6 +8,8 @@
  * 5000 mV) the ADC channel reads at one conversion: simavr raises ADC_IRQ_OUT_TRIGGER when a
  * conversion starts, and the next line is fed then. When stdin runs out the run ends.
  *
+ * A run with no conversion for 1 s of emulated time fails (exit 1): the firmware hung.
+ *
  * stdout, one event a line, in the order simavr reports them:
  *   "C cycle mv"         a conversion started and reads mv
  *   "P cycle pin level"  direction pin 0 (A) or 1 (B) changed to level, at that CPU cycle
@@ -27,6 +29,10 @@ static avr_t *avr;
 static avr_irq_t *adc_in;
 static int done;
 static int level[2] = {-1, -1};
+static avr_cycle_count_t last_conversion;
+
+/* A firmware that stops converting for this long (1 s at 16 MHz) has hung. */
+#define SILENCE_CYCLES 16000000ull
 
 static void pin_changed(struct avr_irq_t *irq, uint32_t value, void *param)
 {
@@ -50,6 +56,7 @@ static void conversion_started(struct avr_irq_t *irq, uint32_t value, void *para
         return;
     }
     const unsigned long mv = strtoul(line, NULL, 10);
+    last_conversion = avr->cycle;
     printf("C %llu %lu\n", (unsigned long long)avr->cycle, mv);
     avr_raise_irq(adc_in, (uint32_t)mv);
 }
@@ -103,6 +110,10 @@ int main(int argc, char **argv)
         const int state = avr_run(avr);
         if (state == cpu_Done || state == cpu_Crashed) {
             fprintf(stderr, "simavr_pin_trace: the firmware stopped (%s)\n", state == cpu_Done ? "done" : "crashed");
+            return 1;
+        }
+        if (avr->cycle - last_conversion > SILENCE_CYCLES) {
+            fprintf(stderr, "simavr_pin_trace: no ADC conversion for %llu cycles\n", SILENCE_CYCLES);
             return 1;
         }
     }
