@@ -124,8 +124,6 @@ pub fn fixed_helpers(prog: &crate::program::Program) -> (bool, bool, bool) {
     for g in &prog.step {
         stmts(&g.stmts, &mut used);
     }
-    // The rounding shift is the floor shift plus a bit.
-    used.0 |= used.1;
     used
 }
 

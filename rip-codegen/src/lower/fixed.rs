@@ -189,6 +189,12 @@ fn magnitude_bits(v: &Fx) -> f64 {
     (v.iv.mag() * (1.0 + MARGIN) * f64::from(frac(v.e.ty)).exp2() + 1.0).log2()
 }
 
+/// Whether rounding a raw value of `bits` magnitude bits ([`magnitude_bits`]) by `shift` bits
+/// keeps `x + 2^(shift−1)` below 2^31, as the C helper `rip_q_shr` needs (its sum must not wrap).
+fn headroom(bits: f64, shift: u8) -> bool {
+    shift == 0 || bits.exp2() + f64::from(shift - 1).exp2() < 2_147_483_647.0
+}
+
 fn frac(ty: Scalar) -> u8 {
     match ty {
         Scalar::Fixed(q) => q.frac,
@@ -470,9 +476,28 @@ impl<'p> Walker<'p> {
             let err = v.err + (x - self.range_raw(&c).lo).abs() * self.rounding;
             return Fx { e: c, iv: v.iv, err };
         }
-        let rounding = if q.frac < from.frac { Rounding::HalfUp } else { Rounding::Exact };
-        let err = v.err + if q.frac < from.frac { self.round_err(q) } else { 0.0 };
-        Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::Convert(Box::new(v.e), rounding) }, iv: v.iv, err }
+        if q.frac > from.frac {
+            let e = Expr { ty: Scalar::Fixed(q), kind: ExprKind::Convert(Box::new(v.e), Rounding::Exact) };
+            return Fx { e, ..v };
+        }
+        let v = self.make_headroom(v, from.frac - q.frac);
+        let Scalar::Fixed(from) = v.e.ty else { unreachable!("still fixed") };
+        if from == q {
+            return v;
+        }
+        let err = v.err + self.round_err(q);
+        Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::Convert(Box::new(v.e), Rounding::HalfUp) }, iv: v.iv, err }
+    }
+
+    /// `v`, or `v` with its last fractional bit dropped toward −∞ when rounding it by `shift`
+    /// bits could wrap the C helper's sum ([`headroom`]): half its magnitude always leaves room.
+    fn make_headroom(&self, v: Fx, shift: u8) -> Fx {
+        if headroom(magnitude_bits(&v), shift) {
+            return v;
+        }
+        let q = Q::q32(frac(v.e.ty) - 1);
+        let err = v.err + q.resolution() * self.rounding;
+        Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::Convert(Box::new(v.e), Rounding::Floor) }, iv: v.iv, err }
     }
 
     fn fx(&self, e: &Expr) -> Result<Fx, CodegenError> {
@@ -583,6 +608,12 @@ impl<'p> Walker<'p> {
                     _ => self.fx(a)?,
                 };
                 let rounding = if *r == Rounding::NearestNonNegative { Rounding::HalfUp } else { *r };
+                let a = if rounding == Rounding::HalfUp {
+                    let s = frac(a.e.ty);
+                    self.make_headroom(a, s)
+                } else {
+                    a
+                };
                 let err = a.err;
                 out(Expr { ty: e.ty, kind: ExprKind::Convert(Box::new(a.e), rounding) }, err)
             }
@@ -673,7 +704,9 @@ impl<'p> Walker<'p> {
             let (ra, rb) = (fa.iv.mag(), fb.iv.mag());
             let err =
                 ra * fb.err + rb * fa.err + fa.err * fb.err + if q.frac < total { self.round_err(q) } else { 0.0 };
-            let p = Product { wide: wide && q.frac < total, shift: total - q.frac };
+            let shift = total - q.frac;
+            let wide = shift > 0 && (wide || !headroom(magnitude_bits(&fa) + magnitude_bits(&fb), shift));
+            let p = Product { wide, shift };
             let e = Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(fa.e), Box::new(fb.e), p) };
             return Ok(Fx { e, iv, err });
         };
@@ -707,7 +740,9 @@ impl<'p> Walker<'p> {
         let cq = self.range_raw(&k).lo;
         let round = if q.frac < total { self.round_err(q) } else { 0.0 };
         let err = (c - cq).abs() * fxx.iv.mag() * self.rounding + cq.abs() * fxx.err + round;
-        let p = Product { wide: wide && q.frac < total, shift: total - q.frac };
+        let shift = total - q.frac;
+        let wide = shift > 0 && (wide || !headroom((cq.abs() * f64::from(fc).exp2()).log2() + magnitude_bits(&fxx), shift));
+        let p = Product { wide, shift };
         Ok(Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(k), Box::new(fxx.e), p) }, iv, err })
     }
 

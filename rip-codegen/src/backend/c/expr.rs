@@ -41,32 +41,40 @@ pub fn fixed_note(c: &crate::program::FixedChoice) -> String {
 }
 
 /// The fixed-point helpers a program uses, as C (empty for a float program).
+///
+/// C99 leaves `>>` of a negative number implementation-defined, so each helper moves its operand
+/// into the unsigned range by adding 2^31 (2^63), shifts there, and takes 2^(31-s) off again:
+/// one shift by a constant, which a compiler turns into byte moves where it can (the AVR shifts
+/// one bit per instruction).
 pub fn helpers(prog: &Program) -> String {
     let (floor, narrow, wide) = crate::backend::fixed_helpers(prog);
     let mut s = String::new();
     if floor {
         s.push_str(concat!(
-            "\n/* x / 2^s rounded toward -infinity, 1 <= s <= 31. C99 leaves >> of a negative number\n",
-            " * implementation-defined, so a negative x is shifted as -1 - x >= 0:\n",
-            " * floor(x / 2^s) = -1 - floor((-1 - x) / 2^s). */\n",
-            "static int32_t rip_q_floor(int32_t x, unsigned s)\n{\n",
-            "    return x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n}\n",
+            "\n/* x / 2^s rounded toward -infinity, 1 <= s <= 31: (x + 2^31) / 2^s in unsigned\n",
+            " * arithmetic, minus 2^(31-s). */\n",
+            "static inline int32_t rip_q_floor(int32_t x, unsigned s)\n{\n",
+            "    return (int32_t)(((uint32_t)x + UINT32_C(0x80000000)) >> s) - (int32_t)(UINT32_C(0x80000000) >> s);\n}\n",
         ));
     }
     if narrow {
         s.push_str(concat!(
-            "\n/* rip's fixed-point rounding: x / 2^s to nearest, ties toward +infinity: the floor plus the\n",
-            " * first bit shifted out. */\n",
-            "static int32_t rip_q_shr(int32_t x, unsigned s)\n{\n",
-            "    return rip_q_floor(x, s) + (int32_t)(((uint32_t)x >> (s - 1u)) & 1u);\n}\n",
+            "\n/* rip's fixed-point rounding: x / 2^s to nearest, ties toward +infinity, 1 <= s <= 31:\n",
+            " * (x + 2^31 + 2^(s-1)) / 2^s in unsigned arithmetic, minus 2^(31-s). rip's range analysis\n",
+            " * proves x + 2^(s-1) < 2^31 at every use, so the sum does not wrap. */\n",
+            "static inline int32_t rip_q_shr(int32_t x, unsigned s)\n{\n",
+            "    const uint32_t half = UINT32_C(1) << (s - 1u);\n",
+            "    return (int32_t)(((uint32_t)x + (UINT32_C(0x80000000) + half)) >> s) - (int32_t)(UINT32_C(0x80000000) >> s);\n}\n",
         ));
     }
     if wide {
         s.push_str(concat!(
-            "\n/* The same for a 64-bit product, whose rounded quotient fits 32 bits (rip's range analysis). */\n",
-            "static int32_t rip_q_shr64(int64_t x, unsigned s)\n{\n",
-            "    const int64_t down = x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n",
-            "    return (int32_t)(down + (int64_t)(((uint64_t)x >> (s - 1u)) & 1u));\n}\n",
+            "\n/* The same for a 64-bit product (|x| < 2^62), whose rounded quotient fits 32 bits (rip's\n",
+            " * range analysis). */\n",
+            "static inline int32_t rip_q_shr64(int64_t x, unsigned s)\n{\n",
+            "    const uint64_t half = UINT64_C(1) << (s - 1u);\n",
+            "    return (int32_t)((int64_t)(((uint64_t)x + (UINT64_C(0x8000000000000000) + half)) >> s) -\n",
+            "                     (int64_t)(UINT64_C(0x8000000000000000) >> s));\n}\n",
         ));
     }
     s
