@@ -249,6 +249,10 @@ pub struct Product {
     pub wide: bool,
     /// Fractional bits dropped from the product, rounding half up.
     pub shift: u8,
+    /// Which operands' raw values provably fit 16 bits (signed): the C backend multiplies them
+    /// as `int16_t`, so that an 8- or 16-bit chip uses a 16×16- or 16×32-bit multiply. The
+    /// product is the same.
+    pub short: [bool; 2],
 }
 
 /// A typed expression.
@@ -349,6 +353,10 @@ pub struct Local {
     pub ty: Scalar,
     /// Assigned again after its declaration.
     pub mutable: bool,
+    /// Its raw value provably fits a signed 16-bit word (the fixed-point pass proves it): the C
+    /// backend keeps it in an `int16_t`, which 8- and 16-bit chips compute with in fewer
+    /// instructions. The arithmetic is the same.
+    pub short: bool,
 }
 
 /// A named compile-time constant that users and target glue see (PWM periods, the period).
@@ -488,8 +496,10 @@ pub struct FixedChoice {
     pub hi: f64,
     /// The format.
     pub q: Q,
-    /// Stores saturate at the range (a bound interval arithmetic does not prove by itself).
+    /// Stores saturate at the range (a bound interval arithmetic does not prove by itself), and why.
     pub saturated: Option<String>,
+    /// The range is such a bound, and it holds without a saturation (the block computes exactly), and why.
+    pub bounded: Option<String>,
     /// Worst-case quantisation error against exact arithmetic on the same inputs, one step.
     pub error: f64,
 }

@@ -72,6 +72,9 @@ pub struct FixedTrace {
     pub error: f64,
     /// Why stores saturate at the range, when interval arithmetic alone does not prove it.
     pub saturated: Option<String>,
+    /// Why the range holds without a saturation, when it is such a bound and the block computes
+    /// exactly in fixed point.
+    pub bounded: Option<String>,
 }
 
 impl FixedTrace {
@@ -88,6 +91,7 @@ impl FixedTrace {
                 resolution: c.q.resolution(),
                 error: c.error,
                 saturated: c.saturated.clone(),
+                bounded: c.bounded.clone(),
             })
             .collect()
     }

@@ -69,7 +69,11 @@ fn explain_fixed(fixed: &[rip_codegen::trace::FixedTrace]) -> String {
     for f in fixed {
         let block = format!("{} ({})", f.block, f.line);
         let range = format!("[{}, {}]", sig(f.range[0]), sig(f.range[1]));
-        let note = f.saturated.as_deref().map_or(String::new(), |why| format!("saturates: {why}"));
+        let note = match (&f.saturated, &f.bounded) {
+            (Some(why), _) => format!("saturates: {why}"),
+            (None, Some(why)) => format!("bounded: {why}"),
+            (None, None) => String::new(),
+        };
         out.push_str(&format!(
             "{:<20} {:<16} {range:>26} {:>8} {:>12} {:>12}  {note}\n",
             rip_model::terminal::safe(&f.signal),

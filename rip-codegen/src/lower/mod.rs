@@ -220,7 +220,7 @@ impl<'m> Cx<'m> {
     /// A new local named `{block}_{suffix}`.
     pub(crate) fn local(&mut self, g: &GroupBuilder, suffix: &str, ty: Scalar, mutable: bool) -> LocalId {
         let name = self.locals.take(&format!("{}_{suffix}", self.model.blocks[g.block].id));
-        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.push(Local { name, ty, mutable, short: false });
         self.prog.locals.len() - 1
     }
 
@@ -234,7 +234,7 @@ impl<'m> Cx<'m> {
     /// The block's output local, declared by the caller.
     pub(crate) fn output_local(&mut self, b: BlockId, ty: Scalar, mutable: bool) -> LocalId {
         let name = self.block_local[b].clone().expect("live blocks have a local");
-        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.push(Local { name, ty, mutable, short: false });
         self.prog.locals.len() - 1
     }
 

@@ -196,14 +196,50 @@ impl<'a> Printer<'a> {
                 }
             },
             ExprKind::FixedMul(a, b, p) => {
-                let l = self.operand(a, 13);
-                let r = self.operand(b, 14);
+                // A short signal is multiplied as `int16_t` (promoted back to the constant's or the
+                // other operand's 32 bits), which tells an 8- or 16-bit chip's compiler the product
+                // needs only a 16×32-bit (or 16×16-bit) multiply.
+                let short = |e: &Expr, s: bool, min: u8| {
+                    if s && e.as_const().is_none() && !self.is_short(e) {
+                        format!("(int16_t){}", self.operand(e, UNARY))
+                    } else {
+                        self.operand(e, min)
+                    }
+                };
+                let mut l = short(a, p.short[0], 13);
+                let r = short(b, p.short[1], 14);
+                if l.starts_with("(int16_t)") && r.starts_with("(int16_t)") {
+                    // Two int16_t would multiply as `int`, 16 bits on those chips.
+                    l = format!("(int32_t){l}");
+                }
                 match (p.wide, p.shift) {
                     (false, 0) => (format!("{l} * {r}"), 13),
                     (false, s) => (format!("rip_q_shr({l} * {r}, {s}u)"), PRIMARY),
                     (true, s) => (format!("rip_q_shr64((int64_t){} * {r}, {s}u)", self.operand(a, UNARY)), PRIMARY),
                 }
             }
+        }
+    }
+
+    /// Whether `e` is already an `int16_t`: a short local, read (or read as a whole number).
+    fn is_short(&self, e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Read(Var::Local(i)) => self.prog.locals[*i].short,
+            ExprKind::Convert(a, Rounding::Exact) if matches!(e.ty, Scalar::Fixed(q) if q.frac == 0) => {
+                self.is_short(a)
+            }
+            _ => false,
+        }
+    }
+
+    /// The value stored into a short local, as an `int16_t` (the analysis proves it fits).
+    fn short_value(&self, e: &Expr) -> String {
+        match &e.kind {
+            _ if self.is_short(e) => self.expr(e),
+            ExprKind::Convert(a, _) if a.ty == Scalar::U16 && e.ty == Scalar::I32 => {
+                format!("(int16_t){}", self.operand(a, UNARY))
+            }
+            _ => format!("(int16_t){}", self.operand(e, UNARY)),
         }
     }
 
@@ -229,20 +265,23 @@ impl<'a> Printer<'a> {
                     let local = &self.prog.locals[*id];
                     let qual = if local.mutable { "" } else { "const " };
                     let note = self.note(Place::Local(*id));
-                    let _ = writeln!(
-                        out,
-                        "{mark}{pad}{qual}{} {} = {};{note}",
-                        c_type(local.ty),
-                        local.name,
-                        self.expr(value)
-                    );
+                    let (ty, value) = if local.short {
+                        ("int16_t", self.short_value(value))
+                    } else {
+                        (c_type(local.ty), self.expr(value))
+                    };
+                    let _ = writeln!(out, "{mark}{pad}{qual}{ty} {} = {value};{note}", local.name);
                 }
                 Stmt::Assign(place, value) => {
                     let note = match place {
                         Place::State(_) => self.note(*place),
                         _ => String::new(),
                     };
-                    let _ = writeln!(out, "{mark}{pad}{} = {};{note}", self.place(*place), self.expr(value));
+                    let value = match place {
+                        Place::Local(i) if self.prog.locals[*i].short => self.short_value(value),
+                        _ => self.expr(value),
+                    };
+                    let _ = writeln!(out, "{mark}{pad}{} = {value};{note}", self.place(*place));
                 }
                 Stmt::If(cond, then, otherwise) => {
                     let _ = writeln!(out, "{mark}{pad}if ({}) {{", self.expr(cond));

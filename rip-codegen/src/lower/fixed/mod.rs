@@ -20,6 +20,9 @@
 //!    first order. States accumulate theirs, so the command's bound grows with the steps
 //!    ([`ErrorBound`]).
 
+mod demand;
+mod rewrite;
+
 use crate::error::CodegenError;
 use crate::program::{
     BinaryOp, ErrorBound, Expr, ExprKind, FixedChoice, Local, Numeric, Place, Product, Program, Q, Rounding, Scalar,
@@ -30,7 +33,7 @@ use rip_model::ir::{BlockKind, Model};
 /// Relative margin on every range, for the rounding the fixed-point values add to the exact ones.
 pub const MARGIN: f64 = 1.0 / 65536.0;
 /// A constant multiplied in 32 bits keeps at least this many significant bits.
-pub const MIN_CONST_BITS: u32 = 16;
+pub const MIN_CONST_BITS: u32 = 15;
 /// The most fractional bits of any format (so that a product's shift stays below 64).
 const MAX_FRAC: i32 = 30;
 /// Steps of widening before a growing state counts as unbounded.
@@ -90,9 +93,17 @@ fn fixed(x: f64, q: Q) -> Expr {
     Expr::constant(Value::Fixed(raw(x, q), q))
 }
 
+/// The model's constant behind a float32 literal of the float program: the shortest decimal that
+/// reads back as it (`0.6f32` is 0.6000000238…; the model said 0.6). Fixed point is not bound to
+/// float32's rounding of it, and products of such constants stay exact where the model's are
+/// (800 · 0.6 = 480).
+fn decimal(x: f32) -> f64 {
+    format!("{x:?}").parse().expect("Debug prints a float that parses")
+}
+
 fn f32_const(e: &Expr) -> Option<f64> {
     match e.kind {
-        ExprKind::Const(Value::F32(x)) => Some(f64::from(x)),
+        ExprKind::Const(Value::F32(x)) => Some(decimal(x)),
         _ => None,
     }
 }
@@ -165,6 +176,8 @@ struct Walker<'p> {
     /// Everything each slot held in the step (its format covers it).
     seen_local: Vec<Option<Iv>>,
     seen_state: Vec<Option<Iv>>,
+    /// Everything each integer local held.
+    seen_int: Vec<Option<Iv>>,
     /// What each state's stores held before saturation (its format covers it).
     store_state: Vec<Option<Iv>>,
     /// The most fractional bits any value stored into a slot carries (more would be zeros).
@@ -173,8 +186,10 @@ struct Walker<'p> {
     /// Formats, once chosen.
     q_local: Vec<Option<Q>>,
     q_state: Vec<Option<Q>>,
-    /// States stored through a saturation, with their bound.
+    /// States whose range is a bound the lowering states ([`StateBound`](crate::program::StateBound)), with it.
     saturate: Vec<Option<Iv>>,
+    /// Of those, the ones a saturating store holds there (the others provably stay inside).
+    held: Vec<bool>,
     /// Count roundings and constant errors (off: propagate incoming state errors only).
     rounding: f64,
     /// Locals added by the translation (saturated stores).
@@ -187,6 +202,11 @@ struct Walker<'p> {
 /// Bits of the largest raw magnitude of `v` (fractional: log₂ of it, margin included).
 fn magnitude_bits(v: &Fx) -> f64 {
     (v.iv.mag() * (1.0 + MARGIN) * f64::from(frac(v.e.ty)).exp2() + 1.0).log2()
+}
+
+/// Whether the raw value of `v` provably fits a signed 16-bit word.
+fn fits16(v: &Fx) -> bool {
+    magnitude_bits(v) <= 15.0
 }
 
 /// Whether rounding a raw value of `bits` magnitude bits ([`magnitude_bits`]) by `shift` bits
@@ -232,7 +252,7 @@ impl<'p> Walker<'p> {
     fn range_raw(&self, e: &Expr) -> Iv {
         match &e.kind {
             ExprKind::Const(v) => match *v {
-                Value::F32(x) => Iv::point(f64::from(x)),
+                Value::F32(x) => Iv::point(decimal(x)),
                 Value::U16(n) => Iv::point(f64::from(n)),
                 Value::I32(n) => Iv::point(f64::from(n)),
                 Value::Fixed(r, q) => Iv::point(q.real(r)),
@@ -307,11 +327,13 @@ impl<'p> Walker<'p> {
             seen_local: vec![],
             seen_state: vec![],
             store_state: vec![],
+            seen_int: vec![],
             nat_local: vec![],
             nat_state: vec![],
             q_local: self.q_local.clone(),
             q_state: self.q_state.clone(),
             saturate: self.saturate.clone(),
+            held: self.held.clone(),
             rounding: self.rounding,
             new_locals: vec![],
             group: self.group,
@@ -340,8 +362,14 @@ impl<'p> Walker<'p> {
             ExprKind::Binary(op, a, b) if op.is_comparison() => {
                 let (x, y) = (self.range(a), self.range(b));
                 // a < b: a ≤ max b and b ≥ min a (closed ends: the formats only need bounds).
+                // |v| ≤ h also bounds v itself: v ∈ [−h, h].
                 let below = |a: &Expr, b: &Expr, x: Iv, y: Iv| {
-                    vec![((*a).clone(), Iv { lo: -inf, hi: y.hi }), ((*b).clone(), Iv { lo: x.lo, hi: inf })]
+                    let mut n =
+                        vec![((*a).clone(), Iv { lo: -inf, hi: y.hi }), ((*b).clone(), Iv { lo: x.lo, hi: inf })];
+                    if let Some(v) = abs_of(a) {
+                        n.push((v.clone(), Iv { lo: -y.hi, hi: y.hi }));
+                    }
+                    n
                 };
                 match op {
                     BinaryOp::Lt | BinaryOp::Le => (below(a, b, x, y), below(b, a, y, x)),
@@ -368,12 +396,12 @@ impl<'p> Walker<'p> {
                     let inside = self.saturate[*i].is_some_and(|b| b.contains(self.range(e)));
                     let v = self.value(e, Place::State(*i), build)?;
                     match (build, self.saturate[*i]) {
-                        (true, Some(b)) if is_float(self.prog.state[*i].ty) && !inside => {
+                        (true, Some(b)) if is_float(self.prog.state[*i].ty) && !inside && self.held[*i] => {
                             // Held at its bound: `next = v; state = next < lo ? lo : (next > hi ? hi : next)`.
                             let q = self.q_state[*i].expect("formats are chosen");
                             let name = format!("{}_next", self.prog.state[*i].name);
                             let id = self.prog.locals.len() + self.new_locals.len();
-                            self.new_locals.push(Local { name, ty: Scalar::Fixed(q), mutable: false });
+                            self.new_locals.push(Local { name, ty: Scalar::Fixed(q), mutable: false, short: false });
                             out.push(Stmt::Let(id, v));
                             let next = super::fold::read(Var::Local(id), Scalar::Fixed(q));
                             let (lo, hi) = (fixed(b.lo, q), fixed(b.hi, q));
@@ -421,6 +449,9 @@ impl<'p> Walker<'p> {
         let s = slot(place.var()).expect("locals and states");
         if !is_float(e.ty) {
             let iv = self.range(e);
+            if let Slot::Local(i) = s {
+                self.seen_int[i] = Some(self.seen_int[i].map_or(iv, |x| x.hull(iv)));
+            }
             self.env.set(s, (iv, 0.0));
             return Ok(if build { self.fx(e)?.e } else { e.clone() });
         }
@@ -506,8 +537,8 @@ impl<'p> Walker<'p> {
         match &e.kind {
             ExprKind::Const(Value::F32(x)) => {
                 let q = self.q_of(iv, "a constant")?;
-                let c = fixed(f64::from(*x), q);
-                let err = (f64::from(*x) - self.range_raw(&c).lo).abs() * self.rounding;
+                let c = fixed(decimal(*x), q);
+                let err = (decimal(*x) - self.range_raw(&c).lo).abs() * self.rounding;
                 out(c, err)
             }
             ExprKind::Const(_) => out(e.clone(), 0.0),
@@ -549,6 +580,12 @@ impl<'p> Walker<'p> {
             ExprKind::Binary(BinaryOp::Mul, a, b) => self.mul(a, b, iv, None),
             ExprKind::Binary(..) => {
                 Err(self.fail("fixed point has no division; this block needs `numeric = \"float32\"`".into()))
+            }
+            ExprKind::Select(c, t, f) if self.decided(c, t, f).is_some() => {
+                // A min or max whose operands' ranges do not overlap is one of them.
+                let arm = self.decided(c, t, f).expect("just checked");
+                let v = self.fx(arm)?;
+                out(v.e, v.err)
             }
             ExprKind::Select(c, t, f) => {
                 let c2 = self.fx(c)?;
@@ -622,8 +659,47 @@ impl<'p> Walker<'p> {
         }
     }
 
-    /// `e` for a store in format `q`: a sum is formed in `q` itself when it fits.
+    /// The arm a `min`/`max` selection always takes, when the ranges of what it compares do not
+    /// overlap (`x < 1 ? x : 1` with x ≤ 1 is x: where they meet, the arms are equal).
+    fn decided<'e>(&self, c: &Expr, t: &'e Expr, f: &'e Expr) -> Option<&'e Expr> {
+        let ExprKind::Binary(op, a, b) = &c.kind else { return None };
+        if !op.is_comparison() || !is_float(a.ty) {
+            return None;
+        }
+        let (x, y) = (self.range(a), self.range(b));
+        // The arm equal to the smaller operand, when one is never larger than the other.
+        let smaller: &Expr = if x.hi <= y.lo {
+            a
+        } else if y.hi <= x.lo {
+            b
+        } else {
+            return None;
+        };
+        let min = match op {
+            BinaryOp::Lt | BinaryOp::Le => (&**a, &**b) == (t, f),
+            _ => (&**a, &**b) == (f, t),
+        };
+        let max = match op {
+            BinaryOp::Lt | BinaryOp::Le => (&**a, &**b) == (f, t),
+            _ => (&**a, &**b) == (t, f),
+        };
+        let larger = if std::ptr::eq(smaller, &**a) { &**b } else { &**a };
+        let arm = match (min, max) {
+            (true, _) => smaller,
+            (_, true) => larger,
+            _ => return None,
+        };
+        [t, f].into_iter().find(|e| *e == arm)
+    }
+
+    /// `e` for a store in format `q`: a sum is formed in `q` itself when it fits, a product
+    /// lands in it with one rounding at most.
     fn fx_to(&self, e: &Expr, q: Q) -> Result<Fx, CodegenError> {
+        if let ExprKind::Binary(BinaryOp::Mul, a, b) = &e.kind
+            && is_float(e.ty)
+        {
+            return self.mul(a, b, self.range(e), Some(q));
+        }
         if let ExprKind::Binary(BinaryOp::Add | BinaryOp::Sub, ..) = e.kind
             && is_float(e.ty)
             && frac_bits(self.range(e)).is_some_and(|f| f >= q.frac)
@@ -669,7 +745,13 @@ impl<'p> Walker<'p> {
                 Ok(Fx { e, iv, err: a.err + b.err })
             }
             _ => match leaves.next().expect("one leaf per term") {
-                Some(f) => Ok(self.rescale(f, q)),
+                Some(f) => match &e.kind {
+                    // A product term lands in the sum's format directly.
+                    ExprKind::Binary(BinaryOp::Mul, a, b) if frac(f.e.ty) != q.frac => {
+                        Ok(self.rescale(self.mul(a, b, iv, Some(q))?, q))
+                    }
+                    _ => Ok(self.rescale(f, q)),
+                },
                 None => {
                     let c = f32_const(e).expect("a constant leaf");
                     let k = fixed(c, q);
@@ -693,10 +775,18 @@ impl<'p> Walker<'p> {
         };
         let fxx = self.fx(x)?;
         let Some(c) = c else {
-            // Two signals: in 32 bits when their magnitudes, shortened to at most
-            // 31 − MIN_CONST_BITS bits by dropping fractional bits, fit; else in 64.
+            // Two signals: in 32 bits when their magnitudes fit, after dropping fractional bits
+            // if they do not: of the longer one down to what the other leaves it (at least
+            // 31 − MIN_CONST_BITS bits), then of the other, then of the longer one again; else
+            // in 64.
             let fa = self.fx(a)?;
-            let (fa, fb) = (self.shorten(fa, 31 - MIN_CONST_BITS), self.shorten(fxx, 31 - MIN_CONST_BITS));
+            let a_longer = magnitude_bits(&fa) >= magnitude_bits(&fxx);
+            let (long, short) = if a_longer { (fa, fxx) } else { (fxx, fa) };
+            let room = |other: &Fx| (31.0 - magnitude_bits(other)).floor().max(0.0);
+            let long = self.shorten(long, room(&short).max(f64::from(31 - MIN_CONST_BITS)) as u32);
+            let short = self.shorten(short, room(&long) as u32);
+            let long = self.shorten(long, room(&short) as u32);
+            let (fa, fb) = if a_longer { (long, short) } else { (short, long) };
             let wide = magnitude_bits(&fa) + magnitude_bits(&fb) > 31.0;
             let (fa, fb) = if wide { (self.fx(a)?, self.fx(x)?) } else { (fa, fb) };
             let total = frac(fa.e.ty) + frac(fb.e.ty);
@@ -706,27 +796,39 @@ impl<'p> Walker<'p> {
                 ra * fb.err + rb * fa.err + fa.err * fb.err + if q.frac < total { self.round_err(q) } else { 0.0 };
             let shift = total - q.frac;
             let wide = shift > 0 && (wide || !headroom(magnitude_bits(&fa) + magnitude_bits(&fb), shift));
-            let p = Product { wide, shift };
+            let p = Product { wide, shift, short: [fits16(&fa), fits16(&fb)] };
             let e = Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(fa.e), Box::new(fb.e), p) };
             return Ok(Fx { e, iv, err });
         };
         if c == 0.0 {
             return Ok(Fx { e: fixed(0.0, want), iv, err: 0.0 });
         }
-        // The constant's format: as many bits as its own value allows, fewer if that makes a
-        // 32-bit product possible with at least MIN_CONST_BITS left to it, after dropping
-        // fractional bits of the signal down to 31 − MIN_CONST_BITS if it has more.
+        // The constant's format: the fractional bits that make the product land in `want`
+        // (no shift), within what keeps MIN_CONST_BITS significant bits of the constant (or
+        // keeps it exact) and a 32-bit product. A constant with trailing zero bits may take fewer
+        // than none: 320 · x in Q16, x in Q22, is 5 · x's raw value. If no format fits, the
+        // signal's fractional bits are dropped down to 31 − MIN_CONST_BITS bits first; if still
+        // none, the product is formed in 64 bits.
         let own = frac_bits(Iv::point(c)).expect("a float32 constant fits") as i32;
-        let try_narrow = |fx: &Fx| {
-            let x_raw = (magnitude_bits(fx)).exp2();
-            let fc = ((RAW_MAX / x_raw / c.abs()).log2().floor() as i32).min(own);
-            (fc >= 0 && c.abs() * f64::from(fc).exp2() >= f64::from(MIN_CONST_BITS - 1).exp2()).then_some(fc)
+        let exact = exact_frac(c, own);
+        let fewest = ((f64::from(MIN_CONST_BITS - 1) - c.abs().log2()).ceil() as i32).max(0);
+        let fewest = exact.map_or(fewest, |fe| fe.min(fewest));
+        let choose = |fx: &Fx| {
+            let qx = i32::from(frac(fx.e.ty));
+            // Without a wanted format, an exact product takes the bits it has, no more.
+            let want = match (to, exact) {
+                (None, Some(fe)) => i32::from(want.frac).min((qx + fe).max(0)),
+                _ => i32::from(want.frac),
+            };
+            let most = ((RAW_MAX / magnitude_bits(fx).exp2() / c.abs()).log2().floor() as i32).min(own);
+            let least = fewest.max(-qx);
+            (least <= most).then(|| (want - qx).clamp(least, most))
         };
-        let (fxx, fc, wide) = match try_narrow(&fxx) {
+        let (fxx, fc, wide) = match choose(&fxx) {
             Some(fc) => (fxx, fc, false),
             None => {
                 let short = self.shorten(fxx, 31 - MIN_CONST_BITS);
-                match try_narrow(&short) {
+                match choose(&short) {
                     Some(fc) => (short, fc, false),
                     None => (self.fx(x)?, own, true),
                 }
@@ -735,14 +837,14 @@ impl<'p> Walker<'p> {
         let qx = Q::q32(frac(fxx.e.ty));
         let total = (fc + i32::from(qx.frac)) as u8;
         let q = Q::q32(want.frac.min(total));
-        let qc = Q::q32(fc as u8);
-        let k = fixed(c, qc);
-        let cq = self.range_raw(&k).lo;
+        let k_raw = (c * f64::from(fc).exp2()).round();
+        let k = Expr::constant(Value::Fixed(k_raw as i32, Q::q32(fc.max(0) as u8)));
+        let cq = k_raw * f64::from(-fc).exp2();
         let round = if q.frac < total { self.round_err(q) } else { 0.0 };
         let err = (c - cq).abs() * fxx.iv.mag() * self.rounding + cq.abs() * fxx.err + round;
         let shift = total - q.frac;
-        let wide = shift > 0 && (wide || !headroom((cq.abs() * f64::from(fc).exp2()).log2() + magnitude_bits(&fxx), shift));
-        let p = Product { wide, shift };
+        let wide = shift > 0 && (wide || !headroom(k_raw.abs().log2() + magnitude_bits(&fxx), shift));
+        let p = Product { wide, shift, short: [false, fits16(&fxx)] };
         Ok(Fx { e: Expr { ty: Scalar::Fixed(q), kind: ExprKind::FixedMul(Box::new(k), Box::new(fxx.e), p) }, iv, err })
     }
 
@@ -820,6 +922,24 @@ fn exact_bound(op: BinaryOp, c: f64, x: &Expr) -> Expr {
     Expr::constant(Value::Fixed(r.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32, q))
 }
 
+/// The fewest fractional bits (negative: a power of two to spare) at which `c` is an integer
+/// below 2^31, if it is one with at most `most`.
+fn exact_frac(c: f64, most: i32) -> Option<i32> {
+    (-30..=most).find(|&f| {
+        let k = c * f64::from(f).exp2();
+        k.fract() == 0.0 && k.abs() < 2_147_483_648.0
+    })
+}
+
+/// `v` when `e` is `|v|` as the lowering writes it (`v < 0 ? −v : v`).
+fn abs_of(e: &Expr) -> Option<&Expr> {
+    let ExprKind::Select(c, t, f) = &e.kind else { return None };
+    let ExprKind::Binary(BinaryOp::Lt, v, zero) = &c.kind else { return None };
+    let is_zero = matches!(zero.kind, ExprKind::Const(Value::F32(z)) if z == 0.0);
+    let negated = matches!(&t.kind, ExprKind::Unary(UnaryOp::Neg, n) if n == v);
+    (is_zero && negated && f == v).then_some(v)
+}
+
 fn mirror(op: BinaryOp) -> BinaryOp {
     match op {
         BinaryOp::Lt => BinaryOp::Gt,
@@ -847,11 +967,12 @@ pub struct Errors {
 /// At the block of the first signal whose range does not fit, or of a state that grows without
 /// bound.
 pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
+    let prog = &rewrite::rewrite(prog);
     let init: Vec<(Iv, f64)> = prog
         .state
         .iter()
         .map(|f| match f.init {
-            Some(Value::F32(x)) => (Iv::point(f64::from(x)), 0.0),
+            Some(Value::F32(x)) => (Iv::point(decimal(x)), 0.0),
             _ => (Iv::bool(), 0.0),
         })
         .collect();
@@ -862,11 +983,13 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         seen_local: vec![None; prog.locals.len()],
         seen_state: vec![None; prog.state.len()],
         store_state: vec![None; prog.state.len()],
+        seen_int: vec![None; prog.locals.len()],
         nat_local: vec![None; prog.locals.len()],
         nat_state: vec![None; prog.state.len()],
         q_local: vec![None; prog.locals.len()],
         q_state: vec![None; prog.state.len()],
         saturate: vec![None; prog.state.len()],
+        held: vec![true; prog.state.len()],
         rounding: 1.0,
         new_locals: vec![],
         group: 0,
@@ -935,24 +1058,63 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         w.group = prog.step.iter().position(|g| g.origin.block == f.origin.block).unwrap_or(0);
         w.q_state[i] = Some(w.q_of(iv, &format!("`{}`", f.name))?);
     }
-    for _ in 0..ROUNDS {
+    // Then fewer where no reader uses more (`demand`), once the stored ones are known: a reader
+    // of a format still too wide would ask for less than it needs.
+    let mut by_readers = false;
+    for _ in 0..2 * ROUNDS {
         w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
         w.nat_local = vec![None; prog.locals.len()];
         w.nat_state = vec![None; prog.state.len()];
         w.store_state = vec![None; prog.state.len()];
-        walk(&mut w, true)?;
+        let step = walk(&mut w, true)?;
+        let used = demand::demands(prog, &step, &w.new_locals);
         w.new_locals.clear();
         let mut changed = false;
-        for (q, n) in w.q_local.iter_mut().zip(&w.nat_local).chain(w.q_state.iter_mut().zip(&w.nat_state)) {
-            if let (Some(qq), Some(n)) = (q.as_mut(), n)
-                && *n < qq.frac
-            {
-                qq.frac = *n;
+        let locals = w.q_local.iter_mut().zip(&w.nat_local).zip(&used.locals);
+        for ((q, n), d) in locals.chain(w.q_state.iter_mut().zip(&w.nat_state).zip(&used.state)) {
+            let Some(q) = q.as_mut() else { continue };
+            let d = if by_readers { *d } else { None };
+            let bits = [*n, d].into_iter().flatten().fold(q.frac, u8::min);
+            if bits < q.frac {
+                q.frac = bits;
                 changed = true;
             }
         }
         if !changed {
-            break;
+            if by_readers {
+                break;
+            }
+            by_readers = true;
+        }
+    }
+    // A bound the lowering states holds without a saturation where the block computes exactly:
+    // no value it reads is rounded on the way into a sum, so the identities its proof rests on
+    // (a clamped PID's I = u − P − D) hold for the fixed-point values too; their rounding only
+    // widens the bound by the terms' errors, which must still fit the format.
+    let trial = {
+        w.env = Env { locals: vec![None; prog.locals.len()], state: states.iter().map(|&s| (s, 0.0)).collect() };
+        w.err_local = vec![0.0; prog.locals.len()];
+        let t = walk(&mut w, true)?;
+        w.new_locals.clear();
+        t
+    };
+    for b in &prog.state_bounds {
+        let (i, f) = (b.state, &prog.state[b.state]);
+        let (Some(bound), Some(q)) = (w.saturate[i], w.q_state[i]) else { continue };
+        let Some(g) = prog.step.iter().position(|g| g.origin.block == f.origin.block) else { continue };
+        let slack_err: f64 = b
+            .slack
+            .iter()
+            .map(|e| {
+                slot(read_var(e)).map_or(f64::INFINITY, |s| match s {
+                    Slot::Local(l) => w.err_local[l],
+                    Slot::State(_) => f64::INFINITY,
+                })
+            })
+            .sum();
+        let widened = Iv { lo: bound.lo - slack_err - q.resolution(), hi: bound.hi + slack_err + q.resolution() };
+        if !rounds_a_read(&trial[g]) && frac_bits(widened).is_some_and(|fr| fr >= q.frac) {
+            w.held[i] = false;
         }
     }
     // 3. The translation, then the errors: one step from exact states, and what those errors
@@ -985,11 +1147,23 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
             l.ty = Scalar::Fixed(*q);
         }
     }
+    // Locals whose raw values fit 16 bits, for the C backend.
+    for (i, l) in out.locals.iter_mut().enumerate() {
+        let raw = match l.ty {
+            Scalar::I32 => w.seen_int[i],
+            Scalar::Fixed(q) => w.seen_local[i].map(|iv| {
+                let k = (1.0 + MARGIN) * f64::from(q.frac).exp2();
+                Iv { lo: iv.lo * k - 1.0, hi: iv.hi * k + 1.0 }
+            }),
+            _ => None,
+        };
+        l.short = raw.is_some_and(|r| r.lo >= -32767.0 && r.hi <= 32767.0);
+    }
     out.locals.extend(new_locals);
     for (i, f) in out.state.iter_mut().enumerate() {
         if let (Some(q), Some(Value::F32(x))) = (w.q_state[i], f.init) {
             f.ty = Scalar::Fixed(q);
-            f.init = Some(Value::Fixed(raw(f64::from(x), q), q));
+            f.init = Some(Value::Fixed(raw(decimal(x), q), q));
         }
     }
     out.block_values = prog
@@ -999,7 +1173,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
             let e = match (&e.kind, e.ty) {
                 (ExprKind::Read(Var::Local(i)), Scalar::F32) => super::fold::read(Var::Local(*i), out.locals[*i].ty),
                 (ExprKind::Const(Value::F32(x)), _) => {
-                    let x = f64::from(*x);
+                    let x = decimal(*x);
                     fixed(x, Q::q32(frac_bits(Iv::point(x)).unwrap_or(0)))
                 }
                 _ => e.clone(),
@@ -1009,8 +1183,16 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         .collect();
     out.state_bounds.clear();
     let mut choices = Vec::new();
+    // Integer locals too, as whole numbers (Q0), so that the table shows every signal's range;
+    // a local kept in 16 bits shows its 16-bit word.
     for (i, l) in prog.locals.iter().enumerate() {
-        if let (Some(q), Some(iv), Some(g)) = (w.q_local[i], w.seen_local[i], group_of_local(prog, i)) {
+        let (q, iv) = match (w.q_local[i], w.seen_local[i], w.seen_int[i]) {
+            (Some(q), Some(iv), _) => (q, iv),
+            (None, _, Some(iv)) if l.ty == Scalar::I32 => (Q::q32(0), iv),
+            _ => continue,
+        };
+        let q = if out.locals[i].short { Q { word: 16, ..q } } else { q };
+        if let Some(g) = group_of_local(prog, i) {
             choices.push(FixedChoice {
                 place: Place::Local(i),
                 signal: l.name.clone(),
@@ -1019,6 +1201,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
                 hi: iv.hi,
                 q,
                 saturated: None,
+                bounded: None,
                 error: err_local_step[i],
             });
         }
@@ -1027,6 +1210,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         if let Some(q) = w.q_state[i] {
             let why =
                 w.saturate[i].and_then(|_| prog.state_bounds.iter().find(|b| b.state == i)).map(|b| b.why.clone());
+            let (saturated, bounded) = if w.held[i] { (why, None) } else { (None, why) };
             choices.push(FixedChoice {
                 place: Place::State(i),
                 signal: f.name.clone(),
@@ -1034,7 +1218,8 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
                 lo: states[i].lo,
                 hi: states[i].hi,
                 q,
-                saturated: why,
+                saturated,
+                bounded,
                 error: per_step_state[i],
             });
         }
@@ -1057,6 +1242,43 @@ fn walk(w: &mut Walker, build: bool) -> Result<Vec<Vec<Stmt>>, CodegenError> {
         out.push(w.stmts(&g.stmts, build)?);
     }
     Ok(out)
+}
+
+/// The variable an expression reads, if it is a plain read.
+fn read_var(e: &Expr) -> Var {
+    match e.kind {
+        ExprKind::Read(v) => v,
+        _ => Var::Param(usize::MAX),
+    }
+}
+
+/// Whether `stmts` round a value they read on its way into an arithmetic expression
+/// (comparisons aside): the value then enters two expressions rounded differently.
+fn rounds_a_read(stmts: &[Stmt]) -> bool {
+    fn direct_read(e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Read(Var::Local(_) | Var::State(_)) => true,
+            ExprKind::Unary(UnaryOp::Neg, a) => direct_read(a),
+            ExprKind::Select(_, a, b) => direct_read(a) || direct_read(b),
+            _ => false,
+        }
+    }
+    fn expr(e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Const(_) | ExprKind::Read(_) => false,
+            ExprKind::Binary(op, ..) if op.is_comparison() => false,
+            ExprKind::Convert(a, Rounding::HalfUp | Rounding::Floor) if matches!(e.ty, Scalar::Fixed(_)) => {
+                direct_read(a) || expr(a)
+            }
+            ExprKind::Unary(_, a) | ExprKind::Convert(a, _) => expr(a),
+            ExprKind::Binary(_, a, b) | ExprKind::FixedMul(a, b, _) => expr(a) || expr(b),
+            ExprKind::Select(c, a, b) => expr(c) || expr(a) || expr(b),
+        }
+    }
+    stmts.iter().any(|s| match s {
+        Stmt::Let(_, e) | Stmt::Assign(_, e) => expr(e),
+        Stmt::If(c, a, b) => expr(c) || rounds_a_read(a) || rounds_a_read(b),
+    })
 }
 
 fn group_of_local(prog: &Program, id: usize) -> Option<usize> {
