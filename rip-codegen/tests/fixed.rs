@@ -80,10 +80,12 @@ fn mil_fixed_and_every_sil_agree_bit_for_bit_and_a_narrowed_format_is_caught() {
     }
     assert!(r.verdicts.behaviour.is_pass(), "{}", r.verdicts.terminal(false));
 
-    // The proportional term one fractional bit narrower than its proven format: one shift less.
+    // The integrator's increment one fractional bit narrower than its proven format (Q9.22 from
+    // 16777 · e in Q24): one shift more, so every later reader takes it at half its value.
     let mut c = units[0].clone();
     let name = "paper_rip_tuned_fixed.c";
-    assert!(c.patch(name, "rip_q_shr(pid_p, 4u)", "rip_q_shr(pid_p, 3u)"), "the line is there");
+    let line = "rip_q_shr(INT32_C(16777) * error, 2u)";
+    assert!(c.patch(name, line, "rip_q_shr(INT32_C(16777) * error, 3u)"), "the line is there");
     let r = verify::verify(&model, &[c], 500).expect("runs");
     let p = r.pairs.iter().find(|p| p.a == "MIL-fixed").expect("the pair");
     assert!(!p.pass, "{p:?}");

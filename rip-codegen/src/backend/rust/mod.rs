@@ -368,7 +368,9 @@ pub fn crate_files(prog: &Program, meta: &Meta) -> Vec<Marked> {
 }
 
 /// What lowering needs to know for the Rust crate: no timer, so a fixed PWM resolution that
-/// `hal::Board` scales to the PWM's own range.
+/// `hal::Board` scales to the PWM's own range. It counts as overridable, as the portable C core's
+/// does, so that the two cores are one program: a fixed-point core does not fold a period that
+/// the user may change into its arithmetic, and SIL-C and SIL-Rust stay bit for bit the same.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RustCrate;
 
@@ -377,7 +379,7 @@ impl crate::lower::TargetInfo for RustCrate {
         let counts = crate::target::PORTABLE_PWM_PERIOD;
         Ok(crate::lower::PwmPeriod {
             counts,
-            overridable: false,
+            overridable: true,
             doc: format!(
                 "{} requested. Duty is given in steps of 1/{counts}; `hal::Board` passes it to \
                  `SetDutyCycle::set_duty_cycle_fraction`, which scales it to the PWM's own range",
