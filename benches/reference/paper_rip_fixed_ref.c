@@ -28,7 +28,7 @@
  */
 #include <stdint.h>
 
-#if defined(__AVR__)
+#if defined(__AVR__) || defined(RIP_REF_AVR)
 #include "paper_rip_avr_tuned_fixed.h"
 #define REF(x) paper_rip_avr_tuned_fixed_##x
 #define ADC_MAX 1023u

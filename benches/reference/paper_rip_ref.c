@@ -1,8 +1,10 @@
 /*
  * paper_rip_ref.c - the paper's controller written by hand, as tight as a careful engineer would
  * write it, with the semantics of the generated core (examples/paper-rip-m4.toml on the Cortex-M4F,
- * examples/paper-rip-avr.toml on the ATmega328P): the same header, state, inputs and outputs, and
- * the same outputs for every input (the bench checks this step for step).
+ * examples/paper-rip-avr.toml on the ATmega328P; with RIP_REF_TUNED defined, the tuned gains of
+ * examples/paper-rip-tuned.toml and examples/paper-rip-avr-tuned-fixed.toml in float32): the same
+ * header, state, inputs and outputs, and the same outputs for every input (the bench checks this
+ * step for step).
  *
  * Where it is tighter than the generated code:
  *   - the error and the tolerance gate in 16-bit integers (the error of an ADC count against an
@@ -12,7 +14,29 @@
  *     underflow here: |inc| >= ki*T for a non-zero integer error, |excess| >= one ulp of 1);
  *   - no min(|u|, 1) before the dead-zone compensation: u is already clamped to [-1, 1].
  */
-#if defined(__AVR__)
+#if defined(RIP_REF_TUNED) && defined(__AVR__)
+/* The tuned gains (examples/paper-rip-avr-tuned-fixed.toml with numeric = "float32"). */
+#include "paper_rip_avr_tuned.h"
+#define REF(x) paper_rip_avr_tuned_##x
+#define ADC_MAX 1023u
+#define SETPOINT 512
+#define LIMIT 28u
+#define KP 0.04f
+#define KI_T 0.004f
+#define KD_T 0.2f
+#define PERIOD PAPER_RIP_AVR_TUNED_MOTOR_PWM_PERIOD
+#elif defined(RIP_REF_TUNED)
+/* The tuned gains (examples/paper-rip-tuned.toml). */
+#include "paper_rip_tuned.h"
+#define REF(x) paper_rip_tuned_##x
+#define ADC_MAX 4095u
+#define SETPOINT 2048
+#define LIMIT 114u
+#define KP 0.01f
+#define KI_T 0.001f
+#define KD_T 0.05f
+#define PERIOD PAPER_RIP_TUNED_MOTOR_PWM_PERIOD
+#elif defined(__AVR__)
 #include "paper_rip_avr.h"
 #define REF(x) paper_rip_avr_##x
 #define ADC_MAX 1023u

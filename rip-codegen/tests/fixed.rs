@@ -91,3 +91,115 @@ fn mil_fixed_and_every_sil_agree_bit_for_bit_and_a_narrowed_format_is_caught() {
     assert!(!p.pass, "{p:?}");
     assert!(r.verdicts.equivalence.is_fail());
 }
+
+/// The ATmega328P example's core, as its PIL build lowers it.
+fn avr_core() -> (rip_model::ir::Model, String, rip_codegen::program::Program, Vec<(String, String)>) {
+    let (model, text) = common::load("paper-rip-avr-tuned-fixed");
+    let (program, files) =
+        rip_codegen::pil::files(&model, text.as_bytes(), rip_codegen::pil::Chip::Atmega328p).expect("generates");
+    (model, text, program, files)
+}
+
+/// Every rounding of the step (a narrowing conversion or a shifted product) and every 64-bit product.
+fn roundings(prog: &rip_codegen::program::Program) -> (usize, usize) {
+    use rip_codegen::program::{Expr, ExprKind, Rounding, Stmt};
+    fn expr(e: &Expr, n: &mut (usize, usize)) {
+        match &e.kind {
+            ExprKind::Const(_) | ExprKind::Read(_) => {}
+            ExprKind::Convert(a, r) => {
+                n.0 += usize::from(matches!(r, Rounding::HalfUp | Rounding::Floor));
+                expr(a, n);
+            }
+            ExprKind::Unary(_, a) => expr(a, n),
+            ExprKind::Binary(_, a, b) => {
+                expr(a, n);
+                expr(b, n);
+            }
+            ExprKind::FixedMul(a, b, p) => {
+                n.0 += usize::from(p.shift > 0);
+                n.1 += usize::from(p.wide);
+                expr(a, n);
+                expr(b, n);
+            }
+            ExprKind::Select(c, a, b) => {
+                expr(c, n);
+                expr(a, n);
+                expr(b, n);
+            }
+        }
+    }
+    fn stmts(s: &[Stmt], n: &mut (usize, usize)) {
+        for s in s {
+            match s {
+                Stmt::Let(_, e) | Stmt::Assign(_, e) => expr(e, n),
+                Stmt::If(c, a, b) => {
+                    expr(c, n);
+                    stmts(a, n);
+                    stmts(b, n);
+                }
+            }
+        }
+    }
+    let mut n = (0, 0);
+    for g in &prog.step {
+        stmts(&g.stmts, &mut n);
+    }
+    n
+}
+
+#[test]
+fn the_avr_example_computes_as_a_hand_written_fixed_point_pid() {
+    let (_, _, prog, files) = avr_core();
+    // P, I, D, their sum and the output in one format: the terms add without a shift, and the
+    // one rounding of the step is the duty's, to compare counts. No 64-bit product.
+    let q = |name: &str| prog.fixed.iter().find(|c| c.signal == name).unwrap_or_else(|| panic!("{name}")).q;
+    for s in ["pid_p", "pid_d", "pid_inc", "pid_unsat", "pid_excess", "pid_integ", "pid"] {
+        assert_eq!(q(s), q("pid_unsat"), "{s}");
+    }
+    assert_eq!(roundings(&prog), (1, 0), "one rounding, no 64-bit product");
+    // The clamped integrator keeps its bound without a saturating store: the block is exact.
+    let integ = prog.fixed.iter().find(|c| c.signal == "pid_integ").unwrap();
+    assert!(integ.saturated.is_none() && integ.bounded.is_some(), "{integ:?}");
+    assert!(prog.locals.iter().all(|l| !l.name.ends_with("_next")));
+    // The duty's factor taken into its sum (no `motor_duty` local), the ADC path in 16 bits.
+    assert!(prog.locals.iter().all(|l| l.name != "motor_duty" && l.name != "error_f"));
+    let core = &files.iter().find(|(p, _)| p == "paper_rip_avr_tuned_fixed.c").expect("the core").1;
+    for line in ["const int16_t error = ", "INT32_C(31457280) + INT32_C(5) * motor_m, 16u)"] {
+        assert!(core.contains(line), "no `{line}` in\n{core}");
+    }
+    // Where the period may be overridden (the portable core), it is not folded in.
+    let portable = common::generate("paper-rip-avr-tuned-fixed", "c").expect("generates");
+    assert!(portable.program.locals.iter().any(|l| l.name == "motor_duty"));
+}
+
+#[test]
+fn the_hand_written_fixed_reference_matches_the_generated_core() {
+    if tools::require_or_skip(tools::GCC).is_none() {
+        return;
+    }
+    let reference = std::fs::read_to_string(common::root().join("benches/reference/paper_rip_fixed_ref.c")).unwrap();
+    // Both of its variants, built for the host, against MIL-fixed on the verify sequences
+    // (scenarios and 2000 random steps over the whole ADC range).
+    for (example, chip, define) in [
+        ("paper-rip-avr-tuned-fixed", rip_codegen::pil::Chip::Atmega328p, "#define RIP_REF_AVR 1\n"),
+        ("paper-rip-tuned-fixed", rip_codegen::pil::Chip::CortexM4, ""),
+    ] {
+        let (model, text) = common::load(example);
+        let (program, files) = rip_codegen::pil::files(&model, text.as_bytes(), chip).expect("generates");
+        let files: Vec<rip_codegen::emit::GeneratedFile> = files
+            .into_iter()
+            .map(|(path, text)| rip_codegen::emit::GeneratedFile { path, contents: text.into_bytes() })
+            .collect();
+        let generated = Unit { kind: Kind::C, files, program };
+        let mut hand = generated.clone();
+        let core = format!("{}.c", hand.program.name);
+        hand.files.iter_mut().find(|f| f.path == core).expect("the core").contents =
+            format!("{define}{reference}").into_bytes();
+        let r = verify::verify(&model, &[generated, hand], 2000).expect("runs");
+        let pairs: Vec<_> = r.pairs.iter().filter(|p| p.a == "MIL-fixed").collect();
+        assert_eq!(pairs.len(), 2);
+        for p in pairs {
+            assert!(p.pass && p.max_abs == 0.0 && p.steps > 1000, "{example}: {p:?}");
+        }
+    }
+}

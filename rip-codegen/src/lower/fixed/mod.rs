@@ -1325,6 +1325,30 @@ mod tests {
     }
 
     #[test]
+    fn a_value_rounded_on_its_way_into_a_sum_is_seen() {
+        let (q22, q23) = (Scalar::Fixed(Q::q32(22)), Scalar::Fixed(Q::q32(23)));
+        let integ = super::super::fold::read(Var::State(0), q23);
+        let p = super::super::fold::read(Var::Local(1), q22);
+        let rounded = Expr { ty: q22, kind: ExprKind::Convert(Box::new(integ.clone()), Rounding::HalfUp) };
+        let sum = |a: Expr, b: Expr| Expr { ty: q22, kind: ExprKind::Binary(BinaryOp::Add, Box::new(a), Box::new(b)) };
+        // unsat = P + round(I): I enters this sum rounded, its update unrounded.
+        assert!(rounds_a_read(&[Stmt::Let(0, sum(p.clone(), rounded.clone()))]));
+        // A rounded product is a value of its own; a comparison may floor what it compares.
+        let k = Expr::constant(Value::Fixed(3, Q::q32(0)));
+        let product = Expr {
+            ty: q22,
+            kind: ExprKind::FixedMul(
+                Box::new(k),
+                Box::new(integ),
+                Product { wide: false, shift: 1, short: [false; 2] },
+            ),
+        };
+        let cmp =
+            Expr { ty: Scalar::Bool, kind: ExprKind::Binary(BinaryOp::Lt, Box::new(rounded), Box::new(p.clone())) };
+        assert!(!rounds_a_read(&[Stmt::Let(0, sum(p, product)), Stmt::If(cmp, vec![], vec![])]));
+    }
+
+    #[test]
     fn comparisons_with_constants_are_exact_on_the_grid() {
         let x = super::super::fold::read(Var::Local(0), Scalar::Fixed(Q::q32(2)));
         // x < 0.3 on a grid of 0.25: raw < 2 (0.25 < 0.3, 0.5 is not).
