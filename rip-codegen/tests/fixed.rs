@@ -203,3 +203,20 @@ fn the_hand_written_fixed_reference_matches_the_generated_core() {
         }
     }
 }
+
+#[test]
+fn the_f2812_readme_says_which_operations_iqmath_computes_alike() {
+    let readme = |example: &str| {
+        let g = common::generate(example, "f2812").expect("generates");
+        String::from_utf8(g.files.iter().find(|f| f.path == "README.md").expect("a README").contents.clone()).unwrap()
+    };
+    let fixed = readme(EXAMPLE);
+    assert!(fixed.contains("## Fixed point and IQmath"), "{fixed}");
+    for row in
+        ["`_IQsat(x, hi, lo)` | yes", "`_IQNmpyI32(c, x)` | yes", "`_IQint` and `_IQNint` truncate | no: portable C"]
+    {
+        assert!(fixed.contains(row), "no `{row}` in\n{fixed}");
+    }
+    // The float32 core's README has no such section.
+    assert!(!readme("paper-rip-tuned").contains("IQmath"));
+}

@@ -40,6 +40,36 @@ pub fn group_comment(prog: &Program, g: &Group, max: usize) -> Vec<String> {
     lines
 }
 
+/// `Q9.22 in [-20.47, 20.48]`: a fixed-point signal's format and proven range, and how the range
+/// is held when interval arithmetic alone does not prove it.
+pub fn fixed_format(c: &crate::program::FixedChoice) -> String {
+    let held = match (&c.saturated, &c.bounded) {
+        (Some(_), _) => ", saturated",
+        (None, Some(_)) => ", bounded",
+        (None, None) => "",
+    };
+    // `+ 0.0` prints −0 as 0.
+    format!("{} in [{}, {}]{held}", c.q, crate::lower::num(c.lo + 0.0), crate::lower::num(c.hi + 0.0))
+}
+
+/// The format of a state field of a fixed-point program, for the struct's field comment.
+pub fn state_format(prog: &Program, state: usize) -> Option<String> {
+    let place = crate::program::Place::State(state);
+    prog.fixed.iter().find(|c| c.place == place).map(fixed_format)
+}
+
+/// `Formats: pid Q9.22 in [-1, 1]; …`: the formats of the locals a group computes, one
+/// paragraph for a backend that cannot comment each line (Rust, after rustfmt).
+pub fn group_formats(prog: &Program, g: &Group) -> Option<String> {
+    let list: Vec<String> = prog
+        .fixed
+        .iter()
+        .filter(|c| matches!(c.place, crate::program::Place::Local(_)) && c.origin.block == g.origin.block)
+        .map(|c| format!("{} {}", c.signal, fixed_format(c)))
+        .collect();
+    (!list.is_empty()).then(|| format!("Fixed point: {}.", list.join("; ")))
+}
+
 /// A duration for people: `10 ms`, `250 us`, `2 s`.
 pub fn duration(seconds: f64) -> String {
     let (v, unit) = if seconds >= 1.0 {

@@ -146,6 +146,8 @@ struct Readme<'a> {
     file: String,
     sha256: &'a str,
     facts: Vec<String>,
+    /// Fixed point and IQmath, Markdown (empty for a float32 core).
+    numbers: String,
 }
 
 /// The register header, its definitions and the linker command file, copied as they are.
@@ -470,6 +472,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         file: comment(&prog.file, 90),
         sha256: &meta.sha256,
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
+        numbers: crate::backend::c::iqmath::readme_note(prog),
     };
     let fw = FirmwareH { name, version: meta.version };
     let render = |r: Result<String, askama::Error>| r.expect("F2812 templates render");

@@ -33,11 +33,9 @@ fn shr_text(x: &str, s: u8) -> String {
     if s == 0 { x.to_string() } else { format!("rip_q_shr({x}, {s}u)") }
 }
 
-/// `/* Q12.19 in [-2047, 2048] */`, and why a store saturates.
+/// `/* Q12.19 in [-2047, 2048] */`, and how the range is held ([`crate::backend::fixed_format`]).
 pub fn fixed_note(c: &crate::program::FixedChoice) -> String {
-    let sat = if c.saturated.is_some() { ", saturated" } else { "" };
-    // `+ 0.0` prints −0 as 0.
-    format!("/* {} in [{}, {}]{sat} */", c.q, crate::lower::num(c.lo + 0.0), crate::lower::num(c.hi + 0.0))
+    format!("/* {} */", crate::backend::fixed_format(c))
 }
 
 /// The fixed-point helpers a program uses, as C (empty for a float program).
@@ -246,6 +244,11 @@ impl<'a> Printer<'a> {
     /// A line comment for a statement writing `place`: its fixed-point format and range.
     fn note(&self, place: Place) -> String {
         match self.prog.fixed.iter().find(|c| c.place == place) {
+            // A local kept in an int16_t shows its 16-bit word.
+            Some(c) if matches!(place, Place::Local(i) if self.prog.locals[i].short) => {
+                let c = crate::program::FixedChoice { q: crate::program::Q { word: 16, ..c.q }, ..c.clone() };
+                format!(" {}", fixed_note(&c))
+            }
             Some(c) => format!(" {}", fixed_note(c)),
             None => String::new(),
         }

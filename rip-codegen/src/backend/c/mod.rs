@@ -5,6 +5,7 @@
 //! carries a [`trace::mark`](crate::trace::mark), stripped when the trace is collected.
 
 pub mod expr;
+pub mod iqmath;
 
 use super::text::{block_comment, comment};
 use super::{Meta, duration};
@@ -100,7 +101,14 @@ fn numbers(prog: &Program) -> Vec<String> {
 }
 
 /// Aligned field declarations of one struct.
-fn struct_view(file: &str, doc: &str, type_name: String, fields: &[Field], empty_doc: &str) -> StructView {
+fn struct_view(
+    file: &str,
+    doc: &str,
+    type_name: String,
+    fields: &[Field],
+    formats: &[Option<String>],
+    empty_doc: &str,
+) -> StructView {
     if fields.is_empty() {
         return StructView {
             doc: doc.to_string(),
@@ -114,16 +122,18 @@ fn struct_view(file: &str, doc: &str, type_name: String, fields: &[Field], empty
     let fields = fields
         .iter()
         .zip(decls)
-        .map(|(f, d)| FieldView {
+        .enumerate()
+        .map(|(i, (f, d))| FieldView {
             mark: mark(&[f.origin.block]),
             decl: format!("{d:dw$}"),
             doc: format!(
-                "{} ({}, {}:{}): {}",
+                "{} ({}, {}:{}): {}{}",
                 f.origin.id,
                 f.origin.kind,
                 comment(file, COMMENT_MAX),
                 f.origin.line,
-                comment(&f.doc, COMMENT_MAX)
+                comment(&f.doc, COMMENT_MAX),
+                formats.get(i).cloned().flatten().map_or(String::new(), |q| format!("; {q}")),
             ),
         })
         .collect();
@@ -156,6 +166,7 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
             "Raw sensor readings, sampled at the start of each period.",
             format!("{name}_in"),
             &prog.inputs,
+            &[],
             "the model reads no sensor",
         ),
         struct_view(
@@ -163,6 +174,7 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
             &format!("What the controller remembers between periods; set up by {name}_init()."),
             format!("{name}_state"),
             &prog.state,
+            &(0..prog.state.len()).map(|i| crate::backend::state_format(prog, i)).collect::<Vec<_>>(),
             "the model has no state",
         ),
         struct_view(
@@ -170,6 +182,7 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
             &format!("Actuator commands, written by {name}_step()."),
             format!("{name}_out"),
             &prog.outputs,
+            &[],
             "the model drives no actuator",
         ),
     ];

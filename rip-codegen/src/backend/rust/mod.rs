@@ -38,11 +38,15 @@ pub fn items(prog: &Program, traced: bool) -> TokenStream {
     let fields = |fields: &[Field], public: bool| -> Vec<TokenStream> {
         fields
             .iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(i, f)| {
                 let (name, ty) = (ident(&f.name), rust_type(f.ty));
+                // State fields of a fixed-point program carry their format.
+                let format = (!public).then(|| super::state_format(prog, i)).flatten();
+                let format = format.map_or(String::new(), |q| format!("; {q}"));
                 let d = doc(&rust_names(
                     prog,
-                    &format!("{} ({}, {}:{}): {}", f.origin.id, f.origin.kind, prog.file, f.origin.line, f.doc),
+                    &format!("{} ({}, {}:{}): {}{format}", f.origin.id, f.origin.kind, prog.file, f.origin.line, f.doc),
                 ));
                 if public {
                     quote! { #[doc = #d] pub #name: #ty, }
@@ -207,7 +211,8 @@ pub fn lib_rs(prog: &Program, meta: &Meta) -> Marked {
                     if i > 0 {
                         out.push('\n');
                     }
-                    for para in super::group_comment(prog, g, COMMENT_MAX) {
+                    let formats = super::group_formats(prog, g);
+                    for para in super::group_comment(prog, g, COMMENT_MAX).into_iter().chain(formats) {
                         for c in super::text::wrap(&para, WRAP.saturating_sub(indent.len())) {
                             out.push_str(&format!("{current}{indent}// {c}\n"));
                         }

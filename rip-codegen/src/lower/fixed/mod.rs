@@ -1183,15 +1183,13 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
         .collect();
     out.state_bounds.clear();
     let mut choices = Vec::new();
-    // Integer locals too, as whole numbers (Q0), so that the table shows every signal's range;
-    // a local kept in 16 bits shows its 16-bit word.
+    // Integer locals too, as whole numbers (Q0), so that the table shows every signal's range.
     for (i, l) in prog.locals.iter().enumerate() {
         let (q, iv) = match (w.q_local[i], w.seen_local[i], w.seen_int[i]) {
             (Some(q), Some(iv), _) => (q, iv),
             (None, _, Some(iv)) if l.ty == Scalar::I32 => (Q::q32(0), iv),
             _ => continue,
         };
-        let q = if out.locals[i].short { Q { word: 16, ..q } } else { q };
         if let Some(g) = group_of_local(prog, i) {
             choices.push(FixedChoice {
                 place: Place::Local(i),
