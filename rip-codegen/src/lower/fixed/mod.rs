@@ -1101,7 +1101,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
     for b in &prog.state_bounds {
         let (i, f) = (b.state, &prog.state[b.state]);
         let (Some(bound), Some(q)) = (w.saturate[i], w.q_state[i]) else { continue };
-        let Some(g) = prog.step.iter().position(|g| g.origin.block == f.origin.block) else { continue };
+        let mut groups = prog.step.iter().enumerate().filter(|(_, g)| g.origin.block == f.origin.block);
         let slack_err: f64 = b
             .slack
             .iter()
@@ -1113,7 +1113,7 @@ pub fn fix(prog: &Program, model: &Model) -> Result<Program, CodegenError> {
             })
             .sum();
         let widened = Iv { lo: bound.lo - slack_err - q.resolution(), hi: bound.hi + slack_err + q.resolution() };
-        if !rounds_a_read(&trial[g]) && frac_bits(widened).is_some_and(|fr| fr >= q.frac) {
+        if !groups.any(|(g, _)| rounds_a_read(&trial[g])) && frac_bits(widened).is_some_and(|fr| fr >= q.frac) {
             w.held[i] = false;
         }
     }
