@@ -25,13 +25,27 @@ fn target(name: &str) -> &'static rip_model::target::TargetDesc {
 }
 
 /// Generates `model` for its own target and the portable ones; the first failure, if any.
+///
+/// A fixed-point model whose ranges do not fit 32 bits is the one refusal `rip check` cannot make:
+/// the proof runs on the lowered step program (rip-codegen's range analysis). It must be refused
+/// at the model line of the block that causes it.
 fn generate_all(model: &Model, bytes: &[u8]) -> Result<(), String> {
     let mut names = vec!["c", "rust"];
     if let Some(t) = &model.target {
         names.insert(0, t.name.as_str());
     }
     for name in names {
-        rip_codegen::generate(model, bytes, target(name)).map_err(|e| format!("--target {name}: {e}"))?;
+        match rip_codegen::generate(model, bytes, target(name)) {
+            Ok(_) => {}
+            Err(e)
+                if model.numeric == Some(rip_model::ir::Numeric::Fixed)
+                    && e.line.is_some()
+                    && ["fixed-point word", "fixed-point format"].iter().any(|w| e.to_string().contains(w)) =>
+            {
+                return Ok(());
+            }
+            Err(e) => return Err(format!("--target {name}: {e}")),
+        }
     }
     Ok(())
 }

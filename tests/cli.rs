@@ -285,6 +285,7 @@ fn explain_fixed_prints_the_formats_trace_json_records() {
         assert!(row.contains(f["format"].as_str().unwrap()), "{row}");
         assert!(row.contains(&format!("({})", f["line"])), "{row}");
         assert_eq!(row.contains("saturates"), !f["saturated"].is_null(), "{row}");
+        assert_eq!(row.contains("bounded"), !f["bounded"].is_null(), "{row}");
     }
     assert!(stdout.lines().next().unwrap().starts_with("signal"), "{stdout}");
     // A float32 model: nothing to explain, and nothing written.

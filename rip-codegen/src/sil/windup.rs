@@ -41,7 +41,9 @@
 //! |inc| + Dm + the bound (the magnitudes in the update), and G how rounding errors accumulate:
 //! 1 for clamp and the clamped velocity form (each saturated step puts I back on the limit),
 //! 1/(kb·T) for back-calculation (errors decay by 1 − kb·T per step; 1/(2 − kb·T) above 1), N for
-//! no anti-windup (N roundings add up).
+//! no anti-windup (N roundings add up). In fixed point the per-step term N_ops·ε·S is the
+//! accumulator's worst-case quantisation error of one step, from its Q formats (the quantised
+//! gains put a clamped I at û − P̂ − D̂, a little off L − kp·e − D).
 //!
 //! **Unwinding (recovery).** In coordinates where the hold saturated the PID at +h, starting from
 //! at most the bound's upper end x₀ (plus slack), with the reversed error's p = kp·e, i = ki·T·e
@@ -162,6 +164,9 @@ pub struct Integrator {
     lo: f64,
     hi: f64,
     ops: f64,
+    /// In fixed point, the accumulator's worst-case quantisation error of one step (from the Q
+    /// formats): the slack's per-step term in place of float32's N_ops·ε·S.
+    quantum: Option<f64>,
     /// The bound's ends (signed; contain 0).
     jlo: f64,
     jhi: f64,
@@ -197,7 +202,10 @@ impl Integrator {
                     PidForm::Positional => f.name.ends_with("integ"),
                     PidForm::Velocity => f.name.ends_with("uprev"),
                 };
-                acc.then(|| Integrator::new(i, &f.name, f.origin.block, params, ops))
+                let mut it = acc.then(|| Integrator::new(i, &f.name, f.origin.block, params, ops))?;
+                let place = crate::program::Place::State(i);
+                it.quantum = prog.fixed.iter().find(|c| c.place == place).map(|c| c.error);
+                Some(it)
             })
             .collect()
     }
@@ -224,6 +232,7 @@ impl Integrator {
             lo: p.out_min.unwrap_or(f64::NEG_INFINITY),
             hi: p.out_max.unwrap_or(f64::INFINITY),
             ops,
+            quantum: None,
             jlo: 0.0,
             jhi: 0.0,
             e_max: 0.0,
@@ -331,7 +340,7 @@ impl Integrator {
         }
     }
 
-    /// The float32 slack N_ops·ε·S·G.
+    /// The float32 slack N_ops·ε·S·G; in fixed point, the quantisation error of one step times G.
     pub fn slack(&self) -> f64 {
         let s = self.limit_max() + self.p_max + self.inc_max + self.dm + self.bound();
         let n = self.steps.max(1) as f64;
@@ -342,7 +351,10 @@ impl Integrator {
             Law::Free(_) | Law::Diverging(_) | Law::Velocity => n,
         };
         let g = if self.toward_missing { g.max(n) } else { g };
-        self.ops * EPS32 * s * g
+        match self.quantum {
+            Some(q) => q * g,
+            None => self.ops * EPS32 * s * g,
+        }
     }
 
     /// Checks the code's accumulator `value` against the bound after the current step.
@@ -360,7 +372,10 @@ impl Integrator {
             Some((e, l, pr)) => format!("e = {}, L = {}, kp·e = {}, |D| ≤ {}", g(e), g(l), g(pr), g(self.dm)),
             None => format!("|e| ≤ {}, |D| ≤ {}", g(self.e_max), g(self.dm)),
         };
-        let slack = format!("float32 slack N·ε·S·G = {:.2e} (N = {} ops)", self.slack(), self.ops);
+        let slack = match self.quantum {
+            Some(q) => format!("fixed-point slack q·G = {:.2e} (q = {q:.2e}, one step's quantisation error of I)", self.slack()),
+            None => format!("float32 slack N·ε·S·G = {:.2e} (N = {} ops)", self.slack(), self.ops),
+        };
         let missing = if self.toward_missing {
             format!("; the error drove towards a missing limit: at least |ki·T|·e_max·N = {}", g(self.free()))
         } else {

@@ -1,20 +1,29 @@
 //! Fixed point: ranges, formats, arithmetic.
 //!
-//! [`fix`] turns a float32 step program into a fixed-point one ([`Numeric::Fixed`]):
+//! [`fix`] turns a float32 step program into a fixed-point one ([`Numeric::Fixed`]), after two
+//! rewrites of it ([`rewrite`]: integer copies dropped, a constant factor taken into the sum it
+//! scales). docs/fixed-point.md describes it for users.
 //!
 //! 1. **Ranges.** Interval arithmetic over the step, from what the program states: ADC counts
 //!    limited to their bits, constants, gains, limits and saturations (a `select` on a comparison
-//!    narrows the compared value in each arm, so a clamp's output is the clamp's range). States
+//!    narrows the compared values in each arm, so a clamp's output is the clamp's range, and
+//!    `|v| < h` bounds `v`; a `min`/`max` of non-overlapping ranges is the one operand). States
 //!    start at their initial value and are widened by running the step until nothing grows. A state
 //!    that still grows and has a [`StateBound`] from the lowering (a PID integrator under clamp
-//!    anti-windup) is held there by a saturating store; one that has none is refused at its block.
+//!    anti-windup) is held there: by the bound's own identity where its block computes exactly
+//!    (no value read is rounded on its way into a sum: [`rounds_a_read`]), else by a saturating
+//!    store. One that has none is refused at its block.
 //! 2. **Formats.** Every signal and state gets the 32-bit [`Q`] format with the most fractional
-//!    bits whose range, with a margin for rounding ([`MARGIN`]), cannot overflow. A range beyond
-//!    ±2³¹ (no fractional bit left) is refused at the block that computes it.
+//!    bits whose range, with a margin for rounding ([`MARGIN`]), cannot overflow; then fewer where
+//!    every value stored carries fewer, and fewer where no reader uses more ([`demand`]). A range
+//!    beyond ±2³¹ (no fractional bit left) is refused at the block that computes it.
 //! 3. **Arithmetic.** Sums are exact in the format of their result; a product of a constant and a
-//!    signal is formed in 32 bits when the constant keeps at least [`MIN_CONST_BITS`] significant
-//!    bits that way, else in 64; every narrowing rounds to nearest, ties toward +∞ (see [`Q`]).
-//!    Comparisons with a constant compare raw integers exactly. `a·b > 0` is a sign test.
+//!    signal lands in the format it is wanted in when the constant keeps at least
+//!    [`MIN_CONST_BITS`] significant bits (or stays exact) there, with one rounding otherwise, in
+//!    32 bits when that fits, else in 64; every narrowing rounds to nearest, ties toward +∞ (see
+//!    [`Q`]), with room for the C helper's bias proven ([`headroom`]). Comparisons with a constant
+//!    compare raw integers exactly. `a·b > 0` is a sign test. Locals whose raw values fit 16 bits
+//!    are marked for the C backend ([`Local::short`]).
 //! 4. **Errors.** Each value carries a worst-case bound on its distance from exact arithmetic on
 //!    the same inputs: ½ unit of every rounding plus each constant's quantisation, propagated to
 //!    first order. States accumulate theirs, so the command's bound grows with the steps
@@ -32,7 +41,8 @@ use rip_model::ir::{BlockKind, Model};
 
 /// Relative margin on every range, for the rounding the fixed-point values add to the exact ones.
 pub const MARGIN: f64 = 1.0 / 65536.0;
-/// A constant multiplied in 32 bits keeps at least this many significant bits.
+/// A constant multiplied in 32 bits keeps at least this many significant bits (relative error at
+/// most 2⁻¹⁵, a Q15 coefficient's), unless it is exact with fewer.
 pub const MIN_CONST_BITS: u32 = 15;
 /// The most fractional bits of any format (so that a product's shift stays below 64).
 const MAX_FRAC: i32 = 30;
