@@ -195,6 +195,8 @@ struct Readme<'a> {
     facts: Vec<String>,
     compiler: &'static [BuildOption],
     linker: &'static [BuildOption],
+    /// Fixed point and IQmath, Markdown (empty for a float32 core).
+    numbers: String,
 }
 
 #[derive(Template)]
@@ -626,6 +628,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
         compiler: COMPILER_OPTIONS,
         linker: LINKER_OPTIONS,
+        numbers: crate::backend::c::iqmath::readme_note(prog),
     };
     let fw = FirmwareH { name, version: meta.version };
     let join = |opts: &[BuildOption]| xml_attr(&opts.iter().map(|o| o.option).collect::<Vec<_>>().join(" "));

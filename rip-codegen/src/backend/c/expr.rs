@@ -33,40 +33,46 @@ fn shr_text(x: &str, s: u8) -> String {
     if s == 0 { x.to_string() } else { format!("rip_q_shr({x}, {s}u)") }
 }
 
-/// `/* Q12.19 in [-2047, 2048] */`, and why a store saturates.
+/// `/* Q12.19 in [-2047, 2048] */`, and how the range is held ([`crate::backend::fixed_format`]).
 pub fn fixed_note(c: &crate::program::FixedChoice) -> String {
-    let sat = if c.saturated.is_some() { ", saturated" } else { "" };
-    // `+ 0.0` prints −0 as 0.
-    format!("/* {} in [{}, {}]{sat} */", c.q, crate::lower::num(c.lo + 0.0), crate::lower::num(c.hi + 0.0))
+    format!("/* {} */", crate::backend::fixed_format(c))
 }
 
 /// The fixed-point helpers a program uses, as C (empty for a float program).
+///
+/// C99 leaves `>>` of a negative number implementation-defined, so each helper moves its operand
+/// into the unsigned range by adding 2^31 (2^63), shifts there, and takes 2^(31-s) off again:
+/// one shift by a constant, which a compiler turns into byte moves where it can (the AVR shifts
+/// one bit per instruction).
 pub fn helpers(prog: &Program) -> String {
     let (floor, narrow, wide) = crate::backend::fixed_helpers(prog);
     let mut s = String::new();
     if floor {
         s.push_str(concat!(
-            "\n/* x / 2^s rounded toward -infinity, 1 <= s <= 31. C99 leaves >> of a negative number\n",
-            " * implementation-defined, so a negative x is shifted as -1 - x >= 0:\n",
-            " * floor(x / 2^s) = -1 - floor((-1 - x) / 2^s). */\n",
-            "static int32_t rip_q_floor(int32_t x, unsigned s)\n{\n",
-            "    return x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n}\n",
+            "\n/* x / 2^s rounded toward -infinity, 1 <= s <= 31: (x + 2^31) / 2^s in unsigned\n",
+            " * arithmetic, minus 2^(31-s). */\n",
+            "static inline int32_t rip_q_floor(int32_t x, unsigned s)\n{\n",
+            "    return (int32_t)(((uint32_t)x + UINT32_C(0x80000000)) >> s) - (int32_t)(UINT32_C(0x80000000) >> s);\n}\n",
         ));
     }
     if narrow {
         s.push_str(concat!(
-            "\n/* rip's fixed-point rounding: x / 2^s to nearest, ties toward +infinity: the floor plus the\n",
-            " * first bit shifted out. */\n",
-            "static int32_t rip_q_shr(int32_t x, unsigned s)\n{\n",
-            "    return rip_q_floor(x, s) + (int32_t)(((uint32_t)x >> (s - 1u)) & 1u);\n}\n",
+            "\n/* rip's fixed-point rounding: x / 2^s to nearest, ties toward +infinity, 1 <= s <= 31:\n",
+            " * (x + 2^31 + 2^(s-1)) / 2^s in unsigned arithmetic, minus 2^(31-s). rip's range analysis\n",
+            " * proves x + 2^(s-1) < 2^31 at every use, so the sum does not wrap. */\n",
+            "static inline int32_t rip_q_shr(int32_t x, unsigned s)\n{\n",
+            "    const uint32_t half = UINT32_C(1) << (s - 1u);\n",
+            "    return (int32_t)(((uint32_t)x + (UINT32_C(0x80000000) + half)) >> s) - (int32_t)(UINT32_C(0x80000000) >> s);\n}\n",
         ));
     }
     if wide {
         s.push_str(concat!(
-            "\n/* The same for a 64-bit product, whose rounded quotient fits 32 bits (rip's range analysis). */\n",
-            "static int32_t rip_q_shr64(int64_t x, unsigned s)\n{\n",
-            "    const int64_t down = x >= 0 ? x >> s : -1 - ((-1 - x) >> s);\n",
-            "    return (int32_t)(down + (int64_t)(((uint64_t)x >> (s - 1u)) & 1u));\n}\n",
+            "\n/* The same for a 64-bit product (|x| < 2^62), whose rounded quotient fits 32 bits (rip's\n",
+            " * range analysis). */\n",
+            "static inline int32_t rip_q_shr64(int64_t x, unsigned s)\n{\n",
+            "    const uint64_t half = UINT64_C(1) << (s - 1u);\n",
+            "    return (int32_t)((int64_t)(((uint64_t)x + (UINT64_C(0x8000000000000000) + half)) >> s) -\n",
+            "                     (int64_t)(UINT64_C(0x8000000000000000) >> s));\n}\n",
         ));
     }
     s
@@ -188,8 +194,22 @@ impl<'a> Printer<'a> {
                 }
             },
             ExprKind::FixedMul(a, b, p) => {
-                let l = self.operand(a, 13);
-                let r = self.operand(b, 14);
+                // A short signal is multiplied as `int16_t` (promoted back to the constant's or the
+                // other operand's 32 bits), which tells an 8- or 16-bit chip's compiler the product
+                // needs only a 16×32-bit (or 16×16-bit) multiply.
+                let short = |e: &Expr, s: bool, min: u8| {
+                    if s && e.as_const().is_none() && !self.is_short(e) {
+                        format!("(int16_t){}", self.operand(e, UNARY))
+                    } else {
+                        self.operand(e, min)
+                    }
+                };
+                let mut l = short(a, p.short[0], 13);
+                let r = short(b, p.short[1], 14);
+                if l.starts_with("(int16_t)") && r.starts_with("(int16_t)") {
+                    // Two int16_t would multiply as `int`, 16 bits on those chips.
+                    l = format!("(int32_t){l}");
+                }
                 match (p.wide, p.shift) {
                     (false, 0) => (format!("{l} * {r}"), 13),
                     (false, s) => (format!("rip_q_shr({l} * {r}, {s}u)"), PRIMARY),
@@ -199,9 +219,36 @@ impl<'a> Printer<'a> {
         }
     }
 
+    /// Whether `e` is already an `int16_t`: a short local, read (or read as a whole number).
+    fn is_short(&self, e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Read(Var::Local(i)) => self.prog.locals[*i].short,
+            ExprKind::Convert(a, Rounding::Exact) if matches!(e.ty, Scalar::Fixed(q) if q.frac == 0) => {
+                self.is_short(a)
+            }
+            _ => false,
+        }
+    }
+
+    /// The value stored into a short local, as an `int16_t` (the analysis proves it fits).
+    fn short_value(&self, e: &Expr) -> String {
+        match &e.kind {
+            _ if self.is_short(e) => self.expr(e),
+            ExprKind::Convert(a, _) if a.ty == Scalar::U16 && e.ty == Scalar::I32 => {
+                format!("(int16_t){}", self.operand(a, UNARY))
+            }
+            _ => format!("(int16_t){}", self.operand(e, UNARY)),
+        }
+    }
+
     /// A line comment for a statement writing `place`: its fixed-point format and range.
     fn note(&self, place: Place) -> String {
         match self.prog.fixed.iter().find(|c| c.place == place) {
+            // A local kept in an int16_t shows its 16-bit word.
+            Some(c) if matches!(place, Place::Local(i) if self.prog.locals[i].short) => {
+                let c = crate::program::FixedChoice { q: crate::program::Q { word: 16, ..c.q }, ..c.clone() };
+                format!(" {}", fixed_note(&c))
+            }
             Some(c) => format!(" {}", fixed_note(c)),
             None => String::new(),
         }
@@ -221,20 +268,23 @@ impl<'a> Printer<'a> {
                     let local = &self.prog.locals[*id];
                     let qual = if local.mutable { "" } else { "const " };
                     let note = self.note(Place::Local(*id));
-                    let _ = writeln!(
-                        out,
-                        "{mark}{pad}{qual}{} {} = {};{note}",
-                        c_type(local.ty),
-                        local.name,
-                        self.expr(value)
-                    );
+                    let (ty, value) = if local.short {
+                        ("int16_t", self.short_value(value))
+                    } else {
+                        (c_type(local.ty), self.expr(value))
+                    };
+                    let _ = writeln!(out, "{mark}{pad}{qual}{ty} {} = {value};{note}", local.name);
                 }
                 Stmt::Assign(place, value) => {
                     let note = match place {
                         Place::State(_) => self.note(*place),
                         _ => String::new(),
                     };
-                    let _ = writeln!(out, "{mark}{pad}{} = {};{note}", self.place(*place), self.expr(value));
+                    let value = match place {
+                        Place::Local(i) if self.prog.locals[*i].short => self.short_value(value),
+                        _ => self.expr(value),
+                    };
+                    let _ = writeln!(out, "{mark}{pad}{} = {value};{note}", self.place(*place));
                 }
                 Stmt::If(cond, then, otherwise) => {
                     let _ = writeln!(out, "{mark}{pad}if ({}) {{", self.expr(cond));
