@@ -43,6 +43,15 @@ impl<'p> Machine<'p> {
         }
         self.locals.iter_mut().for_each(|l| *l = None);
         let prog = self.prog;
+        if let Some(c) = &prog.calibration
+            && self.eval(&c.pending) == Value::Bool(true)
+        {
+            for g in &c.groups {
+                self.run(&g.stmts);
+            }
+            self.run(&c.off);
+            return &self.outputs;
+        }
         for g in &prog.step {
             self.run(&g.stmts);
         }
@@ -70,6 +79,32 @@ impl<'p> Machine<'p> {
                 }
             }
         }
+    }
+
+    /// The value in use of each tunable, in [`Program::tunables`] order.
+    pub fn params(&self) -> Vec<f32> {
+        self.prog
+            .tunables
+            .iter()
+            .map(|t| match self.state[t.state] {
+                Value::F32(x) => x,
+                v => unreachable!("a tunable is a float, not {v:?}"),
+            })
+            .collect()
+    }
+
+    /// The parameter-block setter, as the generated `NAME_set_params`: each value that lies
+    /// within its bounds is used, the others are not. Returns how many were not.
+    pub fn set_params(&mut self, values: &[f32]) -> usize {
+        let mut rejected = 0;
+        for (t, &v) in self.prog.tunables.iter().zip(values) {
+            if v >= t.min && v <= t.max {
+                self.state[t.state] = Value::F32(v);
+            } else {
+                rejected += 1;
+            }
+        }
+        rejected
     }
 
     fn read(&self, v: Var) -> Value {

@@ -415,6 +415,46 @@ pub struct BridgeOutput {
     pub period: ParamId,
 }
 
+/// A run-time parameter: a `constant` block with `tunable = true` or `calibrate`. Its value in
+/// use is a state field, set to `default` by init; the parameter-block setter uses a new value
+/// only when it lies in `[min, max]`. The list can be enumerated (name, unit, default, bounds)
+/// for a debugger's watch window, `trace.json`, or a tuning link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tunable {
+    /// Its name in the parameter block: the block's id.
+    pub name: String,
+    /// The state field holding the value in use.
+    pub state: StateId,
+    /// Its unit, as people write it (`counts`, `rad`, `1` for dimensionless), SI.
+    pub unit: String,
+    /// Compile-time default.
+    pub default: f32,
+    /// Smallest value used.
+    pub min: f32,
+    /// Largest value used.
+    pub max: f32,
+    /// The parameters naming the default and the bounds (`SETPOINT_DEFAULT`, `_MIN`, `_MAX`).
+    pub consts: [ParamId; 3],
+    /// The power-up calibration that sets it: the `adc` block's id and the readings averaged.
+    pub calibration: Option<(String, u32)>,
+    /// The block.
+    pub origin: Origin,
+}
+
+/// The power-up calibration: while `pending` holds, the step runs only `groups` (one per
+/// calibrated value: take this period's reading; on the last, use the mean if it lies within the
+/// bounds), writes the outputs `off` (both bridge directions off, duty 0) and returns, leaving
+/// every other state field at its initial value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// True while any calibration has readings left to take.
+    pub pending: Expr,
+    /// The readings, one group per calibrated value.
+    pub groups: Vec<Group>,
+    /// The outputs while not armed.
+    pub off: Vec<Stmt>,
+}
+
 /// A lowered model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Program {
@@ -444,6 +484,10 @@ pub struct Program {
     pub sensors: Vec<SensorInput>,
     /// H-bridge outputs, for target glue.
     pub bridges: Vec<BridgeOutput>,
+    /// The run-time parameters, in declaration order: the parameter block.
+    pub tunables: Vec<Tunable>,
+    /// The power-up calibration, if any value has one.
+    pub calibration: Option<Calibration>,
     /// Where each block's output is after a step (a local, or a folded constant), by block
     /// index; bridges have none. For tests and debuggers that compare with the reference.
     pub block_values: Vec<(usize, Expr)>,

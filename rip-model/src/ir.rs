@@ -97,10 +97,12 @@ pub enum BlockKind {
         /// Counts per revolution.
         counts_per_rev: u32,
     },
-    /// A constant, SI.
+    /// A constant, SI; with `tunable`, a run-time parameter whose compile-time default is `value`.
     Constant {
-        /// The value.
+        /// The value (the default, when tunable).
         value: f64,
+        /// `tunable = true` or `calibrate`: the value lives in the parameter block.
+        tunable: Option<Tunable>,
     },
     /// Σ ± terms.
     Sum {
@@ -188,6 +190,28 @@ pub enum BlockKind {
         /// Parameters.
         params: HBridgeParams,
     },
+}
+
+/// A value that lives in the controller's parameter block: read each period, written only
+/// through a bounds-checked setter (a write outside `[min, max]` is not used).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tunable {
+    /// Smallest value used, SI.
+    pub min: f64,
+    /// Largest value used, SI.
+    pub max: f64,
+    /// The power-up calibration that sets it, if any.
+    pub calibration: Option<Calibration>,
+}
+
+/// A power-up calibration: the mean of the first `samples` readings of an `adc` block, taken
+/// while the controller is not armed, becomes the value if it lies within the bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Calibration {
+    /// The `adc` block averaged.
+    pub source: BlockId,
+    /// How many readings, one per period.
+    pub samples: u32,
 }
 
 /// Tolerance-gate re-arm policy.
@@ -455,7 +479,8 @@ impl BlockKind {
     pub fn sources(&self) -> Vec<BlockId> {
         use BlockKind::*;
         match self {
-            Adc { .. } | Encoder { .. } | Constant { .. } => vec![],
+            Adc { .. } | Encoder { .. } => vec![],
+            Constant { tunable, .. } => tunable.and_then(|t| t.calibration).map(|c| c.source).into_iter().collect(),
             Sum { terms } => terms.iter().map(|t| t.source).collect(),
             Gain { input, .. }
             | Saturation { input, .. }
@@ -501,6 +526,31 @@ impl Model {
     /// The scenario named `name`.
     pub fn scenario(&self, name: &str) -> Option<&Scenario> {
         self.scenarios.iter().find(|s| s.name == name)
+    }
+
+    /// The `constant` blocks with a run-time value (`tunable = true` or `calibrate`), in
+    /// declaration order: the model's parameter block.
+    pub fn tunables(&self) -> Vec<(BlockId, f64, Tunable)> {
+        self.blocks
+            .iter()
+            .enumerate()
+            .filter_map(|(i, b)| match b.kind {
+                BlockKind::Constant { value, tunable: Some(t) } => Some((i, value, t)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The model with every power-up calibration removed: each calibrated value keeps its
+    /// compile-time default. What the controller would do with a fixed setpoint.
+    pub fn without_calibration(&self) -> Model {
+        let mut m = self.clone();
+        for b in &mut m.blocks {
+            if let BlockKind::Constant { tunable: Some(t), .. } = &mut b.kind {
+                t.calibration = None;
+            }
+        }
+        m
     }
 
     /// The blocks with `log = true`, in declaration order: the signals simulation records.

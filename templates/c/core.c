@@ -5,7 +5,7 @@
  */
 #include "{{ name }}.h"
 {{ helpers }}
-void {{ name }}_init({{ name }}_state *state)
+{{ params }}void {{ name }}_init({{ name }}_state *state)
 {
 {{ init }}}
 

@@ -30,7 +30,7 @@ typedef struct {
 {%- endfor %}
 } {{ s.type_name }};
 {% endfor %}
-/* Puts the controller in its power-on state. Call once before the first step. */
+{{ tunables }}/* Puts the controller in its power-on state. Call once before the first step. */
 void {{ name }}_init({{ name }}_state *state);
 
 /* One control period: reads `in`, updates `state`, writes `out`. Call every {{ period }}. */

@@ -16,7 +16,19 @@ pub(crate) fn summary(model: &Model, b: BlockId) -> String {
         BlockKind::Encoder { channel, counts_per_rev } => {
             format!("{channel}: signed count, {counts_per_rev} counts/rev")
         }
-        BlockKind::Constant { value } => format!("y = {}", num(*value)),
+        BlockKind::Constant { value, tunable: None } => format!("y = {}", num(*value)),
+        BlockKind::Constant { value, tunable: Some(t) } => {
+            let from = match t.calibration {
+                Some(c) => format!(", set at power-up to the mean of {} readings of {}", c.samples, id(c.source)),
+                None => String::new(),
+            };
+            format!(
+                "y = the parameter block's value, used only within [{}, {}]; default {}{from}",
+                num(t.min),
+                num(t.max),
+                num(*value)
+            )
+        }
         BlockKind::Sum { terms } => {
             let mut s = String::from("y = ");
             for (i, t) in terms.iter().enumerate() {
@@ -95,7 +107,8 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Option<Expr>, C
     let b = g.block;
     let kind = cx.model.blocks[b].kind.clone();
     let out = match kind {
-        BlockKind::Constant { value } => Expr::f32(cx.f32(b, "value", value)?),
+        BlockKind::Constant { value, tunable: None } => Expr::f32(cx.f32(b, "value", value)?),
+        BlockKind::Constant { value, tunable: Some(t) } => super::tunable::value(cx, b, value, &t)?,
         BlockKind::Sum { terms } if cx.ints.int[b] => {
             let first = cx.input_int(g, terms[0].source);
             let mut y = if terms[0].negate { neg(first) } else { first };

@@ -38,7 +38,7 @@ impl Ints {
         for &b in &model.schedule {
             bound[b] = match &model.blocks[b].kind {
                 BlockKind::Adc { bits, .. } if *bits <= 16 => Some((1i64 << bits) - 1),
-                BlockKind::Constant { value } if integral(*value, MAX_CONST) => Some(value.abs() as i64),
+                BlockKind::Constant { value, tunable: None } if integral(*value, MAX_CONST) => Some(value.abs() as i64),
                 BlockKind::Sum { terms } => {
                     terms.iter().try_fold(0i64, |acc, t| bound[t.source].map(|x| acc + x)).filter(|&s| s <= MAX_BOUND)
                 }
@@ -65,7 +65,9 @@ impl Ints {
         };
         let mut int = vec![false; n];
         let mut float_readers = vec![false; n];
-        for (r, blk) in model.blocks.iter().enumerate().filter(|(r, _)| live(*r)) {
+        // A calibrated constant reads its `adc` block's raw input field, not the block's value.
+        let reads_values = |blk: &rip_model::ir::Block| !matches!(blk.kind, BlockKind::Constant { .. });
+        for (r, blk) in model.blocks.iter().enumerate().filter(|(r, b)| live(*r) && reads_values(b)) {
             for s in blk.kind.sources() {
                 if reads_int(r) {
                     int[s] = true;

@@ -20,6 +20,7 @@ mod ints;
 mod names;
 mod pid;
 pub mod prune;
+mod tunable;
 
 use crate::error::CodegenError;
 use crate::program::{
@@ -68,7 +69,16 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
         }
     }
     cx.end_of_step();
+    tunable::calibration(&mut cx)?;
     prune::prune(&mut cx.prog);
+    if let (Some(rip_model::ir::Numeric::Fixed), Some(t)) = (model.numeric, cx.prog.tunables.first()) {
+        return Err(CodegenError::at_block(
+            &t.origin.id,
+            t.origin.line,
+            "a tunable or calibrated constant is not supported with `numeric = \"fixed\"` yet",
+        )
+        .with_help("use `numeric = \"float32\"`, or make it a plain constant"));
+    }
     match model.numeric {
         Some(rip_model::ir::Numeric::Fixed) => fixed::fix(&cx.prog, model),
         _ => Ok(cx.prog),
@@ -148,6 +158,8 @@ impl<'m> Cx<'m> {
             step: vec![],
             sensors: vec![],
             bridges: vec![],
+            tunables: vec![],
+            calibration: None,
             block_values: vec![],
             state_bounds: vec![],
             fixed: vec![],
@@ -220,6 +232,13 @@ impl<'m> Cx<'m> {
     /// A new local named `{block}_{suffix}`.
     pub(crate) fn local(&mut self, g: &GroupBuilder, suffix: &str, ty: Scalar, mutable: bool) -> LocalId {
         let name = self.locals.take(&format!("{}_{suffix}", self.model.blocks[g.block].id));
+        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.len() - 1
+    }
+
+    /// A new local named `name` (made unique).
+    pub(crate) fn named_local(&mut self, name: &str, ty: Scalar, mutable: bool) -> LocalId {
+        let name = self.locals.take(name);
         self.prog.locals.push(Local { name, ty, mutable });
         self.prog.locals.len() - 1
     }

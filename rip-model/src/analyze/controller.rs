@@ -197,7 +197,7 @@ impl LinearController {
                         None => Affine { value: 0.0, row: zero() },
                     }
                 }
-                BlockKind::Constant { value } => Affine { value: *value, row: zero() },
+                BlockKind::Constant { value, .. } => Affine { value: *value, row: zero() },
                 BlockKind::Sum { terms } => terms.iter().fold(Affine { value: 0.0, row: zero() }, |acc, term| {
                     let s = get(&signals, term.source);
                     let sign = if term.negate { -1.0 } else { 1.0 };

@@ -257,6 +257,8 @@ pub struct BuildCx<'a> {
     pub period: Option<f64>,
     /// The target, if named.
     pub target: Option<&'static TargetDesc>,
+    /// `numeric = "fixed"` in `[model]`.
+    pub fixed: bool,
 }
 
 /// Builds the IR of `b`, checking its inputs' types and its dimension-dependent parameters.
@@ -362,7 +364,7 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             check_channel(cx.target, &channel, f.span_of("channel"), "encoder", diags);
             BlockKind::Encoder { channel, counts_per_rev: f.int("counts_per_rev")? as u32 }
         }
-        "constant" => BlockKind::Constant { value: f.f64("value")? },
+        "constant" => super::tunable::constant(b, cx, diags)?,
         "sum" => {
             let first = b.inputs.iter().find_map(|(_, r, s)| dim_of(*s).map(|d| (r, *s, d)));
             if let Some((first_ref, first_src, want)) = first {

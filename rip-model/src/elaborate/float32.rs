@@ -39,7 +39,7 @@ pub fn check_block(b: &RawBlock<'_>, kind: &BlockKind, period: f64, diags: &mut 
     let mut frozen: Option<(&str, &str, f64)> = None;
     let mut c = |param: &'static str, what: &str, x: f64| constants.push((param, what.to_string(), x));
     match kind {
-        BlockKind::Constant { value } => c("value", "`value`", *value),
+        BlockKind::Constant { value, .. } => c("value", "`value`", *value),
         BlockKind::Gain { k, .. } => c("k", "`k`", *k),
         BlockKind::Saturation { min, max, .. } => {
             c("min", "`min`", *min);

@@ -16,6 +16,7 @@ pub mod hardware;
 pub mod plant;
 pub mod reader;
 pub mod scenario;
+pub mod tunable;
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::ir::{Block, BlockKind, Model, Numeric, SignalType, TargetConfig, Watchdog};
@@ -118,7 +119,9 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let kinds: Vec<&'static str> = raw.iter().map(|b| b.kind.section.name).collect();
     // Checks against the period (PWM rate, PID sample time) are skipped when the period itself is
     // missing or invalid: that error is already reported.
-    let cx = blocks::BuildCx { types: &types, ids: &ids, kinds: &kinds, period: period.filter(|p| *p > 0.0), target };
+    let fixed = model_section.as_ref().and_then(|m| m.str("numeric")) == Some("fixed");
+    let cx =
+        blocks::BuildCx { types: &types, ids: &ids, kinds: &kinds, period: period.filter(|p| *p > 0.0), target, fixed };
     let built: Vec<Option<BlockKind>> = raw.iter().map(|b| blocks::build(b, &cx, diags)).collect();
 
     let sinks: Vec<usize> = (0..raw.len()).filter(|&b| types[b] == SignalType::Actuator).collect();

@@ -8,8 +8,10 @@
 mod bridge;
 mod gate;
 mod pid;
+mod tunable;
 
 pub use bridge::BridgeOutput;
+pub use tunable::ParamError;
 
 use crate::ir::{BlockKind, Model};
 
@@ -23,6 +25,8 @@ enum State {
     Lowpass(f64),
     /// Unit delay: the value to output this step.
     Delay(f64),
+    /// A tunable constant: the value in use, and its calibration's progress.
+    Tunable(tunable::TunableState),
 }
 
 /// Runs a model's controller, one period per [`Interpreter::step`].
@@ -71,6 +75,7 @@ impl Interpreter {
                 BlockKind::Pid { .. } => State::Pid(pid::PidState::default()),
                 BlockKind::Lowpass { initial, .. } => State::Lowpass(*initial),
                 BlockKind::UnitDelay { initial, .. } => State::Delay(*initial),
+                BlockKind::Constant { value, tunable: Some(_) } => State::Tunable(tunable::TunableState::new(*value)),
                 _ => State::None,
             })
             .collect();
@@ -93,6 +98,12 @@ impl Interpreter {
     /// (ADC counts, or the signed encoder count). Returns the bridge outputs.
     pub fn step(&mut self, raw: &[i64]) -> &[BridgeOutput] {
         assert_eq!(raw.len(), self.inputs.len(), "one reading per input channel");
+        if self.calibrate(raw) {
+            // Not armed while calibrating: no block runs, the drive is off.
+            self.values.iter_mut().for_each(|v| *v = 0.0);
+            self.bridges.iter_mut().for_each(|b| *b = BridgeOutput::OFF);
+            return &self.bridges;
+        }
         let period = self.model.period;
         let mut bridge_index = 0;
         for &b in &self.model.schedule {
@@ -104,7 +115,11 @@ impl Interpreter {
                     r.clamp(0, full_scale) as f64
                 }
                 BlockKind::Encoder { .. } => raw[self.inputs.iter().position(|&i| i == b).unwrap_or(0)] as f64,
-                BlockKind::Constant { value } => *value,
+                BlockKind::Constant { value, tunable: None } => *value,
+                BlockKind::Constant { tunable: Some(_), .. } => {
+                    let State::Tunable(t) = &self.state[b] else { unreachable!("tunable state") };
+                    t.value
+                }
                 BlockKind::Sum { terms } => {
                     let term = |t: &crate::ir::Term| if t.negate { -v[t.source] } else { v[t.source] };
                     terms[1..]
@@ -164,6 +179,50 @@ impl Interpreter {
             }
         }
         &self.bridges
+    }
+
+    /// Takes this period's calibration readings, if any calibration has readings left to take:
+    /// then the period is a calibration period, and nothing else runs. `raw` as in [`Self::step`].
+    fn calibrate(&mut self, raw: &[i64]) -> bool {
+        let mut pending = false;
+        for (b, block) in self.model.blocks.iter().enumerate() {
+            let BlockKind::Constant { tunable: Some(t), .. } = &block.kind else { continue };
+            let Some(c) = t.calibration else { continue };
+            let State::Tunable(s) = &mut self.state[b] else { unreachable!("tunable state") };
+            if s.samples >= c.samples {
+                continue;
+            }
+            pending = true;
+            let BlockKind::Adc { bits, .. } = self.model.blocks[c.source].kind else {
+                unreachable!("elaboration checks that a calibration reads an adc block")
+            };
+            let r = raw[self.inputs.iter().position(|&i| i == c.source).expect("an adc is an input")];
+            s.sample(r.clamp(0, (1i64 << bits) - 1), c.samples, t);
+        }
+        pending
+    }
+
+    /// The value in use of the tunable constant `id`; `None` if there is no such block.
+    pub fn param(&self, id: &str) -> Option<f64> {
+        let b = self.model.blocks.iter().position(|b| b.id == id)?;
+        match &self.state[b] {
+            State::Tunable(t) => Some(t.value),
+            _ => None,
+        }
+    }
+
+    /// Writes the tunable constant `id`, as the generated setter does: a value outside the block's
+    /// bounds is not used.
+    ///
+    /// # Errors
+    /// [`ParamError`] if `id` is not a tunable constant or `value` lies outside its bounds (the
+    /// value in use is then unchanged).
+    pub fn set_param(&mut self, id: &str, value: f64) -> Result<(), ParamError> {
+        let unknown = || ParamError::Unknown(id.to_string());
+        let b = self.model.blocks.iter().position(|b| b.id == id).ok_or_else(unknown)?;
+        let BlockKind::Constant { tunable: Some(t), .. } = &self.model.blocks[b].kind else { return Err(unknown()) };
+        let State::Tunable(s) = &mut self.state[b] else { unreachable!("tunable state") };
+        s.set(id, value, t)
     }
 
     /// The output of block `id` in the last step (a bridge reports its command; logic is 1 or 0).

@@ -220,3 +220,62 @@ fn adc_clamps_to_its_range_and_reset_restores_state() {
     it.step(&[1]);
     assert_eq!(it.value("d"), Some(0.0));
 }
+
+/// A pot on an ADC, a calibrated setpoint and a P controller on the bridge, for calibration.
+fn calibrated(samples: u32, min: i64, max: i64) -> Interpreter {
+    let text = format!(
+        "[model]\nname = \"t\"\nperiod = \"10 ms\"\n[blocks]\n\
+         pot = {{ kind = \"adc\", channel = \"ADCINA0\", bits = 12 }}\n\
+         sp = {{ kind = \"constant\", value = \"2048 counts\", min = \"{min} counts\", max = \"{max} counts\", calibrate = \"pot\", samples = {samples} }}\n\
+         e = {{ kind = \"sum\", inputs = [\"sp\", \"-pot\"] }}\n\
+         k = {{ kind = \"gain\", input = \"e\", k = 0.01, unit = \"1\" }}\n\
+         motor = {{ kind = \"hbridge\", input = \"k\" }}\n"
+    );
+    let checked = crate::check_source(SourceFile::new("t.toml", text));
+    Interpreter::new(&checked.model.expect("calibration test model is valid"))
+}
+
+#[test]
+fn calibration_averages_the_first_readings_with_the_drive_off() {
+    let mut it = calibrated(4, 1948, 2148);
+    // Four calibration periods: the bridge is off whatever the reading, and nothing else runs.
+    for r in [2100, 2110, 2105, 2107] {
+        let b = it.step(&[r])[0];
+        assert_eq!((b.a, b.b, b.duty), (false, false, 0.0), "off while calibrating");
+        assert_eq!(it.value("e"), Some(0.0));
+    }
+    // Mean 2105.5: the setpoint from the fifth period on.
+    assert_eq!(it.param("sp"), Some(2105.5));
+    it.step(&[2100]);
+    assert_close(&[it.value("e").unwrap(), it.value("k").unwrap()], &[5.5, 0.055]);
+    assert!(it.bridges[0].a, "armed after calibration: positive error drives forward");
+    // Power-on again: back to the default, calibration starts over.
+    it.reset();
+    assert_eq!(it.param("sp"), Some(2048.0));
+    assert!(!it.step(&[0])[0].a);
+}
+
+#[test]
+fn a_calibration_outside_the_bounds_keeps_the_default_and_readings_are_clamped() {
+    let mut it = calibrated(2, 1948, 2148);
+    it.step(&[3000]);
+    it.step(&[9000]); // clamped to 4095 as the adc block does: mean 3547.5, above max
+    assert_eq!(it.param("sp"), Some(2048.0));
+    let mut it = calibrated(2, 0, 4095);
+    it.step(&[-5]);
+    it.step(&[9000]);
+    assert_eq!(it.param("sp"), Some(2047.5), "(0 + 4095) / 2");
+}
+
+#[test]
+fn the_setter_uses_only_values_within_the_bounds() {
+    let mut it = calibrated(1, 1948, 2148);
+    assert!(it.set_param("sp", 2000.0).is_ok());
+    assert_eq!(it.param("sp"), Some(2000.0));
+    let err = it.set_param("sp", 2149.0).unwrap_err();
+    assert_eq!(err.to_string(), "2149 is outside the bounds of `sp` [1948, 2148]; the value in use is unchanged");
+    assert!(it.set_param("sp", f64::NAN).is_err());
+    assert!(it.set_param("sp", 1948.0).is_ok(), "the bounds are inclusive");
+    assert_eq!(it.param("sp"), Some(1948.0));
+    assert_eq!(it.set_param("e", 1.0).unwrap_err().to_string(), "`e` is not a tunable constant");
+}

@@ -74,15 +74,42 @@ pub const KINDS: &[KindSpec] = &[
     ),
     kind(
         "constant",
-        "A fixed value, such as a setpoint.",
-        &[p(
-            "value",
-            AnyQuantity,
-            Required,
-            "The value, with its unit (`\"2048 counts\"`, `\"0 deg\"`); a bare number is dimensionless.",
-        )],
+        "A fixed value, such as a setpoint; optionally a live parameter, or calibrated at power-up.",
+        &[
+            p(
+                "value",
+                AnyQuantity,
+                Required,
+                "The value, with its unit (`\"2048 counts\"`, `\"0 deg\"`); a bare number is dimensionless. With `tunable` or `calibrate`, the compile-time default.",
+            ),
+            p(
+                "tunable",
+                Bool,
+                Value("false"),
+                "Keep the value in the controller's RAM parameter block (the volatile `NAME_params` the firmware copies in every period, named for the debugger's watch window), so it can be changed while the controller runs. Needs `min` and `max`.",
+            ),
+            p(
+                "min",
+                AnyQuantity,
+                Optional,
+                "Smallest value used, in the value's unit; required with `tunable` or `calibrate`. A write or a calibration below it is not used.",
+            ),
+            p("max", AnyQuantity, Optional, "Largest value used; at least `min`, and `value` lies between them."),
+            p(
+                "calibrate",
+                Signal,
+                Optional,
+                "An `adc` block whose mean reading at power-up becomes the value (the paper's setpoint was the reading with the rod held upright). Makes the value tunable; needs `min` and `max`.",
+            ),
+            p(
+                "samples",
+                Integer { min: 1, max: 256 },
+                Value("16"),
+                "With `calibrate`: how many readings to average, one per period, before the controller arms.",
+            ),
+        ],
         true,
-        "y = value.",
+        "y = value, or with `tunable`/`calibrate` the parameter block's current value (initially `value`). The bounds-checked setter keeps the value in use when the new one lies outside [min, max]. With `calibrate`, the first `samples` periods take the reading of that `adc` block (clamped to its range as the `adc` block does) and nothing else: both bridge directions are off, the duty is 0, and every other block keeps its initial state. In the last of them the mean, Σ readings / samples, becomes the value if it lies in [min, max] (else the value keeps its default); from the next period on the controller runs as from power-on. With several calibrations the controller arms when the longest is done.",
     ),
     kind(
         "sum",

@@ -107,9 +107,13 @@ fn targets_table(s: &mut String) {
 
 fn drivers_table(s: &mut String) {
     s.push_str("## Bridge drivers\n\nThe parts an `hbridge` block can name as `driver`, with the datasheet limits `rip check` ");
-    s.push_str("enforces (— where the datasheet states none, so nothing is checked). `generic` takes each limit from the ");
+    s.push_str(
+        "enforces (— where the datasheet states none, so nothing is checked). `generic` takes each limit from the ",
+    );
     s.push_str("block's own `max_pwm_frequency`, `min_pulse`, `max_current` and `dead_time`.\n\n");
-    s.push_str("| driver | part | max PWM | min pulse | current | dead time | source |\n|---|---|---|---|---|---|---|\n");
+    s.push_str(
+        "| driver | part | max PWM | min pulse | current | dead time | source |\n|---|---|---|---|---|---|---|\n",
+    );
     let v = |x: Option<f64>, f: fn(f64) -> String| x.map_or("—".to_string(), f);
     for d in super::drivers::DRIVERS {
         let l = &d.limits;

@@ -5,6 +5,7 @@
 //! carries a [`trace::mark`](crate::trace::mark), stripped when the trace is collected.
 
 pub mod expr;
+mod params;
 
 use super::text::{block_comment, comment};
 use super::{Meta, duration};
@@ -49,6 +50,7 @@ struct CoreH<'a> {
     params: Vec<ParamView>,
     structs: Vec<StructView>,
     period: String,
+    tunables: String,
 }
 
 #[derive(Template)]
@@ -57,6 +59,7 @@ struct CoreC<'a> {
     banner: &'a [String],
     name: &'a str,
     helpers: String,
+    params: String,
     init: String,
     step: String,
 }
@@ -180,11 +183,13 @@ pub fn core(prog: &Program, meta: &Meta) -> Vec<Marked> {
         params,
         structs,
         period: duration(prog.period),
+        tunables: params::declarations(prog),
     };
     let c = CoreC {
         banner: &banner(prog, meta, &c_name, "controller core"),
         name,
         helpers: expr::helpers(prog),
+        params: params::definitions(prog, &p),
         init: init(prog),
         step: step(prog, &p),
     };
@@ -213,6 +218,9 @@ fn step(prog: &Program, p: &Printer) -> String {
     }
     if prog.state.is_empty() {
         out.push_str("    (void)state;\n");
+    }
+    if let Some(c) = &prog.calibration {
+        out.push_str(&params::calibration(prog, c, p));
     }
     for (i, g) in prog.step.iter().enumerate() {
         if i > 0 {
