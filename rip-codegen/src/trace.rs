@@ -51,6 +51,55 @@ pub struct Trace {
     /// `numeric = "fixed"`; absent otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub fixed: Vec<FixedTrace>,
+    /// The live parameters (`tunable` and calibrated constants), in the parameter block's order
+    /// (absent when the model has none): what a debugger or a tuning link may write.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<ParamTrace>,
+}
+
+/// One live parameter: a field of the parameter block.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ParamTrace {
+    /// Its name in the parameter block: the block's id.
+    pub name: String,
+    /// That block's line in the model file.
+    pub line: usize,
+    /// Its unit (SI; `counts` for ADC counts, `1` for dimensionless).
+    pub unit: String,
+    /// The compile-time default.
+    pub default: f64,
+    /// Smallest value used.
+    pub min: f64,
+    /// Largest value used.
+    pub max: f64,
+    /// The `adc` block whose power-up mean sets it, if calibrated.
+    pub calibrate: Option<String>,
+    /// The readings that calibration averages.
+    pub samples: Option<u32>,
+}
+
+impl ParamTrace {
+    /// The tunable constants of `model`, in declaration order.
+    pub fn of(model: &Model) -> Vec<ParamTrace> {
+        model
+            .tunables()
+            .into_iter()
+            .map(|(b, default, t)| {
+                let blk = &model.blocks[b];
+                let unit = crate::lower::tunable::unit(blk.output);
+                ParamTrace {
+                    name: blk.id.clone(),
+                    line: blk.line,
+                    unit,
+                    default,
+                    min: t.min,
+                    max: t.max,
+                    calibrate: t.calibration.map(|c| model.blocks[c.source].id.clone()),
+                    samples: t.calibration.map(|c| c.samples),
+                }
+            })
+            .collect()
+    }
 }
 
 /// One signal's fixed-point format, as `rip gen --explain-fixed` prints it.
@@ -207,6 +256,7 @@ pub fn collect(
         files: file_traces,
         blocks,
         fixed: FixedTrace::of(fixed),
+        params: ParamTrace::of(model),
     };
     (out, trace)
 }

@@ -20,7 +20,7 @@ mod ints;
 mod names;
 mod pid;
 pub mod prune;
-mod tunable;
+pub(crate) mod tunable;
 
 use crate::error::CodegenError;
 use crate::program::{

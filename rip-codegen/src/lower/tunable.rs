@@ -20,12 +20,7 @@ use rip_model::units::Dim;
 pub(crate) fn value(cx: &mut Cx, b: BlockId, default: f64, t: &rip_model::ir::Tunable) -> Result<Expr, CodegenError> {
     let (d, lo, hi) = (cx.f32(b, "value", default)?, cx.f32(b, "min", t.min)?, cx.f32(b, "max", t.max)?);
     let blk = &cx.model.blocks[b];
-    let unit = match blk.output {
-        SignalType::Real(Dim::COUNT) => "counts".to_string(),
-        SignalType::Real(Dim::NONE) => "1".to_string(),
-        SignalType::Real(dim) => dim.si_symbol(),
-        _ => unreachable!("a constant is a real signal"),
-    };
+    let unit = unit(blk.output);
     let id = blk.id.clone();
     let place = cx.state(
         b,
@@ -45,6 +40,16 @@ pub(crate) fn value(cx: &mut Cx, b: BlockId, default: f64, t: &rip_model::ir::Tu
     let origin = cx.origin(b);
     cx.prog.tunables.push(Tunable { name: id, state, unit, default: d, min: lo, max: hi, consts, calibration, origin });
     Ok(fold::read(Var::State(state), Scalar::F32))
+}
+
+/// A tunable's unit as people write it: `counts` for ADC counts, `1` if dimensionless, else SI.
+pub(crate) fn unit(output: SignalType) -> String {
+    match output {
+        SignalType::Real(Dim::COUNT) => "counts".to_string(),
+        SignalType::Real(Dim::NONE) => "1".to_string(),
+        SignalType::Real(dim) => dim.si_symbol(),
+        _ => unreachable!("a constant is a real signal"),
+    }
 }
 
 /// `min ≤ x ≤ max`, against the tunable's named bounds.

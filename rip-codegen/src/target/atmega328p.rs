@@ -165,6 +165,8 @@ struct MainC<'a> {
     setup: Vec<String>,
     reads: Vec<String>,
     writes: Vec<String>,
+    /// The model has tunable constants: a RAM parameter block.
+    has_params: bool,
 }
 
 #[derive(Template)]
@@ -333,7 +335,16 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         String::new(),
     ];
     banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
-    let main = MainC { banner, name, t2_matches: st.matches, has_adc: !prog.sensors.is_empty(), setup, reads, writes };
+    let main = MainC {
+        banner,
+        name,
+        t2_matches: st.matches,
+        has_adc: !prog.sensors.is_empty(),
+        setup,
+        reads,
+        writes,
+        has_params: !prog.tunables.is_empty(),
+    };
     let make = Makefile {
         name,
         version: meta.version,

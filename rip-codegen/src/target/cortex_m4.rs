@@ -92,6 +92,8 @@ struct MainC<'a> {
     pwm_period: String,
     reads: Vec<String>,
     writes: Vec<String>,
+    /// The model has tunable constants: a RAM parameter block.
+    has_params: bool,
 }
 
 #[derive(Template)]
@@ -248,7 +250,8 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         String::new(),
     ];
     banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
-    let main = MainC { banner, name, systick_load, systick_doc, pwm_period, reads, writes };
+    let has_params = !prog.tunables.is_empty();
+    let main = MainC { banner, name, systick_load, systick_doc, pwm_period, reads, writes, has_params };
     let make = Makefile {
         name,
         version: meta.version,

@@ -121,6 +121,8 @@ struct MainC<'a> {
     reads: Vec<Line>,
     writes: Vec<Line>,
     telemetry: Option<Telemetry>,
+    /// The model has tunable constants: a RAM parameter block.
+    has_params: bool,
 }
 
 struct Telemetry {
@@ -462,6 +464,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         reads,
         writes,
         telemetry,
+        has_params: !prog.tunables.is_empty(),
     };
     let readme = Readme {
         name,

@@ -15,6 +15,13 @@
 static {{ name }}_state controller;
 static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
+{%- if has_params %}
+
+/* The live parameters, in RAM for the debugger's watch window: set to their defaults at
+ * start-up, handed to the controller every period through the bounds-checked setter (a value
+ * outside its bounds is not used), and read back after the step. */
+volatile {{ name }}_parameters {{ name }}_params;
+{%- endif %}
 static volatile uint16_t rip_matches;
 {%- if has_adc %}
 
@@ -40,7 +47,13 @@ ISR(TIMER2_COMPA_vect)
 {%- for line in reads %}
     {{ line }}
 {%- endfor %}
+{%- if has_params %}
+    (void){{ name }}_set_params(&controller, &{{ name }}_params);
+{%- endif %}
     {{ name }}_step(&controller, &inputs, &outputs);
+{%- if has_params %}
+    {{ name }}_get_params(&controller, &{{ name }}_params);
+{%- endif %}
 {%- for line in writes %}
     {{ line }}
 {%- endfor %}
@@ -52,6 +65,9 @@ int main(void)
     {{ line }}
 {%- endfor %}
     {{ name }}_init(&controller);
+{%- if has_params %}
+    {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
     sei();
     for (;;) {
     }

@@ -17,6 +17,13 @@
 static {{ name }}_state controller;
 static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
+{%- if has_params %}
+
+/* The live parameters, in RAM for the debugger's watch window: set to their defaults at
+ * start-up, handed to the controller every period through the bounds-checked setter (a value
+ * outside its bounds is not used), and read back after the step. */
+volatile {{ name }}_parameters {{ name }}_params;
+{%- endif %}
 
 void SysTick_Handler(void);
 
@@ -26,7 +33,13 @@ void SysTick_Handler(void)
 {%- for line in reads %}
     {{ line }}
 {%- endfor %}
+{%- if has_params %}
+    (void){{ name }}_set_params(&controller, &{{ name }}_params);
+{%- endif %}
     {{ name }}_step(&controller, &inputs, &outputs);
+{%- if has_params %}
+    {{ name }}_get_params(&controller, &{{ name }}_params);
+{%- endif %}
 {%- for line in writes %}
     {{ line }}
 {%- endfor %}
@@ -36,6 +49,9 @@ int main(void)
 {
     rip_board_init({{ pwm_period }});
     {{ name }}_init(&controller);
+{%- if has_params %}
+    {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
     RIP_SYST_RVR = RIP_SYSTICK_LOAD;
     RIP_SYST_CVR = 0u;
     RIP_SYST_CSR = 7u; /* enabled, interrupt, processor clock */

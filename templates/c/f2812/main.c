@@ -11,6 +11,13 @@
 static {{ name }}_state controller;
 static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
+{%- if has_params %}
+
+/* The live parameters, in RAM for the debugger's watch window: set to their defaults at
+ * start-up, handed to the controller every period through the bounds-checked setter (a value
+ * outside its bounds is not used), and read back after the step. */
+volatile {{ name }}_parameters {{ name }}_params;
+{%- endif %}
 {%- if has_qep %}
 
 /* The QEP counter is 16 bits; its change each step is added to a 32-bit count. */
@@ -286,6 +293,9 @@ void rip_firmware_init(void)
     rip_init_sci();
 {%- endif %}
     {{ name }}_init(&controller);
+{%- if has_params %}
+    {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
     rip_init_timer0();
     EINT;
     ERTM;
@@ -297,7 +307,13 @@ interrupt void rip_timer0_isr(void)
 {%- for r in reads %}
 {{ r.mark }}    {{ r.text }}
 {%- endfor %}
+{%- if has_params %}
+    (void){{ name }}_set_params(&controller, &{{ name }}_params);
+{%- endif %}
     {{ name }}_step(&controller, &inputs, &outputs);
+{%- if has_params %}
+    {{ name }}_get_params(&controller, &{{ name }}_params);
+{%- endif %}
 {%- if has_pwm %}
     {
 {%- for w in writes %}
