@@ -202,6 +202,26 @@ struct BlockNote {
     line: usize,
 }
 
+/// A live parameter: a `tunable` or calibrated constant.
+struct ParamView {
+    name: String,
+    line: usize,
+    unit: String,
+    default: String,
+    min: String,
+    max: String,
+    /// Calibrated (from which block, how many readings) or tunable only.
+    how: String,
+}
+
+/// One scenario with and without the calibration.
+struct CalibrationView {
+    scenario: String,
+    code: String,
+    calibrated: CellView,
+    fixed: CellView,
+}
+
 #[derive(Template)]
 #[template(path = "report/report.html")]
 struct Page {
@@ -231,6 +251,8 @@ struct Page {
     files: Vec<(String, usize)>,
     pil: Vec<PilView>,
     pil_errors: Vec<String>,
+    params: Vec<ParamView>,
+    calibration: Vec<CalibrationView>,
 }
 
 /// Renders the page. `plots` are the closed-loop traces per scenario; `files` are (relative
@@ -305,6 +327,31 @@ pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot]
         files: files.to_vec(),
         pil: verify.pil.iter().map(pil_view).collect(),
         pil_errors: verify.pil_errors.iter().map(|(k, e)| format!("{k}: {e}")).collect(),
+        params: crate::trace::ParamTrace::of(model)
+            .into_iter()
+            .map(|p| ParamView {
+                how: match (&p.calibrate, p.samples) {
+                    (Some(src), Some(n)) => format!("calibrated at power-up: the mean of {n} readings of {src}"),
+                    _ => "tunable (not calibrated)".to_string(),
+                },
+                name: p.name,
+                line: p.line,
+                unit: p.unit,
+                default: display::sig(p.default),
+                min: display::sig(p.min),
+                max: display::sig(p.max),
+            })
+            .collect(),
+        calibration: verify
+            .calibration
+            .iter()
+            .map(|c| CalibrationView {
+                scenario: c.scenario.clone(),
+                code: c.code.clone(),
+                calibrated: verdict_cell(&c.calibrated),
+                fixed: verdict_cell(&c.fixed),
+            })
+            .collect(),
     };
     // askama escapes HTML; model text may still carry NUL, ESC, BEL or bidi overrides, which a
     // page has no use for (and which reach a terminal when the page is `cat`): drop them.
@@ -674,14 +721,19 @@ fn margins_text(m: &rip_model::analyze::margins::Margins) -> String {
     format!("Loop broken at the actuator: {}.", parts.join("; "))
 }
 
-fn pil_view(r: &PilRow) -> PilView {
-    let cell = |v: &Verdict| CellView {
+/// A verdict in a table cell: its word, and the reason unless it passed.
+fn verdict_cell(v: &Verdict) -> CellView {
+    CellView {
         text: match &v.reason {
             Some(why) if v.status != Status::Pass => format!("{}: {why}", v.status.word()),
             _ => v.status.word().to_string(),
         },
         class: class(v.status),
-    };
+    }
+}
+
+fn pil_view(r: &PilRow) -> PilView {
+    let cell = verdict_cell;
     PilView {
         chip: r.chip.clone(),
         scenario: r.scenario.clone(),

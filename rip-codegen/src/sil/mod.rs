@@ -9,6 +9,7 @@
 
 pub mod build;
 pub mod cache;
+pub mod calibration;
 pub mod controller;
 pub mod faults;
 pub mod ffi;

@@ -148,6 +148,10 @@ pub struct Report {
     pub float_ops: Vec<(String, usize)>,
     /// Why the deviation table is open loop.
     pub method: String,
+    /// With a power-up calibration: each scenario calibrated and with the compile-time default
+    /// (informative; not in the verdicts). Empty otherwise.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub calibration: Vec<super::calibration::CalibrationRow>,
 }
 
 /// Float operations in a program's step (each rounds once).
@@ -492,6 +496,8 @@ pub fn verify_with(
     for p in &mut pairs {
         p.status = pair_verdict(p).status;
     }
+    progress("verify: the scenarios with the calibration taken out".to_string());
+    let calibration = super::calibration::compare(model, &closed_loop)?;
     let mut report = Report {
         verdicts: Verdicts::none_checked("not computed"),
         model: model.name.clone(),
@@ -504,6 +510,7 @@ pub fn verify_with(
         pil_errors: Vec::new(),
         float_ops: float_ops_list,
         method: "deviations: open loop, every code fed the same recorded sensor counts (MIL closed-loop runs of every scenario, harness fault scenarios, seeded random sequences); closed-loop metrics side by side apart, since quantised closed loops diverge chaotically".into(),
+        calibration,
     };
     report.recompute();
     Ok(report)
@@ -558,6 +565,7 @@ impl Report {
             pil_errors: Vec::new(),
             float_ops: Vec::new(),
             method: format!("not verified: {reason}"),
+            calibration: Vec::new(),
         }
     }
 
