@@ -479,8 +479,7 @@ impl BlockKind {
     pub fn sources(&self) -> Vec<BlockId> {
         use BlockKind::*;
         match self {
-            Adc { .. } | Encoder { .. } => vec![],
-            Constant { tunable, .. } => tunable.and_then(|t| t.calibration).map(|c| c.source).into_iter().collect(),
+            Adc { .. } | Encoder { .. } | Constant { .. } => vec![],
             Sum { terms } => terms.iter().map(|t| t.source).collect(),
             Gain { input, .. }
             | Saturation { input, .. }

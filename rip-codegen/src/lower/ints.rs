@@ -65,9 +65,7 @@ impl Ints {
         };
         let mut int = vec![false; n];
         let mut float_readers = vec![false; n];
-        // A calibrated constant reads its `adc` block's raw input field, not the block's value.
-        let reads_values = |blk: &rip_model::ir::Block| !matches!(blk.kind, BlockKind::Constant { .. });
-        for (r, blk) in model.blocks.iter().enumerate().filter(|(r, b)| live(*r) && reads_values(b)) {
+        for (r, blk) in model.blocks.iter().enumerate().filter(|(r, _)| live(*r)) {
             for s in blk.kind.sources() {
                 if reads_int(r) {
                     int[s] = true;

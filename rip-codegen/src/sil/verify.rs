@@ -485,10 +485,22 @@ pub fn verify_with(
         safety_props.extend(s.checks.props.iter().cloned());
         let (bounded, recovers) = match readings {
             Some(r) => windup::check(model, &mut s.ctl, s.kind.label(), plant.sensors.len(), r, recovery),
-            None => (
-                Property::new(safety::PROPERTIES[4], s.kind.label()),
-                Property::new(safety::PROPERTIES[5], s.kind.label()),
-            ),
+            None => {
+                let mut props = (
+                    Property::new(safety::PROPERTIES[4], s.kind.label()),
+                    Property::new(safety::PROPERTIES[5], s.kind.label()),
+                );
+                // The harness holds readings from power-on, which a calibration takes as its own.
+                if let Some((b, _, _)) = model.tunables().into_iter().find(|(_, _, t)| t.calibration.is_some()) {
+                    let why = format!(
+                        "the controller calibrates `{}` from its first readings at power-up, so a held reading is its rest and nothing saturates; the same PID without the calibration is what `rip verify` checks on a fixed setpoint",
+                        model.blocks[b].id
+                    );
+                    props.0.rule = Some(why.clone());
+                    props.1.rule = Some(why);
+                }
+                props
+            }
         };
         safety_props.push(bounded);
         safety_props.push(recovers);

@@ -73,7 +73,11 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     // If a block or a wire could not be read, the graph is incomplete, and "unused" would be noise.
     let graph_complete = diags.error_count() == errors_before_blocks;
     let graph = graph::Graph {
-        reads: raw.iter().map(|b| b.inputs.iter().map(|(_, _, s)| *s).collect()).collect(),
+        // A calibration reads its adc block's raw input before the step, not its output in it.
+        reads: raw
+            .iter()
+            .map(|b| b.inputs.iter().filter(|(p, _, _)| *p != "calibrate").map(|(_, _, s)| *s).collect())
+            .collect(),
         feedthrough: raw.iter().map(|b| b.kind.direct_feedthrough).collect(),
     };
     let schedule = match graph.schedule() {
