@@ -135,6 +135,8 @@ struct MainC<'a> {
     reads: Vec<Line>,
     writes: Vec<Line>,
     telemetry: Option<Telemetry>,
+    /// The model has tunable constants: a RAM parameter block.
+    has_params: bool,
 }
 
 /// The serviced watchdog's set-up.
@@ -618,6 +620,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         reads,
         writes,
         telemetry,
+        has_params: !prog.tunables.is_empty(),
     };
     let readme = Readme {
         name,
