@@ -239,7 +239,7 @@ impl<'m> Cx<'m> {
     /// A new local named `name` (made unique).
     pub(crate) fn named_local(&mut self, name: &str, ty: Scalar, mutable: bool) -> LocalId {
         let name = self.locals.take(name);
-        self.prog.locals.push(Local { name, ty, mutable });
+        self.prog.locals.push(Local { name, ty, mutable, short: false });
         self.prog.locals.len() - 1
     }
 
