@@ -135,6 +135,8 @@ struct MainC<'a> {
     reads: Vec<Line>,
     writes: Vec<Line>,
     telemetry: Option<Telemetry>,
+    /// The model has tunable constants: a RAM parameter block.
+    has_params: bool,
 }
 
 /// The serviced watchdog's set-up.
@@ -195,6 +197,8 @@ struct Readme<'a> {
     facts: Vec<String>,
     compiler: &'static [BuildOption],
     linker: &'static [BuildOption],
+    /// Fixed point and IQmath, Markdown (empty for a float32 core).
+    numbers: String,
 }
 
 #[derive(Template)]
@@ -616,6 +620,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         reads,
         writes,
         telemetry,
+        has_params: !prog.tunables.is_empty(),
     };
     let readme = Readme {
         name,
@@ -626,6 +631,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
         compiler: COMPILER_OPTIONS,
         linker: LINKER_OPTIONS,
+        numbers: crate::backend::c::iqmath::readme_note(prog),
     };
     let fw = FirmwareH { name, version: meta.version };
     let join = |opts: &[BuildOption]| xml_attr(&opts.iter().map(|o| o.option).collect::<Vec<_>>().join(" "));

@@ -16,6 +16,7 @@ pub mod hardware;
 pub mod plant;
 pub mod reader;
 pub mod scenario;
+pub mod tunable;
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::ir::{Block, BlockKind, Model, Numeric, SignalType, TargetConfig, Watchdog};
@@ -72,7 +73,11 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     // If a block or a wire could not be read, the graph is incomplete, and "unused" would be noise.
     let graph_complete = diags.error_count() == errors_before_blocks;
     let graph = graph::Graph {
-        reads: raw.iter().map(|b| b.inputs.iter().map(|(_, _, s)| *s).collect()).collect(),
+        // A calibration reads its adc block's raw input before the step, not its output in it.
+        reads: raw
+            .iter()
+            .map(|b| b.inputs.iter().filter(|(p, _, _)| *p != "calibrate").map(|(_, _, s)| *s).collect())
+            .collect(),
         feedthrough: raw.iter().map(|b| b.kind.direct_feedthrough).collect(),
     };
     let schedule = match graph.schedule() {
@@ -118,7 +123,9 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
     let kinds: Vec<&'static str> = raw.iter().map(|b| b.kind.section.name).collect();
     // Checks against the period (PWM rate, PID sample time) are skipped when the period itself is
     // missing or invalid: that error is already reported.
-    let cx = blocks::BuildCx { types: &types, ids: &ids, kinds: &kinds, period: period.filter(|p| *p > 0.0), target };
+    let fixed = model_section.as_ref().and_then(|m| m.str("numeric")) == Some("fixed");
+    let cx =
+        blocks::BuildCx { types: &types, ids: &ids, kinds: &kinds, period: period.filter(|p| *p > 0.0), target, fixed };
     let built: Vec<Option<BlockKind>> = raw.iter().map(|b| blocks::build(b, &cx, diags)).collect();
 
     let sinks: Vec<usize> = (0..raw.len()).filter(|&b| types[b] == SignalType::Actuator).collect();

@@ -16,6 +16,13 @@ static {{ name }}_in    inputs;
 static {{ name }}_out   outputs;
 static const {{ name }}_in  rip_inputs_none = {0};
 static const {{ name }}_out rip_outputs_none = {0};
+{%- if has_params %}
+
+/* The live parameters, in RAM for the debugger's watch window: set to their defaults at
+ * start-up, handed to the controller every period through the bounds-checked setter (a value
+ * outside its bounds is not used), and read back after the step. */
+volatile {{ name }}_parameters {{ name }}_params;
+{%- endif %}
 {%- if has_qep %}
 
 /* The QEP counter is 16 bits; its change each step is added to a 32-bit count. */
@@ -320,6 +327,9 @@ void rip_firmware_init(void)
     inputs = rip_inputs_none;
     outputs = rip_outputs_none;
     {{ name }}_init(&controller);
+{%- if has_params %}
+    {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
 {%- if watchdog.is_some() %}
     rip_watchdog_start();
 {%- endif %}
@@ -334,7 +344,13 @@ interrupt void rip_timer0_isr(void)
 {%- for r in reads %}
 {{ r.mark }}    {{ r.text }}
 {%- endfor %}
+{%- if has_params %}
+    (void){{ name }}_set_params(&controller, &{{ name }}_params);
+{%- endif %}
     {{ name }}_step(&controller, &inputs, &outputs);
+{%- if has_params %}
+    {{ name }}_get_params(&controller, &{{ name }}_params);
+{%- endif %}
 {%- if has_pwm %}
     {
 {%- for w in writes %}
