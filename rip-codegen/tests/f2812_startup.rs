@@ -44,8 +44,9 @@ fn outputs(example: &str, strip: &[&str]) -> Option<(String, String)> {
 #[test]
 fn the_firmware_behaves_the_same_from_ram_filled_with_0xa5_as_from_zeros() {
     // paper-rip sends telemetry (rip_telemetry_count); encoder-cascade reads QEP1
-    // (rip_qep_last, rip_qep_count).
-    for example in ["paper-rip", "encoder-cascade"] {
+    // (rip_qep_last, rip_qep_count); paper-rip-tuned-calibrated has a RAM parameter block and
+    // calibrates its setpoint at power-up.
+    for example in ["paper-rip", "encoder-cascade", "paper-rip-tuned-calibrated"] {
         let Some((zero, poison)) = outputs(example, &[]) else { return };
         assert_eq!(zero.lines().count(), 120, "{example}: {zero}");
         assert!(zero.lines().any(|l| !l.starts_with("0 ")), "{example}: the readings drive the bridge: {zero}");
