@@ -89,7 +89,11 @@ fn lockstep_is_deterministic() {
 
 #[test]
 fn the_chip_firmware_builds_with_the_makefile_flags() {
-    for (example, chip) in [("paper-rip-m4", Chip::CortexM4), ("paper-rip-avr", Chip::Atmega328p)] {
+    for (example, chip) in [
+        ("paper-rip-m4", Chip::CortexM4),
+        ("paper-rip-avr", Chip::Atmega328p),
+        ("paper-rip-avr-tuned-fixed", Chip::Atmega328p),
+    ] {
         if !tools_present(chip) {
             continue;
         }

@@ -373,7 +373,10 @@ impl Integrator {
             None => format!("|e| ≤ {}, |D| ≤ {}", g(self.e_max), g(self.dm)),
         };
         let slack = match self.quantum {
-            Some(q) => format!("fixed-point slack q·G = {:.2e} (q = {q:.2e}, one step's quantisation error of I)", self.slack()),
+            Some(q) => format!(
+                "fixed-point slack q·G = {:.2e} (q = {q:.2e}, one step's quantisation error of I)",
+                self.slack()
+            ),
             None => format!("float32 slack N·ε·S·G = {:.2e} (N = {} ops)", self.slack(), self.ops),
         };
         let missing = if self.toward_missing {
