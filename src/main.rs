@@ -41,6 +41,11 @@ fn main() {
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),
     };
+    // An interrupt tore the command's work down under it (its emulator killed, its scratch
+    // removed), so its own error is not the outcome: the handler ends the process with 130.
+    while rip_codegen::cleanup::exiting() {
+        std::thread::park();
+    }
     // The private SIL build folder of this run, if there was no private cache folder.
     rip_codegen::sil::cache::cleanup();
     // Buffered output that cannot be written at the end is the same write error as above.

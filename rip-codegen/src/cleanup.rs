@@ -5,9 +5,17 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 static GROUPS: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 static DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static EXITING: AtomicBool = AtomicBool::new(false);
+
+/// True once [`on_exit`] has begun: the work the main thread is doing is being torn down under
+/// it, so whatever error it meets next is the interrupt's, not its own.
+pub fn exiting() -> bool {
+    EXITING.load(Ordering::SeqCst)
+}
 
 /// Kills the process group `pgid` (a child started with `process_group(0)`, so its pid).
 pub fn kill_group(pgid: u32) {
@@ -37,6 +45,7 @@ pub fn unregister_dir(dir: &Path) {
 
 /// Kills every registered process group and removes every registered folder.
 pub fn on_exit() {
+    EXITING.store(true, Ordering::SeqCst);
     let groups = std::mem::take(&mut *GROUPS.lock().unwrap_or_else(|e| e.into_inner()));
     for g in groups {
         kill_group(g);
@@ -64,5 +73,6 @@ mod tests {
         let status = child.wait().unwrap();
         assert!(!status.success(), "killed: {status:?}");
         assert!(!dir.exists());
+        assert!(exiting());
     }
 }

@@ -111,7 +111,10 @@ pub fn run(args: &BuildArgs) -> Exit {
         let collected = collect(scratch.path(), "", &mut tree);
         rip_codegen::cleanup::unregister_dir(scratch.path());
         if let Err(e) = collected {
-            eprintln!("error: cannot read the PIL build folder: {e}");
+            // Removed by the interrupt handler, which ends rip with 130: not an error of its own.
+            if !rip_codegen::cleanup::exiting() {
+                eprintln!("error: cannot read the PIL build folder: {e}");
+            }
             return Exit::Invalid;
         }
     }
