@@ -34,8 +34,13 @@ fn tmp(tag: &str) -> PathBuf {
 
 /// The examples whose requirements hold in simulation; the others carry the paper's claim, which
 /// fails (the paper's gains drop the rod).
-const BEHAVES: [&str; 4] =
-    ["encoder-cascade.toml", "paper-rip-tuned.toml", "paper-rip-tuned-fixed.toml", "state-feedback.toml"];
+const BEHAVES: [&str; 5] = [
+    "encoder-cascade.toml",
+    "paper-rip-tuned.toml",
+    "paper-rip-tuned-calibrated.toml",
+    "paper-rip-tuned-fixed.toml",
+    "state-feedback.toml",
+];
 
 fn status<'a>(v: &'a serde_json::Value, verdict: &str) -> &'a str {
     v["verdicts"][verdict]["status"].as_str().unwrap_or_else(|| panic!("no verdicts.{verdict}.status in {v}"))
