@@ -523,9 +523,15 @@ fn an_interrupted_build_leaves_the_previous_build_whole() {
     let done = child.wait_with_output().unwrap();
     assert_eq!(done.status.code(), Some(130), "{}", String::from_utf8_lossy(&done.stderr));
     assert!(tree(&out) == before, "the folder holds the previous build, unchanged");
-    let mut left: Vec<String> =
-        std::fs::read_dir(&parent).unwrap().flatten().filter_map(|e| e.file_name().into_string().ok()).collect();
+    // The lock file (an flock, free once rip ends) stays if the handler's exit comes before the
+    // build drops its lock; no other file may.
+    let mut left: Vec<String> = std::fs::read_dir(&parent)
+        .unwrap()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n != ".out.rip-lock")
+        .collect();
     left.sort();
-    assert_eq!(left, [".out.rip-lock", "out"], "nothing but the folder and its lock file");
+    assert_eq!(left, ["out"], "nothing but the folder (and its lock file)");
     let _ = std::fs::remove_dir_all(&parent);
 }
