@@ -1,7 +1,7 @@
 //! Simulation throughput: the paper model for 60 s at its 10 ms period with 10 RK4 substeps, in
 //! closed loop with the reference interpreter; one RK4 substep of the plant alone; a batch of
-//! scenarios on rayon with 1 and 2 threads; and `batch_vs_single`, the same 16 closed loops on one
-//! core through `simulate` one after another and through the SIMD batch (`sim::batch`).
+//! scenarios on rayon with 1 and 2 threads; and `batch_vs_single`, the closed loops of a
+//! `rip tune` evaluation on one core, one after another and through the SIMD batch (`sim::batch`).
 //!
 //! `cargo bench -p rip-model --bench sim`. Criterion reports plant steps (RK4 substeps) per second
 //! as its throughput. `benches/peers/sim_peer.py` runs the same closed loop in Python.
@@ -14,7 +14,7 @@ use rip_model::ir::{Model, Scenario};
 use rip_model::plant::PlantParams;
 use rip_model::plant::dynamics::{Drive, Plant, State};
 use rip_model::plant::integrate;
-use rip_model::sim::batch::{BatchRun, Lanes, simulate_batch, simulate_batch_in, simulate_batch_with_stats};
+use rip_model::sim::batch::{BatchRun, Kernel, simulate_batch_on};
 use rip_model::sim::{Controller, ModelController, report, simulate};
 use rip_model::source::SourceFile;
 
@@ -87,6 +87,12 @@ fn tuned() -> Model {
         .expect("the example elaborates")
 }
 
+/// The runs of one `rip tune --pid` evaluation of `paper-rip-tuned.toml` (also the shape of a
+/// `rip sweep`): both scenarios × seeds 1–8, 8 × 60 s of `upright_hold` and 8 × 10 s of `tap`.
+fn tune_runs(m: &Model) -> Vec<Scenario> {
+    m.scenarios.iter().flat_map(|sc| (1..=8).map(move |seed| Scenario { seed, ..sc.clone() })).collect()
+}
+
 fn batch_runs<'a>(
     plant: &'a PlantParams,
     scenarios: &'a [Scenario],
@@ -100,64 +106,84 @@ fn batch_runs<'a>(
         .collect()
 }
 
-/// 16 × 60 s of `paper-rip-tuned.toml`'s `upright_hold`, seeds 1–16, single-threaded: `simulate`
-/// in a loop against `simulate_batch` (AVX2 where the CPU has it) and against the portable
-/// kernel; controllers (the interpreter) and trace rows included in all three.
+/// Batch against single runs on one core, side by side, in the closed loop users run: the runs
+/// of [`tune_runs`] with the model's PID (through the reference interpreter) in the loop.
+///
+/// - `single` and `batch`: the path of `rip sweep` and `rip tune`. `single` is
+///   [`report::run`] for each run in turn (simulate, then metrics and requirements); `batch` is
+///   [`report::run_many`], which those commands call, in a one-thread pool (the batch
+///   simulator, fastest kernel of this CPU). Both keep every result until the end, as those
+///   commands do.
+/// - `simulate` and `simulate_batch_<kernel>`: the closed loop alone, [`simulate`] in turn
+///   against [`simulate_batch_on`] for each kernel this CPU runs.
+///
+/// Criterion's throughput is plant steps (RK4 substeps). Before timing, the bench checks that
+/// the batch reproduces the single runs bit for bit, and prints how the lanes were used and in
+/// what share of the control periods the PID was active (the gate armed).
 fn batch_vs_single(c: &mut Criterion) {
     let m = tuned();
     let plant = m.plant.clone().expect("a plant");
-    let base = sixty_seconds(&m);
-    let scenarios: Vec<Scenario> =
-        (1..=16).map(|i| Scenario { name: format!("seed{i}"), seed: i, ..base.clone() }).collect();
-    let steps = scenarios.len() as u64 * (base.duration / m.period).round() as u64 * u64::from(base.substeps);
+    let scenarios = tune_runs(&m);
+    let steps: u64 = scenarios.iter().map(|sc| (sc.duration / m.period).round() as u64 * u64::from(sc.substeps)).sum();
     let controllers =
         || -> Vec<ModelController> { scenarios.iter().map(|_| ModelController::new(&m).expect("wired")).collect() };
+    let jobs: Vec<(&Model, &Scenario)> = scenarios.iter().map(|sc| (&m, sc)).collect();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
+    let singles = || -> Vec<_> {
+        scenarios.iter().map(|sc| report::run(&m, sc, &mut ModelController::new(&m).expect("wired"), false)).collect()
+    };
 
-    // Once, outside the timing: the batch must equal the single runs; and how it used its lanes.
-    let single: Vec<_> = scenarios
+    // Once, outside the timing: the batch must equal the single runs; how it used its lanes;
+    // how much of the time the PID was in the loop.
+    let single = singles();
+    assert!(one.install(|| report::run_many(&jobs, false)) == single, "run_many must reproduce report::run");
+    let traces: Vec<_> = single.iter().map(|r| Ok(r.as_ref().expect("runs").trace.clone())).collect();
+    let (periods, armed) = single
         .iter()
-        .map(|sc| simulate(&plant, sc, m.period, &mut ModelController::new(&m).expect("wired")))
-        .collect();
-    let mut ctls = controllers();
-    let (batch, stats) = simulate_batch_with_stats(&mut batch_runs(&plant, &scenarios, m.period, &mut ctls));
-    assert!(batch == single, "the batch must reproduce simulate");
-    let mut ctls = controllers();
-    let (portable, _) = simulate_batch_in::<Lanes>(&mut batch_runs(&plant, &scenarios, m.period, &mut ctls));
-    assert!(portable == single, "the portable batch must reproduce simulate");
+        .flatten()
+        .flat_map(|r| &r.trace.rows)
+        .fold((0, 0), |(n, a), row| (n + 1, a + usize::from(row.probe.gate == Some(true))));
+    for kernel in Kernel::ALL.into_iter().filter(|k| k.available()) {
+        let mut ctls = controllers();
+        let (batch, stats) =
+            simulate_batch_on(kernel, &mut batch_runs(&plant, &scenarios, m.period, &mut ctls)).expect("available");
+        assert!(batch == traces, "the {} batch must reproduce simulate", kernel.name());
+        eprintln!(
+            "batch_vs_single: {} kernel, {} lanes: {} of {steps} plant steps in lanes of vector steps, lane occupancy {:.1} %",
+            stats.kernel,
+            stats.lanes,
+            stats.plant_steps,
+            100.0 * stats.occupancy()
+        );
+    }
     eprintln!(
-        "batch_vs_single: {steps} plant steps, {} of them on the SIMD path ({:.1} %), {} lanes, {} kernel, lane occupancy {:.1} %",
-        stats.plant_steps,
-        100.0 * stats.plant_steps as f64 / steps as f64,
-        stats.lanes,
-        stats.kernel,
-        100.0 * stats.occupancy()
+        "batch_vs_single: {} runs, {periods} control periods, the PID active (gate armed) in {armed} ({:.1} %)",
+        scenarios.len(),
+        100.0 * armed as f64 / periods as f64
     );
 
     let mut g = c.benchmark_group("batch_vs_single");
     g.throughput(Throughput::Elements(steps));
     g.sample_size(10);
-    g.bench_function("single_16x60s", |b| {
+    g.bench_function("single", |b| b.iter(|| black_box(singles()).len()));
+    g.bench_function("batch", |b| b.iter(|| one.install(|| black_box(report::run_many(&jobs, false)).len())));
+    g.bench_function("simulate", |b| {
         b.iter(|| {
-            for sc in &scenarios {
-                let mut ctl = ModelController::new(&m).expect("wired");
-                black_box(simulate(&plant, black_box(sc), m.period, &mut ctl).expect("runs").final_state);
-            }
+            let traces: Vec<_> = scenarios
+                .iter()
+                .map(|sc| simulate(&plant, black_box(sc), m.period, &mut ModelController::new(&m).expect("wired")))
+                .collect();
+            black_box(traces).len()
         });
     });
-    g.bench_function("batch_16x60s", |b| {
-        b.iter(|| {
-            let mut ctls = controllers();
-            black_box(simulate_batch(&mut batch_runs(&plant, &scenarios, m.period, &mut ctls)).len())
+    for kernel in Kernel::ALL.into_iter().filter(|k| k.available()) {
+        g.bench_function(format!("simulate_batch_{}", kernel.name()), |b| {
+            b.iter(|| {
+                let mut ctls = controllers();
+                black_box(simulate_batch_on(kernel, &mut batch_runs(&plant, &scenarios, m.period, &mut ctls))).is_some()
+            });
         });
-    });
-    // The portable kernel (`wide::f64x4` as compiled: two SSE2 halves on x86-64's baseline), which
-    // CPUs without AVX2 run.
-    g.bench_function("batch_16x60s_portable", |b| {
-        b.iter(|| {
-            let mut ctls = controllers();
-            black_box(simulate_batch_in::<Lanes>(&mut batch_runs(&plant, &scenarios, m.period, &mut ctls)).1)
-        });
-    });
+    }
     g.finish();
 }
 

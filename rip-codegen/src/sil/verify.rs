@@ -330,7 +330,7 @@ pub fn verify_with(
         let mut mil = ModelController::new(model).map_err(SilError::Load)?;
         let run = rip_model::sim::report::run(model, sc, &mut mil, false).map_err(|e| SilError::Load(e.to_string()))?;
         closed_loop.push(closed(sc, own, "MIL", &run.metrics, &run));
-        sequences.push((sc.name.clone(), run.trace.rows.iter().map(|r| r.counts.clone()).collect()));
+        sequences.push((sc.name.clone(), run.trace.rows.iter().map(|r| r.counts.to_vec()).collect()));
         for s in &mut sides {
             let mut shadow = Shadow {
                 sil: &mut s.ctl,

@@ -18,6 +18,11 @@ pub mod real;
 pub mod sensors;
 pub mod trig;
 pub mod x4;
+// Compiled only with Rust 1.89 or later (`cfg(rip_avx512)`, see `build.rs`), which made its
+// intrinsics stable.
+#[cfg(all(target_arch = "x86_64", rip_avx512))]
+#[clippy::msrv = "1.89"]
+pub(crate) mod x8;
 
 pub use bridge::{Actuation, BridgeOutput};
 pub use dynamics::{Drive, Plant, State};

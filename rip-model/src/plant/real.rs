@@ -90,27 +90,27 @@ pub trait Real:
     fn is_finite(self) -> Self::Mask;
 
     /// `f64::signum`: ±1 by the sign bit, NaN for NaN.
-    #[inline]
+    #[inline(always)]
     fn signum(self) -> Self {
         Self::select(self.is_nan(), self, Self::splat(1.0).copysign(self))
     }
 
     /// The larger of `self` and `o`; `o` if `self` is NaN; `self` on a tie (so `max(−0, +0)`
     /// is −0). `f64::max` leaves the tie of signed zeros open; this does not.
-    #[inline]
+    #[inline(always)]
     fn max(self, o: Self) -> Self {
         Self::select(self.lt(o) | self.is_nan(), o, self)
     }
 
     /// The smaller of `self` and `o`; `o` if `self` is NaN; `self` on a tie.
-    #[inline]
+    #[inline(always)]
     fn min(self, o: Self) -> Self {
         Self::select(o.lt(self) | self.is_nan(), o, self)
     }
 
     /// `f64::clamp` without its panic: below `lo` gives `lo`, then above `hi` gives `hi`; NaN
     /// stays NaN.
-    #[inline]
+    #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
         let x = Self::select(self.lt(lo), lo, self);
         Self::select(x.gt(hi), hi, x)
@@ -119,7 +119,7 @@ pub trait Real:
     /// `f64::round` (half away from zero, the sign kept, −0.3 → −0) for |self| < 2⁵¹, with
     /// additions only: round to nearest even by adding and subtracting 1.5·2⁵², then move the ties that went
     /// towards zero one further out. Larger magnitudes give an unspecified value.
-    #[inline]
+    #[inline(always)]
     fn round_small(self) -> Self {
         let even = (self + ROUNDER) - ROUNDER;
         let d = self - even; // exact: |d| ≤ 0.5
@@ -135,21 +135,21 @@ pub trait Blend<R: Real>: Sized {
 }
 
 impl<R: Real> Blend<R> for R {
-    #[inline]
+    #[inline(always)]
     fn blend(m: R::Mask, t: Self, f: Self) -> Self {
         R::select(m, t, f)
     }
 }
 
 impl<R: Real, const N: usize> Blend<R> for [R; N] {
-    #[inline]
+    #[inline(always)]
     fn blend(m: R::Mask, t: Self, f: Self) -> Self {
         std::array::from_fn(|i| R::select(m, t[i], f[i]))
     }
 }
 
 impl<R: Real, A: Blend<R>, B: Blend<R>> Blend<R> for (A, B) {
-    #[inline]
+    #[inline(always)]
     fn blend(m: R::Mask, t: Self, f: Self) -> Self {
         (A::blend(m, t.0, f.0), B::blend(m, t.1, f.1))
     }
@@ -344,7 +344,7 @@ wide_real!(wide::f64x4, 4);
 wide_real!(wide::f64x8, 8);
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use wide::f64x4;
 
@@ -385,24 +385,50 @@ mod tests {
         }
     }
 
-    #[test]
-    fn lanes_agree_with_the_scalar_helpers() {
+    /// Every helper of lanes `V` gives, in every lane, the bits of the scalar helper; so does
+    /// `V`'s arithmetic.
+    pub(crate) fn agrees_with_the_scalar_helpers<V: Real>() {
         for &a in &SAMPLES {
             for &b in &SAMPLES {
-                let (va, vb) = (f64x4::splat(a), f64x4::splat(b));
-                let lane = |v: f64x4| v.lane(2);
+                let (va, vb) = (V::splat(a), V::splat(b));
+                // One lane of interest, the others holding other values.
+                let k = V::LANES - 1;
+                let (va, vb) =
+                    (V::select(V::mask_from_fn(|i| i == k), va, vb), V::select(V::mask_from_fn(|i| i == k), vb, va));
+                let lane = |v: V| v.lane(k);
                 assert!(same(lane(Real::max(va, vb)), Real::max(a, b)), "max {a} {b}");
                 assert!(same(lane(Real::min(va, vb)), Real::min(a, b)), "min {a} {b}");
                 assert!(same(lane(va.copysign(vb)), a.copysign(b)), "copysign {a} {b}");
                 assert!(same(lane(Real::signum(va)), a.signum()), "signum {a}");
-                assert_eq!(f64x4::mask_lane(va.ne(vb), 1), a != b, "ne {a} {b}");
-                assert_eq!(f64x4::mask_lane(va.le(vb), 3), a <= b, "le {a} {b}");
-                assert_eq!(f64x4::mask_lane(Real::is_finite(va), 0), a.is_finite(), "finite {a}");
+                assert!(same(lane(va.abs()), a.abs()), "abs {a}");
+                assert!(same(lane(-va), -a), "neg {a}");
+                assert!(same(lane(va + vb), a + b) && same(lane(va - vb), a - b), "+- {a} {b}");
+                assert!(same(lane(va * vb), a * b) && same(lane(va / vb), a / b), "*/ {a} {b}");
+                assert!(same(lane(va * b), a * b) && same(lane(va / b), a / b), "*/ f64 {a} {b}");
+                assert!(same(lane(Real::clamp(va, vb, V::splat(1.0))), Real::clamp(a, b, 1.0)), "clamp {a} {b}");
+                let m = |m: V::Mask| V::mask_lane(m, k);
+                assert_eq!(m(va.ne(vb)), a != b, "ne {a} {b}");
+                assert_eq!(m(Real::eq(va, vb)), a == b, "eq {a} {b}");
+                assert_eq!(m(va.le(vb)), a <= b, "le {a} {b}");
+                assert_eq!(m(va.lt(vb)), a < b, "lt {a} {b}");
+                assert_eq!(m(va.ge(vb)), a >= b, "ge {a} {b}");
+                assert_eq!(m(va.gt(vb)), a > b, "gt {a} {b}");
+                assert_eq!(m(va.lt(vb) | va.is_nan()), a < b || a.is_nan(), "| {a} {b}");
+                assert_eq!(m(va.le(vb) & !va.is_nan()), a <= b, "& ! {a} {b}");
+                assert_eq!(m(Real::is_finite(va)), a.is_finite(), "finite {a}");
+                assert_eq!(V::bitmask(va.is_nan()) >> k & 1 == 1, a.is_nan(), "bitmask {a}");
                 if a.abs() < 2f64.powi(51) || a.is_nan() {
                     assert!(same(lane(va.round_small()), a.round_small()), "round {a}");
                 }
             }
         }
+    }
+
+    #[test]
+    fn lanes_agree_with_the_scalar_helpers() {
+        agrees_with_the_scalar_helpers::<f64x4>();
+        agrees_with_the_scalar_helpers::<wide::f64x2>();
+        agrees_with_the_scalar_helpers::<crate::plant::x4::X4>();
         // The tie of signed zeros is settled: the first argument.
         assert!(same(Real::max(-0.0, 0.0), -0.0) && same(Real::max(0.0, -0.0), 0.0));
         assert!(same(Real::max(f64::NAN, 1.0), 1.0) && same(Real::max(1.0, f64::NAN), 1.0));

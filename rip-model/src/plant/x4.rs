@@ -4,8 +4,9 @@
 //! `wide` chooses its instructions when it is compiled: in a portable x86-64 build its `f64x4` is
 //! two SSE2 halves on every CPU. This type has no opinion, so the batch simulator compiles its
 //! substep once more inside a function with AVX2 enabled, and calls that copy only on a CPU that
-//! has it (see [`crate::sim::batch`]). Each lane performs the scalar operation, so the results
-//! are the same bits either way.
+//! has it (see [`crate::sim::batch::Kernel`]). Each lane performs the scalar operation, so the
+//! results are the same bits either way. (At eight lanes the compiler no longer finds the
+//! vectors cleanly in such arrays: the AVX-512 kernel's `X8` is written in intrinsics.)
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 

@@ -13,23 +13,22 @@
 //! batch ends. No run falls back to a separate scalar path: every plant step of every run is a
 //! lane of a vector step ([`BatchStats`] counts them).
 
+mod kernel;
+
+pub use kernel::Kernel;
+use kernel::Substeps;
+
 use crate::ir::Scenario;
 use crate::plant::dynamics::{Drive, Plant, STATE_LEN, State};
 use crate::plant::integrate;
 use crate::plant::params::PlantParams;
 use crate::plant::real::Real;
-#[cfg(target_arch = "x86_64")]
-use crate::plant::x4::X4;
 use crate::sim::run_state::RunState;
 use crate::sim::{Controller, SimError, Trace};
 
-/// The portable vector a batch runs in: four lanes, which `wide` builds from two SSE2 halves on
-/// x86-64's baseline. On a CPU with AVX2, [`simulate_batch`] runs the same four lanes as
-/// [`X4`] in a copy of the substep compiled for AVX2 instead.
+/// The portable vector a batch runs in ([`Kernel::Portable`]): four lanes, which `wide` builds
+/// from two SSE2 halves on x86-64's baseline.
 pub type Lanes = wide::f64x4;
-
-/// A vector substep ([`integrate::substep`] for lanes `V`), compiled for some CPU.
-type Kernel<V> = fn(&Plant<V>, Option<(V, V)>, &mut [V; STATE_LEN], V, &[Drive<V>; 3]);
 
 /// One run of a batch: what [`super::simulate`] takes.
 pub struct BatchRun<'a> {
@@ -46,7 +45,7 @@ pub struct BatchRun<'a> {
 /// How a batch used its lanes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BatchStats {
-    /// The substep's instructions: `"avx2"` or `"portable"` (`wide`, as compiled).
+    /// The substep's instructions: [`Kernel::name`] (`"portable"` for [`simulate_batch_in`]).
     pub kernel: &'static str,
     /// Lanes per vector.
     pub lanes: usize,
@@ -64,62 +63,36 @@ impl BatchStats {
 }
 
 /// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of a
-/// vector (four; AVX2 instructions where the CPU has them); results come back in the order of
-/// `runs`. Single-threaded and deterministic: the same bits on every CPU.
+/// vector (eight with AVX-512, else four; the fastest [`Kernel`] this CPU runs); results come
+/// back in the order of `runs`. Single-threaded and deterministic: the same bits on every CPU.
 pub fn simulate_batch(runs: &mut [BatchRun<'_>]) -> Vec<Result<Trace, SimError>> {
     simulate_batch_with_stats(runs).0
 }
 
 /// [`simulate_batch`], and how it used its lanes.
 pub fn simulate_batch_with_stats(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        return run_lanes::<X4>(runs, avx2::substep, "avx2");
-    }
-    run_lanes::<Lanes>(runs, integrate::substep::<Lanes>, "portable")
+    simulate_batch_on(Kernel::best(), runs).expect("the best kernel is available")
+}
+
+/// [`simulate_batch_with_stats`] with the substep in `kernel`'s instructions; `None` if this CPU
+/// cannot run them.
+pub fn simulate_batch_on(
+    kernel: Kernel,
+    runs: &mut [BatchRun<'_>],
+) -> Option<(Vec<Result<Trace, SimError>>, BatchStats)> {
+    kernel::run(kernel, runs)
 }
 
 /// [`simulate_batch`] in lanes of any vector type `V`, with its instructions as compiled
 /// (portable), and how it used its lanes.
 pub fn simulate_batch_in<V: Real>(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
-    run_lanes::<V>(runs, integrate::substep::<V>, "portable")
+    run_lanes::<V>(runs, kernel::substeps::<V>, "portable")
 }
 
-/// The substep for [`X4`], compiled with AVX2.
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::*;
-
-    /// [`integrate::substep`] in AVX2 instructions. Handed out by [`simulate_batch_with_stats`]
-    /// only once the CPU is known to have AVX2.
-    pub(super) fn substep(
-        plant: &Plant<X4>,
-        stops: Option<(X4, X4)>,
-        x: &mut [X4; STATE_LEN],
-        h: X4,
-        d: &[Drive<X4>; 3],
-    ) {
-        // SAFETY: this kernel is only used after `is_x86_feature_detected!("avx2")`.
-        unsafe { substep_avx2(plant, stops, x, h, d) }
-    }
-
-    /// The whole substep is `#[inline(always)]` down to the lane operations, so it is all
-    /// compiled here, with AVX2; no fused multiply–add is formed (Rust never contracts).
-    #[target_feature(enable = "avx,avx2")]
-    unsafe fn substep_avx2(
-        plant: &Plant<X4>,
-        stops: Option<(X4, X4)>,
-        x: &mut [X4; STATE_LEN],
-        h: X4,
-        d: &[Drive<X4>; 3],
-    ) {
-        integrate::substep(plant, stops, x, h, d);
-    }
-}
-
+/// The runs through the engine in lanes of `V`, each substep by `kernel` (named `name`).
 fn run_lanes<V: Real>(
     runs: &mut [BatchRun<'_>],
-    kernel: Kernel<V>,
+    kernel: Substeps<V>,
     name: &'static str,
 ) -> (Vec<Result<Trace, SimError>>, BatchStats) {
     let mut results: Vec<Option<Result<Trace, SimError>>> = (0..runs.len()).map(|_| None).collect();
@@ -131,8 +104,8 @@ fn run_lanes<V: Real>(
         }
         let Some(busy) = engine.slots.iter().position(Option::is_some) else { break };
         engine.shadow_idle(busy);
-        engine.step();
-        engine.close_blown_up(&mut results);
+        let (taken, finite) = engine.step(engine.quiet_substeps());
+        engine.advance(taken, finite, &mut results);
     }
     let results = results.into_iter().map(|r| r.expect("every run was finished")).collect();
     (results, engine.stats)
@@ -169,12 +142,12 @@ struct Engine<'a, V: Real> {
     plants_dirty: bool,
     /// `drives` changed since the vectors were gathered.
     drives_dirty: bool,
-    kernel: Kernel<V>,
+    kernel: Substeps<V>,
     stats: BatchStats,
 }
 
 impl<'a, V: Real> Engine<'a, V> {
-    fn new(kernel: Kernel<V>, name: &'static str) -> Self {
+    fn new(kernel: Substeps<V>, name: &'static str) -> Self {
         // Placeholders until the first runs are loaded; every lane is loaded or shadowed
         // before the first step.
         let none = (f64::NEG_INFINITY, f64::INFINITY);
@@ -298,8 +271,17 @@ impl<'a, V: Real> Engine<'a, V> {
         }
     }
 
-    /// One substep of every lane.
-    fn step(&mut self) {
+    /// How many substeps every busy lane can take before one of them needs its run's attention
+    /// (a period starts, or an event acts in the next substep): the busy lanes' least.
+    fn quiet_substeps(&self) -> u32 {
+        let left = |s: &Slot<'_>| if s.state.has_substep_events() { 1 } else { s.state.substeps() - s.j };
+        self.slots.iter().flatten().map(left).min().unwrap_or(1)
+    }
+
+    /// Up to `n` substeps of every lane, stopping early after one that leaves a busy lane not
+    /// finite (so that its run ends at that substep, as [`super::simulate`] ends it). Returns the
+    /// substeps taken and the busy lanes that are finite after the last, as bits.
+    fn step(&mut self, n: u32) -> (u32, u32) {
         if self.plants_dirty {
             self.plant = Some(Plant::gather(|i| &self.plants[i]));
             self.stops_v = (V::from_fn(|i| self.stops[i].0), V::from_fn(|i| self.stops[i].1));
@@ -310,25 +292,23 @@ impl<'a, V: Real> Engine<'a, V> {
             self.drives_v = std::array::from_fn(|s| Drive::gather(|i| &self.drives[i][s]));
             self.drives_dirty = false;
         }
+        let busy = self.slots.iter().enumerate().fold(0u32, |b, (i, s)| b | (u32::from(s.is_some()) << i));
         let plant = self.plant.as_ref().expect("gathered above");
-        (self.kernel)(plant, Some(self.stops_v), &mut self.x, self.h_v, &self.drives_v);
-        let busy = self.slots.iter().filter(|s| s.is_some()).count();
-        self.stats.vector_steps += 1;
-        self.stats.plant_steps += busy as u64;
+        let (taken, finite) = (self.kernel)(plant, self.stops_v, &mut self.x, self.h_v, &self.drives_v, n, busy);
+        self.stats.vector_steps += u64::from(taken);
+        self.stats.plant_steps += u64::from(taken) * u64::from(busy.count_ones());
+        (taken, finite)
     }
 
-    /// After a step: ends the runs whose state stopped being finite, and moves the others on.
-    fn close_blown_up(&mut self, results: &mut [Option<Result<Trace, SimError>>]) {
-        let finite = self.x.iter().fold(V::mask_from_fn(|_| true), |m, v| m & v.is_finite());
-        let all_finite = V::all(finite);
+    /// After `taken` substeps: ends the runs of the busy lanes not in `finite` (which blew up
+    /// in the last of them), and moves the others on.
+    fn advance(&mut self, taken: u32, finite: u32, results: &mut [Option<Result<Trace, SimError>>]) {
         for i in 0..V::LANES {
-            if self.slots[i].is_none() {
-                continue;
-            }
-            if !all_finite && !V::mask_lane(finite, i) {
+            let Some(slot) = self.slots[i].as_mut() else { continue };
+            if finite & (1 << i) == 0 {
                 let mut x = self.lane_state(i);
                 let mut slot = self.slots[i].take().expect("busy");
-                let time = slot.state.substep_time(slot.j) + slot.state.h;
+                let time = slot.state.substep_time(slot.j + taken - 1) + slot.state.h;
                 let e = integrate::check_finite(&x, time).expect_err("a lane that is not finite");
                 slot.state.diverge(e, &mut x);
                 self.set_lane_state(i, &x);
@@ -336,8 +316,7 @@ impl<'a, V: Real> Engine<'a, V> {
                 self.unshadowed[i] = true;
                 continue;
             }
-            let slot = self.slots[i].as_mut().expect("busy");
-            slot.j += 1;
+            slot.j += taken;
             if slot.j == slot.state.substeps() {
                 (slot.j, slot.k) = (0, slot.k + 1);
             }
@@ -376,7 +355,13 @@ mod tests {
         format!("{r:?}")
     }
 
-    type Runner = fn(&mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats);
+    type Outcome = (Vec<Result<Trace, SimError>>, BatchStats);
+
+    /// The kernels this CPU runs, each as a batch runner.
+    fn kernels() -> Vec<(Kernel, impl Fn(&mut [BatchRun<'_>]) -> Outcome)> {
+        let on = |k: Kernel| move |runs: &mut [BatchRun<'_>]| simulate_batch_on(k, runs).expect("available");
+        Kernel::ALL.into_iter().filter(|k| k.available()).map(|k| (k, on(k))).collect()
+    }
 
     /// Each case through `simulate`, then all of them through the batch in lanes of `V` with the
     /// portable kernel.
@@ -385,7 +370,11 @@ mod tests {
     }
 
     /// Each case through `simulate`, then all of them through the batch as `run` does it.
-    fn both_with(m: &Model, cases: &[Case], run: Runner) -> (Vec<String>, Vec<String>, BatchStats) {
+    fn both_with(
+        m: &Model,
+        cases: &[Case],
+        run: impl Fn(&mut [BatchRun<'_>]) -> Outcome,
+    ) -> (Vec<String>, Vec<String>, BatchStats) {
         let single = cases
             .iter()
             .map(|c| text(&simulate(&c.plant, &c.scenario, m.period, controller(m, c.closed).as_mut())))
@@ -521,19 +510,54 @@ mod tests {
         cases
     }
 
+    /// [`mixed`] repeated (with other seeds) to `n` runs.
+    fn mixed_to(m: &Model, n: usize) -> Vec<Case> {
+        let base = mixed(m);
+        (0..n)
+            .map(|i| {
+                let mut c = base[i % base.len()].clone();
+                c.scenario.seed += 100 * (i / base.len()) as u64;
+                c
+            })
+            .collect()
+    }
+
     #[test]
-    fn seven_mixed_runs_on_four_lanes_match_simulate() {
+    fn mixed_runs_on_every_kernel_match_simulate() {
         let m = tuned();
-        let cases = mixed(&m);
-        let (single, batch, stats) = both_with(&m, &cases, simulate_batch_with_stats);
-        eprintln!("kernel: {}", stats.kernel);
-        assert_eq!(single, batch);
-        assert!(batch[1].starts_with("Err(Invalid"), "{}", batch[1]);
-        assert!(batch[5].contains("rows: []"), "{}", &batch[5][..200]);
-        // Every plant step was a lane of a vector step; the lanes were mostly busy.
-        let steps: u64 = [120 * 10, 90 * 7, 75 * 3, 60 * 10, 105 * 12].iter().sum();
-        assert_eq!(stats.plant_steps, steps);
-        assert!(stats.occupancy() > 0.5, "{stats:?}");
+        for (kernel, run) in kernels() {
+            // More runs than lanes, the last vector ragged.
+            let cases = mixed_to(&m, 2 * kernel.lanes() - 1);
+            let (single, batch, stats) = both_with(&m, &cases, run);
+            assert_eq!(single, batch, "{kernel:?}");
+            assert!(batch[1].starts_with("Err(Invalid"), "{}", batch[1]);
+            assert!(batch[5].contains("rows: []"), "{}", &batch[5][..200]);
+            assert_eq!((stats.kernel, stats.lanes), (kernel.name(), kernel.lanes()));
+            // Every plant step of every run was a lane of a vector step; the lanes were mostly
+            // busy.
+            let steps: u64 = cases
+                .iter()
+                .map(|c| {
+                    let t = simulate(&c.plant, &c.scenario, m.period, controller(&m, c.closed).as_mut());
+                    t.map_or(0, |t| t.rows.len() as u64 * u64::from(c.scenario.substeps))
+                })
+                .sum();
+            assert_eq!(stats.plant_steps, steps, "{kernel:?}");
+            assert!(stats.occupancy() > 0.5, "{stats:?}");
+        }
+    }
+
+    #[test]
+    fn the_best_kernel_is_available_and_the_portable_one_always() {
+        assert!(Kernel::best().available() && Kernel::Portable.available());
+        let (_, stats) = simulate_batch_with_stats(&mut []);
+        assert_eq!(stats.kernel, Kernel::best().name());
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(Kernel::Avx2.available(), std::arch::is_x86_feature_detected!("avx2"));
+        #[cfg(all(target_arch = "x86_64", rip_avx512))]
+        assert_eq!(Kernel::Avx512.available(), std::arch::is_x86_feature_detected!("avx512f"));
+        #[cfg(not(all(target_arch = "x86_64", rip_avx512)))]
+        assert!(!Kernel::Avx512.available());
     }
 
     #[test]
@@ -565,10 +589,12 @@ mod tests {
         let m = tuned();
         let mut cases = mixed(&m);
         cases[3].plant.motor.inductance = Some(0.0); // dI/dt = 0/0 on the first evaluation
-        let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
-        assert_eq!(single, batch);
-        assert!(batch[3].contains("diverged: Some"), "{}", &batch[3][..300]);
-        assert!(batch.iter().filter(|t| t.contains("diverged: Some")).count() == 1);
+        for (kernel, run) in kernels() {
+            let (single, batch, _) = both_with(&m, &cases, run);
+            assert_eq!(single, batch, "{kernel:?}");
+            assert!(batch[3].contains("diverged: Some"), "{}", &batch[3][..300]);
+            assert!(batch.iter().filter(|t| t.contains("diverged: Some")).count() == 1);
+        }
     }
 
     /// Any finite value, from tiny to huge, of either sign, and the edges (as `sim::hostile`).
@@ -610,10 +636,10 @@ mod tests {
                     case(&base, s, extras, tilt, seed, substeps, f64::from(periods) * 0.01, !open)
                 })
                 .collect();
-            let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
-            prop_assert_eq!(&single, &batch);
-            let (_, portable, _) = both::<Lanes>(&m, &cases);
-            prop_assert_eq!(single, portable);
+            for (kernel, run) in kernels() {
+                let (single, batch, _) = both_with(&m, &cases, run);
+                prop_assert_eq!(&single, &batch, "{:?}", kernel);
+            }
         }
 
         /// Hostile plants (as `sim::hostile`) never panic the batch, and still match `simulate`.
@@ -658,10 +684,10 @@ mod tests {
                 Case { plant: calm, scenario: plain_scenario("calm", 0.2), closed: true },
                 Case { plant: p, scenario: sc, closed: false },
             ];
-            let (single, batch, _) = both_with(&m, &cases, simulate_batch_with_stats);
-            prop_assert_eq!(&single, &batch);
-            let (_, portable, _) = both::<Lanes>(&m, &cases);
-            prop_assert_eq!(single, portable);
+            for (kernel, run) in kernels() {
+                let (single, batch, _) = both_with(&m, &cases, run);
+                prop_assert_eq!(&single, &batch, "{:?}", kernel);
+            }
         }
     }
 }

@@ -173,7 +173,7 @@ mod tests {
                 actuation: act,
                 shoot_through: act.in1 && act.in2,
                 probe: Probe::default(),
-                counts: vec![],
+                counts: crate::sim::Counts::new(),
             })
             .collect::<Vec<_>>();
         let last = *tilts_deg.last().unwrap();

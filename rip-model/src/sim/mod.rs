@@ -43,8 +43,17 @@ pub struct Probe {
     pub gate: Option<bool>,
     /// The outputs of the blocks with `log = true` ([`crate::ir::Model::logged`], in that order),
     /// SI; empty when the controller does not record them (only the reference interpreter does).
-    pub logged: Vec<f64>,
+    pub logged: LoggedValues,
 }
+
+/// The values of [`Probe::logged`]: inline for up to two blocks, so that recording them takes
+/// no heap allocation per control period (a [`Vec`] beyond).
+pub type LoggedValues = smallvec::SmallVec<[f64; 2]>;
+
+/// The sensor counts of one sample ([`TraceRow::counts`]), in the order of
+/// `PlantParams::sensors`: inline for up to four sensors, so that a trace row takes no heap
+/// allocation (a [`Vec`] beyond).
+pub type Counts = smallvec::SmallVec<[i32; 4]>;
 
 /// A block recorded with `log = true`: the meaning of one [`Probe::logged`] value.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,7 +105,7 @@ impl Controller for MotorOff {
         Actuation::OFF
     }
     fn probe(&self) -> Probe {
-        Probe { command: Some(0.0), gate: Some(false), logged: Vec::new() }
+        Probe { command: Some(0.0), gate: Some(false), logged: LoggedValues::new() }
     }
 }
 
@@ -125,7 +134,7 @@ pub struct TraceRow {
     /// to the actuation of the *next* period).
     pub probe: Probe,
     /// The sensor counts the controller was given at this sample.
-    pub counts: Vec<i32>,
+    pub counts: Counts,
 }
 
 /// The record of one run.

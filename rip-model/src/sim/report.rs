@@ -80,7 +80,7 @@ pub fn run_many(jobs: &[(&Model, &Scenario)], open_loop: bool) -> Vec<Result<Run
     use rayon::prelude::*;
     // Whole vectors per chunk, and about four chunks per thread, so that long and short runs
     // even out across the threads.
-    let lanes = <crate::sim::batch::Lanes as crate::plant::real::Real>::LANES;
+    let lanes = crate::sim::batch::Kernel::best().lanes();
     let chunk = jobs.len().div_ceil(4 * rayon::current_num_threads()).clamp(1, 16 * lanes).next_multiple_of(lanes);
     let chunks: Vec<Vec<Result<Run, SimError>>> = jobs
         .par_chunks(chunk)

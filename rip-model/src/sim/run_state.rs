@@ -121,7 +121,7 @@ impl<'a> RunState<'a> {
             actuation: act,
             shoot_through: out.shoot_through,
             probe,
-            counts: self.counts.clone(),
+            counts: crate::sim::Counts::from_slice(&self.counts),
         });
         (self.act, self.voltage) = (act, out.voltage);
     }
