@@ -150,6 +150,10 @@ struct AnalysisView {
     svg: String,
     /// Bode plot of the loop broken at the actuator, empty without a linear loop.
     bode: String,
+    /// Nyquist plot of the same loop, empty without one.
+    nyquist: String,
+    /// How the Nyquist locus goes round −1, in words, for its caption.
+    nyquist_count: String,
     /// The margins in words, or why none are given.
     margins: String,
     poles: Vec<PoleView>,
@@ -532,6 +536,8 @@ fn analysis_view(model: &Model) -> AnalysisView {
         radius: String::new(),
         svg: String::new(),
         bode: String::new(),
+        nyquist: String::new(),
+        nyquist_count: String::new(),
         margins: String::new(),
         poles: Vec::new(),
         warnings: Vec::new(),
@@ -598,6 +604,9 @@ fn analysis_view(model: &Model) -> AnalysisView {
     }
     if let (Some(l), Some(m)) = (&a.loop_transfer, &a.margins) {
         v.bode = bode(l);
+        v.nyquist = nyquist(l, m);
+        let count = m.lines(l.period).swap_remove(0);
+        v.nyquist_count = format!("By the Nyquist count: {}.", count.trim_start_matches("Nyquist: "));
         v.margins = margins_text(m);
     }
     v.warnings = a
@@ -644,6 +653,42 @@ fn bode(l: &rip_model::analyze::margins::LoopTransfer) -> String {
         Ok(s) => responsive(
             &s,
             "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\"",
+        ),
+        Err(e) => format!("<p>{}</p>", esc(&e)),
+    }
+}
+
+/// Side of the Nyquist plot, px.
+const NYQUIST: u32 = 420;
+
+/// Phase crossovers with a gain factor beyond this (|L| below 1/100) are not marked.
+const NYQUIST_FACTOR: f64 = 100.0;
+
+/// The Nyquist plot of `l` ([`svg::nyquist`]), with the crossovers of `m` marked when the loop is
+/// stable (when it is not, margins would mislead: the plot then shows why, the locus and −1):
+/// each gain crossover with its phase margin, each phase crossover with its gain factor, but
+/// those beyond ×[`NYQUIST_FACTOR`], which sit on the origin. The frequencies are in the margins'
+/// sentence beside the plot.
+fn nyquist(l: &rip_model::analyze::margins::LoopTransfer, m: &rip_model::analyze::margins::Margins) -> String {
+    use rip_model::analyze::margins::nyquist_locus;
+    let locus = nyquist_locus(l, m, 800);
+    let at = |w: f64| locus.iter().find(|p| p.0 == w).map(|p| (p.1.re, p.1.im)).expect("crossovers are on the locus");
+    let mut marks = Vec::new();
+    if m.stable() {
+        for c in &m.gain_crossovers {
+            let label = format!("PM {:.1}°", c.margin);
+            marks.push(svg::NyquistMark { at: at(c.omega), label, color: (0, 130, 60) });
+        }
+        for c in m.phase_crossovers.iter().filter(|c| c.margin <= NYQUIST_FACTOR) {
+            let label = format!("×{}", display::sig(c.margin));
+            marks.push(svg::NyquistMark { at: at(c.omega), label, color: (200, 110, 0) });
+        }
+    }
+    let plot = svg::NyquistPlot { locus: locus.iter().map(|p| (p.1.re, p.1.im)).collect(), marks };
+    match svg::nyquist(&plot, NYQUIST) {
+        Ok(s) => responsive(
+            &s,
+            "class=\"plot\" data-plot=\"nyquist\" role=\"img\" aria-label=\"Nyquist plot of the loop broken at the actuator\"",
         ),
         Err(e) => format!("<p>{}</p>", esc(&e)),
     }
@@ -1002,6 +1047,102 @@ mod tests {
         assert!(w < 1000.0, "13 layers wrap into bands: {w} px wide");
         let head = &svg[..svg.find('>').unwrap()];
         assert!(!head.contains(" width=") && head.contains("max-width"), "no fixed width: {head}");
+    }
+
+    /// The SVG element of the report's plot `name` (`data-plot="…"`).
+    fn plot<'a>(html: &'a str, name: &str) -> &'a str {
+        let key = format!("data-plot=\"{name}\"");
+        let at = html.find(&key).unwrap_or_else(|| panic!("no {name} plot"));
+        let start = html[..at].rfind("<svg").unwrap();
+        &html[start..at + html[at..].find("</svg>").unwrap() + "</svg>".len()]
+    }
+
+    /// The points of a `points="x,y x,y …"` attribute.
+    fn points(node: roxmltree::Node<'_, '_>) -> Vec<(f64, f64)> {
+        let p = node.attribute("points").unwrap_or_default();
+        p.split_whitespace()
+            .map(|xy| {
+                let (x, y) = xy.split_once(',').unwrap();
+                (x.parse().unwrap(), y.parse().unwrap())
+            })
+            .collect()
+    }
+
+    fn hex(c: (u8, u8, u8)) -> String {
+        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+    }
+
+    /// The report's Nyquist plot is well-formed SVG, and drawn where the margins say: the unit
+    /// circle about the origin, −1 on it, each gain crossover on the unit circle at the phase
+    /// margin's angle, each phase crossover on the negative real axis at −1/GM, and the locus
+    /// through every one of them.
+    #[test]
+    fn the_nyquist_plot_passes_where_the_margins_say() {
+        use rip_model::analyze::margins::Margins;
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip-tuned.toml");
+        let mut m = model(&std::fs::read_to_string(path).unwrap());
+        for sc in &mut m.scenarios {
+            sc.duration = 0.5;
+        }
+        let (report, plots) = mil_report(&m);
+        let html = render(&m, "t.toml", &report, &plots, &[]);
+        let svg = plot(&html, "nyquist");
+        let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("not well-formed: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        assert!(html.contains("L encircles −1 once counter-clockwise"), "the count in the caption");
+        let margins: Margins = rip_model::analyze::analyze(&m).unwrap().margins.unwrap();
+        assert!(margins.stable() && !margins.gain_crossovers.is_empty() && margins.phase_crossovers.len() >= 2);
+
+        let lines: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("polyline")).collect();
+        let stroke = |n: &roxmltree::Node<'_, '_>| n.attribute("stroke").unwrap_or_default().to_string();
+        let circle = lines.iter().find(|n| stroke(n) == hex(svg::NYQUIST_CIRCLE)).expect("the unit circle");
+        let c = points(*circle);
+        let (x0, x1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+        let (y0, y1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        let (cx, cy, rx, ry) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0, (x1 - x0) / 2.0, (y1 - y0) / 2.0);
+        assert!(rx > 20.0 && (rx - ry).abs() <= 2.0, "a circle, not an ellipse: {rx} × {ry} px");
+        // Pixels to the plot's (compressed) plane.
+        let plane = |(x, y): (f64, f64)| ((x - cx) / rx, (cy - y) / ry);
+        let near = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) < 0.04;
+        // The −1 cross: two lines through (−1, 0).
+        let red = hex((200, 20, 20));
+        let cross: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("line") && stroke(n) == red).collect();
+        assert_eq!(cross.len(), 2, "a cross at −1");
+        for l in &cross {
+            let a = |k: &str| l.attribute(k).unwrap().parse::<f64>().unwrap();
+            assert!(near(plane(((a("x1") + a("x2")) / 2.0, (a("y1") + a("y2")) / 2.0)), (-1.0, 0.0)), "−1");
+        }
+        let locus: Vec<(f64, f64)> = lines
+            .iter()
+            .filter(|n| stroke(n) == hex(svg::NYQUIST_LOCUS) && n.attribute("opacity") == Some("1"))
+            .flat_map(|n| points(*n))
+            .map(plane)
+            .collect();
+        assert!(locus.len() > 100, "the locus ({} points)", locus.len());
+        let dots: Vec<((f64, f64), String)> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("circle"))
+            .map(|n| {
+                let a = |k: &str| n.attribute(k).unwrap().parse::<f64>().unwrap();
+                (plane((a("cx"), a("cy"))), n.attribute("fill").unwrap_or_default().to_string())
+            })
+            .collect();
+        let on_locus = |p: (f64, f64)| locus.iter().any(|&q| near(p, q));
+        let gain: Vec<_> = dots.iter().filter(|d| d.1 == hex((0, 130, 60))).map(|d| d.0).collect();
+        assert_eq!(gain.len(), margins.gain_crossovers.len(), "a dot per gain crossover");
+        for (p, c) in gain.iter().zip(&margins.gain_crossovers) {
+            let want = (c.margin - 180.0).to_radians();
+            assert!(near(*p, (want.cos(), want.sin())), "gain crossover at {p:?}, phase margin {}°", c.margin);
+            assert!(on_locus(*p), "the locus passes through the gain crossover {p:?}");
+        }
+        let phase: Vec<_> = dots.iter().filter(|d| d.1 == hex((200, 110, 0))).map(|d| d.0).collect();
+        let shown: Vec<_> = margins.phase_crossovers.iter().filter(|c| c.margin <= NYQUIST_FACTOR).collect();
+        assert!(shown.len() >= 2, "the tuned loop's two crossovers about −1: {shown:?}");
+        assert_eq!(phase.len(), shown.len(), "a dot per phase crossover");
+        for (p, c) in phase.iter().zip(shown) {
+            assert!(near(*p, svg::nyquist_point((-1.0 / c.margin, 0.0))), "phase crossover at {p:?}, ×{}", c.margin);
+            assert!(on_locus(*p), "the locus passes through the phase crossover {p:?}");
+        }
     }
 
     #[test]

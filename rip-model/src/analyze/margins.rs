@@ -101,6 +101,34 @@ pub fn loop_frequency_response(l: &LoopTransfer, points: usize) -> Vec<(f64, Com
         .collect()
 }
 
+/// The Nyquist locus `L(e^{jωT})` for the plot: `(ω, L)` at `points` frequencies log-spaced as
+/// in [`loop_frequency_response`], and at every crossover of `m` (ω = 0 included when `L(1)` is
+/// finite there), by increasing ω. The crossovers are on the curve exactly, so a plot of it
+/// passes through −1/GM on the negative real axis and through the unit circle at the phase
+/// margin, where the margins say.
+pub fn nyquist_locus(l: &LoopTransfer, m: &Margins, points: usize) -> Vec<(f64, Complex<f64>)> {
+    let mut out = loop_frequency_response(l, points);
+    for c in m.phase_crossovers.iter().chain(&m.gain_crossovers) {
+        let z = if c.omega == 0.0 { l.at(Complex::new(1.0, 0.0)) } else { l.at_frequency(c.omega) };
+        out.push((c.omega, z));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out.dedup_by(|a, b| a.0 == b.0);
+    out
+}
+
+/// "encircles −1 twice counter-clockwise", "does not encircle −1", …: `n` counter-clockwise
+/// turns (negative: clockwise) in words.
+fn encircles(n: i64) -> String {
+    let times = match n.unsigned_abs() {
+        0 => return "does not encircle −1".into(),
+        1 => "once".to_string(),
+        2 => "twice".to_string(),
+        k => format!("{k} times"),
+    };
+    format!("encircles −1 {times} {}", if n > 0 { "counter-clockwise" } else { "clockwise" })
+}
+
 /// One crossing: its frequency and the margin it gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Crossing {
@@ -240,12 +268,10 @@ impl Margins {
     /// The report's lines, for the terminal.
     pub fn lines(&self, period: f64) -> Vec<String> {
         let mut o = vec![format!(
-            "Nyquist: {} open-loop pole{} outside the unit circle, L encircles −1 {} time{} counter-clockwise: {} \
-             closed-loop pole{} outside ({})",
+            "Nyquist: {} open-loop pole{} outside the unit circle, L {}: {} closed-loop pole{} outside ({})",
             self.open_loop_unstable,
             if self.open_loop_unstable == 1 { "" } else { "s" },
-            self.encirclements,
-            if self.encirclements.abs() == 1 { "" } else { "s" },
+            encircles(self.encirclements),
             self.closed_loop_unstable,
             if self.closed_loop_unstable == 1 { "" } else { "s" },
             if self.stable() { "stable" } else { "UNSTABLE" }
@@ -444,6 +470,43 @@ mod tests {
         assert!((pm.omega - theta / t).abs() < 1e-9 * pm.omega, "{pm:?}");
         assert!((pm.value - (90.0 - theta.to_degrees() / 2.0)).abs() < 1e-9, "{pm:?}");
         assert!((m.delay_margin().unwrap().value - pm.value.to_radians() / pm.omega).abs() < 1e-12);
+    }
+
+    #[test]
+    fn encirclements_in_words() {
+        assert_eq!(encircles(0), "does not encircle −1");
+        assert_eq!(encircles(1), "encircles −1 once counter-clockwise");
+        assert_eq!(encircles(-1), "encircles −1 once clockwise");
+        assert_eq!(encircles(2), "encircles −1 twice counter-clockwise");
+        assert_eq!(encircles(-3), "encircles −1 3 times clockwise");
+        let lines = margins(&integrator(250.0, 0.01)).lines(0.01);
+        assert!(lines[0].contains("L encircles −1 once clockwise: 1 closed-loop pole outside"), "{}", lines[0]);
+    }
+
+    /// The locus holds every crossover exactly: |L| = 1 at the phase margin's angle, and
+    /// −1/GM on the negative real axis at each phase crossover; ω increases along it.
+    #[test]
+    fn the_nyquist_locus_passes_through_the_crossovers() {
+        let l = LoopTransfer {
+            a: DMatrix::from_row_slice(2, 2, &[1.5, 0.2, 0.0, 0.6]),
+            b: DMatrix::from_row_slice(2, 1, &[1.0, 0.5]),
+            c: DMatrix::from_row_slice(1, 2, &[1.1, -0.3]),
+            period: 0.01,
+        };
+        let m = margins(&l);
+        assert!(!m.gain_crossovers.is_empty() && !m.phase_crossovers.is_empty(), "{m:?}");
+        let locus = nyquist_locus(&l, &m, 100);
+        assert!(locus.windows(2).all(|w| w[0].0 < w[1].0), "ω increasing");
+        assert!(locus.len() >= 100 + m.gain_crossovers.len());
+        for c in &m.gain_crossovers {
+            let (_, z) = locus.iter().find(|(w, _)| *w == c.omega).expect("the gain crossover is on the locus");
+            assert!((z.norm() - 1.0).abs() < 1e-9, "{z}");
+            assert!((z.arg().to_degrees().rem_euclid(360.0) - 180.0 - c.margin).abs() < 1e-9, "{z} {c:?}");
+        }
+        for c in &m.phase_crossovers {
+            let (_, z) = locus.iter().find(|(w, _)| *w == c.omega).expect("the phase crossover is on the locus");
+            assert!(z.im.abs() < 1e-9 * z.norm() && (z.re + 1.0 / c.margin).abs() < 1e-9 / c.margin, "{z} {c:?}");
+        }
     }
 
     /// Past the gain margin the same loop is unstable: the count says one pole outside, and no

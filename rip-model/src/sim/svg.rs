@@ -10,6 +10,7 @@
 //!   a band, `upright_time ≥ 60 s` as a marker, the tolerance gate as two levels).
 //! - [`logged_chart`]: a block recorded with `log = true`.
 //! - [`pole_map`]: poles in the z plane with the unit circle.
+//! - [`nyquist`]: a loop's Nyquist locus with −1, the unit circle and marked crossings.
 //!
 //! Long traces are thinned before drawing ([`decimate`]: the smallest and largest value per pixel
 //! column, so peaks and chatter survive), and values beyond a chart's limit are clipped with a
@@ -683,6 +684,153 @@ pub fn pole_map(poles: &[(f64, f64)], size: u32) -> Result<String, String> {
                 RGBColor(20, 90, 200)
             };
             chart.draw_series(std::iter::once(Cross::new((re, im), 6, color.stroke_width(2))))?;
+        }
+        Ok(())
+    })
+}
+
+/// What a Nyquist plot shows: the locus of `L(e^{jωT})` for ω from 0 to π/T (its mirror
+/// image, the negative frequencies, is drawn faint), and points to mark on it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NyquistPlot {
+    /// `(Re L, Im L)` by increasing ω.
+    pub locus: Vec<(f64, f64)>,
+    /// Points of the locus to mark (the crossovers).
+    pub marks: Vec<NyquistMark>,
+}
+
+/// A marked point of a Nyquist plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NyquistMark {
+    /// `(Re L, Im L)`.
+    pub at: (f64, f64),
+    /// Text beside it.
+    pub label: String,
+    /// Colour of the dot.
+    pub color: Rgb,
+}
+
+/// Largest |L| a Nyquist plot reaches: beyond, the locus leaves the frame.
+pub const NYQUIST_MAX: f64 = 1000.0;
+
+/// Colour of a Nyquist plot's unit circle.
+pub const NYQUIST_CIRCLE: Rgb = (60, 60, 60);
+
+/// Colour of a Nyquist plot's locus.
+pub const NYQUIST_LOCUS: Rgb = (31, 119, 180);
+
+/// Where a Nyquist plot draws `L`: at its own angle, at radius |L| inside the unit circle and
+/// 1 + log10 |L| beyond, so −1, the unit circle and the crossings are where they belong while a
+/// loop through |L| = 100 still fits.
+pub fn nyquist_point((re, im): (f64, f64)) -> (f64, f64) {
+    let r = re.hypot(im);
+    if r <= 1.0 || !r.is_finite() {
+        (re, im)
+    } else {
+        let k = (1.0 + r.log10()) / r;
+        (re * k, im * k)
+    }
+}
+
+/// The plot of `p`, `size` × `size` px: the locus (ω ≥ 0 solid, its mirror faint) with |L|
+/// compressed beyond 1 ([`nyquist_point`]; rings at 10, 100, … carry the scale, as do the tick
+/// labels), the unit circle (where |L| = 1: the phase margin), −1 as a red cross, and the
+/// marks. The frame reaches the decade above the locus's largest |L|, from 10 to
+/// [`NYQUIST_MAX`]; the locus breaks where it leaves the frame.
+///
+/// # Errors
+/// As [`chart`].
+pub fn nyquist(p: &NyquistPlot, size: u32) -> Result<String, String> {
+    let largest = p.locus.iter().map(|q| q.0.hypot(q.1)).filter(|r| r.is_finite()).fold(0.0, f64::max);
+    let decades = largest.clamp(10.0, NYQUIST_MAX).log10().ceil();
+    let edge = 1.0 + decades;
+    let e = edge * 1.08;
+    // Tick labels in |L| on each axis: the inverse of the compression.
+    let fmt = |v: &f64| {
+        let a = v.abs();
+        if a <= 1.0 { sig(*v) } else { sig(v.signum() * 10f64.powf(a - 1.0)) }
+    };
+    let inside = |q: (f64, f64)| q.0.hypot(q.1) <= edge;
+    // Runs of the locus inside the frame, compressed; `flip` mirrors it (the negative frequencies).
+    let runs = |flip: f64| {
+        let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &(re, im) in &p.locus {
+            let q = nyquist_point((re, flip * im));
+            if q.0.is_finite() && q.1.is_finite() && inside(q) {
+                out.last_mut().expect("a run").push(q);
+            } else if !out.last().expect("a run").is_empty() {
+                out.push(Vec::new());
+            }
+        }
+        out.retain(|r| r.len() > 1);
+        out
+    };
+    render(size, size, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(40)
+            .build_cartesian_2d(-e..e, -e..e)?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(TRANSPARENT)
+            .x_labels(9)
+            .y_labels(9)
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&fmt)
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 14))
+            .x_desc("Re L")
+            .y_desc("Im L")
+            .draw()?;
+        let axis = BLACK.mix(0.35);
+        chart.draw_series(LineSeries::new([(-e, 0.0), (e, 0.0)], axis))?;
+        chart.draw_series(LineSeries::new([(0.0, -e), (0.0, e)], axis))?;
+        let ring = |r: f64| {
+            (0..=240).map(move |k| {
+                let a = f64::from(k) / 240.0 * std::f64::consts::TAU;
+                (r * a.cos(), r * a.sin())
+            })
+        };
+        let note = |color: Rgb| TextStyle {
+            font: (FONT, 11).into(),
+            color: rgb(color).to_backend_color(),
+            pos: Pos::new(HPos::Left, VPos::Bottom),
+        };
+        for k in 1..=decades as u32 {
+            let r = 1.0 + f64::from(k);
+            chart.draw_series(LineSeries::new(ring(r), BLACK.mix(0.12)))?;
+            let at = (r * std::f64::consts::FRAC_1_SQRT_2, r * std::f64::consts::FRAC_1_SQRT_2);
+            let label = format!("|L| = {}", 10u32.pow(k));
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(at) + Text::new(label, (2, -2), note((130, 130, 130))),
+            ))?;
+        }
+        chart.draw_series(LineSeries::new(ring(1.0), rgb(NYQUIST_CIRCLE).stroke_width(1)))?;
+        for run in runs(-1.0) {
+            chart.draw_series(LineSeries::new(run, rgb(NYQUIST_LOCUS).mix(0.3).stroke_width(1)))?;
+        }
+        for run in runs(1.0) {
+            chart.draw_series(LineSeries::new(run, rgb(NYQUIST_LOCUS).stroke_width(2)))?;
+        }
+        let red = RGBColor(200, 20, 20);
+        chart.draw_series(std::iter::once(Cross::new((-1.0, 0.0), 6, red.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((-1.0, 0.0))
+                + Text::new("−1", (-6, -6), note((200, 20, 20)).pos(Pos::new(HPos::Right, VPos::Bottom))),
+        ))?;
+        for m in &p.marks {
+            let q = nyquist_point(m.at);
+            if !inside(q) {
+                continue;
+            }
+            chart.draw_series(std::iter::once(Circle::new(q, 4, rgb(m.color).filled())))?;
+            // Marks on the real axis (phase crossovers) are labelled below it, the others above.
+            let below = m.at.1.abs() <= 1e-9 * m.at.0.abs();
+            let style = note(m.color).pos(Pos::new(HPos::Left, if below { VPos::Top } else { VPos::Bottom }));
+            let offset = if below { (3, 6) } else { (6, -4) };
+            chart.draw_series(std::iter::once(EmptyElement::at(q) + Text::new(m.label.clone(), offset, style)))?;
         }
         Ok(())
     })
