@@ -31,7 +31,9 @@ fn every_bad_model_is_rejected_with_good_diagnostics() {
         // Report files by their path from the workspace root, as a user would type it.
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let rel = path.strip_prefix(root).unwrap_or(path);
-        let checked = check_file(rel).unwrap_or_else(|e| panic!("{e}"));
+        let mut checked = check_file(rel).unwrap_or_else(|e| panic!("{e}"));
+        // As `rip check` does: the fixed-point overflow proof runs on the lowered program.
+        rip_codegen::check::fixed_ranges(&mut checked);
         let rendered = common::assert_well_formed(&checked);
         assert!(checked.error_count() >= 1, "{} is accepted, but it is in the bad corpus", rel.display());
         assert!(checked.model.is_none());

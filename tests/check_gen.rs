@@ -26,10 +26,13 @@ fn target(name: &str) -> &'static rip_model::target::TargetDesc {
 
 /// Generates `model` for its own target and the portable ones; the first failure, if any.
 ///
-/// A fixed-point model whose ranges do not fit 32 bits is the one refusal `rip check` cannot make:
-/// the proof runs on the lowered step program (rip-codegen's range analysis). It must be refused
-/// at the model line of the block that causes it.
+/// `rip check` runs a fixed-point model's overflow proof for its own target
+/// (`c` if it names none; [`rip_codegen::check::fixed_ranges`]), so there every refusal is a failure. The proof depends
+/// on the target's PWM counts, so for the portable targets a fixed-point refusal at the model line
+/// of a block is what `rip gen --target` on another target gives, and is accepted.
 fn generate_all(model: &Model, bytes: &[u8]) -> Result<(), String> {
+    // The target the check lowered for: the model's own, else the portable C core.
+    let own = model.target.as_ref().map_or("c", |t| t.name.as_str());
     let mut names = vec!["c", "rust"];
     if let Some(t) = &model.target {
         names.insert(0, t.name.as_str());
@@ -38,12 +41,10 @@ fn generate_all(model: &Model, bytes: &[u8]) -> Result<(), String> {
         match rip_codegen::generate(model, bytes, target(name)) {
             Ok(_) => {}
             Err(e)
-                if model.numeric == Some(rip_model::ir::Numeric::Fixed)
+                if name != own
+                    && model.numeric == Some(rip_model::ir::Numeric::Fixed)
                     && e.line.is_some()
-                    && ["fixed-point word", "fixed-point format"].iter().any(|w| e.to_string().contains(w)) =>
-            {
-                return Ok(());
-            }
+                    && ["fixed-point word", "fixed-point format"].iter().any(|w| e.to_string().contains(w)) => {}
             Err(e) => return Err(format!("--target {name}: {e}")),
         }
     }
@@ -75,7 +76,8 @@ fn every_model_that_checks_generates() {
             bytes = apply(bytes, m);
         }
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        let checked = check_source(SourceFile::new("mutated.toml", text.clone()));
+        let mut checked = check_source(SourceFile::new("mutated.toml", text.clone()));
+        rip_codegen::check::fixed_ranges(&mut checked);
         if std::env::var_os("RIP_CHECK_GEN_CODES").is_some() {
             for d in checked.diagnostics.iter().filter(|d| d.severity == rip_model::Severity::Error) {
                 eprintln!("code {}", d.code);

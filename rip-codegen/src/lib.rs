@@ -22,6 +22,7 @@
 //! [`pil`] builds the firmware of the emulated chips and runs it in the loop (`rip pil`).
 
 pub mod backend;
+pub mod check;
 pub mod cleanup;
 pub mod emit;
 pub mod error;
@@ -94,7 +95,7 @@ pub fn generate(model: &Model, model_bytes: &[u8], target: &TargetDesc) -> Resul
         }
     }
     let header = TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target.clone() };
-    let (mut files, trace) = trace::collect(model, &header, marked, &program.fixed);
+    let (mut files, trace) = trace::collect(model, &header, marked, &program);
     let json = serde_json::to_string_pretty(&trace).expect("the trace serialises") + "\n";
     files.push(GeneratedFile { path: "trace.json".into(), contents: json.into_bytes() });
     Ok(Generated { files, trace, program })

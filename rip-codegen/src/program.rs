@@ -429,11 +429,15 @@ pub struct BridgeOutput {
 /// for a debugger's watch window, `trace.json`, or a tuning link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tunable {
-    /// Its name in the parameter block: the block's id.
+    /// Its name in the parameter block: the block's id, or `{id}_{param}` for a block's
+    /// parameter (`pid_kp`); the same as its state field's.
     pub name: String,
+    /// The block parameter it is (`kp`), or `None` for a constant's value.
+    pub param: Option<&'static str>,
     /// The state field holding the value in use.
     pub state: StateId,
-    /// Its unit, as people write it (`counts`, `rad`, `1` for dimensionless), SI.
+    /// Its unit, as people write it: a constant's in SI (`counts`, `rad`, `1` for
+    /// dimensionless), a gain's as the model file writes it (`%/count`).
     pub unit: String,
     /// Compile-time default.
     pub default: f32,
@@ -447,6 +451,17 @@ pub struct Tunable {
     pub calibration: Option<(String, u32)>,
     /// The block.
     pub origin: Origin,
+}
+
+impl Tunable {
+    /// What it is and where it was declared: `setpoint (constant, m.toml:35)`,
+    /// `kp of pid (m.toml:40)`.
+    pub fn source(&self, file: &str) -> String {
+        match self.param {
+            None => format!("{} (constant, {file}:{})", self.origin.id, self.origin.line),
+            Some(p) => format!("{p} of {} ({file}:{})", self.origin.id, self.origin.line),
+        }
+    }
 }
 
 /// The power-up calibration: while `pending` holds, the step runs only `groups` (one per

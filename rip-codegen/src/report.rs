@@ -331,11 +331,15 @@ pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot]
         files: files.to_vec(),
         pil: verify.pil.iter().map(pil_view).collect(),
         pil_errors: verify.pil_errors.iter().map(|(k, e)| format!("{k}: {e}")).collect(),
-        params: crate::trace::ParamTrace::of(model)
+        // The parameter block as the portable core has it (the same on every target).
+        params: crate::lower::lower(model, &crate::target::Portable)
+            .map(|prog| crate::trace::ParamTrace::of(&prog))
+            .unwrap_or_default()
             .into_iter()
             .map(|p| ParamView {
-                how: match (&p.calibrate, p.samples) {
-                    (Some(src), Some(n)) => format!("calibrated at power-up: the mean of {n} readings of {src}"),
+                how: match (&p.calibrate, p.samples, &p.param) {
+                    (Some(src), Some(n), _) => format!("calibrated at power-up: the mean of {n} readings of {src}"),
+                    (_, _, Some(g)) => format!("live gain: {g} of {}", p.block.as_deref().unwrap_or_default()),
                     _ => "tunable (not calibrated)".to_string(),
                 },
                 name: p.name,

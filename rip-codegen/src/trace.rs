@@ -60,11 +60,18 @@ pub struct Trace {
 /// One live parameter: a field of the parameter block.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ParamTrace {
-    /// Its name in the parameter block: the block's id.
+    /// Its name in the parameter block: a constant's id, or `{block}_{param}` for a gain.
     pub name: String,
+    /// For a block parameter (a pid's gain): the block.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub block: Option<String>,
+    /// For a block parameter: which (`kp`, `ki`, `kd`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub param: Option<String>,
     /// That block's line in the model file.
     pub line: usize,
-    /// Its unit (SI; `counts` for ADC counts, `1` for dimensionless).
+    /// Its unit: a constant's in SI (`counts` for ADC counts, `1` for dimensionless), a gain's as
+    /// the model file writes it (`%/count`).
     pub unit: String,
     /// The compile-time default.
     pub default: f64,
@@ -79,27 +86,31 @@ pub struct ParamTrace {
 }
 
 impl ParamTrace {
-    /// The tunable constants of `model`, in declaration order.
-    pub fn of(model: &Model) -> Vec<ParamTrace> {
-        model
-            .tunables()
-            .into_iter()
-            .map(|(b, default, t)| {
-                let blk = &model.blocks[b];
-                let unit = crate::lower::tunable::unit(blk.output);
-                ParamTrace {
-                    name: blk.id.clone(),
-                    line: blk.line,
-                    unit,
-                    default,
-                    min: t.min,
-                    max: t.max,
-                    calibrate: t.calibration.map(|c| model.blocks[c.source].id.clone()),
-                    samples: t.calibration.map(|c| c.samples),
-                }
+    /// The live parameters of `program`, in the parameter block's order: the tunable constants,
+    /// then the live gains, each in declaration order.
+    pub fn of(program: &crate::program::Program) -> Vec<ParamTrace> {
+        program
+            .tunables
+            .iter()
+            .map(|t| ParamTrace {
+                name: t.name.clone(),
+                block: t.param.map(|_| t.origin.id.clone()),
+                param: t.param.map(str::to_string),
+                line: t.origin.line,
+                unit: t.unit.clone(),
+                default: shortest(t.default),
+                min: shortest(t.min),
+                max: shortest(t.max),
+                calibrate: t.calibration.as_ref().map(|(src, _)| src.clone()),
+                samples: t.calibration.as_ref().map(|(_, n)| *n),
             })
             .collect()
     }
+}
+
+/// `x` as the shortest decimal that reads back as the same `f32` (0.05, not 0.0500000007).
+fn shortest(x: f32) -> f64 {
+    x.to_string().parse().expect("a float's display parses")
 }
 
 /// One signal's fixed-point format, as `rip gen --explain-fixed` prints it.
@@ -206,7 +217,7 @@ pub fn collect(
     model: &Model,
     header: &TraceHeader,
     files: Vec<Marked>,
-    fixed: &[crate::program::FixedChoice],
+    program: &crate::program::Program,
 ) -> (Vec<GeneratedFile>, Trace) {
     let mut out = Vec::with_capacity(files.len());
     let mut file_traces = Vec::new();
@@ -259,8 +270,8 @@ pub fn collect(
         target: header.target.clone(),
         files: file_traces,
         blocks,
-        fixed: FixedTrace::of(fixed),
-        params: ParamTrace::of(model),
+        fixed: FixedTrace::of(&program.fixed),
+        params: ParamTrace::of(program),
     };
     (out, trace)
 }

@@ -109,23 +109,52 @@ fn the_step_program_calibrates_as_the_interpreter_does() {
         }
     }
     assert_eq!(interp.param("setpoint"), Some(mean));
-    assert_eq!(machine.params(), [mean as f32]);
+    // The parameter block: the setpoint, then the pid's live gains as the model writes them.
+    let gains = [1.0, 10.0, 0.05];
+    assert_eq!(machine.params(), [mean as f32, 1.0, 10.0, 0.05]);
     // The setter: out of bounds is not used, in bounds is.
-    assert_eq!(machine.set_params(&[2199.0]), 1);
-    assert_eq!(machine.params(), [mean as f32]);
-    assert_eq!(machine.set_params(&[1898.0]), 0);
-    assert_eq!(machine.params(), [1898.0]);
+    assert_eq!(machine.set_params(&[2199.0, 1.0, 10.0, 0.05]), 1);
+    assert_eq!(machine.params(), [mean as f32, 1.0, 10.0, 0.05]);
+    assert_eq!(machine.set_params(&[1898.0, 5.5, -1.0, 0.05]), 2, "kp = 5.5 and ki = -1 lie outside their bounds");
+    assert_eq!(machine.params(), [1898.0, 1.0, 10.0, 0.05]);
+    // A live gain written on both sides: the duty follows it, as in the interpreter.
+    assert_eq!(machine.set_params(&[mean as f32, 3.0, 10.0, 0.05]), 0);
+    for (id, v) in [("setpoint", mean), ("pid.kp", 3.0), ("pid.ki", gains[1]), ("pid.kd", gains[2])] {
+        interp.set_param(id, v).unwrap();
+    }
+    for r in [2098, 2100, 2090] {
+        let Value::U16(got) = machine.step(&[r])[duty] else { panic!("duty is u16") };
+        let want = interp.step(&[r])[0].duty * f64::from(prog_period(&prog));
+        assert!((f64::from(got) - want).abs() <= 1.0, "reading {r}: step program {got}, interpreter {want} counts");
+    }
 }
 
-/// A C harness over the generated core: defaults, a rejected write, an accepted one, read-back.
+/// The PWM period of the program's bridge, in counts: a duty of 1 is this many.
+fn prog_period(prog: &rip_codegen::program::Program) -> f32 {
+    match prog.params[prog.bridges[0].period].value {
+        Value::U16(p) => f32::from(p),
+        Value::F32(p) => p,
+        v => panic!("a period is a count, not {v:?}"),
+    }
+}
+
+/// A C harness over the generated core: defaults, a rejected write, an accepted one, read-back;
+/// then the live gain kp: a write outside [0, 5] is not used, one inside changes the duty.
 const SETTER_TEST: &str = r#"
 #include <stdio.h>
 #include "paper_rip_tuned_calibrated.h"
+static unsigned duty_after(paper_rip_tuned_calibrated_state *s, uint16_t pot)
+{
+    paper_rip_tuned_calibrated_in in = { pot };
+    paper_rip_tuned_calibrated_out out;
+    paper_rip_tuned_calibrated_step(s, &in, &out);
+    return (unsigned)out.motor_duty;
+}
 int main(void)
 {
     paper_rip_tuned_calibrated_state s;
-    volatile paper_rip_tuned_calibrated_parameters p;
     paper_rip_tuned_calibrated_init(&s);
+    volatile paper_rip_tuned_calibrated_parameters p;
     paper_rip_tuned_calibrated_params_init(&p);
     printf("default %g\n", (double)p.setpoint);
     p.setpoint = 2500.0f;
@@ -136,6 +165,23 @@ int main(void)
     printf("rejected %u\n", (unsigned)paper_rip_tuned_calibrated_set_params(&s, &p));
     paper_rip_tuned_calibrated_get_params(&s, &p);
     printf("after %g\n", (double)p.setpoint);
+    /* Calibrate at 2048 (16 readings), so the setpoint is 2048 again. */
+    for (int k = 0; k < 16; k++) {
+        (void)duty_after(&s, 2048u);
+    }
+    paper_rip_tuned_calibrated_get_params(&s, &p);
+    printf("calibrated %g kp %g ki %g kd %g\n", (double)p.setpoint, (double)p.pid_kp, (double)p.pid_ki, (double)p.pid_kd);
+    paper_rip_tuned_calibrated_state twin = s;
+    printf("duty kp=1 %u\n", duty_after(&twin, 2038u));
+    p.pid_kp = 5.5f;
+    printf("rejected %u\n", (unsigned)paper_rip_tuned_calibrated_set_params(&s, &p));
+    paper_rip_tuned_calibrated_get_params(&s, &p);
+    printf("kp %g\n", (double)p.pid_kp);
+    twin = s;
+    printf("duty kp=1 %u\n", duty_after(&twin, 2038u));
+    p.pid_kp = 4.0f;
+    printf("rejected %u\n", (unsigned)paper_rip_tuned_calibrated_set_params(&s, &p));
+    printf("duty kp=4 %u\n", duty_after(&s, 2038u));
     return 0;
 }
 "#;
@@ -158,5 +204,16 @@ fn the_c_setter_uses_only_values_within_the_bounds() {
             .arg(&exe),
     );
     let out = common::run(&mut Command::new(&exe));
-    assert_eq!(out, "default 2048\nrejected 1\nafter 2048\nrejected 0\nafter 2100\n");
+    let mut lines = out.lines();
+    let head: Vec<&str> = lines.by_ref().take(6).collect();
+    assert_eq!(head, ["default 2048", "rejected 1", "after 2048", "rejected 0", "after 2100", "calibrated 2048 kp 1 ki 10 kd 0.05"]);
+    let rest: Vec<&str> = lines.collect();
+    let duty = |line: &str, prefix: &str| -> u32 {
+        line.strip_prefix(prefix).unwrap_or_else(|| panic!("`{line}` starts with `{prefix}`")).parse().unwrap()
+    };
+    let (d1, d1_again, d4) = (duty(rest[0], "duty kp=1 "), duty(rest[3], "duty kp=1 "), duty(rest[5], "duty kp=4 "));
+    assert_eq!(&rest[1..3], ["rejected 1", "kp 1"], "kp = 5.5 lies outside [0, 5]: not used");
+    assert_eq!(d1_again, d1, "the rejected write left the duty as it was");
+    assert_eq!(rest[4], "rejected 0");
+    assert!(d4 > d1, "kp = 4 drives harder than kp = 1 at the same 10-count tilt: {d4} vs {d1}");
 }

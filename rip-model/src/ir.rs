@@ -291,6 +291,64 @@ pub struct PidParams {
     pub on_disable: OnDisable,
     /// Bumpless re-enable.
     pub bumpless: bool,
+    /// The gains that live in the parameter block (`tunable`), by [`PidGain`] index.
+    pub live: [Option<LiveGain>; 3],
+}
+
+impl PidParams {
+    /// The gain `g`, SI (its default, when live).
+    pub fn gain(&self, g: PidGain) -> f64 {
+        match g {
+            PidGain::Kp => self.kp,
+            PidGain::Ki => self.ki,
+            PidGain::Kd => self.kd,
+        }
+    }
+
+    /// True when gain `g` is nonzero or live: its term and the state it needs are there.
+    pub fn has(&self, g: PidGain) -> bool {
+        self.gain(g) != 0.0 || self.live[g as usize].is_some()
+    }
+}
+
+/// A gain of a `pid` block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PidGain {
+    /// Proportional.
+    Kp,
+    /// Integral.
+    Ki,
+    /// Derivative.
+    Kd,
+}
+
+impl PidGain {
+    /// All three, in parameter-block order.
+    pub const ALL: [PidGain; 3] = [PidGain::Kp, PidGain::Ki, PidGain::Kd];
+
+    /// Its key in the model file: `kp`, `ki`, `kd`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PidGain::Kp => "kp",
+            PidGain::Ki => "ki",
+            PidGain::Kd => "kd",
+        }
+    }
+}
+
+/// A gain in the parameter block. It is held as the model file writes it (`kp = 1` with
+/// `unit = "%"` is 1, not the SI 0.01): what the user reads in the watch window and writes over
+/// the link is the number of the model file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveGain {
+    /// The default, in the model file's units.
+    pub default: f64,
+    /// Smallest value used, in the model file's units.
+    pub min: f64,
+    /// Largest value used.
+    pub max: f64,
+    /// SI per model unit (the output unit's scale): the SI gain is `value · scale`.
+    pub scale: f64,
 }
 
 /// H-bridge parameters (sign-magnitude drive: direction on pins a/b, duty on the enable pin).
@@ -538,6 +596,22 @@ impl Model {
                 _ => None,
             })
             .collect()
+    }
+
+    /// The live gains of the `pid` blocks (`tunable = { kp = [..] }`), in declaration order and,
+    /// within a block, kp, ki, kd: after the tunable constants, the rest of the parameter block.
+    pub fn live_gains(&self) -> Vec<(BlockId, PidGain, LiveGain)> {
+        let mut out = Vec::new();
+        for (i, b) in self.blocks.iter().enumerate() {
+            if let BlockKind::Pid { params, .. } = &b.kind {
+                for g in PidGain::ALL {
+                    if let Some(l) = params.live[g as usize] {
+                        out.push((i, g, l));
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// The model with every power-up calibration removed: each calibrated value keeps its

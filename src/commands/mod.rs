@@ -55,18 +55,19 @@ pub fn checked(path: &Path, set: &[String], json: bool) -> Result<Checked, Exit>
     })
 }
 
-/// The check result of `path` with `set` written in, or why there is none: the file cannot be
-/// read, or a `--set` names nothing in it.
+/// The check result of `path` with `set` written in (with a fixed-point model's overflow proof,
+/// [`rip_codegen::check::fixed_ranges`]), or why there is none: the file cannot be read, or a
+/// `--set` names nothing in it.
 pub fn check_with(path: &Path, set: &[String]) -> Result<Checked, String> {
     use rip_model::explore::overrides;
     use rip_model::load::{Loaded, read_model};
-    match read_model(path).map_err(|e| e.to_string())? {
-        Loaded::Refused(c) => Ok(*c),
-        Loaded::Text(source) if set.is_empty() => Ok(rip_model::check_source(source)),
-        Loaded::Text(source) => {
-            Ok(rip_model::check_source(overrides::edited(&source, set).map_err(|e| e.to_string())?))
-        }
-    }
+    let mut checked = match read_model(path).map_err(|e| e.to_string())? {
+        Loaded::Refused(c) => *c,
+        Loaded::Text(source) if set.is_empty() => rip_model::check_source(source),
+        Loaded::Text(source) => rip_model::check_source(overrides::edited(&source, set).map_err(|e| e.to_string())?),
+    };
+    rip_codegen::check::fixed_ranges(&mut checked);
+    Ok(checked)
 }
 
 /// With `--json`, an error is one JSON object on stdout too: `{"ok": false, "error": message}`.

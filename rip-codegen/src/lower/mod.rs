@@ -69,13 +69,17 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
         }
     }
     cx.end_of_step();
+    // The parameter block's order: the tunable constants, then the live gains (kp, ki, kd), each
+    // in declaration order, whatever order the schedule lowered them in.
+    let gain_index = |p: Option<&str>| rip_model::ir::PidGain::ALL.iter().position(|g| Some(g.name()) == p);
+    cx.prog.tunables.sort_by_key(|t| (t.param.is_some(), t.origin.block, gain_index(t.param)));
     tunable::calibration(&mut cx)?;
     prune::prune(&mut cx.prog);
     if let (Some(rip_model::ir::Numeric::Fixed), Some(t)) = (model.numeric, cx.prog.tunables.first()) {
         return Err(CodegenError::at_block(
             &t.origin.id,
             t.origin.line,
-            "a tunable or calibrated constant is not supported with `numeric = \"fixed\"` yet",
+            "a tunable or calibrated constant, or a live gain, is not supported with `numeric = \"fixed\"` yet",
         )
         .with_help("use `numeric = \"float32\"`, or make it a plain constant"));
     }

@@ -9,7 +9,7 @@ use super::fold::{self, abs, add, clamp, gt, lt, mul, neg, not, sub};
 use super::{Cx, GroupBuilder, num};
 use crate::error::CodegenError;
 use crate::program::{Expr, Place, Scalar, Stmt, Value, Var};
-use rip_model::ir::{AntiWindup, BlockId, BlockKind, DerivativeOn, Model, OnDisable, PidForm, PidParams};
+use rip_model::ir::{AntiWindup, BlockId, BlockKind, DerivativeOn, Model, OnDisable, PidForm, PidGain, PidParams};
 
 pub(crate) fn summary(model: &Model, b: BlockId) -> String {
     let BlockKind::Pid { enable, params: p, .. } = &model.blocks[b].kind else { unreachable!("a pid") };
@@ -43,6 +43,17 @@ pub(crate) fn summary(model: &Model, b: BlockId) -> String {
         };
         s.push_str(&format!("; 0 while {} is off (integrator {on_disable})", model.blocks[*en].id));
     }
+    let live: Vec<String> = PidGain::ALL
+        .iter()
+        .filter_map(|&g| {
+            let l = p.live[g as usize]?;
+            let unit = super::tunable::gain_unit(model, b, g, l.scale);
+            Some(format!("{} = {} {unit} in [{}, {}]", g.name(), num(l.default), num(l.min), num(l.max)))
+        })
+        .collect();
+    if !live.is_empty() {
+        s.push_str(&format!("; live, as the model writes them: {}", live.join(", ")));
+    }
     s
 }
 
@@ -70,6 +81,22 @@ pub(crate) fn lower(cx: &mut Cx, g: &mut GroupBuilder) -> Result<Expr, CodegenEr
 
 fn f32_of(cx: &Cx, b: BlockId, what: &str, v: f64) -> Result<Expr, CodegenError> {
     Ok(Expr::f32(cx.f32(b, what, v)?))
+}
+
+/// The coefficient `f(g)` (`what` names it: `kp`, `ki * T`, `kd / T`): a folded constant, or for a
+/// live gain the value in use times `f(1)`, the unit's scale folded in.
+fn coef(
+    cx: &mut Cx,
+    b: BlockId,
+    p: &PidParams,
+    g: PidGain,
+    what: &str,
+    f: impl Fn(f64) -> f64,
+) -> Result<Expr, CodegenError> {
+    match &p.live[g as usize] {
+        Some(l) => super::tunable::gain(cx, b, g, l, f(1.0), what),
+        None => f32_of(cx, b, what, f(p.gain(g))),
+    }
 }
 
 fn limits(cx: &Cx, b: BlockId, p: &PidParams) -> Result<(Option<f32>, Option<f32>), CodegenError> {
@@ -144,10 +171,10 @@ fn positional(
         AntiWindup::BackCalculation { kb } if kb != 0.0 => Some(kb),
         _ => None,
     };
-    let has_i = p.ki != 0.0 || back_calc.is_some();
-    let has_d = p.kd != 0.0;
+    let has_i = p.has(PidGain::Ki) || back_calc.is_some();
+    let has_d = p.has(PidGain::Kd);
     let filter = p.derivative_filter.filter(|_| has_d);
-    let clamp_aw = anti_windup == AntiWindup::Clamp && p.ki != 0.0;
+    let clamp_aw = anti_windup == AntiWindup::Clamp && p.has(PidGain::Ki);
 
     let integ = has_i.then(|| cx.state(b, "integ", Scalar::F32, Value::F32(0.0), "integral term I".into()));
     let dprev =
@@ -157,6 +184,10 @@ fn positional(
         cx.state(b, "primed", Scalar::Bool, Value::Bool(false), "derivative history valid (bumpless start)".into())
     });
 
+    // The coefficients first, so that live gains sit in the parameter block as kp, ki, kd.
+    let kp_c = p.has(PidGain::Kp).then(|| coef(cx, b, p, PidGain::Kp, "kp", |k| k)).transpose()?;
+    let ki_c = p.has(PidGain::Ki).then(|| coef(cx, b, p, PidGain::Ki, "ki * T", |k| k * t)).transpose()?;
+    let kd_c = has_d.then(|| coef(cx, b, p, PidGain::Kd, "kd / T", |k| k / t)).transpose()?;
     let out = Out::new(cx, g, en.is_some(), false);
     let mut on = Vec::new();
     let mut sub_g = GroupBuilder { block: b, summary: String::new(), folded: vec![], stmts: vec![] };
@@ -167,16 +198,9 @@ fn positional(
             vec![],
         ));
     }
-    let prop = match p.kp != 0.0 {
-        true => {
-            let kp = f32_of(cx, b, "kp", p.kp)?;
-            Some(cx.temp(&mut sub_g, "p", mul(kp, e.clone())))
-        }
-        false => None,
-    };
-    let deriv = match dprev {
-        Some(dprev) => {
-            let kd_t = f32_of(cx, b, "kd / T", p.kd / t)?;
+    let prop = kp_c.map(|kp| cx.temp(&mut sub_g, "p", mul(kp, e.clone())));
+    let deriv = match (dprev, kd_c) {
+        (Some(dprev), Some(kd_t)) => {
             let raw = mul(kd_t, sub(ds.clone(), read(dprev, Scalar::F32)));
             match (filter, dfilt) {
                 (Some(tf), Some(dfilt)) => {
@@ -188,15 +212,9 @@ fn positional(
                 _ => Some(cx.temp(&mut sub_g, "d", raw)),
             }
         }
-        None => None,
+        _ => None,
     };
-    let inc = match p.ki != 0.0 {
-        true => {
-            let ki_t = f32_of(cx, b, "ki * T", p.ki * t)?;
-            Some(cx.temp(&mut sub_g, "inc", mul(ki_t, e.clone())))
-        }
-        false => None,
-    };
+    let inc = ki_c.map(|ki_t| cx.temp(&mut sub_g, "inc", mul(ki_t, e.clone())));
     let i_now = integ.map(|i| read(i, Scalar::F32));
     let i_part = match (&i_now, &inc) {
         (Some(i), Some(inc)) => Some(add(i.clone(), inc.clone())),
@@ -297,8 +315,8 @@ fn velocity(
     let b = g.block;
     let t = p.sample_time;
     let (lo, hi) = limits(cx, b, p)?;
-    let has_p = p.kp != 0.0;
-    let has_d = p.kd != 0.0;
+    let has_p = p.has(PidGain::Kp);
+    let has_d = p.has(PidGain::Kd);
     let uprev = cx.state(b, "uprev", Scalar::F32, Value::F32(0.0), "previous output u[k-1]".into());
     let d1 = has_d.then(|| cx.state(b, "d1", Scalar::F32, Value::F32(0.0), "derivative input one step back".into()));
     let d2 = has_d.then(|| cx.state(b, "d2", Scalar::F32, Value::F32(0.0), "derivative input two steps back".into()));
@@ -321,6 +339,9 @@ fn velocity(
         }
     };
 
+    let kp_c = has_p.then(|| coef(cx, b, p, PidGain::Kp, "kp", |k| k)).transpose()?;
+    let ki_c = p.has(PidGain::Ki).then(|| coef(cx, b, p, PidGain::Ki, "ki * T", |k| k * t)).transpose()?;
+    let kd_c = has_d.then(|| coef(cx, b, p, PidGain::Kd, "kd / T", |k| k / t)).transpose()?;
     let out = Out::new(cx, g, en.is_some(), false);
     let mut sub_g = GroupBuilder { block: b, summary: String::new(), folded: vec![], stmts: vec![] };
     if let Some(primed) = primed {
@@ -335,14 +356,13 @@ fn velocity(
         prime.push(assign(primed, bool_const(true)));
         sub_g.stmts.push(Stmt::If(not(read(primed, Scalar::Bool)), prime, vec![]));
     }
-    let dp = match e1 {
-        Some(e1) => Some(mul(f32_of(cx, b, "kp", p.kp)?, sub(e.clone(), read(e1, Scalar::F32)))),
-        None => None,
+    let dp = match (e1, kp_c) {
+        (Some(e1), Some(kp)) => Some(mul(kp, sub(e.clone(), read(e1, Scalar::F32)))),
+        _ => None,
     };
-    let di = (p.ki != 0.0).then(|| f32_of(cx, b, "ki * T", p.ki * t)).transpose()?.map(|k| mul(k, e.clone()));
-    let dd = match (d1, d2) {
-        (Some(d1), Some(d2)) => {
-            let kd_t = f32_of(cx, b, "kd / T", p.kd / t)?;
+    let di = ki_c.map(|k| mul(k, e.clone()));
+    let dd = match (d1, d2, kd_c) {
+        (Some(d1), Some(d2), Some(kd_t)) => {
             let curv = add(sub(ds.clone(), mul(Expr::f32(2.0), read(d1, Scalar::F32))), read(d2, Scalar::F32));
             Some(mul(kd_t, curv))
         }

@@ -1,4 +1,4 @@
-//! Tunable constants and the power-up calibration (`rip_model::interp`'s `calibrate` and
+//! Live parameters (tunable constants, a pid's live gains) and the power-up calibration (`rip_model::interp`'s `calibrate` and
 //! `Interpreter::set_param`, in f32).
 //!
 //! A tunable constant's value in use is a state field set to its default by init; the block reads
@@ -13,33 +13,85 @@ use crate::error::CodegenError;
 use crate::program::{
     BinaryOp, Calibration, Expr, ExprKind, Group, Place, Rounding, Scalar, Stmt, Tunable, Value, Var,
 };
-use rip_model::ir::{BlockId, BlockKind, SignalType};
+use rip_model::ir::{BlockId, BlockKind, LiveGain, PidGain, SignalType};
 use rip_model::units::Dim;
 
 /// The value of tunable constant `b`: a read of its state field.
 pub(crate) fn value(cx: &mut Cx, b: BlockId, default: f64, t: &rip_model::ir::Tunable) -> Result<Expr, CodegenError> {
     let (d, lo, hi) = (cx.f32(b, "value", default)?, cx.f32(b, "min", t.min)?, cx.f32(b, "max", t.max)?);
-    let blk = &cx.model.blocks[b];
-    let unit = unit(blk.output);
-    let id = blk.id.clone();
-    let place = cx.state(
-        b,
-        "",
-        Scalar::F32,
-        Value::F32(d),
-        format!("the value in use, {unit}: the default until the parameter block or a calibration sets it"),
-    );
-    let Place::State(state) = place else { unreachable!("state() makes a state field") };
-    let upper = id.to_uppercase();
-    let consts = [
-        cx.param(b, format!("{upper}_DEFAULT"), Value::F32(d), format!("Default of `{id}`, {unit}."), false),
-        cx.param(b, format!("{upper}_MIN"), Value::F32(lo), format!("Smallest value of `{id}` used, {unit}."), false),
-        cx.param(b, format!("{upper}_MAX"), Value::F32(hi), format!("Largest value of `{id}` used, {unit}."), false),
-    ];
+    let unit = unit(cx.model.blocks[b].output);
     let calibration = t.calibration.map(|c| (cx.model.blocks[c.source].id.clone(), c.samples));
-    let origin = cx.origin(b);
-    cx.prog.tunables.push(Tunable { name: id, state, unit, default: d, min: lo, max: hi, consts, calibration, origin });
+    let state = live(cx, b, None, unit, [d, lo, hi], calibration);
     Ok(fold::read(Var::State(state), Scalar::F32))
+}
+
+/// The coefficient `factor · g` of pid `b`'s live gain `g`: the value in use (as the model file
+/// writes it) times `scale · factor`, the output unit's scale and the discretisation's `T` or
+/// `1/T`, which the step multiplies in (`what` names the product, as the folded constant would).
+pub(crate) fn gain(cx: &mut Cx, b: BlockId, g: PidGain, l: &LiveGain, factor: f64, what: &str) -> Result<Expr, CodegenError> {
+    let key = g.name();
+    let (d, lo, hi) = (cx.f32(b, key, l.default)?, cx.f32(b, key, l.min)?, cx.f32(b, key, l.max)?);
+    let k = cx.f32(b, what, l.scale * factor)?;
+    let unit = gain_unit(cx.model, b, g, l.scale);
+    let state = live(cx, b, Some(key), unit, [d, lo, hi], None);
+    Ok(fold::mul(Expr::f32(k), fold::read(Var::State(state), Scalar::F32)))
+}
+
+/// Makes a live parameter of block `b` (its `param`, or a constant's value): the state field
+/// holding the value in use, its named default and bounds (`[default, min, max]`), and its entry
+/// in [`crate::program::Program::tunables`]; returns the state field.
+fn live(
+    cx: &mut Cx,
+    b: BlockId,
+    param: Option<&'static str>,
+    unit: String,
+    [d, lo, hi]: [f32; 3],
+    calibration: Option<(String, u32)>,
+) -> usize {
+    let doc = match param {
+        None => format!("the value in use, {unit}: the default until the parameter block or a calibration sets it"),
+        Some(key) => format!("{key} in use, {unit}, as the model file writes it: the default until the parameter block sets it"),
+    };
+    let place = cx.state(b, param.unwrap_or(""), Scalar::F32, Value::F32(d), doc);
+    let Place::State(state) = place else { unreachable!("state() makes a state field") };
+    let name = cx.prog.state[state].name.clone();
+    let what = match param {
+        None => format!("`{}`", cx.model.blocks[b].id),
+        Some(key) => format!("{key} of `{}`", cx.model.blocks[b].id),
+    };
+    let upper = name.to_uppercase();
+    let consts = [
+        cx.param(b, format!("{upper}_DEFAULT"), Value::F32(d), format!("Default of {what}, {unit}."), false),
+        cx.param(b, format!("{upper}_MIN"), Value::F32(lo), format!("Smallest value of {what} used, {unit}."), false),
+        cx.param(b, format!("{upper}_MAX"), Value::F32(hi), format!("Largest value of {what} used, {unit}."), false),
+    ];
+    let origin = cx.origin(b);
+    cx.prog.tunables.push(Tunable { name, param, state, unit, default: d, min: lo, max: hi, consts, calibration, origin });
+    state
+}
+
+/// The unit of gain `g` of pid `b` as the model file writes it: the output's unit (`%` for a
+/// scale of 0.01) per the input's, and per second (ki) or times seconds (kd).
+pub(crate) fn gain_unit(model: &rip_model::ir::Model, b: BlockId, g: PidGain, scale: f64) -> String {
+    let blk = &model.blocks[b];
+    let BlockKind::Pid { input, .. } = blk.kind else { unreachable!("a pid") };
+    let out = match (blk.output, scale) {
+        (SignalType::Real(Dim::NONE), s) if s == 0.01 => "%".to_string(),
+        (SignalType::Real(Dim::NONE), s) if s == 1.0 => "1".to_string(),
+        (SignalType::Real(d), s) if s == 1.0 => d.si_symbol(),
+        (SignalType::Real(d), s) => format!("{} {}", num(s), d.si_symbol()).trim_end().to_string(),
+        _ => unreachable!("a pid's output is real"),
+    };
+    let per = match unit(model.blocks[input].output).as_str() {
+        "1" => String::new(),
+        "counts" => "/count".to_string(),
+        u => format!("/{u}"),
+    };
+    match g {
+        PidGain::Kp => format!("{out}{per}"),
+        PidGain::Ki => format!("{out}{per}/s"),
+        PidGain::Kd => format!("{out}·s{per}"),
+    }
 }
 
 /// A tunable's unit as people write it: `counts` for ADC counts, `1` if dimensionless, else SI.

@@ -257,7 +257,7 @@ pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, 
         }
     }
     let header = trace::TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target };
-    let (files, _) = trace::collect(model, &header, marked, &program.fixed);
+    let (files, _) = trace::collect(model, &header, marked, &program);
     let files =
         files.into_iter().map(|f| (f.path, String::from_utf8(f.contents).expect("generated text is UTF-8"))).collect();
     Ok((program, files))

@@ -661,6 +661,7 @@ mod tests {
             derivative_on: DerivativeOn::Error,
             on_disable: rip_model::ir::OnDisable::Reset,
             bumpless: true,
+            live: [None; 3],
         }
     }
 

@@ -649,6 +649,7 @@ fn build_pid(
         derivative_on,
         on_disable: if f.str("on_disable") == Some("hold") { OnDisable::Hold } else { OnDisable::Reset },
         bumpless: f.bool("bumpless").unwrap_or(true),
+        live: super::tunable::pid_gains(b, cx, [kp, ki, kd], scale, diags),
     };
     Some(BlockKind::Pid { input: port("input")?, measurement, enable: port("enable"), params })
 }

@@ -1,10 +1,11 @@
-//! A `constant` block, and what makes it a live parameter: `tunable`, its bounds, and the
-//! power-up calibration of `calibrate` and `samples`.
+//! What makes a value a live parameter: a `constant`'s `tunable`, its bounds, and the power-up
+//! calibration of `calibrate` and `samples`; a `pid`'s `tunable` gains.
 
 use super::blocks::{BuildCx, RawBlock};
 use super::reader::{self, Parsed};
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::ir::{BlockKind, Calibration, Tunable};
+use crate::ir::{BlockKind, Calibration, LiveGain, PidGain, Tunable};
+use crate::spec::blocks::PID_TUNABLE;
 use crate::units::Dim;
 
 /// Builds a `constant`, checking its bounds and calibration.
@@ -133,4 +134,86 @@ pub fn constant(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> 
     };
     (diags.error_count() == before)
         .then_some(BlockKind::Constant { value, tunable: Some(Tunable { min, max, calibration }) })
+}
+
+/// The live gains of a `pid` (`tunable = { kp = [min, max], … }`), by [`PidGain`] index; `scale`
+/// is the output unit's SI scale, `gains` the defaults as the file writes them.
+pub fn pid_gains(
+    b: &RawBlock<'_>,
+    cx: &BuildCx<'_>,
+    gains: [f64; 3],
+    scale: f64,
+    diags: &mut Diagnostics,
+) -> [Option<LiveGain>; 3] {
+    let mut live = [None; 3];
+    let Some(section) = b.fields.section("tunable") else { return live };
+    let what = format!("the `tunable` gains of `{}`", b.id);
+    let Some(t) = reader::read(section, &PID_TUNABLE, &what, &[], diags) else { return live };
+    if cx.fixed {
+        diags.push(
+            Diagnostic::error(
+                "unsupported",
+                b.fields.span_of("tunable"),
+                "live gains are not supported with `numeric = \"fixed\"` yet",
+            )
+            .with_label("fixed-point code has no run-time parameters")
+            .with_help("use `numeric = \"float32\"` for live gains, or remove `tunable`"),
+        );
+        return live;
+    }
+    if PidGain::ALL.iter().all(|g| !t.given(g.name())) {
+        diags.push(
+            Diagnostic::warning("no-effect", b.fields.span_of("tunable"), "`tunable` names no gain")
+                .with_help("name the gains and their bounds, e.g. `tunable = { kp = [0, 5] }`"),
+        );
+    }
+    for g in PidGain::ALL {
+        let key = g.name();
+        let Some(field) = t.get(key).filter(|_| t.given(key)) else { continue };
+        let Parsed::Numbers(bounds) = &field.value else { continue };
+        let default = gains[g as usize];
+        let &[min, max] = bounds.as_slice() else {
+            diags.push(
+                Diagnostic::error("wrong-type", field.span, format!("`{key}` takes its bounds as `[min, max]`"))
+                    .with_label(format!("{} number(s)", bounds.len()))
+                    .with_help(format!("write two numbers, e.g. `{key} = [0, {}]`", crate::display::sig(2.0 * default.abs().max(1.0)))),
+            );
+            continue;
+        };
+        if min > max {
+            diags.push(
+                Diagnostic::error("inverted-limits", field.span, format!("the bounds of `{key}` are the wrong way round"))
+                    .with_label("`[min, max]`, min first")
+                    .with_help(format!("write `{key} = [{}, {}]`", crate::display::sig(max), crate::display::sig(min))),
+            );
+        } else if !(min..=max).contains(&default) {
+            diags.push(
+                Diagnostic::error(
+                    "out-of-range",
+                    field.span,
+                    format!(
+                        "`{key} = {}` lies outside its bounds [{}, {}]",
+                        crate::display::sig(default),
+                        crate::display::sig(min),
+                        crate::display::sig(max)
+                    ),
+                )
+                .with_label("the default is used until something writes another")
+                .with_help(format!("widen the bounds to include {}, or change `{key}`", crate::display::sig(default))),
+            );
+        } else if let Some(other) = cx.ids.iter().find(|id| **id == format!("{}_{key}", b.id)) {
+            // The parameter block names the gain `{block}_{gain}`: one name for two things.
+            diags.push(
+                Diagnostic::error(
+                    "duplicate-name",
+                    field.span,
+                    format!("the live gain `{}.{key}` would be named `{other}` in the parameter block, like the block `{other}`", b.id),
+                )
+                .with_help(format!("rename the block `{other}`")),
+            );
+        } else {
+            live[g as usize] = Some(LiveGain { default, min, max, scale });
+        }
+    }
+    live
 }

@@ -13,7 +13,7 @@ mod tunable;
 pub use bridge::BridgeOutput;
 pub use tunable::ParamError;
 
-use crate::ir::{BlockKind, Model};
+use crate::ir::{BlockKind, Model, PidGain};
 
 /// Per-block state carried from one step to the next.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,7 +72,7 @@ impl Interpreter {
             .iter()
             .map(|b| match &b.kind {
                 BlockKind::ToleranceGate { .. } => State::Gate(gate::GateState::default()),
-                BlockKind::Pid { .. } => State::Pid(pid::PidState::default()),
+                BlockKind::Pid { params, .. } => State::Pid(pid::PidState::new(params)),
                 BlockKind::Lowpass { initial, .. } => State::Lowpass(*initial),
                 BlockKind::UnitDelay { initial, .. } => State::Delay(*initial),
                 BlockKind::Constant { value, tunable: Some(_) } => State::Tunable(tunable::TunableState::new(*value)),
@@ -202,27 +202,57 @@ impl Interpreter {
         pending
     }
 
-    /// The value in use of the tunable constant `id`; `None` if there is no such block.
+    /// The value in use of the live parameter `id`: a tunable constant's id, or `block.kp` (`ki`,
+    /// `kd`) for a pid's live gain, as the model file writes it. `None` if there is no such one.
     pub fn param(&self, id: &str) -> Option<f64> {
-        let b = self.model.blocks.iter().position(|b| b.id == id)?;
-        match &self.state[b] {
-            State::Tunable(t) => Some(t.value),
-            _ => None,
+        match self.live_param(id)? {
+            (b, None) => match &self.state[b] {
+                State::Tunable(t) => Some(t.value),
+                _ => None,
+            },
+            (b, Some(g)) => match &self.state[b] {
+                State::Pid(p) => p.live[g as usize],
+                _ => None,
+            },
         }
     }
 
-    /// Writes the tunable constant `id`, as the generated setter does: a value outside the block's
-    /// bounds is not used.
+    /// Writes the live parameter `id` (as [`Self::param`] names it), as the generated setter
+    /// does: a value outside its bounds is not used.
     ///
     /// # Errors
-    /// [`ParamError`] if `id` is not a tunable constant or `value` lies outside its bounds (the
+    /// [`ParamError`] if `id` is not a live parameter or `value` lies outside its bounds (the
     /// value in use is then unchanged).
     pub fn set_param(&mut self, id: &str, value: f64) -> Result<(), ParamError> {
         let unknown = || ParamError::Unknown(id.to_string());
-        let b = self.model.blocks.iter().position(|b| b.id == id).ok_or_else(unknown)?;
-        let BlockKind::Constant { tunable: Some(t), .. } = &self.model.blocks[b].kind else { return Err(unknown()) };
-        let State::Tunable(s) = &mut self.state[b] else { unreachable!("tunable state") };
-        s.set(id, value, t)
+        let (b, gain) = self.live_param(id).ok_or_else(unknown)?;
+        match (&self.model.blocks[b].kind, &mut self.state[b], gain) {
+            (BlockKind::Constant { tunable: Some(t), .. }, State::Tunable(s), None) => s.set(id, value, t),
+            (BlockKind::Pid { params, .. }, State::Pid(s), Some(g)) => {
+                let l = params.live[g as usize].ok_or_else(unknown)?;
+                if value >= l.min && value <= l.max {
+                    s.live[g as usize] = Some(value);
+                    Ok(())
+                } else {
+                    Err(ParamError::OutOfBounds { id: id.to_string(), value, min: l.min, max: l.max })
+                }
+            }
+            _ => Err(unknown()),
+        }
+    }
+
+    /// The block of live parameter `id`, and which gain for a pid's (`pid.kp`).
+    fn live_param(&self, id: &str) -> Option<(usize, Option<PidGain>)> {
+        let (block, gain) = match id.split_once('.') {
+            Some((block, g)) => (block, Some(PidGain::ALL.into_iter().find(|x| x.name() == g)?)),
+            None => (id, None),
+        };
+        let b = self.model.blocks.iter().position(|x| x.id == block)?;
+        match (&self.model.blocks[b].kind, gain) {
+            (BlockKind::Constant { tunable: Some(_), .. }, None) => Some((b, None)),
+            (BlockKind::Pid { params, .. }, Some(g)) if params.live[g as usize].is_some() => Some((b, Some(g))),
+            _ => None,
+        }
     }
 
     /// The output of block `id` in the last step (a bridge reports its command; logic is 1 or 0).

@@ -1,7 +1,7 @@
 //! The discrete PID: positional (paper eq. 31/34) and velocity form (eq. 36, corrected).
 
 use super::saturate;
-use crate::ir::{AntiWindup, DerivativeOn, OnDisable, PidForm, PidParams};
+use crate::ir::{AntiWindup, DerivativeOn, OnDisable, PidForm, PidGain, PidParams};
 
 /// What a PID remembers between steps.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -17,11 +17,36 @@ pub struct PidState {
     dfilt: f64,
     /// False until the first enabled step after start or after a disable.
     primed: bool,
+    /// The live gains in use, as the model file writes them, by [`PidGain`] index.
+    pub(super) live: [Option<f64>; 3],
 }
 
 impl PidState {
+    /// Power-on: empty histories, the live gains at their defaults.
+    pub fn new(p: &PidParams) -> Self {
+        PidState { live: p.live.map(|l| l.map(|l| l.default)), ..PidState::default() }
+    }
+
+    /// `p` with the live gains in use (SI: the value times its unit's scale).
+    fn in_use(&self, p: &PidParams) -> PidParams {
+        let mut q = *p;
+        for g in PidGain::ALL {
+            if let (Some(v), Some(l)) = (self.live[g as usize], p.live[g as usize]) {
+                let si = v * l.scale;
+                match g {
+                    PidGain::Kp => q.kp = si,
+                    PidGain::Ki => q.ki = si,
+                    PidGain::Kd => q.kd = si,
+                }
+            }
+        }
+        q
+    }
+
     /// One step with error `e`; `meas` is the measurement for derivative-on-measurement.
     pub fn step(&mut self, p: &PidParams, e: f64, meas: Option<f64>, enabled: bool) -> f64 {
+        let q = self.in_use(p);
+        let p = &q;
         let ds = match p.derivative_on {
             DerivativeOn::Error => e,
             DerivativeOn::Measurement => -meas.unwrap_or(0.0),

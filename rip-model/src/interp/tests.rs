@@ -277,5 +277,35 @@ fn the_setter_uses_only_values_within_the_bounds() {
     assert!(it.set_param("sp", f64::NAN).is_err());
     assert!(it.set_param("sp", 1948.0).is_ok(), "the bounds are inclusive");
     assert_eq!(it.param("sp"), Some(1948.0));
-    assert_eq!(it.set_param("e", 1.0).unwrap_err().to_string(), "`e` is not a tunable constant");
+    assert_eq!(
+        it.set_param("e", 1.0).unwrap_err().to_string(),
+        "`e` is not a live parameter (a tunable constant, or a pid's tunable gain such as `pid.kp`)"
+    );
+}
+
+#[test]
+fn live_pid_gains_are_held_as_written_and_bounds_checked() {
+    // kp = 2 %/count, live in [0, 5]; ki = 0 but live, so the integrator is there to be turned on.
+    let mut it = model(
+        "p = { kind = \"pid\", input = \"u\", kp = 2, ki = 0, unit = \"%\", tunable = { kp = [0, 5], ki = [0, 10] } }",
+    );
+    assert_eq!(it.param("p.kp"), Some(2.0), "held as the model file writes it, not SI");
+    assert_eq!(it.param("p.ki"), Some(0.0));
+    assert_eq!(it.param("p.kd"), None, "kd is not live");
+    assert_close(&run(&mut it, "p", &[10]), &[0.2]);
+    it.set_param("p.kp", 4.0).unwrap();
+    assert_close(&run(&mut it, "p", &[10]), &[0.4]);
+    // ki = 10 %/count/s, T = 0.1 s: the integral grows by 1 % of 10 counts = 0.1 each step.
+    it.set_param("p.ki", 10.0).unwrap();
+    assert_close(&run(&mut it, "p", &[10, 10]), &[0.5, 0.6]);
+    let err = it.set_param("p.kp", 5.5).unwrap_err();
+    assert_eq!(err.to_string(), "5.5 is outside the bounds of `p.kp` [0, 5]; the value in use is unchanged");
+    assert!(it.set_param("p.kp", f64::NAN).is_err());
+    assert_eq!(it.param("p.kp"), Some(4.0));
+    assert!(it.set_param("p.kd", 1.0).is_err(), "not live");
+    assert!(it.set_param("p.kx", 1.0).is_err());
+    // Power-on brings the defaults back.
+    it.reset();
+    assert_eq!(it.param("p.kp"), Some(2.0));
+    assert_close(&run(&mut it, "p", &[10]), &[0.2]);
 }

@@ -52,13 +52,13 @@ fn within(v: f64, t: &Tunable) -> bool {
 /// A parameter write that was not used.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {
-    /// No tunable constant has this id.
+    /// No tunable constant or live gain has this id.
     Unknown(String),
     /// The value lies outside the block's bounds.
     OutOfBounds {
         /// The block.
         id: String,
-        /// The value written, SI.
+        /// The value written (SI for a constant; a gain as the model file writes it).
         value: f64,
         /// Its lower bound.
         min: f64,
@@ -70,7 +70,9 @@ pub enum ParamError {
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParamError::Unknown(id) => write!(f, "`{id}` is not a tunable constant"),
+            ParamError::Unknown(id) => {
+                write!(f, "`{id}` is not a live parameter (a tunable constant, or a pid's tunable gain such as `pid.kp`)")
+            }
             ParamError::OutOfBounds { id, value, min, max } => {
                 write!(f, "{value} is outside the bounds of `{id}` [{min}, {max}]; the value in use is unchanged")
             }

@@ -24,6 +24,17 @@ pub const PID_FORMS: &[&str] = &["positional", "velocity"];
 /// Anti-windup schemes.
 pub const ANTI_WINDUP: &[&str] = &["none", "clamp", "back_calculation"];
 
+/// The gains of a `pid` that `tunable` can make live parameters.
+pub const PID_TUNABLE: SectionSpec = SectionSpec {
+    name: "tunable",
+    summary: "The live gains of a `pid` block and their bounds, in the units of the gains.",
+    params: &[
+        p("kp", Numbers, Optional, "`[min, max]` of kp while the controller runs; the default is `kp`."),
+        p("ki", Numbers, Optional, "`[min, max]` of ki, in ki's unit (per second)."),
+        p("kd", Numbers, Optional, "`[min, max]` of kd, in kd's unit (seconds)."),
+    ],
+};
+
 /// The parameters every block takes besides `kind` and those of its kind.
 pub const COMMON: &[super::ParamSpec] = &[
     p("description", Text, Optional, "What this block is for; copied into generated comments."),
@@ -239,6 +250,12 @@ pub const KINDS: &[KindSpec] = &[
                 Bool,
                 Value("true"),
                 "On re-enable, take the previous error equal to the current one, so the derivative does not kick.",
+            ),
+            p(
+                "tunable",
+                Section(&PID_TUNABLE),
+                Optional,
+                "Gains kept in the controller's RAM parameter block, each with its bounds: `tunable = { kp = [0, 5], ki = [0, 50] }`. The firmware's volatile `NAME_params` holds them as this block writes them (`pid_kp = 1` is 1 % per count with `unit = \"%\"`), for the debugger's watch window and the telemetry link; a value outside its bounds is not used.",
             ),
         ],
         true,

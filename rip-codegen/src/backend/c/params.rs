@@ -1,6 +1,6 @@
 //! The parameter block of the C core: `NAME_parameters`, its init, the bounds-checked
 //! `NAME_set_params` and `NAME_get_params`, and the power-up calibration at the top of the step.
-//! All of it is empty for a model without tunable constants, so such a core is unchanged.
+//! All of it is empty for a model without live parameters, so such a core is unchanged.
 
 use super::expr::Printer;
 use super::{COMMENT_MAX, WRAP};
@@ -17,8 +17,12 @@ fn doc(prog: &Program, t: &Tunable) -> String {
     };
     comment(
         &format!(
-            "{} (constant, {}:{}): {}, default {}, used only within [{}, {}]{cal}",
-            t.origin.id, prog.file, t.origin.line, t.unit, t.default, t.min, t.max
+            "{}: {}, default {}, used only within [{}, {}]{cal}",
+            t.source(&prog.file),
+            t.unit,
+            t.default,
+            t.min,
+            t.max
         ),
         4 * COMMENT_MAX,
     )
@@ -75,7 +79,7 @@ pub(super) fn definitions(prog: &Program, p: &Printer) -> String {
         let _ = writeln!(init, "{m}    params->{} = {};", t.name, macro_of(t, 0));
         let _ = writeln!(get, "{m}    params->{} = state->{};", t.name, field(t));
         set.push_str(&block_comment(
-            &[format!("{} (constant, {}:{})", t.origin.id, comment(&prog.file, COMMENT_MAX), t.origin.line)],
+            &[t.source(&comment(&prog.file, COMMENT_MAX))],
             WRAP,
             "    ",
             &m,

@@ -1,6 +1,6 @@
 //! The parameter block of the Rust core: `Params`, the bounds-checked `Controller::set_params`
 //! returning a [`core::fmt::Display`] error, `Controller::params`, and the power-up calibration
-//! at the top of the step. None of it is printed for a model without tunable constants.
+//! at the top of the step. None of it is printed for a model without live parameters.
 
 use super::doc;
 use super::expr::{Printer, ident};
@@ -20,8 +20,12 @@ pub(super) fn items(prog: &Program) -> TokenStream {
             None => String::new(),
         };
         let d = doc(&format!(
-            "{} (constant, {}:{}): {}, default {}, used only within [{}, {}]{cal}.",
-            t.origin.id, prog.file, t.origin.line, t.unit, t.default, t.min, t.max
+            "{}: {}, default {}, used only within [{}, {}]{cal}.",
+            t.source(&prog.file),
+            t.unit,
+            t.default,
+            t.min,
+            t.max
         ));
         quote! { #[doc = #d] pub #name: f32, }
     });
@@ -47,7 +51,7 @@ pub(super) fn items(prog: &Program) -> TokenStream {
         }
     });
     quote! {
-        /// The live parameters (`tunable` and calibrated constants), written with
+        /// The live parameters (`tunable` and calibrated constants, live pid gains), written with
         /// `Controller::set_params`; a value outside its bounds is not used.
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct Params { #(#fields)* }
