@@ -250,7 +250,17 @@ fn build_refuses_foreign_folders_and_concurrent_builds() {
     drop(lock);
     // A successful build leaves no scratch folder or lock beside its output.
     if rip_codegen::tools::GCC.find().is_some() {
-        let o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+        // The lock is free once every copy of its descriptor is closed. A process another test
+        // thread forks in the meantime holds a copy until its exec closes it (close-on-exec), so
+        // on a loaded machine the first build after the drop may still find it held.
+        let mut o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+        for _ in 0..50 {
+            if !text(&o.stderr).contains("another rip is writing") {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            o = rip(&["build", "examples/paper-rip.toml", "--no-pil", "--out", held.to_str().unwrap()]);
+        }
         assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
         let mut names: Vec<String> =
             std::fs::read_dir(&base).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();

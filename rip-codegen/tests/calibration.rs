@@ -206,7 +206,10 @@ fn the_c_setter_uses_only_values_within_the_bounds() {
     let out = common::run(&mut Command::new(&exe));
     let mut lines = out.lines();
     let head: Vec<&str> = lines.by_ref().take(6).collect();
-    assert_eq!(head, ["default 2048", "rejected 1", "after 2048", "rejected 0", "after 2100", "calibrated 2048 kp 1 ki 10 kd 0.05"]);
+    assert_eq!(
+        head,
+        ["default 2048", "rejected 1", "after 2048", "rejected 0", "after 2100", "calibrated 2048 kp 1 ki 10 kd 0.05"]
+    );
     let rest: Vec<&str> = lines.collect();
     let duty = |line: &str, prefix: &str| -> u32 {
         line.strip_prefix(prefix).unwrap_or_else(|| panic!("`{line}` starts with `{prefix}`")).parse().unwrap()

@@ -28,7 +28,14 @@ pub(crate) fn value(cx: &mut Cx, b: BlockId, default: f64, t: &rip_model::ir::Tu
 /// The coefficient `factor · g` of pid `b`'s live gain `g`: the value in use (as the model file
 /// writes it) times `scale · factor`, the output unit's scale and the discretisation's `T` or
 /// `1/T`, which the step multiplies in (`what` names the product, as the folded constant would).
-pub(crate) fn gain(cx: &mut Cx, b: BlockId, g: PidGain, l: &LiveGain, factor: f64, what: &str) -> Result<Expr, CodegenError> {
+pub(crate) fn gain(
+    cx: &mut Cx,
+    b: BlockId,
+    g: PidGain,
+    l: &LiveGain,
+    factor: f64,
+    what: &str,
+) -> Result<Expr, CodegenError> {
     let key = g.name();
     let (d, lo, hi) = (cx.f32(b, key, l.default)?, cx.f32(b, key, l.min)?, cx.f32(b, key, l.max)?);
     let k = cx.f32(b, what, l.scale * factor)?;
@@ -50,7 +57,9 @@ fn live(
 ) -> usize {
     let doc = match param {
         None => format!("the value in use, {unit}: the default until the parameter block or a calibration sets it"),
-        Some(key) => format!("{key} in use, {unit}, as the model file writes it: the default until the parameter block sets it"),
+        Some(key) => {
+            format!("{key} in use, {unit}, as the model file writes it: the default until the parameter block sets it")
+        }
     };
     let place = cx.state(b, param.unwrap_or(""), Scalar::F32, Value::F32(d), doc);
     let Place::State(state) = place else { unreachable!("state() makes a state field") };
@@ -66,7 +75,18 @@ fn live(
         cx.param(b, format!("{upper}_MAX"), Value::F32(hi), format!("Largest value of {what} used, {unit}."), false),
     ];
     let origin = cx.origin(b);
-    cx.prog.tunables.push(Tunable { name, param, state, unit, default: d, min: lo, max: hi, consts, calibration, origin });
+    cx.prog.tunables.push(Tunable {
+        name,
+        param,
+        state,
+        unit,
+        default: d,
+        min: lo,
+        max: hi,
+        consts,
+        calibration,
+        origin,
+    });
     state
 }
 

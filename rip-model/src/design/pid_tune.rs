@@ -15,7 +15,8 @@
 //!    The search stops after `max_evaluations`, or 40 evaluations after the first gains that
 //!    pass every run (time enough to lower the ITAE, not to polish it).
 //!
-//! Deterministic: the same model, seeds and budget give the same gains.
+//! Live gains (`tunable = { kp = [min, max] }`) stay within their bounds, so that the tuned model
+//! still checks. Deterministic: the same model, seeds and budget give the same gains.
 
 use crate::explore::overrides::{Setting, apply, document};
 use crate::ir::{BlockKind, Model, Scenario};
@@ -37,6 +38,16 @@ pub struct Gain {
     pub scale: f64,
     /// The value in the file, in its units.
     pub start: f64,
+    /// Its bounds as a live gain (`tunable = { kp = [min, max] }`), in the file's units: the
+    /// search stays within them, so that the tuned model still checks.
+    pub bounds: Option<(f64, f64)>,
+}
+
+impl Gain {
+    /// `v` within the gain's live bounds, if it has any.
+    pub fn fit(&self, v: f64) -> f64 {
+        self.bounds.map_or(v, |(lo, hi)| v.clamp(lo, hi))
+    }
 }
 
 /// What one gain vector did, over every scenario × seed.
@@ -127,8 +138,15 @@ pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
         else {
             return Err("the blocks moved when the gains were set".into());
         };
-        for (param, si, scale) in [("kp", now.kp, one.kp), ("ki", now.ki, one.ki), ("kd", now.kd, one.kd)] {
-            out.push(Gain { block: model.blocks[i].id.clone(), param, index: i, scale, start: si / scale });
+        for (g, scale) in crate::ir::PidGain::ALL.into_iter().zip([one.kp, one.ki, one.kd]) {
+            out.push(Gain {
+                block: model.blocks[i].id.clone(),
+                param: g.name(),
+                index: i,
+                scale,
+                start: now.gain(g) / scale,
+                bounds: now.live[g as usize].map(|l| (l.min, l.max)),
+            });
         }
     }
     Ok(out)
@@ -139,7 +157,7 @@ pub fn with_gains(model: &Model, gains: &[Gain], values: &[f64]) -> Model {
     let mut m = model.clone();
     for (g, &v) in gains.iter().zip(values) {
         if let BlockKind::Pid { params, .. } = &mut m.blocks[g.index].kind {
-            let si = v * g.scale;
+            let si = g.fit(v) * g.scale;
             match g.param {
                 "kp" => params.kp = si,
                 "ki" => params.ki = si,
@@ -390,9 +408,15 @@ pub fn tune(
         .map_err(|e| e.to_string())?;
     let state = result.state();
     let best_theta = argmin::core::State::get_best_param(state).cloned().unwrap_or(theta0);
-    let best: Vec<f64> = best_theta.iter().zip(&signs).map(|(t, s)| round4(s * t.clamp(-60.0, 60.0).exp())).collect();
-    // The search's best is kept only if it beats the start, both rounded as they would be written.
-    let start_rounded: Vec<f64> = start_values.iter().map(|&v| round4(v)).collect();
+    // Rounded as they would be written, then within the live bounds (a bound is kept as written).
+    let best: Vec<f64> = best_theta
+        .iter()
+        .zip(&signs)
+        .zip(&gains)
+        .map(|((t, s), g)| g.fit(round4(s * t.clamp(-60.0, 60.0).exp())))
+        .collect();
+    // The search's best is kept only if it beats the start.
+    let start_rounded: Vec<f64> = start_values.iter().zip(&gains).map(|(&v, g)| g.fit(round4(v))).collect();
     let after_best = score(&with_gains(model, &gains, &best), &scenarios, &opts.seeds);
     let after_start = score(&with_gains(model, &gains, &start_rounded), &scenarios, &opts.seeds);
     let (values, after) =
@@ -432,6 +456,23 @@ mod tests {
         let m2 = with_gains(&m, &g, &[2.0, 10.0, 0.05]);
         let BlockKind::Pid { params, .. } = &m2.blocks[g[0].index].kind else { panic!() };
         assert!((params.kp - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn live_gains_keep_the_search_within_their_bounds() {
+        let src = SourceFile::new("c.toml", include_str!("../../../examples/paper-rip-tuned-calibrated.toml"));
+        let m = crate::check_source(src.clone()).model.unwrap();
+        let g = gains(&src, &m).unwrap();
+        let bounds: Vec<_> = g.iter().map(|g| g.bounds).collect();
+        assert_eq!(bounds, [Some((0.0, 5.0)), Some((0.0, 50.0)), Some((0.0, 0.2))]);
+        assert_eq!([g[0].fit(7.0), g[0].fit(-1.0), g[0].fit(2.5)], [5.0, 0.0, 2.5]);
+        // The simulated model holds the gain the file would get, not the one the search asked for.
+        let m2 = with_gains(&m, &g, &[7.0, 10.0, 0.05]);
+        let BlockKind::Pid { params, .. } = &m2.blocks[g[0].index].kind else { panic!() };
+        assert!((params.kp - 0.05).abs() < 1e-15, "kp clamped to 5 %/count: {}", params.kp);
+        // Without `tunable` nothing is clamped.
+        let (src, m) = tuned();
+        assert!(gains(&src, &m).unwrap().iter().all(|g| g.bounds.is_none() && g.fit(1e6) == 1e6));
     }
 
     #[test]

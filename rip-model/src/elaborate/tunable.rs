@@ -176,15 +176,26 @@ pub fn pid_gains(
             diags.push(
                 Diagnostic::error("wrong-type", field.span, format!("`{key}` takes its bounds as `[min, max]`"))
                     .with_label(format!("{} number(s)", bounds.len()))
-                    .with_help(format!("write two numbers, e.g. `{key} = [0, {}]`", crate::display::sig(2.0 * default.abs().max(1.0)))),
+                    .with_help(format!(
+                        "write two numbers, e.g. `{key} = [0, {}]`",
+                        crate::display::sig(2.0 * default.abs().max(1.0))
+                    )),
             );
             continue;
         };
         if min > max {
             diags.push(
-                Diagnostic::error("inverted-limits", field.span, format!("the bounds of `{key}` are the wrong way round"))
-                    .with_label("`[min, max]`, min first")
-                    .with_help(format!("write `{key} = [{}, {}]`", crate::display::sig(max), crate::display::sig(min))),
+                Diagnostic::error(
+                    "inverted-limits",
+                    field.span,
+                    format!("the bounds of `{key}` are the wrong way round"),
+                )
+                .with_label("`[min, max]`, min first")
+                .with_help(format!(
+                    "write `{key} = [{}, {}]`",
+                    crate::display::sig(max),
+                    crate::display::sig(min)
+                )),
             );
         } else if !(min..=max).contains(&default) {
             diags.push(

@@ -71,7 +71,10 @@ impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ParamError::Unknown(id) => {
-                write!(f, "`{id}` is not a live parameter (a tunable constant, or a pid's tunable gain such as `pid.kp`)")
+                write!(
+                    f,
+                    "`{id}` is not a live parameter (a tunable constant, or a pid's tunable gain such as `pid.kp`)"
+                )
             }
             ParamError::OutOfBounds { id, value, min, max } => {
                 write!(f, "{value} is outside the bounds of `{id}` [{min}, {max}]; the value in use is unchanged")

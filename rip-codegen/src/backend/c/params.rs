@@ -78,12 +78,7 @@ pub(super) fn definitions(prog: &Program, p: &Printer) -> String {
         let m = mark(&[t.origin.block]);
         let _ = writeln!(init, "{m}    params->{} = {};", t.name, macro_of(t, 0));
         let _ = writeln!(get, "{m}    params->{} = state->{};", t.name, field(t));
-        set.push_str(&block_comment(
-            &[t.source(&comment(&prog.file, COMMENT_MAX))],
-            WRAP,
-            "    ",
-            &m,
-        ));
+        set.push_str(&block_comment(&[t.source(&comment(&prog.file, COMMENT_MAX))], WRAP, "    ", &m));
         let _ = write!(
             set,
             "{m}    if (params->{name} >= {min} && params->{name} <= {max}) {{\n\
