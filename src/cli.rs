@@ -362,12 +362,26 @@ pub struct TuneArgs {
     /// At most this many closed-loop evaluations (each runs every scenario × seed).
     #[arg(long, value_name = "N", default_value_t = 100)]
     pub max_evals: usize,
-    /// Print the tuned gains as TOML instead of writing them into the model file.
+    /// Print the tuned gains as TOML instead of writing them into the model file (the report
+    /// page is still written).
     #[arg(long)]
     pub dry_run: bool,
-    /// Print one JSON object on stdout: {"ok", "file", "written", "evaluations", "gains": [{"block",
-    /// "param", "before", "after"}], "before" and "after": {"cost", "runs", "passed", "failed",
-    /// "scenarios": [{"name", "min_upright_time_s", "max_tilt_rad"}], "moving_radius"}, "snippet"}.
+    /// Output folder of the report page, tune.html, and tune.json (the object --json prints)
+    /// [default: out/<model name>/tune]. It is replaced whole; an existing folder rip did not
+    /// make is refused unless --force.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Replace the output folder even if rip did not make it.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object on stdout (tune.json holds the same): {"ok", "generator", "file",
+    /// "model", "method", "inputs", "written", "dry_run", "passed", "evaluations", "seeds",
+    /// "scenarios", "overrides", "gains": [{"block", "param", "before", "after"}], "notes",
+    /// "before" and "after": {"cost", "runs", "passed", "failed", "scenarios": [{"name",
+    /// "min_upright_time_s", "max_tilt_rad"}], "moving_radius", "phase_margin_deg", "gain_margin",
+    /// "closed_loop": {"verdict", "spectral_radius", "moving_radius", "poles": [[re, im]]},
+    /// "closed_loop_missing", "margins" (as `rip analyze --json`'s, without "loop"), "rows": per
+    /// scenario, as `rip sweep --json`'s rows, with "why"}, "snippet"}.
     #[arg(long)]
     pub json: bool,
     /// No progress display.

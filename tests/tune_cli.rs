@@ -1,14 +1,18 @@
 //! `rip tune` end to end: `--pid` turns a mistuned model into one that passes, writing only its
 //! gains back (comments and layout kept); `--lqr` reproduces the example's documented design;
-//! `--dry-run` writes nothing; a search that finds nothing leaves the file alone and exits 1;
-//! bad arguments exit 2.
+//! `--dry-run` writes nothing into the model; a search that finds nothing leaves the file alone and
+//! exits 1; bad arguments exit 2. The report page (`tune.html`, `tune.json`): well-formed, the
+//! numbers of `--json`, the same bytes twice, the output folder's rules (`--out`, `--force`, a
+//! bad `--out` writes nothing).
 
 #[path = "common/cli.rs"]
 mod cli;
 
-use cli::{edited_example, rip, stderr};
+use cli::{edited_example, rip, root, scratch, stderr, tree};
 
+use rip_model::display;
 use serde_json::Value;
+use std::path::Path;
 
 /// The lines of `a` and `b` that differ.
 fn changed(a: &str, b: &str) -> Vec<usize> {
@@ -23,7 +27,20 @@ fn pid_tuning_makes_a_mistuned_model_pass_and_writes_only_its_gains() {
     let sim = |f: &str| rip(&["sim", f, "--scenario", "tap", "--seed", "2", "--json"]);
     assert_eq!(sim(f).status.code(), Some(1), "the mistuned copy fails `tap`");
     let before = std::fs::read_to_string(&file).unwrap();
-    let out = rip(&["tune", f, "--pid", "--scenario", "tap", "--seeds", "1..3", "--quiet", "--json"]);
+    let page = file.with_file_name("page");
+    let out = rip(&[
+        "tune",
+        f,
+        "--pid",
+        "--scenario",
+        "tap",
+        "--seeds",
+        "1..3",
+        "--quiet",
+        "--json",
+        "--out",
+        page.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["written"].as_bool(), v["passed"].as_bool()), (Some(true), Some(true)), "{v}");
@@ -54,12 +71,14 @@ fn lqr_gives_the_examples_documented_design_and_dry_run_writes_nothing() {
         edited_example("state-feedback.toml", "gains = [7.9, 1.0, -1.12, -0.55]", "gains = [1.0, 0.1, -0.1, -0.1]");
     let f = file.to_str().unwrap();
     let before = std::fs::read_to_string(&file).unwrap();
-    let dry = rip(&["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--dry-run"]);
+    let page = file.with_file_name("page");
+    let p = page.to_str().unwrap();
+    let dry = rip(&["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--dry-run", "--out", p]);
     assert_eq!(dry.status.code(), Some(0), "{}", stderr(&dry));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), before, "--dry-run writes nothing");
     let text = String::from_utf8_lossy(&dry.stdout);
     assert!(text.contains("gains = [7.914, 1.005, -1.117, -0.5474]"), "{text}");
-    let out = rip(&["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--quiet"]);
+    let out = rip(&["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--quiet", "--out", p]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let after = std::fs::read_to_string(&file).unwrap();
     assert_eq!(changed(&before, &after), [31]);
@@ -74,10 +93,39 @@ fn a_search_that_finds_nothing_leaves_the_file_alone() {
         edited_example("paper-rip-tuned.toml", "torque_constant = \"0.5 N m/A\"", "torque_constant = \"0.005 N m/A\"");
     let f = file.to_str().unwrap();
     let before = std::fs::read_to_string(&file).unwrap();
-    let out = rip(&["tune", f, "--pid", "--scenario", "tap", "--seeds", "1", "--max-evals", "8", "--quiet"]);
+    let page = file.with_file_name("page");
+    let out = rip(&[
+        "tune",
+        f,
+        "--pid",
+        "--scenario",
+        "tap",
+        "--seeds",
+        "1,2",
+        "--max-evals",
+        "8",
+        "--quiet",
+        "--out",
+        page.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("is left as it was"));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), before);
+    // The page is written all the same, and says so in rip's verdict words.
+    let v: Value = serde_json::from_slice(&std::fs::read(page.join("tune.json")).unwrap()).unwrap();
+    assert_eq!((v["written"].as_bool(), v["passed"].as_bool()), (Some(false), Some(false)));
+    assert_eq!(v["evaluations"].as_u64(), Some(8));
+    let html = std::fs::read_to_string(page.join("tune.html")).unwrap();
+    let doc = parse(&html);
+    assert!(text_of(&doc, "written").contains("was left as it was"), "{}", text_of(&doc, "written"));
+    let inputs = text_of(&doc, "inputs");
+    assert!(inputs.contains("at most 8; 8 run") && inputs.contains("tap") && inputs.contains("1, 2"), "{inputs}");
+    let behaviour = cell(&doc, "tap", "behaviour", "after");
+    assert!(behaviour.starts_with("FAIL (2 of 2): "), "{behaviour}");
+    assert_eq!(cell(&doc, "tap", "behaviour", "before"), behaviour, "the same model's seeds fail the same way");
+    for name in ["tilt", "nyquist-before", "nyquist-after"] {
+        assert!(plot(&doc, name).is_some(), "{name}");
+    }
     let _ = std::fs::remove_dir_all(file.parent().unwrap());
 }
 
@@ -103,4 +151,197 @@ fn bad_arguments_exit_2_with_the_reason() {
     let out = rip(&["tune", "examples/paper-rip.toml", "--lqr", "1,1,1,1", "1", "--json"]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["ok"], false);
+}
+
+/// The page as XML: the template writes it well-formed, inline SVGs and all.
+fn parse(html: &str) -> roxmltree::Document<'_> {
+    let options = roxmltree::ParsingOptions { allow_dtd: true, ..roxmltree::ParsingOptions::default() };
+    roxmltree::Document::parse_with_options(html, options).unwrap_or_else(|e| panic!("tune.html is not well-formed: {e}"))
+}
+
+/// The text of the element with `id`, all of it.
+fn text_of(doc: &roxmltree::Document<'_>, id: &str) -> String {
+    let node = doc.descendants().find(|n| n.attribute("id") == Some(id)).unwrap_or_else(|| panic!("no #{id}"));
+    node.descendants().filter(|n| n.is_text()).map(|n| n.text().unwrap_or("")).collect()
+}
+
+/// The comparison cell of `row` (in `scenario`, or the linear loop for "") on `side`.
+fn cell(doc: &roxmltree::Document<'_>, scenario: &str, row: &str, side: &str) -> String {
+    doc.descendants()
+        .find(|n| n.attribute("data-row") == Some(row) && n.attribute("data-scenario").unwrap_or("") == scenario)
+        .and_then(|tr| tr.children().find(|td| td.attribute("data-side") == Some(side)))
+        .map(|td| td.descendants().filter(|n| n.is_text()).map(|n| n.text().unwrap_or("")).collect())
+        .unwrap_or_else(|| panic!("no {side} cell of row {row} in {scenario:?}"))
+}
+
+/// The inline SVG `data-plot = name`.
+fn plot<'a>(doc: &'a roxmltree::Document<'a>, name: &str) -> Option<roxmltree::Node<'a, 'a>> {
+    doc.descendants().find(|n| n.tag_name().name() == "svg" && n.attribute("data-plot") == Some(name))
+}
+
+fn lqr(file: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    let base = ["tune", file, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1,2", "--quiet", "--out"];
+    rip(&[&base[..], &[out.to_str().unwrap()], extra].concat())
+}
+
+#[test]
+fn the_page_shows_before_and_after_with_the_numbers_of_the_json() {
+    let file =
+        edited_example("state-feedback.toml", "gains = [7.9, 1.0, -1.12, -0.55]", "gains = [1.0, 0.1, -0.1, -0.1]");
+    let f = file.to_str().unwrap();
+    let before = std::fs::read_to_string(&file).unwrap();
+    let out = file.with_file_name("page");
+    let run = lqr(f, &out, &["--dry-run", "--json"]);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), before, "--dry-run leaves the model alone");
+    let names: Vec<String> = tree(&out).into_iter().map(|(p, _)| p.display().to_string()).collect();
+    assert_eq!(names, ["tune.html", "tune.json"]);
+    let v: Value = serde_json::from_slice(&run.stdout).unwrap();
+    let saved: Value = serde_json::from_slice(&std::fs::read(out.join("tune.json")).unwrap()).unwrap();
+    assert_eq!(saved, v, "tune.json is the object --json prints");
+    let html = std::fs::read_to_string(out.join("tune.html")).unwrap();
+    let doc = parse(&html);
+    assert!(!html.contains(file.parent().unwrap().to_str().unwrap()), "no absolute path in the page");
+    assert!(text_of(&doc, "written").contains("Dry run: state-feedback.toml was not changed"));
+    // Method and inputs.
+    let inputs = text_of(&doc, "inputs");
+    assert!(inputs.contains(v["method"].as_str().unwrap()), "{inputs}");
+    assert!(inputs.contains("1000, 10, 1e+04, 10") || inputs.contains("1000, 10, 10000, 10"), "{inputs}");
+    assert!(inputs.contains("1, 2"), "the seeds: {inputs}");
+    // The gains, before → after, as the JSON has them.
+    let gains = v["gains"].as_array().unwrap();
+    assert_eq!(gains.len(), 1);
+    let list = |x: &Value| x.as_array().unwrap().iter().map(|g| display::sig(g.as_f64().unwrap())).collect::<Vec<_>>();
+    let row = text_of(&doc, "gains");
+    assert!(row.contains(&list(&gains[0]["before"]).join(", ")) && row.contains(&list(&gains[0]["after"]).join(", ")));
+    assert!(row.contains("7.914, 1.005, -1.117, -0.5474"), "{row}");
+    assert!(text_of(&doc, "snippet").contains("gains = [7.914, 1.005, -1.117, -0.5474]"));
+    // The linear loop, each side from its own analysis.
+    for side in ["before", "after"] {
+        let s = &v[side];
+        let radius = s["closed_loop"]["moving_radius"].as_f64().unwrap();
+        assert!(cell(&doc, "", "moving_radius", side).starts_with(&display::sig(radius)), "{side}");
+        let pm = &s["margins"]["phase_margin"];
+        if pm.is_null() {
+            assert!(cell(&doc, "", "phase_margin", side).starts_with("none"), "{side}");
+        } else {
+            let want = format!("{:.1}° at {:.1} rad/s", pm["deg"].as_f64().unwrap(), pm["omega_rad_s"].as_f64().unwrap());
+            assert_eq!(cell(&doc, "", "phase_margin", side), want, "{side}");
+        }
+        let poles = cell(&doc, "", "poles", side);
+        assert_eq!(poles.split(", ").count(), s["closed_loop"]["poles"].as_array().unwrap().len(), "{side}: {poles}");
+    }
+    assert!(v["after"]["closed_loop"]["moving_radius"].as_f64() < v["before"]["closed_loop"]["moving_radius"].as_f64());
+    let dm = &v["after"]["margins"]["delay_margin"];
+    assert!(cell(&doc, "", "delay_margin", "after").starts_with(&display::time(dm["s"].as_f64().unwrap())));
+    // Each scenario: requirement and behaviour verdicts over the seeds, metrics' medians.
+    let scenarios = v["scenarios"].as_array().unwrap();
+    assert!(!scenarios.is_empty());
+    for (i, sc) in scenarios.iter().enumerate() {
+        let sc = sc.as_str().unwrap();
+        for side in ["before", "after"] {
+            let row = &v[side]["rows"][i];
+            assert_eq!(row["scenario"], sc);
+            assert_eq!(row["runs"], 2);
+            let b = &row["behaviour"];
+            let text = cell(&doc, sc, "behaviour", side);
+            let want = match (b["pass"].as_u64().unwrap(), b["fail"].as_u64().unwrap()) {
+                (2, _) => "pass (2/2)".to_owned(),
+                (_, f) if f > 0 => format!("FAIL ({f} of 2): "),
+                (_, _) => format!("not checked ({} of 2): ", b["not_checked"]),
+            };
+            assert!(text.starts_with(&want), "{sc} {side}: {text}, want {want}");
+            let m = &row["metrics"]["max_tilt_rad"];
+            let want = format!(
+                "{} [{} – {}]",
+                display::deg(m["median"].as_f64().unwrap()),
+                display::deg(m["min"].as_f64().unwrap()),
+                display::deg(m["max"].as_f64().unwrap())
+            );
+            assert_eq!(cell(&doc, sc, "max_tilt_rad", side), want, "{sc} {side}");
+        }
+    }
+    assert_eq!(cell(&doc, scenarios[0].as_str().unwrap(), "behaviour", "after"), "pass (2/2)", "the LQR design passes");
+    // Every number a cell names is in the JSON.
+    let mut pointers = 0;
+    for n in doc.descendants().filter_map(|n| n.attribute("data-json")) {
+        for p in n.split_whitespace() {
+            let x = v.pointer(p).unwrap_or_else(|| panic!("{p} is not in the JSON"));
+            assert!(x.is_number() || x.is_array(), "{p}: {x}");
+            pointers += 1;
+        }
+    }
+    assert!(pointers > 20, "{pointers}");
+    // The plots: tilt, Bode with both loops, Nyquist and poles on each side; each drawn.
+    for name in ["tilt", "bode", "nyquist-before", "nyquist-after", "poles-before", "poles-after"] {
+        let svg = plot(&doc, name).unwrap_or_else(|| panic!("no {name} plot"));
+        assert!(svg.descendants().filter(|n| n.tag_name().name() == "polyline" || n.tag_name().name() == "path").count() > 0, "{name}");
+    }
+    let legend: String = plot(&doc, "bode").unwrap().descendants().filter(|n| n.is_text()).map(|n| n.text().unwrap()).collect();
+    assert!(legend.contains("before") && legend.contains("after"), "the Bode plot overlays both loops");
+    let _ = std::fs::remove_dir_all(file.parent().unwrap());
+}
+
+#[test]
+fn the_page_is_the_same_bytes_every_time() {
+    let dir = scratch("tune-twice");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for out in [&a, &b] {
+        let run = lqr("examples/state-feedback.toml", out, &["--dry-run"]);
+        assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    }
+    assert!(tree(&a) == tree(&b), "two runs, two different pages");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_output_folder_follows_rips_rules() {
+    let dir = scratch("tune-out");
+    let file = dir.join("state-feedback.toml");
+    std::fs::copy(root().join("examples/state-feedback.toml"), &file).unwrap();
+    let f = file.to_str().unwrap();
+    let model = std::fs::read_to_string(&file).unwrap();
+    let listing = || {
+        let mut names: Vec<String> =
+            std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    };
+    // A file where the folder should be: a clear error, and nothing written, the model included.
+    let not_dir = dir.join("report");
+    std::fs::write(&not_dir, "mine").unwrap();
+    let seen = listing();
+    let run = lqr(f, &not_dir, &[]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(stderr(&run).contains("report exists and is not a folder"), "{}", stderr(&run));
+    assert_eq!(std::fs::read_to_string(&not_dir).unwrap(), "mine");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), model, "the model is not written either");
+    assert_eq!(listing(), seen, "no lock, no scratch folder left");
+    let run = lqr(f, &not_dir, &["--json"]);
+    assert_eq!(serde_json::from_slice::<Value>(&run.stdout).unwrap()["ok"], false);
+    // A folder rip did not make: refused, unless --force.
+    let theirs = dir.join("theirs");
+    std::fs::create_dir(&theirs).unwrap();
+    std::fs::write(theirs.join("notes.txt"), "keep").unwrap();
+    let run = lqr(f, &theirs, &[]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr(&run).contains("exists and was not made by rip"), "{}", stderr(&run));
+    assert_eq!(std::fs::read_to_string(theirs.join("notes.txt")).unwrap(), "keep");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), model);
+    let run = lqr(f, &theirs, &["--force", "--dry-run"]);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    assert!(!theirs.join("notes.txt").exists() && theirs.join("tune.html").exists(), "replaced whole");
+    // Its own folder, rip replaces without --force.
+    let run = lqr(f, &theirs, &["--dry-run"]);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    // The default: out/<model name>/tune under the working folder.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_rip"))
+        .args(["tune", f, "--lqr", "1000,10,1e4,10", "1", "--seeds", "1", "--dry-run", "--quiet"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    assert!(dir.join("out/state_feedback/tune/tune.html").is_file(), "{:?}", listing());
+    assert!(String::from_utf8_lossy(&run.stdout).contains("out/state_feedback/tune/tune.html"));
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -5,7 +5,7 @@
 //! leaves the old tree (if any) as it was and removes the temporary folder. Paths of generated
 //! files are checked first: relative, no `..`, no hidden or empty components, plain characters,
 //! so nothing is ever written outside the destination. An existing destination is replaced only
-//! if it is empty or was itself made by rip (it holds a `trace.json` or `model.json` with
+//! if it is empty or was itself made by rip (it holds a `trace.json`, `model.json` or `tune.json` with
 //! `"generator": "rip"`), so a mistyped `--out` cannot delete someone's files; `force` lifts that
 //! for a folder the user names on purpose. The root, `.` and `..` are never a destination.
 //!
@@ -62,7 +62,7 @@ pub fn check_relative_path(path: &str) -> Result<(), CodegenError> {
 }
 
 /// The marker a rip-made folder carries: `"generator": "rip"` in this file.
-const MARKERS: [&str; 2] = ["trace.json", "model.json"];
+const MARKERS: [&str; 3] = ["trace.json", "model.json", "tune.json"];
 
 /// True if `dir` may be replaced: it is empty, or rip made it.
 fn replaceable(dir: &Path) -> std::io::Result<bool> {

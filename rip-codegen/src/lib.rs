@@ -33,6 +33,7 @@ pub mod program;
 pub mod report;
 pub mod sil;
 pub mod sweep_report;
+pub mod tune_report;
 pub mod target;
 pub mod tools;
 pub mod trace;

@@ -42,10 +42,10 @@ pub struct ScenarioPlot {
 }
 
 /// Plot size in the SVG's own pixels; the page scales it to the column width.
-const PLOT_W: u32 = 600;
-const PLOT_H: u32 = 230;
+pub(crate) const PLOT_W: u32 = 600;
+pub(crate) const PLOT_H: u32 = 230;
 /// Pole map size.
-const POLES: u32 = 340;
+pub(crate) const POLES: u32 = 340;
 
 /// The stroke of a code's trace: MIL wide and light underneath, SIL-C thinner, PIL thinnest on
 /// top, so that agreement shows as a thin line inside a wider one.
@@ -389,7 +389,7 @@ fn figure(signal: &str, caption: String, chart: &svg::Chart, scenario: &str) -> 
 }
 
 /// A metric's value for people, in its unit: angles in degrees, times in s/ms; `null` is `never`.
-fn metric_text(metric: &str, v: &serde_json::Value) -> String {
+pub(crate) fn metric_text(metric: &str, v: &serde_json::Value) -> String {
     let dim = METRICS.iter().find(|(m, _, _)| *m == metric).map(|(_, d, _)| *d);
     match v.as_f64().map(tidy) {
         None => "never".into(),
@@ -398,7 +398,7 @@ fn metric_text(metric: &str, v: &serde_json::Value) -> String {
     }
 }
 
-fn bounds_text(metric: &str, min: &serde_json::Value, max: &serde_json::Value) -> String {
+pub(crate) fn bounds_text(metric: &str, min: &serde_json::Value, max: &serde_json::Value) -> String {
     let mut b = Vec::new();
     if !min.is_null() {
         b.push(format!("≥ {}", metric_text(metric, min)));
@@ -410,7 +410,7 @@ fn bounds_text(metric: &str, min: &serde_json::Value, max: &serde_json::Value) -
 }
 
 /// The other metrics, (label, JSON key, how to show it).
-const METRIC_ROWS: [(&str, &str); 9] = [
+pub(crate) const METRIC_ROWS: [(&str, &str); 9] = [
     ("upright time", "upright_time_s"),
     ("fall time (90°)", "fall_time_s"),
     ("max |tilt|", "max_tilt_rad"),
@@ -423,11 +423,11 @@ const METRIC_ROWS: [(&str, &str); 9] = [
 ];
 
 /// `v`, with the round-off dust of an interpolation or a cancellation (|v| < 1e-9) shown as 0.
-fn tidy(v: f64) -> f64 {
+pub(crate) fn tidy(v: f64) -> f64 {
     if v.abs() < 1e-9 { 0.0 } else { v }
 }
 
-fn metric_cell(key: &str, m: &serde_json::Value) -> String {
+pub(crate) fn metric_cell(key: &str, m: &serde_json::Value) -> String {
     let v = &m[key];
     match (key, v.as_f64().map(tidy)) {
         (_, None) if key == "settling_time_s" => "not settled".into(),
@@ -670,37 +670,48 @@ fn analysis_view(model: &Model) -> AnalysisView {
 
 /// The Bode plot of `l`: magnitude in dB and phase in degrees (unwrapped) against log10 ω.
 fn bode(l: &rip_model::analyze::margins::LoopTransfer) -> String {
-    let fr = rip_model::analyze::margins::loop_frequency_response(l, 400);
-    let (mut phase, mut last) = (Vec::with_capacity(fr.len()), None::<f64>);
-    for (w, z) in &fr {
-        let mut p = z.arg().to_degrees();
-        if let Some(q) = last {
-            p -= 360.0 * ((p - q) / 360.0).round();
+    bode_of(
+        &[("L", svg::Style::solid((31, 119, 180), 2), l)],
+        "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\"",
+    )
+}
+
+/// The Bode plot of several loops overlaid, one series each (label, stroke, loop), as an
+/// inline SVG with `attrs`.
+pub(crate) fn bode_of(loops: &[(&str, Style, &rip_model::analyze::margins::LoopTransfer)], attrs: &str) -> String {
+    let (mut mags, mut phases) = (Vec::new(), Vec::new());
+    for (label, style, l) in loops {
+        let fr = rip_model::analyze::margins::loop_frequency_response(l, 400);
+        let (mut phase, mut last) = (Vec::with_capacity(fr.len()), None::<f64>);
+        for (w, z) in &fr {
+            let mut p = z.arg().to_degrees();
+            if let Some(q) = last {
+                p -= 360.0 * ((p - q) / 360.0).round();
+            }
+            last = Some(p);
+            phase.push((w.log10(), p));
         }
-        last = Some(p);
-        phase.push((w.log10(), p));
+        let mag: Vec<(f64, f64)> = fr.iter().map(|(w, z)| (w.log10(), 20.0 * z.norm().max(1e-300).log10())).collect();
+        mags.push(svg::Series { label: (*label).to_string(), style: *style, points: mag });
+        phases.push(svg::Series { label: (*label).to_string(), style: *style, points: phase });
     }
-    let mag: Vec<(f64, f64)> = fr.iter().map(|(w, z)| (w.log10(), 20.0 * z.norm().max(1e-300).log10())).collect();
-    let x = (mag[0].0, mag[mag.len() - 1].0);
-    let style = svg::Style::solid((31, 119, 180), 2);
-    let chart = |y_label: &str, points: Vec<(f64, f64)>, level: f64, label: &str, limit: (f64, f64)| svg::Chart {
+    let ends = mags.iter().filter_map(|s| Some((s.points.first()?.0, s.points.last()?.0)));
+    let x = ends.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| (a.min(lo), b.max(hi)));
+    let chart = |y_label: &str, series: Vec<svg::Series>, level: f64, label: &str, limit: (f64, f64)| svg::Chart {
         x_label: "log10 ω (rad/s)".into(),
         y_label: y_label.into(),
         x,
         y_limit: Some(limit),
-        series: vec![svg::Series { label: "L".into(), style, points }],
+        series,
         levels: vec![svg::Level { y: level, label: label.into(), color: (200, 0, 0) }],
         ..svg::Chart::default()
     };
     let charts = [
-        chart("|L| (dB)", mag, 0.0, "0 dB", (-120.0, 120.0)),
-        chart("phase of L (deg)", phase, -180.0, "−180°", (-720.0, 360.0)),
+        chart("|L| (dB)", mags, 0.0, "0 dB", (-120.0, 120.0)),
+        chart("phase of L (deg)", phases, -180.0, "−180°", (-720.0, 360.0)),
     ];
     match svg::stack(&charts, PLOT_W, PLOT_H / 2 + 40) {
-        Ok(s) => responsive(
-            &s,
-            "class=\"plot\" data-plot=\"bode\" role=\"img\" aria-label=\"Bode plot of the loop broken at the actuator\"",
-        ),
+        Ok(s) => responsive(&s, attrs),
         Err(e) => format!("<p>{}</p>", esc(&e)),
     }
 }
@@ -717,6 +728,19 @@ const NYQUIST_FACTOR: f64 = 100.0;
 /// those beyond ×[`NYQUIST_FACTOR`], which sit on the origin. The frequencies are in the margins'
 /// sentence beside the plot.
 fn nyquist(l: &rip_model::analyze::margins::LoopTransfer, m: &rip_model::analyze::margins::Margins) -> String {
+    nyquist_with(
+        l,
+        m,
+        "class=\"plot\" data-plot=\"nyquist\" role=\"img\" aria-label=\"Nyquist plot of the loop broken at the actuator\"",
+    )
+}
+
+/// [`nyquist`], as an inline SVG with `attrs`.
+pub(crate) fn nyquist_with(
+    l: &rip_model::analyze::margins::LoopTransfer,
+    m: &rip_model::analyze::margins::Margins,
+    attrs: &str,
+) -> String {
     use rip_model::analyze::margins::nyquist_locus;
     let locus = nyquist_locus(l, m, 800);
     let at = |w: f64| locus.iter().find(|p| p.0 == w).map(|p| (p.1.re, p.1.im)).expect("crossovers are on the locus");
@@ -733,10 +757,7 @@ fn nyquist(l: &rip_model::analyze::margins::LoopTransfer, m: &rip_model::analyze
     }
     let plot = svg::NyquistPlot { locus: locus.iter().map(|p| (p.1.re, p.1.im)).collect(), marks };
     match svg::nyquist(&plot, NYQUIST) {
-        Ok(s) => responsive(
-            &s,
-            "class=\"plot\" data-plot=\"nyquist\" role=\"img\" aria-label=\"Nyquist plot of the loop broken at the actuator\"",
-        ),
+        Ok(s) => responsive(&s, attrs),
         Err(e) => format!("<p>{}</p>", esc(&e)),
     }
 }

@@ -1,7 +1,8 @@
 //! `rip tune MODEL (--pid | --lqr Q R | --place POLES) [--continuous] [--seeds S] [--scenario NAME]
-//! [--max-evals N] [--dry-run] [--json]`: new gains for the model's blocks
+//! [--max-evals N] [--dry-run] [--out DIR] [--force] [--json]`: new gains for the model's blocks
 //! ([`rip_model::design`]), compared before and after (poles, margins, the simulated scenarios ×
-//! seeds), written back into the model file with its comments and layout kept.
+//! seeds), written back into the model file with its comments and layout kept; the comparison is
+//! also a page, `DIR/tune.html`, with `DIR/tune.json` (even with `--dry-run`).
 
 use crate::cli::TuneArgs;
 use crate::exit::Exit;
@@ -14,7 +15,9 @@ use rip_model::load::{Loaded, read_model};
 use rip_model::syntax::edit::{Document, Step, parse_value};
 use rip_model::{SourceFile, display, terminal};
 use serde_json::{Value, json};
-use std::path::Path;
+use rip_codegen::emit::{self, GeneratedFile};
+use rip_codegen::tune_report;
+use std::path::{Path, PathBuf};
 
 /// One parameter the method changes, in the model file's units.
 struct Change {
@@ -51,7 +54,10 @@ pub fn run(args: &TuneArgs) -> Exit {
 fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, String> {
     let seeds = parse_seeds(&args.seeds)?;
     let scenarios = pid_tune::scenarios(model, args.scenario.as_deref())?;
-    let (method, changes, notes, evaluations, before) = if args.pid {
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join("tune"));
+    // Refused before any work, and without writing: a bad --out leaves everything as it was.
+    rip_codegen::emit::check_destination(&out, args.force).map_err(|e| e.to_string())?;
+    let (method, inputs, changes, notes, evaluations) = if args.pid {
         let opts = Options { seeds: seeds.clone(), scenario: args.scenario.clone(), max_evaluations: args.max_evals };
         let progress = Progress::new(args.quiet || args.json);
         let outcome = pid_tune::tune(source, model, &opts, &|n, s: &Score| {
@@ -71,22 +77,20 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
                 after: vec![*v],
             })
             .collect();
-        (
-            "pid (Nelder–Mead on the nonlinear simulation)".to_owned(),
-            changes,
-            Vec::new(),
-            Some(outcome.evaluations),
-            outcome.before,
-        )
+        let method = "pid (Nelder–Mead on the nonlinear simulation)".to_owned();
+        (method, json!({ "max_evals": args.max_evals }), changes, Vec::new(), Some(outcome.evaluations))
     } else {
-        let tuned = if let Some(lqr) = &args.lqr {
+        let (tuned, inputs) = if let Some(lqr) = &args.lqr {
             let q = floats(&lqr[0], "--lqr Q")?;
             let r = floats(&lqr[1], "--lqr R")?;
             let [r] = r.as_slice() else { return Err(format!("--lqr R: one weight, not {}", r.len())) };
-            rip_model::design::lqr_for_model(model, &q, *r, !args.continuous)?
+            let tuned = rip_model::design::lqr_for_model(model, &q, *r, !args.continuous)?;
+            (tuned, json!({ "q": q, "r": r, "discrete": !args.continuous }))
         } else {
             let poles = poles(args.place.as_deref().unwrap_or_default())?;
-            rip_model::design::place_for_model(model, &poles, !args.continuous)?
+            let tuned = rip_model::design::place_for_model(model, &poles, !args.continuous)?;
+            let list: Vec<[f64; 2]> = poles.iter().map(|z| [z.re, z.im]).collect();
+            (tuned, json!({ "poles": list, "discrete": !args.continuous }))
         };
         let mut changes = Vec::new();
         for s in &tuned.settings {
@@ -95,7 +99,7 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
             let before = rip_model::design::mapping::in_file_units(source, model, &prev)?;
             changes.push(Change { block: s.block.clone(), param: s.param.clone(), before, after });
         }
-        (tuned.method.clone(), changes, tuned.notes.clone(), None, pid_tune::score(model, &scenarios, &seeds))
+        (tuned.method.clone(), inputs, changes, tuned.notes.clone(), None)
     };
     // Written into the file as it is on disk: the --set overrides were for the tuning only.
     let original = match read_model(&args.model).map_err(|e| e.to_string())? {
@@ -115,25 +119,54 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
     let after_model = rip_model::check_source(SourceFile::new(source.name.clone(), tuned_source.text()))
         .model
         .ok_or("the new gains do not check in the model file (a bug: please report it)")?;
-    let after = pid_tune::score(&after_model, &scenarios, &seeds);
+    // Both sides scored here, on the same scenarios and seeds, keeping the runs for the page.
+    let (before, before_runs) = pid_tune::evaluate(model, &scenarios, &seeds);
+    let (after, after_runs) = pid_tune::evaluate(&after_model, &scenarios, &seeds);
     let pass = after.all_pass();
     let write = !args.dry_run && (pass || !args.pid);
+    let snippet = snippet(&original.text, &text, &original.name);
+    let (la, lb) = (rip_model::analyze::analyze(model).ok(), rip_model::analyze::analyze(&after_model).ok());
+    let names: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
+    let json_changes: Vec<Value> = changes
+        .iter()
+        .map(|c| json!({ "block": c.block, "param": c.param, "before": c.before, "after": c.after }))
+        .collect();
+    let object = json!({
+        "ok": true, "generator": "rip", "file": args.model.display().to_string(), "model": model.name,
+        "method": method, "inputs": inputs, "written": write, "dry_run": args.dry_run, "passed": pass,
+        "evaluations": evaluations, "seeds": seeds, "scenarios": names, "overrides": args.overrides.set,
+        "gains": json_changes, "notes": notes,
+        "before": side_json(&before, la.as_ref(), &before_runs, &scenarios),
+        "after": side_json(&after, lb.as_ref(), &after_runs, &scenarios), "snippet": snippet,
+    });
+    // The page first, then the model: a page that cannot be written leaves the model alone.
+    let first = |runs: &[pid_tune::Evaluated]| runs.first().and_then(|(_, _, r)| r.as_ref().ok());
+    let scenario = first(&before_runs).map(|r| r.scenario.clone()).or_else(|| {
+        scenarios.first().map(|s| rip_model::ir::Scenario { seed: seeds.first().copied().unwrap_or(s.seed), ..s.clone() })
+    });
+    let html = tune_report::render(
+        &object,
+        scenario.as_ref(),
+        rip_model::analyze::gate_tilt_limit(model),
+        tune_report::Side { analysis: la.as_ref(), trace: first(&before_runs).map(|r| &r.trace) },
+        tune_report::Side { analysis: lb.as_ref(), trace: first(&after_runs).map(|r| &r.trace) },
+    );
+    let tree = [
+        GeneratedFile {
+            path: "tune.json".into(),
+            contents: (serde_json::to_string_pretty(&object).expect("a JSON value serialises") + "\n").into_bytes(),
+        },
+        GeneratedFile { path: "tune.html".into(), contents: html.into_bytes() },
+    ];
+    {
+        let _lock = super::output::claim(&out, args.force)?;
+        emit::write_tree_with(&out, &tree, args.force).map_err(|e| e.to_string())?;
+    }
     if write {
         write_in_place(&args.model, &text)?;
     }
-    let snippet = snippet(&original.text, &text, &original.name);
-    let (la, lb) = (rip_model::analyze::analyze(model).ok(), rip_model::analyze::analyze(&after_model).ok());
     if args.json {
-        let changes: Vec<Value> = changes
-            .iter()
-            .map(|c| json!({ "block": c.block, "param": c.param, "before": c.before, "after": c.after }))
-            .collect();
-        let out = json!({
-            "ok": true, "file": args.model.display().to_string(), "method": method, "written": write, "passed": pass,
-            "evaluations": evaluations, "seeds": seeds, "gains": changes, "notes": notes,
-            "before": score_json(&before, la.as_ref()), "after": score_json(&after, lb.as_ref()), "snippet": snippet,
-        });
-        println!("{}", terminal::safe_json(&out.to_string()));
+        println!("{}", terminal::safe_json(&object.to_string()));
     } else {
         println!("method: {method}");
         if let Some(n) = evaluations {
@@ -147,7 +180,7 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
         if write {
             println!("\nwrote the new gains into {}", args.model.display());
         } else if args.dry_run {
-            println!("\n{snippet}");
+            println!("\n{}", object["snippet"].as_str().unwrap_or_default());
         }
         if !pass {
             println!(
@@ -161,8 +194,65 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
                 }
             );
         }
+        println!("\nthe report: {} (and tune.json)", out.join("tune.html").display());
     }
     Ok(if pass { Exit::Ok } else { Exit::Failed })
+}
+
+/// One side's object: the score, the linear loop (poles, margins) and, per scenario, the median
+/// and spread of every metric and the verdict counts over the seeds, with why runs did not pass.
+fn side_json(
+    s: &Score,
+    a: Option<&rip_model::analyze::Analysis>,
+    runs: &[pid_tune::Evaluated],
+    scenarios: &[rip_model::ir::Scenario],
+) -> Value {
+    let mut v = score_json(s, a);
+    v["closed_loop"] = a.and_then(|a| a.closed_loop.as_ref()).map_or(Value::Null, |c| {
+        let poles: Vec<[f64; 2]> = c.poles.iter().map(|z| [z.re, z.im]).collect();
+        json!({ "verdict": c.verdict.name(), "spectral_radius": c.spectral_radius, "moving_radius": c.moving_radius, "poles": poles })
+    });
+    v["closed_loop_missing"] = json!(a.map_or(Some("not analysed"), |a| a.closed_loop_missing.as_deref()));
+    v["margins"] = match a.and_then(|a| Some((a.loop_transfer.as_ref()?, a.margins.as_ref()?))) {
+        Some((l, m)) => {
+            let mut j = m.to_json(l);
+            if let Some(o) = j.as_object_mut() {
+                o.remove("loop");
+            }
+            j
+        }
+        None => Value::Null,
+    };
+    let records: Vec<Value> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (sc, seed, r))| {
+            let scenario = rip_model::ir::Scenario { seed: *seed, ..scenarios[*sc].clone() };
+            rip_model::explore::sweep::record(i, 0, &[], &scenario, r.as_ref())
+        })
+        .collect();
+    let names: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
+    let rows = rip_model::explore::table::rows(&json!({ "scenarios": names }), &records);
+    v["rows"] = rows
+        .iter()
+        .map(|row| {
+            let mut j = row.to_json();
+            // Why runs did not pass: each distinct reason once, in seed order, at most three.
+            let mut why: Vec<String> = Vec::new();
+            for (_, seed, r) in runs.iter().filter(|(sc, ..)| names.get(*sc) == Some(&row.scenario.as_str())) {
+                let reason = match r {
+                    Ok(run) => Some(run.behaviour()).filter(|b| !b.is_pass()).and_then(|b| b.reason),
+                    Err(e) => Some(format!("seed {seed}: {e}")),
+                };
+                if let Some(reason) = reason.filter(|r| !why.contains(r) && why.len() < 3) {
+                    why.push(reason);
+                }
+            }
+            j["why"] = json!(why);
+            j
+        })
+        .collect();
+    v
 }
 
 fn floats(text: &str, what: &str) -> Result<Vec<f64>, String> {

@@ -185,17 +185,26 @@ fn run_cost(r: &Run, supply: f64) -> f64 {
 
 /// Scores `model` over `scenarios` × `seeds`, the runs in parallel.
 pub fn score(model: &Model, scenarios: &[Scenario], seeds: &[u64]) -> Score {
+    evaluate(model, scenarios, seeds).0
+}
+
+/// One run of an evaluation: the scenario's index, the seed, and the run (or why it did not run).
+pub type Evaluated = (usize, u64, Result<Run, crate::sim::SimError>);
+
+/// [`score`], with every run kept (scenario-major, then seed order): the report's medians and
+/// traces come from the very runs that were scored.
+pub fn evaluate(model: &Model, scenarios: &[Scenario], seeds: &[u64]) -> (Score, Vec<Evaluated>) {
     let plant = model.plant.as_ref();
     let supply = plant.map_or(1.0, |p| p.bridge.supply_voltage.max(1e-9));
     let jobs: Vec<(usize, u64)> = (0..scenarios.len()).flat_map(|s| seeds.iter().map(move |&k| (s, k))).collect();
     let runs_of: Vec<Scenario> = jobs.iter().map(|&(s, seed)| Scenario { seed, ..scenarios[s].clone() }).collect();
     let pairs: Vec<(&Model, &Scenario)> = runs_of.iter().map(|sc| (model, sc)).collect();
-    let runs: Vec<Option<Run>> = crate::sim::report::run_many(&pairs, false).into_iter().map(Result::ok).collect();
+    let runs = crate::sim::report::run_many(&pairs, false);
     let mut cost = 0.0;
     let (mut passed, mut failed) = (0, 0);
     let mut worst: Vec<(String, f64, f64)> = scenarios.iter().map(|s| (s.name.clone(), f64::INFINITY, 0.0)).collect();
     for (&(s, _), r) in jobs.iter().zip(&runs) {
-        let Some(r) = r else {
+        let Ok(r) = r else {
             cost += 1e4;
             failed += 1;
             continue;
@@ -207,7 +216,8 @@ pub fn score(model: &Model, scenarios: &[Scenario], seeds: &[u64]) -> Score {
         worst[s].1 = worst[s].1.min(r.metrics.upright_time_s);
         worst[s].2 = worst[s].2.max(r.metrics.max_tilt_rad);
     }
-    Score { cost: cost / jobs.len().max(1) as f64, passed, runs: jobs.len(), failed, worst }
+    let score = Score { cost: cost / jobs.len().max(1) as f64, passed, runs: jobs.len(), failed, worst };
+    (score, jobs.into_iter().zip(runs).map(|((s, seed), r)| (s, seed, r)).collect())
 }
 
 /// `x` to four significant digits: what is written into the file.

@@ -162,20 +162,33 @@ impl Plan {
         let point = self.grid.run(run).0;
         let values: Vec<&str> =
             self.grid.axes.iter().zip(self.grid.indices(point)).map(|(a, i)| a.values[i].as_str()).collect();
-        let mut record = json!({ "run": run, "point": point, "values": values, "seed": sc.seed, "scenario": sc.name });
-        match outcome {
-            Ok(r) => {
-                record["metrics"] = r.metrics.to_json();
-                record["requirements"] = r.requirements.iter().map(|q| q.to_json()).collect();
-                record["behaviour"] = json!(r.behaviour().status);
-            }
-            Err(e) => {
-                record["error"] = json!(e.to_string());
-                record["behaviour"] = json!(crate::verdict::Status::NotChecked);
-            }
-        }
-        record
+        record(run, point, &values, sc, outcome.as_ref())
     }
+}
+
+/// The record of run `run` (at grid point `point`, whose axis values are `values`) of scenario
+/// `sc`, as [`crate::explore::table::rows`] reads it: `{"run", "point", "values", "seed",
+/// "scenario", "metrics", "requirements", "behaviour"}`, or `"error"` for a run that did not run.
+pub fn record(
+    run: usize,
+    point: usize,
+    values: &[&str],
+    sc: &Scenario,
+    outcome: Result<&crate::sim::report::Run, &crate::sim::SimError>,
+) -> Value {
+    let mut record = json!({ "run": run, "point": point, "values": values, "seed": sc.seed, "scenario": sc.name });
+    match outcome {
+        Ok(r) => {
+            record["metrics"] = r.metrics.to_json();
+            record["requirements"] = r.requirements.iter().map(|q| q.to_json()).collect();
+            record["behaviour"] = json!(r.behaviour().status);
+        }
+        Err(e) => {
+            record["error"] = json!(e.to_string());
+            record["behaviour"] = json!(crate::verdict::Status::NotChecked);
+        }
+    }
+    record
 }
 
 #[cfg(test)]
