@@ -156,7 +156,8 @@ fn bad_arguments_exit_2_with_the_reason() {
 /// The page as XML: the template writes it well-formed, inline SVGs and all.
 fn parse(html: &str) -> roxmltree::Document<'_> {
     let options = roxmltree::ParsingOptions { allow_dtd: true, ..roxmltree::ParsingOptions::default() };
-    roxmltree::Document::parse_with_options(html, options).unwrap_or_else(|e| panic!("tune.html is not well-formed: {e}"))
+    roxmltree::Document::parse_with_options(html, options)
+        .unwrap_or_else(|e| panic!("tune.html is not well-formed: {e}"))
 }
 
 /// The text of the element with `id`, all of it.
@@ -211,10 +212,11 @@ fn the_page_shows_before_and_after_with_the_numbers_of_the_json() {
     // The gains, before → after, as the JSON has them.
     let gains = v["gains"].as_array().unwrap();
     assert_eq!(gains.len(), 1);
-    let list = |x: &Value| x.as_array().unwrap().iter().map(|g| display::sig(g.as_f64().unwrap())).collect::<Vec<_>>();
+    let list = |x: &Value| x.as_array().unwrap().iter().map(|g| g.as_f64().unwrap().to_string()).collect::<Vec<_>>();
+    assert_eq!(list(&gains[0]["after"]).join(", "), "7.914, 1.005, -1.117, -0.5474");
     let row = text_of(&doc, "gains");
-    assert!(row.contains(&list(&gains[0]["before"]).join(", ")) && row.contains(&list(&gains[0]["after"]).join(", ")));
-    assert!(row.contains("7.914, 1.005, -1.117, -0.5474"), "{row}");
+    let want = format!("k.gains{}{}", list(&gains[0]["before"]).join(", "), list(&gains[0]["after"]).join(", "));
+    assert!(row.contains(&want), "{row}");
     assert!(text_of(&doc, "snippet").contains("gains = [7.914, 1.005, -1.117, -0.5474]"));
     // The linear loop, each side from its own analysis.
     for side in ["before", "after"] {
@@ -225,7 +227,8 @@ fn the_page_shows_before_and_after_with_the_numbers_of_the_json() {
         if pm.is_null() {
             assert!(cell(&doc, "", "phase_margin", side).starts_with("none"), "{side}");
         } else {
-            let want = format!("{:.1}° at {:.1} rad/s", pm["deg"].as_f64().unwrap(), pm["omega_rad_s"].as_f64().unwrap());
+            let want =
+                format!("{:.1}° at {:.1} rad/s", pm["deg"].as_f64().unwrap(), pm["omega_rad_s"].as_f64().unwrap());
             assert_eq!(cell(&doc, "", "phase_margin", side), want, "{side}");
         }
         let poles = cell(&doc, "", "poles", side);
@@ -275,9 +278,14 @@ fn the_page_shows_before_and_after_with_the_numbers_of_the_json() {
     // The plots: tilt, Bode with both loops, Nyquist and poles on each side; each drawn.
     for name in ["tilt", "bode", "nyquist-before", "nyquist-after", "poles-before", "poles-after"] {
         let svg = plot(&doc, name).unwrap_or_else(|| panic!("no {name} plot"));
-        assert!(svg.descendants().filter(|n| n.tag_name().name() == "polyline" || n.tag_name().name() == "path").count() > 0, "{name}");
+        assert!(
+            svg.descendants().filter(|n| n.tag_name().name() == "polyline" || n.tag_name().name() == "path").count()
+                > 0,
+            "{name}"
+        );
     }
-    let legend: String = plot(&doc, "bode").unwrap().descendants().filter(|n| n.is_text()).map(|n| n.text().unwrap()).collect();
+    let legend: String =
+        plot(&doc, "bode").unwrap().descendants().filter(|n| n.is_text()).map(|n| n.text().unwrap()).collect();
     assert!(legend.contains("before") && legend.contains("after"), "the Bode plot overlays both loops");
     let _ = std::fs::remove_dir_all(file.parent().unwrap());
 }

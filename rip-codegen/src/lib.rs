@@ -33,10 +33,10 @@ pub mod program;
 pub mod report;
 pub mod sil;
 pub mod sweep_report;
-pub mod tune_report;
 pub mod target;
 pub mod tools;
 pub mod trace;
+pub mod tune_report;
 
 pub use error::{CodegenError, ErrorKind};
 

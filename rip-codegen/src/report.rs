@@ -704,6 +704,7 @@ pub(crate) fn bode_of(loops: &[(&str, Style, &rip_model::analyze::margins::LoopT
         y_limit: Some(limit),
         series,
         levels: vec![svg::Level { y: level, label: label.into(), color: (200, 0, 0) }],
+        legend: loops.len() > 1,
         ..svg::Chart::default()
     };
     let charts = [

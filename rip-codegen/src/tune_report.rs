@@ -11,6 +11,7 @@ use crate::report::{
 };
 use askama::Template;
 use rip_model::analyze::Analysis;
+use rip_model::analyze::margins::{LoopTransfer, Margins};
 use rip_model::display;
 use rip_model::ir::Scenario;
 use rip_model::sim::Trace;
@@ -102,6 +103,12 @@ fn num(v: &Value, ptr: &str) -> Option<f64> {
     v.pointer(ptr).and_then(Value::as_f64)
 }
 
+/// Gains as the file writes them: up to six significant digits, without round-off dust.
+fn gains_list(v: &Value) -> String {
+    let show = |x: f64| format!("{x:.5e}").parse::<f64>().unwrap_or(x).to_string();
+    v.as_array().into_iter().flatten().filter_map(Value::as_f64).map(show).collect::<Vec<_>>().join(", ")
+}
+
 fn list(v: &Value) -> String {
     v.as_array().into_iter().flatten().filter_map(Value::as_f64).map(display::sig).collect::<Vec<_>>().join(", ")
 }
@@ -114,6 +121,23 @@ fn complex(re: f64, im: f64) -> String {
     } else {
         format!("{} {} {}i", display::sig(re), if im < 0.0 { "−" } else { "+" }, display::sig(im.abs()))
     }
+}
+
+/// `at 36.7 rad/s`: a margin's crossover.
+fn at(v: &Value) -> String {
+    format!("at {:.1} rad/s", v["omega_rad_s"].as_f64().unwrap_or(f64::NAN))
+}
+
+/// `×4.860 (+13.7 dB) at 151.9 rad/s`.
+fn gain(v: &Value) -> String {
+    let r = v["ratio"].as_f64().unwrap_or(f64::NAN);
+    format!("×{:.3} ({:+.1} dB) {}", r, v["db"].as_f64().unwrap_or(f64::NAN), at(v))
+}
+
+/// The loop of a side and its margins, when it has a linear loop.
+fn loop_of<'a>(s: &Side<'a>) -> Option<(&'a LoopTransfer, &'a Margins)> {
+    let a = s.analysis?;
+    Some((a.loop_transfer.as_ref()?, a.margins.as_ref()?))
 }
 
 /// The rows of the linear loop: poles, radius, margins.
@@ -133,7 +157,11 @@ fn linear_rows(tune: &Value) -> Vec<Row> {
     };
     let poles = |s: &Value, p: &str| match s["closed_loop"]["poles"].as_array() {
         Some(ps) => Cell {
-            text: ps.iter().map(|z| complex(z[0].as_f64().unwrap_or(0.0), z[1].as_f64().unwrap_or(0.0))).collect::<Vec<_>>().join(", "),
+            text: ps
+                .iter()
+                .map(|z| complex(z[0].as_f64().unwrap_or(0.0), z[1].as_f64().unwrap_or(0.0)))
+                .collect::<Vec<_>>()
+                .join(", "),
             class: "",
             json: format!("{p}/closed_loop/poles"),
         },
@@ -174,11 +202,6 @@ fn linear_rows(tune: &Value) -> Vec<Row> {
             }
         }
     };
-    let at = |v: &Value| format!("at {:.1} rad/s", v["omega_rad_s"].as_f64().unwrap_or(f64::NAN));
-    let gain = |v: &Value| {
-        let r = v["ratio"].as_f64().unwrap_or(f64::NAN);
-        format!("×{:.3} ({:+.1} dB) {}", r, v["db"].as_f64().unwrap_or(f64::NAN), at(v))
-    };
     let nyquist = |s: &Value, p: &str| {
         let m = &s["margins"];
         match m["closed_loop_unstable_poles"].as_i64() {
@@ -197,19 +220,25 @@ fn linear_rows(tune: &Value) -> Vec<Row> {
         row("closed-loop poles (z)", "poles", &poles),
         row("largest moving |z|", "moving_radius", &radius),
         row("Nyquist count", "nyquist", &nyquist),
-        row("phase margin", "phase_margin", &margin("phase_margin", |v| {
-            format!("{:.1}° {}", v["deg"].as_f64().unwrap_or(f64::NAN), at(v))
-        })),
+        row(
+            "phase margin",
+            "phase_margin",
+            &margin("phase_margin", |v| format!("{:.1}° {}", v["deg"].as_f64().unwrap_or(f64::NAN), at(v))),
+        ),
         row("gain margin (upper)", "upper_gain_margin", &margin("upper_gain_margin", gain)),
         row("gain margin (lower)", "lower_gain_margin", &margin("lower_gain_margin", gain)),
-        row("delay margin", "delay_margin", &margin("delay_margin", |v| {
-            format!(
-                "{} ({:.2} samples) at {:.1} rad/s",
-                display::time(v["s"].as_f64().unwrap_or(f64::NAN)),
-                v["samples"].as_f64().unwrap_or(f64::NAN),
-                v["omega_rad_s"].as_f64().unwrap_or(f64::NAN)
-            )
-        })),
+        row(
+            "delay margin",
+            "delay_margin",
+            &margin("delay_margin", |v| {
+                format!(
+                    "{} ({:.2} samples) at {:.1} rad/s",
+                    display::time(v["s"].as_f64().unwrap_or(f64::NAN)),
+                    v["samples"].as_f64().unwrap_or(f64::NAN),
+                    v["omega_rad_s"].as_f64().unwrap_or(f64::NAN)
+                )
+            }),
+        ),
     ]
 }
 
@@ -318,10 +347,12 @@ fn inputs(tune: &Value) -> Vec<(String, String)> {
         let done = tune["evaluations"].as_u64().map_or(String::new(), |e| format!("; {e} run"));
         out.push(("evaluations".into(), format!("at most {n}{done}")));
     }
-    let strs = |v: &Value| v.as_array().into_iter().flatten().map(|x| x.to_string().trim_matches('"').to_owned());
-    out.push(("scenarios".into(), strs(&tune["scenarios"]).collect::<Vec<_>>().join(", ")));
-    out.push(("seeds".into(), strs(&tune["seeds"]).collect::<Vec<_>>().join(", ")));
-    let set: Vec<String> = strs(&tune["overrides"]).collect();
+    let strs = |v: &Value| -> Vec<String> {
+        v.as_array().into_iter().flatten().map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_owned)).collect()
+    };
+    out.push(("scenarios".into(), strs(&tune["scenarios"]).join(", ")));
+    out.push(("seeds".into(), strs(&tune["seeds"]).join(", ")));
+    let set = strs(&tune["overrides"]);
     if !set.is_empty() {
         out.push(("--set (for the tuning only)".into(), set.join(" ")));
     }
@@ -359,8 +390,8 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
         .enumerate()
         .map(|(i, g)| GainRow {
             name: format!("{}.{}", g["block"].as_str().unwrap_or(""), g["param"].as_str().unwrap_or("")),
-            before: list(&g["before"]),
-            after: list(&g["after"]),
+            before: gains_list(&g["before"]),
+            after: gains_list(&g["after"]),
             json: format!("/gains/{i}/after"),
         })
         .collect();
@@ -371,10 +402,9 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
         .enumerate()
         .map(|(i, s)| scenario_view(tune, i, s.as_str().unwrap_or("")))
         .collect();
-    let loops = |s: &Side<'_>| s.analysis.and_then(|a| Some((a.loop_transfer.as_ref()?, a.margins.as_ref()?)));
     let mut series = Vec::new();
     for (label, style, side) in [("before", BEFORE, &before), ("after", AFTER, &after)] {
-        if let Some((l, _)) = loops(side) {
+        if let Some((l, _)) = loop_of(side) {
             series.push((label, style, l));
         }
     }
@@ -385,7 +415,7 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
     };
     let mut pairs = Vec::new();
     for (label, side) in [("before", &before), ("after", &after)] {
-        if let Some((l, m)) = loops(side) {
+        if let Some((l, m)) = loop_of(side) {
             let attrs = format!(
                 "class=\"plot\" data-plot=\"nyquist-{label}\" role=\"img\" aria-label=\"Nyquist plot, {label}\""
             );
@@ -404,7 +434,8 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
             );
             pairs.push(Figure {
                 caption: format!("closed-loop poles in z, {label}; inside the unit circle is stable"),
-                svg: svg::pole_map(&pts, POLES).map_or_else(|e| format!("<p>{}</p>", esc(&e)), |s| responsive(&s, &attrs)),
+                svg: svg::pole_map(&pts, POLES)
+                    .map_or_else(|e| format!("<p>{}</p>", esc(&e)), |s| responsive(&s, &attrs)),
             });
         }
     }
@@ -420,9 +451,11 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
         );
         Figure {
             caption: format!("{}: tilt (°) at seed {}, before and after", sc.name, sc.seed),
-            svg: svg::chart(&chart, PLOT_W, PLOT_H).map_or_else(|e| format!("<p>{}</p>", esc(&e)), |s| responsive(&s, &attrs)),
+            svg: svg::chart(&chart, PLOT_W, PLOT_H)
+                .map_or_else(|e| format!("<p>{}</p>", esc(&e)), |s| responsive(&s, &attrs)),
         }
     });
+    let file_name = file.clone();
     let page = Page {
         name: tune["model"].as_str().unwrap_or("").to_owned(),
         file,
@@ -433,7 +466,7 @@ pub fn render(tune: &Value, scenario: Option<&Scenario>, gate_limit: f64, before
         inputs: inputs(tune),
         notes: tune["notes"].as_array().into_iter().flatten().filter_map(Value::as_str).map(str::to_owned).collect(),
         gains,
-        snippet: tune["snippet"].as_str().unwrap_or("").replace(path, &file),
+        snippet: tune["snippet"].as_str().unwrap_or("").replace(path, &file_name),
         linear: linear_rows(tune),
         scenarios,
         bode,

@@ -8,6 +8,8 @@ use crate::cli::TuneArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
 use num_complex::Complex;
+use rip_codegen::emit::{self, GeneratedFile};
+use rip_codegen::tune_report;
 use rip_model::design::pid_tune::{self, Options, Score, round4};
 use rip_model::explore::grid::parse_seeds;
 use rip_model::ir::Model;
@@ -15,8 +17,6 @@ use rip_model::load::{Loaded, read_model};
 use rip_model::syntax::edit::{Document, Step, parse_value};
 use rip_model::{SourceFile, display, terminal};
 use serde_json::{Value, json};
-use rip_codegen::emit::{self, GeneratedFile};
-use rip_codegen::tune_report;
 use std::path::{Path, PathBuf};
 
 /// One parameter the method changes, in the model file's units.
@@ -140,9 +140,10 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
         "after": side_json(&after, lb.as_ref(), &after_runs, &scenarios), "snippet": snippet,
     });
     // The page first, then the model: a page that cannot be written leaves the model alone.
-    let first = |runs: &[pid_tune::Evaluated]| runs.first().and_then(|(_, _, r)| r.as_ref().ok());
     let scenario = first(&before_runs).map(|r| r.scenario.clone()).or_else(|| {
-        scenarios.first().map(|s| rip_model::ir::Scenario { seed: seeds.first().copied().unwrap_or(s.seed), ..s.clone() })
+        scenarios
+            .first()
+            .map(|s| rip_model::ir::Scenario { seed: seeds.first().copied().unwrap_or(s.seed), ..s.clone() })
     });
     let html = tune_report::render(
         &object,
@@ -197,6 +198,11 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
         println!("\nthe report: {} (and tune.json)", out.join("tune.html").display());
     }
     Ok(if pass { Exit::Ok } else { Exit::Failed })
+}
+
+/// The first run (first scenario, first seed), when it ran.
+fn first(runs: &[pid_tune::Evaluated]) -> Option<&rip_model::sim::report::Run> {
+    runs.first().and_then(|(_, _, r)| r.as_ref().ok())
 }
 
 /// One side's object: the score, the linear loop (poles, margins) and, per scenario, the median
