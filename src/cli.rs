@@ -65,8 +65,10 @@ pub enum Command {
     /// with its requirements as the objective; the start comes from the linear analysis. --lqr
     /// and --place design on the linearised plant (as `rip analyze` sees it) and map the gain
     /// onto the model's blocks. Before and after are compared on poles, margins and the
-    /// simulated scenarios × seeds. The gains are written into the file in place, its comments and
-    /// layout kept (--dry-run prints them instead); --pid writes only gains that pass. Exits 0
+    /// simulated scenarios × seeds, on the terminal and in a page, DIR/tune.html with
+    /// DIR/tune.json (--out; written with --dry-run too). The gains are written into the file in
+    /// place, its comments and layout kept (--dry-run prints them instead); --pid writes only
+    /// gains that pass. Exits 0
     /// when the new gains pass every requirement on every seed, 1 when they do not, 2 for an
     /// invalid model or arguments.
     Tune(TuneArgs),

@@ -119,7 +119,7 @@ fn a_search_that_finds_nothing_leaves_the_file_alone() {
     let doc = parse(&html);
     assert!(text_of(&doc, "written").contains("was left as it was"), "{}", text_of(&doc, "written"));
     let inputs = text_of(&doc, "inputs");
-    assert!(inputs.contains("at most 8; 8 run") && inputs.contains("tap") && inputs.contains("1, 2"), "{inputs}");
+    assert!(inputs.contains("8 of at most 8") && inputs.contains("tap") && inputs.contains("1, 2"), "{inputs}");
     let behaviour = cell(&doc, "tap", "behaviour", "after");
     assert!(behaviour.starts_with("FAIL (2 of 2): "), "{behaviour}");
     assert_eq!(cell(&doc, "tap", "behaviour", "before"), behaviour, "the same model's seeds fail the same way");

@@ -169,7 +169,8 @@ fn linear_rows(tune: &Value) -> Vec<Row> {
     };
     let radius = |s: &Value, p: &str| match num(s, "/closed_loop/moving_radius") {
         Some(r) => Cell {
-            text: format!("{} ({})", display::sig(r), s["closed_loop"]["verdict"].as_str().unwrap_or("")),
+            // As the terminal says it: the poles fixed at z = 1 left out, the verdict is |z| < 1.
+            text: format!("{}{}", display::sig(r), if r < 1.0 { "" } else { " (unstable)" }),
             class: if r < 1.0 { "pass" } else { "fail" },
             json: format!("{p}/closed_loop/moving_radius"),
         },
@@ -344,8 +345,8 @@ fn inputs(tune: &Value) -> Vec<(String, String)> {
         ));
     }
     if let Some(n) = i["max_evals"].as_u64() {
-        let done = tune["evaluations"].as_u64().map_or(String::new(), |e| format!("; {e} run"));
-        out.push(("evaluations".into(), format!("at most {n}{done}")));
+        let done = tune["evaluations"].as_u64().map_or(String::new(), |e| format!("{e} of "));
+        out.push(("closed-loop evaluations".into(), format!("{done}at most {n}, each every scenario × seed")));
     }
     let strs = |v: &Value| -> Vec<String> {
         v.as_array().into_iter().flatten().map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_owned)).collect()

@@ -139,7 +139,6 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
         "before": side_json(&before, la.as_ref(), &before_runs, &scenarios),
         "after": side_json(&after, lb.as_ref(), &after_runs, &scenarios), "snippet": snippet,
     });
-    // The page first, then the model: a page that cannot be written leaves the model alone.
     let scenario = first(&before_runs).map(|r| r.scenario.clone()).or_else(|| {
         scenarios
             .first()
@@ -159,6 +158,7 @@ fn tune(args: &TuneArgs, source: &SourceFile, model: &Model) -> Result<Exit, Str
         },
         GeneratedFile { path: "tune.html".into(), contents: html.into_bytes() },
     ];
+    // The page first, then the model: a page that cannot be written leaves the model alone.
     {
         let _lock = super::output::claim(&out, args.force)?;
         emit::write_tree_with(&out, &tree, args.force).map_err(|e| e.to_string())?;
