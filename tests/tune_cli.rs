@@ -143,11 +143,15 @@ fn bad_arguments_exit_2_with_the_reason() {
         (&["examples/paper-rip-tuned.toml", "--pid", "--scenario", "tapp"], "has no scenario `tapp`"),
         (&["examples/paper-rip-tuned.toml", "--pid", "--set", "pdi.kp=1"], "did you mean `pid`?"),
     ];
+    let dir = scratch("tune-bad");
+    let page = dir.join("page");
     for (args, want) in cases {
-        let out = rip(&[&["tune"][..], args].concat());
+        let out = rip(&[&["tune", "--out", page.to_str().unwrap()][..], args].concat());
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
         assert!(stderr(&out).contains(want), "{args:?}: {}", stderr(&out));
+        assert!(!page.exists(), "{args:?}: no page for bad arguments");
     }
+    let _ = std::fs::remove_dir_all(&dir);
     let out = rip(&["tune", "examples/paper-rip.toml", "--lqr", "1,1,1,1", "1", "--json"]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["ok"], false);
