@@ -37,6 +37,7 @@ pub mod sweep_report;
 pub mod target;
 pub mod tools;
 pub mod trace;
+pub mod tune_report;
 
 pub use error::{CodegenError, ErrorKind};
 
