@@ -47,6 +47,11 @@ fn shards_merge_into_the_whole_sweep_byte_for_byte() {
     );
     let runs: Value = serde_json::from_slice(&std::fs::read(whole.join("runs.json")).unwrap()).unwrap();
     assert_eq!(runs["sweep"]["runs"], 24, "6 points × 4 seeds");
+    // The folder is rip's own: the same sweep again replaces it without --force, byte for byte.
+    let before = tree(&whole);
+    let again = rip(&[&GRID[..], &["--out", whole.to_str().unwrap()]].concat());
+    assert_eq!(again.status.code(), Some(0), "a second sweep into its own folder: {}", stderr(&again));
+    assert_eq!(tree(&whole), before);
     assert_eq!(runs["runs"].as_array().unwrap().len(), 48, "× 2 scenarios");
     // Three shards, merged in another order.
     let mut shards = Vec::new();

@@ -61,8 +61,8 @@ pub fn check_relative_path(path: &str) -> Result<(), CodegenError> {
     Ok(())
 }
 
-/// The marker a rip-made folder carries: `"generator": "rip"` in this file.
-const MARKERS: [&str; 3] = ["trace.json", "model.json", "tune.json"];
+/// The marker a rip-made folder carries: `"generator": "rip"` in one of these files.
+const MARKERS: [&str; 4] = ["trace.json", "model.json", "tune.json", "sweep.json"];
 
 /// True if `dir` may be replaced: it is empty, or rip made it.
 fn replaceable(dir: &Path) -> std::io::Result<bool> {

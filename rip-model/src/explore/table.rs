@@ -175,9 +175,10 @@ impl Row {
     }
 }
 
-/// `sweep.json`: `{"sweep": spec, "rows": [Row::to_json …]}`, pretty-printed.
+/// `sweep.json`: `{"generator": "rip", "sweep": spec, "rows": [Row::to_json …]}`, pretty-printed.
+/// `generator` marks the folder as rip's, so the next sweep may replace it.
 pub fn json(spec: &Value, rows: &[Row]) -> String {
-    let out = json!({ "sweep": spec, "rows": rows.iter().map(Row::to_json).collect::<Vec<_>>() });
+    let out = json!({ "generator": "rip", "sweep": spec, "rows": rows.iter().map(Row::to_json).collect::<Vec<_>>() });
     serde_json::to_string_pretty(&out).expect("a JSON value serialises") + "\n"
 }
 
