@@ -305,7 +305,11 @@ pub fn render(model: &Model, file: &str, verify: &Report, plots: &[ScenarioPlot]
                 output: p.output.clone(),
                 max_abs: display::sig(p.max_abs),
                 max_rel: display::sig(p.max_rel),
-                tolerance: display::sig(p.tolerance),
+                tolerance: if p.tolerance_min < p.tolerance {
+                    format!("{} … {}", display::sig(p.tolerance_min), display::sig(p.tolerance))
+                } else {
+                    display::sig(p.tolerance)
+                },
                 rule: p.tolerance_rule.clone(),
                 first: match (&p.first_violation_run, p.first_violation_step) {
                     (Some(r), Some(k)) => format!("{r} @ {k}"),

@@ -68,15 +68,12 @@ fn mil_fixed_and_every_sil_agree_bit_for_bit_and_a_narrowed_format_is_caught() {
     // unrecorded: every step's bits landed on another pair).
     let bits = r.pairs.iter().find(|p| p.output == "state+outputs").expect("the bit pair");
     assert!(bits.steps > 1000 && bits.status == rip_model::Status::Pass, "{bits:?}");
-    // Against f64, the tolerance the formats give today covers the whole duty range: that
-    // comparison cannot fail, so it is not checked (and says why), never a pass.
+    // Against f64, each step is held to the bound the formats give after that many steps, which
+    // grows with the integrator's roundings: compared while it is below the whole duty range.
     for p in r.pairs.iter().filter(|p| p.a == "MIL" && p.output == "duty") {
-        assert!(p.tolerance >= p.range && p.status == rip_model::Status::NotChecked, "{p:?}");
-        assert!(
-            r.verdicts.equivalence.not_checked.iter().any(|n| n.contains("cannot fail")),
-            "{}",
-            r.verdicts.terminal(false)
-        );
+        assert_eq!(p.status, rip_model::Status::Pass, "{p:?}");
+        assert!(p.tolerance_min < 0.01 * p.range && p.tolerance < p.range && p.steps > 1000, "{p:?}");
+        assert!(p.tolerance_rule.contains("the first 1964 steps") || p.range < 10000.0, "{}", p.tolerance_rule);
     }
     assert!(r.verdicts.behaviour.is_pass(), "{}", r.verdicts.terminal(false));
 
@@ -90,6 +87,10 @@ fn mil_fixed_and_every_sil_agree_bit_for_bit_and_a_narrowed_format_is_caught() {
     let p = r.pairs.iter().find(|p| p.a == "MIL-fixed").expect("the pair");
     assert!(!p.pass, "{p:?}");
     assert!(r.verdicts.equivalence.is_fail());
+    // The f64 comparison catches it on its own too: the integral drifts from the model's faster
+    // than the formats' bound allows.
+    let p = r.pairs.iter().find(|p| p.a == "MIL" && p.output == "duty").expect("the pair");
+    assert!(!p.pass && p.status == rip_model::Status::Fail, "{p:?}");
 }
 
 /// The ATmega328P example's core, as its PIL build lowers it.

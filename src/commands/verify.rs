@@ -6,7 +6,7 @@ use crate::progress::Progress;
 use rip_codegen::sil::verify::{self, Report};
 use rip_codegen::sil::{Kind, SilError, Unit};
 use rip_model::ir::Model;
-use rip_model::terminal;
+use rip_model::{display, terminal};
 
 /// Random steps per random sequence.
 pub const RANDOM_STEPS: usize = 2000;
@@ -120,15 +120,21 @@ pub fn table(r: &Report) -> String {
             (Some(run), Some(k)) => format!("{run}@{k}"),
             _ => "-".into(),
         };
+        // A bound that grows along a sequence shows its first and last value.
+        let tolerance = if p.tolerance_min < p.tolerance {
+            format!("{}…{}", display::sig(p.tolerance_min), display::sig(p.tolerance))
+        } else {
+            format!("{:.4}", p.tolerance)
+        };
         let _ = writeln!(
             s,
-            "{:<8} {:<13} {:<14} {:>10.4} {:>10.2e} {:>10.4} {:>7} {:>16}  {}",
+            "{:<8} {:<13} {:<14} {:>10.4} {:>10.2e} {:>10} {:>7} {:>16}  {}",
             p.a,
             p.b,
             p.output,
             p.max_abs,
             p.max_rel,
-            p.tolerance,
+            tolerance,
             p.ambiguous,
             first,
             if p.pass { "pass" } else { "FAIL" }

@@ -53,8 +53,11 @@ pub struct Pair {
     pub first_violation_step: Option<usize>,
     /// The sequence of that step.
     pub first_violation_run: Option<String>,
-    /// The tolerance, in the unit of `max_abs`.
+    /// The tolerance, in the unit of `max_abs`: the largest any step was held to.
     pub tolerance: f64,
+    /// The smallest tolerance a step was held to (less than `tolerance` where the bound grows
+    /// along a sequence, as a fixed-point integrator's does).
+    pub tolerance_min: f64,
     /// How the tolerance was derived.
     pub tolerance_rule: String,
     /// Steps compared.
@@ -81,6 +84,7 @@ impl Pair {
             first_violation_step: None,
             first_violation_run: None,
             tolerance,
+            tolerance_min: tolerance,
             tolerance_rule: rule,
             steps: 0,
             ambiguous: 0,
@@ -91,11 +95,19 @@ impl Pair {
     }
 
     fn record(&mut self, dev: f64, range: f64, run: &str, k: usize) {
+        self.record_within(dev, self.tolerance, range, run, k);
+    }
+
+    /// Records a step whose own tolerance is `tolerance` (one that grows along the sequence);
+    /// the pair's stated tolerance is the largest used.
+    fn record_within(&mut self, dev: f64, tolerance: f64, range: f64, run: &str, k: usize) {
+        self.tolerance_min = if self.steps == 0 { tolerance } else { self.tolerance_min.min(tolerance) };
+        self.tolerance = self.tolerance.max(tolerance);
         self.steps += 1;
         self.range = self.range.max(range);
         self.max_abs = self.max_abs.max(dev);
         self.max_rel = self.max_rel.max(dev / range);
-        if dev > self.tolerance && self.pass {
+        if dev > tolerance && self.pass {
             self.pass = false;
             self.first_violation_step = Some(k);
             self.first_violation_run = Some(run.into());
@@ -363,16 +375,17 @@ pub fn verify_with(
             _ => 1.0,
         });
         let (delta, tolerance, rule) = match prog.command_error {
-            // Fixed point: the formats' worst-case command error after the longest sequence,
-            // plus the duty's own roundings (its operand shortened to 15 bits, its product).
+            // Fixed point: the formats' worst-case command error after k steps of a sequence,
+            // plus the duty's own roundings (its operand shortened to 15 bits, its product). It
+            // grows along the sequence (an integrator adds its rounding every step), so each step
+            // is held to its own bound, and only while that bound is below the whole range.
             Some(err) => {
-                let d = err.after(longest);
-                let t = 0.5 + 1.0 + period * d;
+                let horizon = fixed_horizon(err, period).min(longest);
                 let rule = format!(
-                    "0.5 count rounding + 1 count of duty rounding + P·δ (P = {period}, δ = {:.2e} + {:.2e}·k, k ≤ {longest}: from the Q formats)",
+                    "0.5 count rounding + 1 count of duty rounding + P·δ(k) at step k (P = {period}, δ(k) = {:.2e} + {:.2e}·k: from the Q formats), compared while it is below the whole range: the first {horizon} steps of each sequence",
                     err.per_step, err.growth
                 );
-                (d, t, rule)
+                (err.per_step, 0.0, rule)
             }
             None => (
                 delta,
@@ -395,7 +408,7 @@ pub fn verify_with(
                 },
             ));
         }
-        idx.push((base, period, delta));
+        idx.push((base, period, delta, prog.command_error));
     }
     let bit_pair = sides.iter().position(|s| s.kind == Kind::C).zip(sides.iter().position(|s| s.kind == Kind::Rust));
     let bit_index = pairs.len();
@@ -433,19 +446,26 @@ pub fn verify_with(
             let probe = mil.probe();
             let command = probe.command.unwrap_or(0.0);
             let tripped = probe.gate == Some(false);
-            for (s, &(base, period, delta)) in sides.iter_mut().zip(&idx) {
+            for (s, &(base, period, delta, err)) in sides.iter_mut().zip(&idx) {
                 let _ = s.ctl.step(counts);
                 let b: BridgeState = s.ctl.bridges().first().copied().unwrap_or_default();
                 let finite = s.ctl.state_bits().is_none_or(|bits| safety::finite(&bits, &s.ctl.program().state));
                 let bridges = s.ctl.bridges().to_vec();
                 s.checks.step(name, k, &bridges, tripped, finite);
+                // Fixed point: this step's own bound; past the horizon nothing is compared.
+                let (delta, tolerance) = match err {
+                    Some(e) if k >= fixed_horizon(e, period) => continue,
+                    Some(e) => (e.after(k), 0.5 + 1.0 + period * e.after(k)),
+                    None => (delta, pairs[base].tolerance),
+                };
                 if command.abs() <= delta && !tripped {
                     for p in &mut pairs[base..base + 3] {
                         p.ambiguous += 1;
                     }
                     continue;
                 }
-                pairs[base].record((f64::from(b.duty) - act.duty * period).abs(), period, name, k);
+                let dev = (f64::from(b.duty) - act.duty * period).abs();
+                pairs[base].record_within(dev, tolerance, period, name, k);
                 pairs[base + 1].record(f64::from(u8::from(b.a != act.in1)), 1.0, name, k);
                 pairs[base + 2].record(f64::from(u8::from(b.b != act.in2)), 1.0, name, k);
             }
@@ -526,6 +546,17 @@ pub fn verify_with(
     };
     report.recompute();
     Ok(report)
+}
+
+/// The steps from the start of a sequence over which the fixed-point duty bound
+/// `1.5 + P·δ(k)` stays below the whole range `P`: `k < K`.
+fn fixed_horizon(err: crate::program::ErrorBound, period: f64) -> usize {
+    let room = 1.0 - 1.5 / period - err.per_step;
+    match (room > 0.0, err.growth > 0.0) {
+        (false, _) => 0,
+        (true, false) => usize::MAX,
+        (true, true) => (room / err.growth).ceil() as usize,
+    }
 }
 
 fn pair_verdict(p: &Pair) -> Verdict {
