@@ -118,14 +118,20 @@ pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
         return Err(format!("model `{}` has no pid block to tune", model.name));
     }
     let doc = document(source, &[]).map_err(|e| e.to_string())?;
+    let live = |i: usize, g: crate::ir::PidGain| match &model.blocks[i].kind {
+        BlockKind::Pid { params, .. } => params.live[g as usize],
+        _ => None,
+    };
+    // The scale of a gain the file gives a value of 1. A live gain carries its own (and 1 may lie
+    // outside its bounds).
     let settings: Vec<Setting> = pids
         .iter()
-        .flat_map(|&i| {
-            ["kp", "ki", "kd"].map(|p| Setting {
-                arg: format!("{}.{p}=1", model.blocks[i].id),
-                path: ["blocks", &model.blocks[i].id, p].iter().map(|s| Step::Key((*s).to_owned())).collect(),
-                value: "1".into(),
-            })
+        .flat_map(|&i| crate::ir::PidGain::ALL.into_iter().map(move |g| (i, g)))
+        .filter(|&(i, g)| live(i, g).is_none())
+        .map(|(i, g)| Setting {
+            arg: format!("{}.{}=1", model.blocks[i].id, g.name()),
+            path: ["blocks", &model.blocks[i].id, g.name()].iter().map(|s| Step::Key((*s).to_owned())).collect(),
+            value: "1".into(),
         })
         .collect();
     let unit = crate::check_source(apply(source, &doc, &settings).map_err(|e| e.to_string())?)
@@ -138,7 +144,8 @@ pub fn gains(source: &SourceFile, model: &Model) -> Result<Vec<Gain>, String> {
         else {
             return Err("the blocks moved when the gains were set".into());
         };
-        for (g, scale) in crate::ir::PidGain::ALL.into_iter().zip([one.kp, one.ki, one.kd]) {
+        for (g, probed) in crate::ir::PidGain::ALL.into_iter().zip([one.kp, one.ki, one.kd]) {
+            let scale = live(i, g).map_or(probed, |l| l.scale);
             out.push(Gain {
                 block: model.blocks[i].id.clone(),
                 param: g.name(),
