@@ -96,9 +96,9 @@ pub(crate) fn gain_unit(model: &rip_model::ir::Model, b: BlockId, g: PidGain, sc
     let blk = &model.blocks[b];
     let BlockKind::Pid { input, .. } = blk.kind else { unreachable!("a pid") };
     let out = match (blk.output, scale) {
-        (SignalType::Real(Dim::NONE), s) if s == 0.01 => "%".to_string(),
-        (SignalType::Real(Dim::NONE), s) if s == 1.0 => "1".to_string(),
-        (SignalType::Real(d), s) if s == 1.0 => d.si_symbol(),
+        (SignalType::Real(Dim::NONE), 0.01) => "%".to_string(),
+        (SignalType::Real(Dim::NONE), 1.0) => "1".to_string(),
+        (SignalType::Real(d), 1.0) => d.si_symbol(),
         (SignalType::Real(d), s) => format!("{} {}", num(s), d.si_symbol()).trim_end().to_string(),
         _ => unreachable!("a pid's output is real"),
     };
