@@ -76,6 +76,10 @@ fn verify_reports_both_verdicts_and_mil_equals_sil() {
     let html = rip_codegen::report::render(&model, "paper-rip-tuned-calibrated.toml", &report, &[], &[]);
     assert!(html.contains(r#"data-scenario="offset_plus_60"><td>offset_plus_60</td><td>SIL-C</td><td class="pass" data-verdict="calibrated">pass</td><td class="fail" data-verdict="fixed">FAIL"#));
     assert!(html.contains(r#"<tr class="param" data-param="setpoint"><td><code>setpoint</code></td>"#));
+    assert!(
+        html.contains(r#"<tr class="param" data-param="pid_kp"><td><code>pid_kp</code></td><td class="num">43</td><td>%/count</td><td class="num">1</td><td class="num">0</td><td class="num">5</td><td>live gain: kp of pid</td></tr>"#),
+        "the live gains are listed with the calibrated setpoint"
+    );
     // The same model without a calibration has no such section.
     let plain = rip_codegen::report::render(
         &model.without_calibration(),
