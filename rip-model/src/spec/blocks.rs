@@ -255,7 +255,7 @@ pub const KINDS: &[KindSpec] = &[
                 "tunable",
                 Section(&PID_TUNABLE),
                 Optional,
-                "Gains kept in the controller's RAM parameter block, each with its bounds: `tunable = { kp = [0, 5], ki = [0, 50] }`. The firmware's volatile `NAME_params` holds them as this block writes them (`pid_kp = 1` is 1 % per count with `unit = \"%\"`), for the debugger's watch window and the telemetry link; a value outside its bounds is not used.",
+                "Gains kept in the controller's RAM parameter block, each with its bounds: `tunable = { kp = [0, 5], ki = [0, 50] }`. The firmware's volatile `NAME_params` holds them as this block writes them (`pid_kp = 1` is 1 % per count with `unit = \"%\"`), for the debugger's watch window and the telemetry link; a value outside its bounds is not used. A gain that is live keeps its term even at 0, so it can be turned on; `kb` keeps its compile-time value.",
             ),
         ],
         true,
