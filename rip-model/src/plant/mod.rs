@@ -17,7 +17,9 @@ pub mod params;
 pub mod real;
 pub mod sensors;
 pub mod trig;
-pub mod x4;
+// The AVX2 kernel's lanes: x86-64 only, used only once the CPU is found to have AVX2.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x4;
 // Compiled only with Rust 1.89 or later (`cfg(rip_avx512)`, see `build.rs`), which made its
 // intrinsics stable.
 #[cfg(all(target_arch = "x86_64", rip_avx512))]

@@ -428,7 +428,6 @@ pub(crate) mod tests {
     fn lanes_agree_with_the_scalar_helpers() {
         agrees_with_the_scalar_helpers::<f64x4>();
         agrees_with_the_scalar_helpers::<wide::f64x2>();
-        agrees_with_the_scalar_helpers::<crate::plant::x4::X4>();
         // The tie of signed zeros is settled: the first argument.
         assert!(same(Real::max(-0.0, 0.0), -0.0) && same(Real::max(0.0, -0.0), 0.0));
         assert!(same(Real::max(f64::NAN, 1.0), 1.0) && same(Real::max(1.0, f64::NAN), 1.0));

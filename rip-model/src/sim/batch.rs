@@ -568,7 +568,6 @@ mod tests {
         assert_lanes_match::<wide::f64x2>(&m, &cases);
         assert_lanes_match::<Lanes>(&m, &cases);
         assert_lanes_match::<wide::f64x8>(&m, &cases);
-        assert_lanes_match::<crate::plant::x4::X4>(&m, &cases);
     }
 
     #[test]
