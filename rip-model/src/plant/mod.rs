@@ -13,6 +13,7 @@ pub mod furuta;
 pub mod integrate;
 pub mod linearize;
 pub mod motor;
+pub(crate) mod pair;
 pub mod params;
 pub mod real;
 pub mod sensors;

@@ -118,7 +118,8 @@ pub trait Real:
 
     /// `f64::round` (half away from zero, the sign kept, −0.3 → −0) for |self| < 2⁵¹, with
     /// additions only: round to nearest even by adding and subtracting 1.5·2⁵², then move the ties that went
-    /// towards zero one further out. Larger magnitudes give an unspecified value.
+    /// towards zero one further out. Larger magnitudes give an unspecified value. A vector type
+    /// may replace this with its own instructions if they give these bits below 2⁵¹.
     #[inline(always)]
     fn round_small(self) -> Self {
         let even = (self + ROUNDER) - ROUNDER;

@@ -63,7 +63,7 @@ impl BatchStats {
 }
 
 /// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of a
-/// vector (eight with AVX-512, else four; the fastest [`Kernel`] this CPU runs); results come
+/// vector (eight with AVX2 or AVX-512, else four; the fastest [`Kernel`] this CPU runs); results come
 /// back in the order of `runs`. Single-threaded and deterministic: the same bits on every CPU.
 pub fn simulate_batch(runs: &mut [BatchRun<'_>]) -> Vec<Result<Trace, SimError>> {
     simulate_batch_with_stats(runs).0
@@ -214,9 +214,18 @@ impl<'a, V: Real> Engine<'a, V> {
                 self.drives_dirty = true;
             }
             if events {
-                self.drives[i] = slot.state.before_substep(slot.j, &mut x);
-                self.drives_dirty = true;
-                self.set_lane_state(i, &x);
+                let before = x;
+                let drives = slot.state.before_substep(slot.j, &mut x);
+                // Mostly the held voltage again, and no impulse: nothing to gather or store.
+                // Compared bit for bit: −0 == +0, and the lanes must hold the very bits.
+                let bits = |d: &Drive| [d.voltage, d.arm_torque, d.pendulum_torque].map(f64::to_bits);
+                if drives.iter().zip(&self.drives[i]).any(|(a, b)| bits(a) != bits(b) || a.arm_locked != b.arm_locked) {
+                    self.drives[i] = drives;
+                    self.drives_dirty = true;
+                }
+                if x.iter().zip(&before).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                    self.set_lane_state(i, &x);
+                }
             }
             return;
         }
@@ -272,9 +281,11 @@ impl<'a, V: Real> Engine<'a, V> {
     }
 
     /// How many substeps every busy lane can take before one of them needs its run's attention
-    /// (a period starts, or an event acts in the next substep): the busy lanes' least.
+    /// (a period starts, or an event acts in a substep): the busy lanes' least.
     fn quiet_substeps(&self) -> u32 {
-        let left = |s: &Slot<'_>| if s.state.has_substep_events() { 1 } else { s.state.substeps() - s.j };
+        let left = |s: &Slot<'_>| {
+            if s.state.has_substep_events() { s.state.quiet_substeps_from(s.j) } else { s.state.substeps() - s.j }
+        };
         self.slots.iter().flatten().map(left).min().unwrap_or(1)
     }
 

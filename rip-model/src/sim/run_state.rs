@@ -146,6 +146,19 @@ impl<'a> RunState<'a> {
         !self.quiet || self.next_impulse < self.events.impulses.len()
     }
 
+    /// How many substeps from `j` on (`j` included, and counting only this period's) need no
+    /// [`RunState::before_substep`] after `j`'s own: its drive would be the held voltage, and no
+    /// impulse is due. 1 where torque steps, stalls or sags act.
+    pub fn quiet_substeps_from(&self, j: u32) -> u32 {
+        let left = self.substeps() - j;
+        if !self.quiet {
+            return 1;
+        }
+        let Some(&(time, _, _)) = self.events.impulses.get(self.next_impulse) else { return left };
+        // The test of `before_substep`, substep by substep.
+        (1..left).find(|&k| !(time > self.substep_time(j + k) + TIME_SLACK)).unwrap_or(left)
+    }
+
     /// Before substep `j` of the current period: applies the impulses due (to `x`), locks a
     /// stalled arm, and returns the drives of its three RK4 stages.
     pub fn before_substep(&mut self, j: u32, x: &mut State) -> [Drive; 3] {

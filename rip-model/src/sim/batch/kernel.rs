@@ -2,12 +2,14 @@
 //!
 //! One generic loop ([`substeps`]: the plant's own [`integrate::substep`], then the finiteness
 //! check) is compiled once per [`Kernel`]: for `wide`'s portable vector, and on x86-64 inside
-//! functions that enable AVX2 (for [`X4`]) or AVX-512 (for [`X8`]), which run only on a CPU
+//! functions that enable AVX2 (for a [`Pair`] of [`X4`]) or AVX-512 (for [`X8`]), which run only on a CPU
 //! found to have those instructions. Every lane performs the scalar operations of the single run
 //! in the same order (no fused multiply–add is ever formed), so every kernel gives the same bits.
 
 use crate::plant::dynamics::{Drive, Plant, STATE_LEN};
 use crate::plant::integrate;
+#[cfg(target_arch = "x86_64")]
+use crate::plant::pair::Pair;
 use crate::plant::real::Real;
 #[cfg(target_arch = "x86_64")]
 use crate::plant::x4::X4;
@@ -22,7 +24,8 @@ pub enum Kernel {
     /// Eight lanes, one AVX-512 register per value: x86-64 with AVX-512F, when rip was built
     /// with Rust 1.89 or later.
     Avx512,
-    /// Four lanes in AVX2 registers: x86-64 with AVX2.
+    /// Eight lanes, two AVX registers per value (two runs' chains in flight to hide
+    /// latencies): x86-64 with AVX2.
     Avx2,
     /// Four lanes of `wide::f64x4` as compiled (two SSE2 halves on x86-64's baseline): any CPU.
     Portable,
@@ -49,8 +52,8 @@ impl Kernel {
     /// Runs per vector step.
     pub fn lanes(self) -> usize {
         match self {
-            Kernel::Avx512 => 8,
-            Kernel::Avx2 | Kernel::Portable => 4,
+            Kernel::Avx512 | Kernel::Avx2 => 8,
+            Kernel::Portable => 4,
         }
     }
 
@@ -102,26 +105,29 @@ pub(super) fn run(kernel: Kernel, runs: &mut [BatchRun<'_>]) -> Option<(Vec<Resu
     })
 }
 
-/// [`substeps`] for [`X4`], compiled with AVX2.
+/// [`substeps`] for a [`Pair`] of [`X4`], compiled with AVX2.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
+
+    /// Eight lanes in two AVX registers.
+    type V = Pair<X4>;
 
     pub(super) fn available() -> bool {
         std::arch::is_x86_feature_detected!("avx2")
     }
 
-    /// The runs in [`X4`] lanes. Only called once [`available`].
+    /// The runs in [`V`] lanes. Only called once [`available`].
     pub(super) fn run(runs: &mut [BatchRun<'_>]) -> (Vec<Result<Trace, SimError>>, BatchStats) {
-        run_lanes::<X4>(runs, substeps_avx2, Kernel::Avx2.name())
+        run_lanes::<V>(runs, substeps_avx2, Kernel::Avx2.name())
     }
 
     fn substeps_avx2(
-        plant: &Plant<X4>,
-        stops: (X4, X4),
-        x: &mut [X4; STATE_LEN],
-        h: X4,
-        d: &[Drive<X4>; 3],
+        plant: &Plant<V>,
+        stops: (V, V),
+        x: &mut [V; STATE_LEN],
+        h: V,
+        d: &[Drive<V>; 3],
         n: u32,
         busy: u32,
     ) -> (u32, u32) {
@@ -133,11 +139,11 @@ mod avx2 {
     /// here, with AVX2.
     #[target_feature(enable = "avx,avx2")]
     unsafe fn compiled(
-        plant: &Plant<X4>,
-        stops: (X4, X4),
-        x: &mut [X4; STATE_LEN],
-        h: X4,
-        d: &[Drive<X4>; 3],
+        plant: &Plant<V>,
+        stops: (V, V),
+        x: &mut [V; STATE_LEN],
+        h: V,
+        d: &[Drive<V>; 3],
         n: u32,
         busy: u32,
     ) -> (u32, u32) {
