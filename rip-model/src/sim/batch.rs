@@ -339,6 +339,7 @@ impl<'a, V: Real> Engine<'a, V> {
 mod tests {
     use super::*;
     use crate::ir::{Disturbance, DisturbanceKind, Fault, FaultKind, Joint, Model};
+    use crate::sim::events::Events;
     use crate::sim::{ModelController, MotorOff, plain_scenario, simulate};
     use proptest::prelude::*;
 
@@ -605,6 +606,72 @@ mod tests {
             assert!(batch[3].contains("diverged: Some"), "{}", &batch[3][..300]);
             assert!(batch.iter().filter(|t| t.contains("diverged: Some")).count() == 1);
         }
+    }
+
+    /// Runs whose only events are impulses, at times inside periods and on substep boundaries
+    /// (or just off them, within the slack), several in one run, all at `substeps` a period (a
+    /// lane with fewer would cut every call short): the batch takes the quiet substeps before
+    /// each impulse in one kernel call.
+    fn impulses_alone(m: &Model, n: usize, substeps: u32) -> Vec<Case> {
+        let base = m.plant.clone().expect("a plant");
+        let times = [0.1234, 0.05, 0.05 + 0.5e-9, 0.0, 0.077_7, 0.2, 0.013, 0.3 - 1e-3, 0.0456];
+        (0..n)
+            .map(|i| {
+                let at = times[i % times.len()];
+                let impulse = |k: usize, at: f64| Disturbance {
+                    joint: if (i + k) % 2 == 0 { Joint::Pendulum } else { Joint::Arm },
+                    at,
+                    kind: DisturbanceKind::Impulse { impulse: 1e-3 * (1.0 + i as f64) },
+                };
+                let sc = Scenario {
+                    initial_tilt: 0.01 * i as f64,
+                    seed: i as u64,
+                    substeps,
+                    disturbances: vec![impulse(0, at), impulse(1, at + 0.0317), impulse(2, at + 0.0317)],
+                    ..plain_scenario("impulses", 0.25 + 0.05 * (i % 3) as f64)
+                };
+                Case { plant: base.clone(), scenario: sc, closed: i % 5 != 4 }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn runs_with_impulses_alone_match_simulate_on_every_kernel() {
+        let m = tuned();
+        for substeps in [10, 7, 3] {
+            let cases = impulses_alone(&m, 19, substeps);
+            assert!(cases.iter().all(|c| Events::new(&c.scenario, &c.plant).expect("valid").is_quiet()));
+            for (kernel, run) in kernels() {
+                let (single, batch, _) = both_with(&m, &cases, run);
+                assert_eq!(single, batch, "{kernel:?}, {substeps} substeps");
+            }
+            assert_lanes_match::<Lanes>(&m, &cases);
+        }
+    }
+
+    /// The AVX2 kernel, where this CPU has it: eight lanes in two halves of four, every lane
+    /// bit for bit `simulate` with lanes that disagree within and across the halves (inductance,
+    /// arm stops, delays, events, noise, runs that end, one that blows up, one that cannot
+    /// start).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_kernel_matches_simulate_in_all_eight_lanes() {
+        if !Kernel::Avx2.available() {
+            eprintln!("skipped: this CPU has no AVX2");
+            return;
+        }
+        let m = tuned();
+        let mut cases = mixed_to(&m, 21);
+        cases[10].plant.motor.inductance = Some(0.0); // blows up in the second half's lanes
+        cases.extend(impulses_alone(&m, 11, 10));
+        let run = |runs: &mut [BatchRun<'_>]| simulate_batch_on(Kernel::Avx2, runs).expect("available");
+        let (single, batch, stats) = both_with(&m, &cases, run);
+        assert_eq!((stats.kernel, stats.lanes), ("avx2", 8));
+        for (k, (a, b)) in single.iter().zip(&batch).enumerate() {
+            assert!(a == b, "run {k} differs:\n single {}\n batch  {}", &a[..a.len().min(300)], &b[..b.len().min(300)]);
+        }
+        assert!(batch[10].contains("diverged: Some"), "{}", &batch[10][..300]);
+        assert!(stats.occupancy() > 0.5, "{stats:?}");
     }
 
     /// Any finite value, from tiny to huge, of either sign, and the edges (as `sim::hostile`).

@@ -155,7 +155,8 @@ impl<'a> RunState<'a> {
             return 1;
         }
         let Some(&(time, _, _)) = self.events.impulses.get(self.next_impulse) else { return left };
-        // The test of `before_substep`, substep by substep.
+        // Due where `before_substep` stops skipping it (NaN compares false there as here).
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         (1..left).find(|&k| !(time > self.substep_time(j + k) + TIME_SLACK)).unwrap_or(left)
     }
 
