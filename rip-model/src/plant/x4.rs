@@ -232,20 +232,26 @@ impl Real for X4 {
         (self - self).eq(X4::splat(0.0))
     }
     /// The bits of the generic `round_small` (half away from zero, the sign kept) for
-    /// |self| < 2⁵¹, in eight instructions instead of fourteen: the magnitude truncated, one added
-    /// where the dropped fraction is at least ½ (`a − ⌊a⌋` is exact), the sign put back.
+    /// |self| < 2⁵¹, with a shorter chain of dependent instructions (it is on the sine's critical
+    /// path): the hardware's round to nearest even, which is that rounding but at exact ties, and
+    /// a predicted branch to fix the ties.
     #[inline(always)]
     fn round_small(self) -> X4 {
         // SAFETY: see the module's documentation.
-        X4(unsafe {
-            let sign = _mm256_set1_pd(SIGN);
-            let a = _mm256_andnot_pd(sign, self.0);
-            let t = _mm256_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(a);
-            let up = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_sub_pd(a, t), _mm256_set1_pd(0.5));
-            let r = _mm256_add_pd(t, _mm256_and_pd(up, _mm256_set1_pd(1.0)));
-            _mm256_or_pd(r, _mm256_and_pd(sign, self.0))
-        })
+        let even = X4(unsafe { _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(self.0) });
+        if Self::any((self - even).abs().eq(X4::splat(0.5))) { tie_away(self) } else { even }
     }
+}
+
+/// `round_small` where some lane is a tie: the magnitude truncated, one added where the
+/// dropped fraction is at least ½ (`a − ⌊a⌋` is exact), the sign put back.
+#[cold]
+#[inline(never)]
+fn tie_away(x: X4) -> X4 {
+    let a = x.abs();
+    // SAFETY: see the module's documentation.
+    let t = X4(unsafe { _mm256_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(a.0) });
+    X4::select((a - t).ge(X4::splat(0.5)), t + 1.0, t).copysign(x)
 }
 
 #[cfg(test)]
