@@ -63,8 +63,9 @@ impl BatchStats {
 }
 
 /// Runs every run of `runs` as [`super::simulate`] would, several at once in the lanes of a
-/// vector (eight with AVX2 or AVX-512, else four; the fastest [`Kernel`] this CPU runs); results come
-/// back in the order of `runs`. Single-threaded and deterministic: the same bits on every CPU.
+/// vector (eight with AVX2 or AVX-512, else four; the fastest [`Kernel`] this CPU runs); results
+/// come back in the order of `runs`. Single-threaded and deterministic: the same bits on every
+/// CPU.
 pub fn simulate_batch(runs: &mut [BatchRun<'_>]) -> Vec<Result<Trace, SimError>> {
     simulate_batch_with_stats(runs).0
 }
@@ -662,7 +663,7 @@ mod tests {
         }
         let m = tuned();
         let mut cases = mixed_to(&m, 21);
-        cases[10].plant.motor.inductance = Some(0.0); // blows up in the second half's lanes
+        cases[10].plant.motor.inductance = Some(0.0); // blows up, in a lane that others then take
         cases.extend(impulses_alone(&m, 11, 10));
         let run = |runs: &mut [BatchRun<'_>]| simulate_batch_on(Kernel::Avx2, runs).expect("available");
         let (single, batch, stats) = both_with(&m, &cases, run);

@@ -2,9 +2,10 @@
 //!
 //! One generic loop ([`substeps`]: the plant's own [`integrate::substep`], then the finiteness
 //! check) is compiled once per [`Kernel`]: for `wide`'s portable vector, and on x86-64 inside
-//! functions that enable AVX2 (for a [`Pair`] of [`X4`]) or AVX-512 (for [`X8`]), which run only on a CPU
-//! found to have those instructions. Every lane performs the scalar operations of the single run
-//! in the same order (no fused multiply–add is ever formed), so every kernel gives the same bits.
+//! functions that enable AVX2 (for a [`Pair`] of [`X4`]) or AVX-512 (for [`X8`]), which run only
+//! on a CPU found to have those instructions. Every lane performs the scalar operations of the
+//! single run in the same order (no fused multiply–add is ever formed), so every kernel gives the
+//! same bits.
 
 use crate::plant::dynamics::{Drive, Plant, STATE_LEN};
 use crate::plant::integrate;
