@@ -149,6 +149,7 @@ impl<'a> RunState<'a> {
     /// How many substeps from `j` on (`j` included, and counting only this period's) need no
     /// [`RunState::before_substep`] after `j`'s own: its drive would be the held voltage, and no
     /// impulse is due. 1 where torque steps, stalls or sags act.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // `before_substep`'s test, negated exactly
     pub fn quiet_substeps_from(&self, j: u32) -> u32 {
         let left = self.substeps() - j;
         if !self.quiet {
@@ -156,7 +157,6 @@ impl<'a> RunState<'a> {
         }
         let Some(&(time, _, _)) = self.events.impulses.get(self.next_impulse) else { return left };
         // Due where `before_substep` stops skipping it (NaN compares false there as here).
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         (1..left).find(|&k| !(time > self.substep_time(j + k) + TIME_SLACK)).unwrap_or(left)
     }
 
