@@ -13,6 +13,8 @@ pub mod furuta;
 pub mod integrate;
 pub mod linearize;
 pub mod motor;
+// Two vectors as one, for the AVX2 kernel (its only user).
+#[cfg(target_arch = "x86_64")]
 pub(crate) mod pair;
 pub mod params;
 pub mod real;

@@ -161,7 +161,6 @@ mod tests {
     fn lanes_agree_with_the_scalar_helpers() {
         crate::plant::real::tests::agrees_with_the_scalar_helpers::<Pair<f64x4>>();
         crate::plant::real::tests::agrees_with_the_scalar_helpers::<Pair<f64>>();
-        #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             crate::plant::real::tests::agrees_with_the_scalar_helpers::<Pair<crate::plant::x4::X4>>();
         }
