@@ -73,8 +73,11 @@ pub fn run(cmd: &mut Command) -> String {
 pub fn rip_exe() -> PathBuf {
     let root = root();
     let release = !cfg!(debug_assertions);
+    // The binary `cargo test --workspace` has already built (for the `rip` package's tests): the
+    // same selection and dev-dependencies, so the same features and nothing to do. `--bin rip`
+    // alone resolves features without the dev-dependencies and builds rip and its crates again.
     let mut build = Command::new(env!("CARGO"));
-    build.current_dir(&root).args(["build", "-q", "--bin", "rip"]);
+    build.current_dir(&root).args(["build", "-q", "--workspace", "--tests"]);
     if release {
         build.arg("--release");
     }
