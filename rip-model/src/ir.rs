@@ -598,22 +598,6 @@ impl Model {
             .collect()
     }
 
-    /// The live gains of the `pid` blocks (`tunable = { kp = [..] }`), in declaration order and,
-    /// within a block, kp, ki, kd: after the tunable constants, the rest of the parameter block.
-    pub fn live_gains(&self) -> Vec<(BlockId, PidGain, LiveGain)> {
-        let mut out = Vec::new();
-        for (i, b) in self.blocks.iter().enumerate() {
-            if let BlockKind::Pid { params, .. } = &b.kind {
-                for g in PidGain::ALL {
-                    if let Some(l) = params.live[g as usize] {
-                        out.push((i, g, l));
-                    }
-                }
-            }
-        }
-        out
-    }
-
     /// The model with every power-up calibration removed: each calibrated value keeps its
     /// compile-time default. What the controller would do with a fixed setpoint.
     pub fn without_calibration(&self) -> Model {

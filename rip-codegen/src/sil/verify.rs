@@ -374,13 +374,15 @@ pub fn verify_with(
             crate::program::Value::U16(p) => f64::from(p),
             _ => 1.0,
         });
-        let (delta, tolerance, rule) = match prog.command_error {
+        // Fixed point: the bound, and how many steps of a sequence it is compared over.
+        let fixed = prog.command_error.map(|e| (e, fixed_horizon(e, period)));
+        let (delta, tolerance, rule) = match fixed {
             // Fixed point: the formats' worst-case command error after k steps of a sequence,
             // plus the duty's own roundings (its operand shortened to 15 bits, its product). It
             // grows along the sequence (an integrator adds its rounding every step), so each step
             // is held to its own bound, and only while that bound is below the whole range.
-            Some(err) => {
-                let horizon = fixed_horizon(err, period).min(longest);
+            Some((err, horizon)) => {
+                let horizon = horizon.min(longest);
                 let rule = format!(
                     "0.5 count rounding + 1 count of duty rounding + P·δ(k) at step k (P = {period}, δ(k) = {:.2e} + {:.2e}·k: from the Q formats), compared while it is below the whole range: the first {horizon} steps of each sequence",
                     err.per_step, err.growth
@@ -408,7 +410,7 @@ pub fn verify_with(
                 },
             ));
         }
-        idx.push((base, period, delta, prog.command_error));
+        idx.push((base, period, delta, fixed));
     }
     let bit_pair = sides.iter().position(|s| s.kind == Kind::C).zip(sides.iter().position(|s| s.kind == Kind::Rust));
     let bit_index = pairs.len();
@@ -454,8 +456,8 @@ pub fn verify_with(
                 s.checks.step(name, k, &bridges, tripped, finite);
                 // Fixed point: this step's own bound; past the horizon nothing is compared.
                 let (delta, tolerance) = match err {
-                    Some(e) if k >= fixed_horizon(e, period) => continue,
-                    Some(e) => (e.after(k), 0.5 + 1.0 + period * e.after(k)),
+                    Some((_, horizon)) if k >= horizon => continue,
+                    Some((e, _)) => (e.after(k), 0.5 + 1.0 + period * e.after(k)),
                     None => (delta, pairs[base].tolerance),
                 };
                 if command.abs() <= delta && !tripped {

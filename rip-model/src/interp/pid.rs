@@ -45,8 +45,14 @@ impl PidState {
 
     /// One step with error `e`; `meas` is the measurement for derivative-on-measurement.
     pub fn step(&mut self, p: &PidParams, e: f64, meas: Option<f64>, enabled: bool) -> f64 {
-        let q = self.in_use(p);
-        let p = &q;
+        // Most PIDs have no live gain: then the compiled-in gains, without a copy.
+        let q;
+        let p = if self.live == [None; 3] {
+            p
+        } else {
+            q = self.in_use(p);
+            &q
+        };
         let ds = match p.derivative_on {
             DerivativeOn::Error => e,
             DerivativeOn::Measurement => -meas.unwrap_or(0.0),
