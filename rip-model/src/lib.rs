@@ -14,6 +14,7 @@ pub mod display;
 pub mod elaborate;
 pub mod explore;
 pub mod interp;
+pub mod link;
 pub mod ir;
 pub mod load;
 pub mod names;
