@@ -522,6 +522,35 @@ pub struct Program {
     /// Worst-case deviation of each bridge's command from exact arithmetic on the same inputs
     /// ([`Numeric::Fixed`] only): `per_step + growth · k` after `k` steps.
     pub command_error: Option<ErrorBound>,
+    /// The rip link's telemetry, when the model has a `telemetry` rate and the target's firmware
+    /// speaks the link ([`crate::lower::TargetInfo::has_link`]).
+    pub link: Option<LinkSpec>,
+}
+
+/// What the rip link sends: every `decimation` steps, the flags and the signals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkSpec {
+    /// Steps between telemetry frames.
+    pub decimation: u16,
+    /// Serial baud rate.
+    pub baud: u32,
+    /// The signals, in frame order: the sensor readings, then the `log` blocks' outputs.
+    pub signals: Vec<LinkSignal>,
+    /// The first tolerance gate's `tripped` state, for the gate flag.
+    pub gate: Option<StateId>,
+}
+
+/// One telemetry signal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkSignal {
+    /// Its name: the block id.
+    pub name: String,
+    /// Its unit (`counts`, or SI; `1` if dimensionless).
+    pub unit: String,
+    /// Where the link reads it after the step.
+    pub source: Var,
+    /// The block.
+    pub origin: Origin,
 }
 
 /// An invariant of a state: it stays within `[lo − s, hi + s]`, `s` the sum of the largest

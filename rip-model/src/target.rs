@@ -104,6 +104,58 @@ pub struct Serial {
     pub name: String,
     /// Its input clock, Hz.
     pub clock_hz: u64,
+    /// Clocks per bit for each divider count: baud = clock / (oversampling · (divider + offset)).
+    #[serde(default = "Serial::default_oversampling")]
+    pub oversampling: u32,
+    /// Added to the divider register's value (1 for the F2812's SCI and the AVR's UBRR).
+    #[serde(default = "Serial::default_offset")]
+    pub offset: u32,
+    /// Smallest divider register value.
+    #[serde(default = "Serial::default_min_divider")]
+    pub min_divider: u32,
+    /// Largest divider register value.
+    #[serde(default = "Serial::default_max_divider")]
+    pub max_divider: u32,
+}
+
+impl Serial {
+    fn default_oversampling() -> u32 {
+        8
+    }
+    fn default_offset() -> u32 {
+        1
+    }
+    fn default_min_divider() -> u32 {
+        1
+    }
+    fn default_max_divider() -> u32 {
+        65535
+    }
+
+    /// The divider register value for `baud` and the rate it makes, or why none is within 2 %.
+    pub fn divider(&self, baud: u32) -> Result<(u32, f64), String> {
+        let (clock, over, offset) = (self.clock_hz as f64, f64::from(self.oversampling), f64::from(self.offset));
+        let baud_f = f64::from(baud);
+        let div = (clock / (baud_f * over) - offset).round();
+        if !(f64::from(self.min_divider)..=f64::from(self.max_divider)).contains(&div) {
+            return Err(format!("{} cannot run at {baud} baud", self.name));
+        }
+        let actual = clock / ((div + offset) * over);
+        let err = (actual - baud_f) / baud_f;
+        if err.abs() > 0.02 {
+            return Err(format!("{} can only make {actual:.0} baud for {baud} ({:+.1} %)", self.name, err * 100.0));
+        }
+        Ok((div as u32, actual))
+    }
+
+    /// The slowest and fastest rates it makes.
+    pub fn range(&self) -> (f64, f64) {
+        let (clock, over, offset) = (self.clock_hz as f64, f64::from(self.oversampling), f64::from(self.offset));
+        (
+            clock / (over * (f64::from(self.max_divider) + offset)),
+            clock / (over * (f64::from(self.min_divider) + offset)),
+        )
+    }
 }
 
 /// The periodic timer.

@@ -44,6 +44,12 @@ pub struct PwmPeriod {
 pub trait TargetInfo {
     /// The PWM period for a bridge running at `frequency` Hz, or why the target cannot make it.
     fn pwm_period(&self, frequency: f64) -> Result<PwmPeriod, String>;
+
+    /// Whether the target's firmware speaks the rip link (`rip_link.c`), so that a model with a
+    /// `telemetry` rate keeps its `log` signals in the state for it.
+    fn has_link(&self) -> bool {
+        false
+    }
 }
 
 /// Lowers `model` for a target.
@@ -60,6 +66,17 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
         if let Some((reason, help)) = rip_model::names::id_problem(&b.id) {
             return Err(CodegenError::at_block(&b.id, b.line, format!("`{}` cannot be a block id: {reason}", b.id))
                 .with_help(help));
+        }
+    }
+    let telemetry = model.target.as_ref().and_then(|t| t.telemetry).is_some();
+    if let (Some(rip_model::ir::Numeric::Fixed), true) = (model.numeric, telemetry && target.has_link()) {
+        if let Some(b) = model.blocks.iter().find(|b| b.log && b.live) {
+            return Err(CodegenError::at_block(
+                &b.id,
+                b.line,
+                "telemetry of a `log` signal is not supported with `numeric = \"fixed\"` yet",
+            )
+            .with_help("use `numeric = \"float32\"`, or remove `log` (the link then sends the sensor readings)"));
         }
     }
     let mut cx = Cx::new(model, target);
@@ -168,6 +185,7 @@ impl<'m> Cx<'m> {
             state_bounds: vec![],
             fixed: vec![],
             command_error: None,
+            link: None,
         };
         Cx {
             model,
@@ -387,6 +405,53 @@ impl<'m> Cx<'m> {
             g.push(Stmt::Assign(place, v));
             self.finish(g);
         }
+        self.probes();
+    }
+
+    /// With the rip link and a telemetry rate, each live real-valued `log = true` block's output
+    /// is kept in a state field (`{id}_log`) at the end of the step, where the link's telemetry
+    /// reads it after the sensor readings ([`Program::link`]).
+    fn probes(&mut self) {
+        let Some(cfg) = self.model.target.as_ref().filter(|t| t.telemetry.is_some() && self.target.has_link()) else {
+            return;
+        };
+        let rate = cfg.telemetry.expect("filtered");
+        let decimation = (1.0 / (rate * self.model.period)).round().clamp(1.0, 65535.0) as u16;
+        let mut signals: Vec<crate::program::LinkSignal> = self
+            .prog
+            .sensors
+            .iter()
+            .map(|s| crate::program::LinkSignal {
+                name: s.origin.id.clone(),
+                unit: "counts".into(),
+                source: Var::Input(s.field),
+                origin: s.origin.clone(),
+            })
+            .collect();
+        let logged: Vec<BlockId> = (0..self.model.blocks.len())
+            .filter(|&b| self.model.blocks[b].log && self.model.blocks[b].live)
+            .filter(|&b| matches!(self.model.blocks[b].output, rip_model::ir::SignalType::Real(_)))
+            .filter(|&b| self.values[b].as_ref().is_some_and(|v| v.expr.is_some()))
+            .filter(|&b| !self.prog.sensors.iter().any(|s| s.origin.block == b))
+            .collect();
+        for b in logged {
+            let id = self.model.blocks[b].id.clone();
+            let mut g = self.begin(b, format!("end of step: keep {id} for the telemetry link (log = true)"));
+            let doc = format!("{id}'s output this period, for the telemetry link (log = true); the step never reads it");
+            let place = self.state(b, "log", Scalar::F32, Value::F32(0.0), doc);
+            let v = self.input(&mut g, b);
+            let v = if v.ty == Scalar::F32 { v } else { fold::convert(v, Scalar::F32, crate::program::Rounding::Exact) };
+            g.push(Stmt::Assign(place, v));
+            self.finish(g);
+            signals.push(crate::program::LinkSignal {
+                name: id,
+                unit: tunable::unit(self.model.blocks[b].output),
+                source: place.var(),
+                origin: self.origin(b),
+            });
+        }
+        let gate = self.prog.state.iter().position(|f| f.origin.kind == "tolerance_gate" && f.ty == Scalar::Bool);
+        self.prog.link = Some(crate::program::LinkSpec { decimation, baud: cfg.baud, signals, gate });
     }
 }
 

@@ -66,6 +66,10 @@ impl<'t> Info<'t> {
 }
 
 impl TargetInfo for Info<'_> {
+    fn has_link(&self) -> bool {
+        true
+    }
+
     fn pwm_period(&self, f: f64) -> Result<PwmPeriod, String> {
         let t = self.timing(f)?;
         Ok(PwmPeriod {
@@ -96,6 +100,9 @@ struct MainC<'a> {
     writes: Vec<String>,
     /// The model has tunable constants: a RAM parameter block.
     has_params: bool,
+    link: bool,
+    serial_divider: u32,
+    serial_doc: String,
 }
 
 #[derive(Template)]
@@ -106,6 +113,8 @@ struct Makefile<'a> {
     arch_flags: String,
     cflags: String,
     ldflags: String,
+    /// The rip link's rip_link.c is compiled with the core.
+    link: bool,
 }
 
 #[derive(Template)]
@@ -127,6 +136,8 @@ pub const LINKER: &str = include_str!("../../../templates/c/cortex-m4/mps2-an386
 pub const BOARD_H: &str = include_str!("../../../templates/c/cortex-m4/board.h");
 /// The board layer on mps2-an386.
 pub const BOARD_C: &str = include_str!("../../../templates/c/cortex-m4/board_mps2.c");
+/// What the rip link needs of the chip (interrupts off around a parameter write).
+pub const LINK_PORT_H: &str = include_str!("../../../templates/c/cortex-m4/rip_link_port.h");
 /// The PIL link's UART and timer.
 pub const PIL_PORT_H: &str = include_str!("../../../templates/c/cortex-m4/rip_pil_port.h");
 
@@ -261,14 +272,36 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         String::new(),
     ];
     banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
+    let (serial_divider, serial_doc) = match (&prog.link, &target.serial) {
+        (Some(link), Some(serial)) => {
+            let (div, actual) = serial.divider(link.baud).map_err(CodegenError::invalid)?;
+            (div, format!("{}: {} baud, PCLK / {div} = {actual:.0}", serial.name, link.baud))
+        }
+        (Some(_), None) => return Err(CodegenError::invalid("the Cortex-M4 target has no serial port")),
+        (None, _) => (0, String::new()),
+    };
     let has_params = !prog.tunables.is_empty();
-    let main = MainC { banner, name, systick_load, systick_doc, pwm_period, reads, writes, has_params };
+    let link = prog.link.is_some();
+    let main = MainC {
+        banner,
+        name,
+        systick_load,
+        systick_doc,
+        pwm_period,
+        reads,
+        writes,
+        has_params,
+        link,
+        serial_divider,
+        serial_doc,
+    };
     let make = Makefile {
         name,
         version: meta.version,
         arch_flags: ARCH_FLAGS.join(" "),
         cflags: CFLAGS.join(" "),
         ldflags: LDFLAGS.join(" "),
+        link: prog.link.is_some(),
     };
     let readme = Readme {
         name,
@@ -279,7 +312,7 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         facts: facts.iter().map(|f| comment(f, 200)).collect(),
     };
     let render = |r: Result<String, askama::Error>| r.expect("Cortex-M4 templates render");
-    Ok(vec![
+    let mut files = vec![
         Marked { path: "main.c".into(), text: render(main.render()) },
         Marked { path: "board.h".into(), text: BOARD_H.to_string() },
         Marked { path: "board_mps2.c".into(), text: BOARD_C.to_string() },
@@ -289,7 +322,12 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         Marked { path: "rip_pil_port.h".into(), text: PIL_PORT_H.to_string() },
         Marked { path: "Makefile".into(), text: render(make.render()) },
         Marked { path: "README.md".into(), text: render(readme.render()) },
-    ])
+    ];
+    if link {
+        files.extend(super::link::files(prog, meta));
+        files.push(Marked { path: "rip_link_port.h".into(), text: LINK_PORT_H.to_string() });
+    }
+    Ok(files)
 }
 
 /// The C type of an input field.

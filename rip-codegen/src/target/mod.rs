@@ -10,6 +10,7 @@
 pub mod atmega328p;
 pub mod cortex_m4;
 pub mod f2812;
+pub mod link;
 pub mod pwm;
 
 use crate::backend::Meta;
@@ -93,6 +94,8 @@ struct PilC<'a> {
     output_doc: String,
     inputs: Vec<PilInput>,
     outputs: Vec<String>,
+    has_params: bool,
+    link: bool,
 }
 
 /// `rip_pil.c`: the processor-in-the-loop main of `prog`, the same for every chip (the chip's
@@ -109,6 +112,8 @@ pub fn pil_source(prog: &Program, meta: &Meta) -> String {
         output_doc: format!("\"{}\"", doc(outputs.iter().map(String::as_str).collect())),
         inputs,
         outputs,
+        has_params: !prog.tunables.is_empty(),
+        link: prog.link.is_some(),
     };
     c.render().expect("the PIL template renders")
 }

@@ -377,8 +377,8 @@ fn telemetry(
     live: &[bool],
     diags: &mut Diagnostics,
 ) {
-    // Only the F2812's firmware sends telemetry; the other chips' leave it out.
-    let Some(rate) = c.f64("telemetry").filter(|r| *r > 0.0 && t.name == "f2812") else { return };
+    // Only firmware with a serial port sends telemetry (not the portable core or the Rust crate).
+    let Some(rate) = c.f64("telemetry").filter(|r| *r > 0.0 && t.serial.is_some()) else { return };
     let span = c.span_of("telemetry");
     let reads =
         built.iter().zip(live).any(|(k, l)| *l && matches!(k, Some(BlockKind::Adc { .. } | BlockKind::Encoder { .. })));
@@ -405,27 +405,18 @@ fn telemetry(
             .with_help("choose a rate of at most 1 / period"),
         );
     }
-    let baud = c.int("baud").unwrap_or(115_200) as f64;
-    let lsp = t.serial.as_ref().map_or(t.cpu.clock_hz as f64 / 4.0, |s| s.clock_hz as f64);
-    let brr = (lsp / (baud * 8.0) - 1.0).round();
-    let actual = lsp / ((brr + 1.0) * 8.0);
-    let serial = t.serial.as_ref().map_or("the serial port", |s| s.name.as_str());
-    let problem = if !(1.0..=65535.0).contains(&brr) {
-        Some(format!("{serial} cannot run at {baud} baud"))
-    } else if ((actual - baud) / baud).abs() > 0.02 {
-        Some(format!("{serial} can only make {actual:.0} baud for {baud} ({:+.1} %)", (actual - baud) / baud * 100.0))
-    } else {
-        None
-    };
-    if let Some(message) = problem {
-        let (slow, fast) = (lsp / (65536.0 * 8.0), lsp / 16.0);
+    let baud = c.int("baud").unwrap_or(115_200) as u32;
+    let Some(serial) = t.serial.as_ref() else { return };
+    if let Err(message) = serial.divider(baud) {
+        let (slow, fast) = serial.range();
         diags.push(
             Diagnostic::error("target-range", if c.given("baud") { c.span_of("baud") } else { span }, message)
                 .with_label(format!(
-                    "{serial} at {} makes {slow:.0} to {fast:.0} baud, within 2 % only at some rates",
-                    frequency(lsp)
+                    "{} at {} makes {slow:.0} to {fast:.0} baud, within 2 % only at some rates",
+                    serial.name,
+                    frequency(serial.clock_hz as f64)
                 ))
-                .with_help("use a standard rate such as 9600, 38400 or 115200"),
+                .with_help("use a standard rate such as 9600, 38400, 115200 or 250000"),
         );
     }
 }

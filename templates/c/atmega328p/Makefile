@@ -13,7 +13,7 @@ PORT   ?= /dev/ttyACM0
 ARCH    = {{ arch_flags }}
 CFLAGS  = {{ cflags }}
 LDFLAGS = {{ ldflags }}
-CORE    = {{ name }}.c
+CORE    = {{ name }}.c{% if link %} rip_link.c{% endif %}
 
 all: firmware.hex
 

@@ -7,6 +7,9 @@
 #include <avr/io.h>
 
 #include "{{ name }}.h"
+{%- if link %}
+#include "rip_link.h"
+{%- endif %}
 
 /* Timer2 compare matches per control step (a software postscaler). */
 #define RIP_TIMER2_MATCHES {{ t2_matches }}u
@@ -57,6 +60,9 @@ ISR(TIMER2_COMPA_vect)
 {%- for line in writes %}
     {{ line }}
 {%- endfor %}
+{%- if link %}
+    rip_link_sample(&controller, &inputs, &outputs);
+{%- endif %}
 }
 
 int main(void)
@@ -68,7 +74,21 @@ int main(void)
 {%- if has_params %}
     {{ name }}_params_init(&{{ name }}_params);
 {%- endif %}
+{%- if link %}
+    rip_link_init();
+{%- endif %}
     sei();
     for (;;) {
+{%- if link %}
+        /* The rip link, between control interrupts: bytes in, telemetry framed, bytes out. */
+        uint8_t byte = 0u;
+        if ((UCSR0A & (1u << RXC0)) != 0u) {
+            rip_link_receive(UDR0);
+        }
+        rip_link_poll();
+        if ((UCSR0A & (1u << UDRE0)) != 0u && rip_link_transmit(&byte)) {
+            UDR0 = byte;
+        }
+{%- endif %}
     }
 }

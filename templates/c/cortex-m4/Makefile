@@ -10,7 +10,7 @@ QEMU    = qemu-system-arm
 ARCH    = {{ arch_flags }}
 CFLAGS  = {{ cflags }}
 LDFLAGS = {{ ldflags }}
-CORE    = {{ name }}.c
+CORE    = {{ name }}.c{% if link %} rip_link.c{% endif %}
 
 all: firmware.elf
 

@@ -4,6 +4,13 @@
  */
 #include "board.h"
 
+/* UART0, the CMSDK APB UART of mps2-an386 (QEMU's -serial): data, state (bit 0 TX full, bit 1
+ * RX full), control (bit 0 TX enable, bit 1 RX enable), baud divider (PCLK / baud, >= 16). */
+#define RIP_UART0_DATA    (*(volatile uint32_t *)0x40004000u)
+#define RIP_UART0_STATE   (*(volatile uint32_t *)0x40004004u)
+#define RIP_UART0_CTRL    (*(volatile uint32_t *)0x40004008u)
+#define RIP_UART0_BAUDDIV (*(volatile uint32_t *)0x40004010u)
+
 volatile uint16_t rip_board_adc[RIP_BOARD_ADC_CHANNELS];
 volatile int32_t rip_board_encoder[2];
 volatile rip_board_outputs rip_board_pwm;
@@ -35,4 +42,29 @@ void rip_board_pin_write(uint32_t channel, bool level)
     if (channel >= 1u && channel <= RIP_BOARD_PWM_CHANNELS) {
         rip_board_pwm.level[channel - 1u] = level;
     }
+}
+
+void rip_board_serial_init(uint32_t divider)
+{
+    RIP_UART0_BAUDDIV = divider;
+    RIP_UART0_CTRL = 3u; /* TX and RX enabled, no interrupts */
+}
+
+bool rip_board_serial_read(uint8_t *byte)
+{
+    if ((RIP_UART0_STATE & 2u) == 0u) {
+        return false;
+    }
+    *byte = (uint8_t)RIP_UART0_DATA;
+    return true;
+}
+
+bool rip_board_serial_ready(void)
+{
+    return (RIP_UART0_STATE & 1u) == 0u;
+}
+
+void rip_board_serial_write(uint8_t byte)
+{
+    RIP_UART0_DATA = byte;
 }

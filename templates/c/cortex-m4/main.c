@@ -5,6 +5,9 @@
  */
 #include "{{ name }}.h"
 #include "board.h"
+{%- if link %}
+#include "rip_link.h"
+{%- endif %}
 
 #define RIP_SYST_CSR (*(volatile uint32_t *)0xE000E010u)
 #define RIP_SYST_RVR (*(volatile uint32_t *)0xE000E014u)
@@ -43,6 +46,9 @@ void SysTick_Handler(void)
 {%- for line in writes %}
     {{ line }}
 {%- endfor %}
+{%- if link %}
+    rip_link_sample(&controller, &inputs, &outputs);
+{%- endif %}
 }
 
 int main(void)
@@ -54,8 +60,24 @@ int main(void)
 {%- endif %}
     RIP_SYST_RVR = RIP_SYSTICK_LOAD;
     RIP_SYST_CVR = 0u;
+{%- if link %}
+    rip_board_serial_init({{ serial_divider }}u); /* {{ serial_doc }} */
+    rip_link_init();
+{%- endif %}
     RIP_SYST_CSR = 7u; /* enabled, interrupt, processor clock */
     for (;;) {
+{%- if link %}
+        /* The rip link, between control interrupts: bytes in, telemetry framed, bytes out. */
+        uint8_t byte = 0u;
+        if (rip_board_serial_read(&byte)) {
+            rip_link_receive(byte);
+        }
+        rip_link_poll();
+        if (rip_board_serial_ready() && rip_link_transmit(&byte)) {
+            rip_board_serial_write(byte);
+        }
+{%- else %}
         __asm volatile("wfi");
+{%- endif %}
     }
 }

@@ -7,12 +7,21 @@
  *   chip -> host   "A" {{ output_doc }} [cycles] "\n"   the outputs after the step
  *   host -> chip   "I\n"   -> "I\n"              {{ name }}_init(): back to the power-on state
  *   host -> chip   "Q\n"   -> "Q" stack_bytes "\n"   stack high-water since reset (painting)
+{%- if link %}
+ *   host -> chip   "L" hex "\n" -> "L" hex "\n"     rip link bytes, each as two hex digits: those
+ *                  sent are fed to rip_link_receive(), those answered are all rip_link_transmit()
+ *                  had queued (the hello, telemetry, acks): the link of rip_link.c, carried in
+ *                  this ASCII framing because the PIL UART is shared with the step frames
+{%- endif %}
  *
  * Fields are decimal, each preceded by one space. At start-up the chip sends "H {{ name }}\n".
  * Anything else is answered with "E\n". rip_pil_port.h holds the chip's UART and step timer.
  */
 #include "{{ name }}.h"
 #include "rip_pil_port.h"
+{%- if link %}
+#include "rip_link.h"
+{%- endif %}
 
 #include <stdbool.h>
 #include <stdint.h>
@@ -28,6 +37,12 @@ static {{ name }}_state rip_state;
 static {{ name }}_in rip_in;
 static {{ name }}_out rip_out;
 static char rip_line[RIP_PIL_LINE];
+{%- if has_params %}
+
+/* The live parameter block, as the firmware's main keeps it: set to the defaults at reset,
+ * handed to the controller before every step and read back after it. */
+volatile {{ name }}_parameters {{ name }}_params;
+{%- endif %}
 
 static void rip_put_str(const char *s)
 {
@@ -97,6 +112,44 @@ static bool rip_parse_i32(const char **p, int32_t *value)
 }
 {%- endif %}
 
+{%- if link %}
+
+static int8_t rip_hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') {
+        return (int8_t)(c - '0');
+    }
+    if (c >= 'a' && c <= 'f') {
+        return (int8_t)(c - 'a' + 10);
+    }
+    return -1;
+}
+
+/* Feeds the link bytes of an "L" line to rip_link_receive(); false (nothing fed) if it is not
+ * pairs of lowercase hex digits. */
+static bool rip_link_line(void)
+{
+    uint8_t n = 1u;
+    while (rip_line[n] != '\0') {
+        if (rip_hex_digit(rip_line[n]) < 0 || rip_hex_digit(rip_line[n + 1u]) < 0) {
+            return false;
+        }
+        n = (uint8_t)(n + 2u);
+    }
+    for (uint8_t i = 1u; i < n; i = (uint8_t)(i + 2u)) {
+        rip_link_receive((uint8_t)((rip_hex_digit(rip_line[i]) << 4) | rip_hex_digit(rip_line[i + 1u])));
+    }
+    return true;
+}
+
+static void rip_put_hex(uint8_t b)
+{
+    static const char digits[] = "0123456789abcdef";
+    rip_pil_putc(digits[b >> 4]);
+    rip_pil_putc(digits[b & 15u]);
+}
+{%- endif %}
+
 static bool rip_parse_inputs(void)
 {
     const char *p = rip_line + 1;
@@ -117,15 +170,30 @@ int main(void)
     rip_pil_stack_paint();
     rip_pil_port_init();
     {{ name }}_init(&rip_state);
+{%- if has_params %}
+    {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
+{%- if link %}
+    rip_link_init();
+{%- endif %}
     rip_put_str("H {{ name }}\n");
     for (;;) {
         rip_read_line();
         if (rip_line[0] == 'S' && rip_parse_inputs()) {
+{%- if has_params %}
+            (void){{ name }}_set_params(&rip_state, &{{ name }}_params);
+{%- endif %}
             const uint32_t before = rip_pil_clock();
             RIP_PIL_STEP_BEGIN();
             {{ name }}_step(&rip_state, &rip_in, &rip_out);
             RIP_PIL_STEP_END();
             const uint32_t after = rip_pil_clock();
+{%- if has_params %}
+            {{ name }}_get_params(&rip_state, &{{ name }}_params);
+{%- endif %}
+{%- if link %}
+            rip_link_sample(&rip_state, &rip_in, &rip_out);
+{%- endif %}
             rip_pil_putc('A');
 {%- for o in outputs %}
             rip_put_u32((uint32_t)rip_out.{{ o }});
@@ -139,7 +207,20 @@ int main(void)
             rip_pil_putc('\n');
         } else if (rip_line[0] == 'I' && rip_line[1] == '\0') {
             {{ name }}_init(&rip_state);
+{%- if has_params %}
+            {{ name }}_params_init(&{{ name }}_params);
+{%- endif %}
             rip_put_str("I\n");
+{%- if link %}
+        } else if (rip_line[0] == 'L' && rip_link_line()) {
+            uint8_t b = 0u;
+            rip_link_poll();
+            rip_pil_putc('L');
+            while (rip_link_transmit(&b)) {
+                rip_put_hex(b);
+            }
+            rip_pil_putc('\n');
+{%- endif %}
         } else if (rip_line[0] == 'Q' && rip_line[1] == '\0') {
             rip_pil_putc('Q');
             rip_put_u32(rip_pil_stack_used());

@@ -1,0 +1,148 @@
+//! The chip side of the rip link (`rip_link.c`, `rip_link.h`), generated per model from
+//! [`Program::link`] and the parameter block ([`Program::tunables`]); the host side and the frame
+//! layout are [`rip_model::link`] and `docs/link.md`.
+//!
+//! Each chip adds a `rip_link_port.h` with `rip_link_lock()` / `rip_link_unlock()`: interrupts
+//! off around a parameter write, which the control interrupt reads every step.
+
+use crate::backend::text::comment;
+use crate::backend::{Meta, duration, frequency};
+use crate::program::{LinkSpec, Program, Var};
+use crate::trace::Marked;
+use askama::Template;
+
+/// One telemetry signal, for the template.
+struct Signal {
+    read: String,
+    doc: String,
+}
+
+/// One live parameter, for the template.
+struct Param {
+    field: String,
+    min: String,
+    max: String,
+    doc: String,
+}
+
+#[derive(Template)]
+#[template(path = "c/link/rip_link.h")]
+struct LinkH<'a> {
+    name: &'a str,
+    version: &'a str,
+    protocol: u8,
+    decimation: u16,
+    rate_doc: String,
+    signals: &'a [Signal],
+    params: &'a [Param],
+}
+
+#[derive(Template)]
+#[template(path = "c/link/rip_link.c")]
+struct LinkC<'a> {
+    name: &'a str,
+    version: &'a str,
+    protocol: u8,
+    file: String,
+    model_id: String,
+    period_us: u32,
+    decimation: u16,
+    signals: &'a [Signal],
+    params: &'a [Param],
+    flags: String,
+    unused: Vec<String>,
+}
+
+/// The first four bytes of the model file's SHA-256 as a little-endian word: the model id the
+/// hello frame carries and `rip monitor` checks.
+pub fn model_id(sha256_hex: &str) -> u32 {
+    let byte = |i: usize| u8::from_str_radix(sha256_hex.get(2 * i..2 * i + 2).unwrap_or("00"), 16).unwrap_or(0);
+    u32::from_le_bytes([byte(0), byte(1), byte(2), byte(3)])
+}
+
+/// `rip_link.c` and `rip_link.h` for `prog`, or nothing if it has no link.
+pub fn files(prog: &Program, meta: &Meta) -> Vec<Marked> {
+    let Some(link) = &prog.link else { return vec![] };
+    let name = prog.name.as_str();
+    let upper = name.to_uppercase();
+    let signals = signals(prog, link);
+    let params: Vec<Param> = prog
+        .tunables
+        .iter()
+        .map(|t| {
+            let c = |i: usize| format!("{upper}_{}", prog.params[t.consts[i]].name);
+            Param {
+                field: t.name.clone(),
+                min: c(1),
+                max: c(2),
+                doc: comment(&format!("{}: {}, {}, within [{}, {}]", t.name, t.source(&prog.file), t.unit, t.min, t.max), 110),
+            }
+        })
+        .collect();
+    let mut flags = vec![match link.gate {
+        Some(g) => format!("(state->{} ? 0u : 1u)", prog.state[g].name),
+        None => "1u".to_string(),
+    }];
+    if let Some(b) = prog.bridges.first() {
+        flags.push(format!("(out->{} ? 2u : 0u)", prog.outputs[b.a].name));
+        flags.push(format!("(out->{} ? 4u : 0u)", prog.outputs[b.b].name));
+    }
+    let uses = |f: &dyn Fn(&Var) -> bool| link.signals.iter().any(|s| f(&s.source));
+    let mut unused = Vec::new();
+    if link.gate.is_none() && !uses(&|v| matches!(v, Var::State(_))) {
+        unused.push("(void)state;".to_string());
+    }
+    if !uses(&|v| matches!(v, Var::Input(_))) {
+        unused.push("(void)in;".to_string());
+    }
+    if prog.bridges.is_empty() {
+        unused.push("(void)out;".to_string());
+    }
+    let rate = 1.0 / (f64::from(link.decimation) * prog.period);
+    let h = LinkH {
+        name,
+        version: meta.version,
+        protocol: rip_model::link::VERSION,
+        decimation: link.decimation,
+        rate_doc: format!("{} at a {} step", frequency(rate), duration(prog.period)),
+        signals: &signals,
+        params: &params,
+    };
+    let c = LinkC {
+        name,
+        version: meta.version,
+        protocol: rip_model::link::VERSION,
+        file: comment(&prog.file, 90),
+        model_id: format!("{:08X}", model_id(&meta.sha256)),
+        period_us: (prog.period * 1e6).round() as u32,
+        decimation: link.decimation,
+        signals: &signals,
+        params: &params,
+        flags: flags.join(" | "),
+        unused,
+    };
+    let render = |r: Result<String, askama::Error>| r.expect("the link templates render");
+    vec![
+        Marked { path: "rip_link.h".into(), text: render(h.render()) },
+        Marked { path: "rip_link.c".into(), text: render(c.render()) },
+    ]
+}
+
+fn signals(prog: &Program, link: &LinkSpec) -> Vec<Signal> {
+    link.signals
+        .iter()
+        .map(|s| {
+            let read = match s.source {
+                Var::Input(i) => format!("(float)in->{}", prog.inputs[i].name),
+                Var::State(i) => format!("state->{}", prog.state[i].name),
+                other => unreachable!("a link signal is an input or a state, not {other:?}"),
+            };
+            let what = match s.source {
+                Var::Input(_) => "reading",
+                _ => "output",
+            };
+            let doc = format!("{} ({}, {}:{}): its {what}, {}", s.name, s.origin.kind, prog.file, s.origin.line, s.unit);
+            Signal { read, doc: comment(&doc, 110) }
+        })
+        .collect()
+}
