@@ -28,6 +28,7 @@ pub mod emit;
 pub mod error;
 pub mod eval;
 pub mod lower;
+pub mod monitor;
 pub mod pil;
 pub mod private;
 pub mod program;

@@ -458,6 +458,39 @@ impl Link {
         Ok((fields[..self.outputs].iter().map(|&v| v as i64).collect(), cycles))
     }
 
+    /// Hands `bytes` to the firmware's rip link (`rip_link_receive`) and returns every byte it
+    /// had queued to send: the hello, telemetry and answers. Only a firmware built with a link
+    /// (a model with a `telemetry` rate) takes the `L` frame; others answer `E`.
+    pub fn link_bytes(&mut self, bytes: &[u8]) -> Result<Vec<u8>, PilError> {
+        // The firmware's line buffer holds 63 characters: "L" and 30 bytes of hex.
+        let mut chunks: Vec<&[u8]> = bytes.chunks(30).collect();
+        if chunks.is_empty() {
+            chunks.push(&[]);
+        }
+        let mut answer = Vec::new();
+        for chunk in chunks {
+            let mut frame = String::from("L");
+            for b in chunk {
+                frame.push_str(&format!("{b:02x}"));
+            }
+            frame.push('\n');
+            self.send(&frame)?;
+            let reply = self.read()?;
+            let hex = reply
+                .strip_prefix('L')
+                .ok_or_else(|| PilError::Link(format!("sent link bytes, got {reply:?} (a firmware without the link?)")))?;
+            if hex.len() % 2 != 0 {
+                return Err(PilError::Link(format!("an odd number of hex digits in {reply:?}")));
+            }
+            for i in (0..hex.len()).step_by(2) {
+                let b = u8::from_str_radix(&hex[i..i + 2], 16)
+                    .map_err(|_| PilError::Link(format!("bad hex in {reply:?}")))?;
+                answer.push(b);
+            }
+        }
+        Ok(answer)
+    }
+
     /// Stack bytes used since the firmware started (by painting).
     pub fn stack_bytes(&mut self) -> Result<u64, PilError> {
         let f = self.exchange("Q\n", 'Q')?;
@@ -540,6 +573,11 @@ impl<'p> PilController<'p> {
     /// The link, for the stack figure after a run.
     pub fn link(&mut self) -> &mut Link {
         &mut self.link
+    }
+
+    /// The program the firmware runs.
+    pub fn program(&self) -> &Program {
+        self.prog
     }
 }
 

@@ -1,0 +1,197 @@
+//! The rip link end to end on both emulators: the PIL firmware of examples/paper-rip-avr-live.toml
+//! (its `rip_link.c`, the one `rip gen` writes) runs against the plant while the host sends it
+//! frames, good and bad, at set times.
+//!
+//! - The hello names this model; telemetry comes every `decimation` steps and decodes.
+//! - A truncated frame, a flipped bit (wrong CRC), an over-long run and bad COBS are each refused
+//!   with a NAK and the right reason; writes out of bounds, NaN and to an unknown parameter are
+//!   refused with an ACK that says why and keeps the value; none of them changes the trajectory
+//!   (bit for bit the same as a run with no frames at all).
+//! - A write of kp in bounds is acknowledged with the new value, and the trajectory is the same as
+//!   the baseline up to it and differs after it, as does the PID output the telemetry carries.
+//!
+//! Missing tools fail under RIP_REQUIRE_TOOLS=1 and are otherwise skipped with one line.
+
+mod common;
+
+use rip_codegen::monitor::{self, Action, Event, MonitorRun};
+use rip_codegen::pil::Chip;
+use rip_codegen::tools;
+use rip_model::link::{Frame, LinkError, NakReason, Status, cobs_encode, frame_bytes};
+use std::path::{Path, PathBuf};
+
+/// When the bad frames go in, and when the good write does, s.
+const BAD_AT: f64 = 0.5;
+const WRITE_AT: f64 = 1.0;
+/// The scenario is cut to this, s.
+const DURATION: f64 = 2.0;
+
+fn tools_present(chip: Chip) -> bool {
+    chip.tools().iter().all(|&t| tools::require_or_skip(t).is_some())
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), &format!("rip-monitor-{tag}-"))
+        .expect("a private folder")
+        .keep()
+}
+
+/// `bytes` as they go on the wire: COBS and the delimiter.
+fn wire(bytes: &[u8]) -> Vec<u8> {
+    let mut w = cobs_encode(bytes);
+    w.push(0);
+    w
+}
+
+fn bad_frames() -> Vec<Action> {
+    let good = frame_bytes(9, &Frame::Read { param: 0 });
+    // Truncated: the last CRC byte lost (valid COBS around it).
+    let truncated = wire(&good[..good.len() - 1]);
+    // One bit flipped in the payload: the CRC no longer matches.
+    let mut flipped = good.clone();
+    flipped[4] ^= 0x01;
+    let flipped = wire(&flipped);
+    // COBS whose first code byte points past the end of the frame.
+    let bad_cobs = vec![0x20, 0x01, 0x02, 0x00];
+    // Longer than any frame.
+    let mut long = vec![0x55; 100];
+    long.push(0);
+    vec![
+        Action::Raw(truncated),
+        Action::Raw(flipped),
+        Action::Raw(bad_cobs),
+        Action::Raw(long),
+        Action::Send(Frame::Write { param: 0, value: 1000.0 }),
+        Action::Send(Frame::Write { param: 0, value: -1.0 }),
+        Action::Send(Frame::Write { param: 0, value: f32::NAN }),
+        Action::Send(Frame::Write { param: 9, value: 1.0 }),
+        Action::Send(Frame::Read { param: 0 }),
+    ]
+}
+
+fn run(chip: Chip, tag: &str, actions: Vec<(f64, Action)>) -> MonitorRun {
+    let (model, text) = common::load("paper-rip-avr-live");
+    let mut scenario = model.scenarios[0].clone();
+    scenario.duration = DURATION;
+    let dir = scratch(&format!("{chip}-{tag}"));
+    let r = monitor::run(&model, text.as_bytes(), chip, &scenario, &dir, actions)
+        .unwrap_or_else(|e| panic!("{chip}: {e}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    r
+}
+
+fn tilt(r: &MonitorRun) -> Vec<f64> {
+    r.trace.rows.iter().map(|row| row.tilt).collect()
+}
+
+fn check(chip: Chip) {
+    if !tools_present(chip) {
+        return;
+    }
+    let baseline = run(chip, "baseline", vec![]);
+    let refused = run(chip, "refused", bad_frames().into_iter().map(|a| (BAD_AT, a)).collect());
+    let mut actions: Vec<(f64, Action)> = bad_frames().into_iter().map(|a| (BAD_AT, a)).collect();
+    actions.push((WRITE_AT, Action::Send(Frame::Write { param: 0, value: 8.0 })));
+    let changed = run(chip, "changed", actions);
+
+    // The hello, and telemetry every decimation steps.
+    let layout = &baseline.session.layout;
+    let hello = &baseline.session.events[0];
+    assert!(matches!(hello.event, Event::Hello { matches: true, .. }), "{chip}: {hello:?}");
+    let samples = baseline.session.samples();
+    let steps = (DURATION / layout.period).round() as usize;
+    assert_eq!(samples.len(), steps / usize::from(layout.decimation), "{chip}: one sample every {} steps", layout.decimation);
+    assert!(samples.iter().all(|s| s.2.len() == layout.signals.len()));
+    let malformed = |r: &MonitorRun| r.session.events.iter().filter(|e| matches!(e.event, Event::Malformed(_))).count();
+    assert_eq!(malformed(&baseline), 0, "{chip}: the host decodes every frame the firmware sends");
+
+    // The bad frames: refused, each for its reason, and without effect.
+    let naks: Vec<NakReason> = refused
+        .session
+        .events
+        .iter()
+        .filter_map(|e| match e.event {
+            Event::Nak { reason, .. } => Some(reason),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        naks,
+        [NakReason::Length, NakReason::Crc, NakReason::Encoding, NakReason::Length],
+        "{chip}: truncated, flipped, bad COBS, over-long"
+    );
+    let acks: Vec<(u8, Status, f32)> = refused
+        .session
+        .events
+        .iter()
+        .filter_map(|e| match e.event {
+            Event::Ack { param, status, value, .. } => Some((param, status, value)),
+            _ => None,
+        })
+        .collect();
+    let kp = layout.params[0].default;
+    assert_eq!(
+        acks,
+        [
+            (0, Status::AboveMax, kp),
+            (0, Status::BelowMin, kp),
+            (0, Status::NotANumber, kp),
+            (9, Status::UnknownParam, 0.0),
+            (0, Status::Accepted, kp)
+        ],
+        "{chip}"
+    );
+    assert_eq!(malformed(&refused), 0, "{chip}");
+    assert_eq!(tilt(&refused), tilt(&baseline), "{chip}: refused frames change nothing");
+
+    // The good write: acknowledged, and the trajectory changes from there on.
+    let ack = changed
+        .session
+        .events
+        .iter()
+        .find(|e| matches!(e.event, Event::Ack { status: Status::Accepted, value, .. } if value == 8.0))
+        .unwrap_or_else(|| panic!("{chip}: no ack of kp = 8"));
+    assert!((ack.t - WRITE_AT).abs() < 1e-9, "{chip}: answered in the period it was sent");
+    let (a, b) = (tilt(&baseline), tilt(&changed));
+    let at = changed.trace.rows.iter().position(|r| r.t > WRITE_AT + 1e-9).expect("rows after the write");
+    assert_eq!(a[..at], b[..at], "{chip}: the same trajectory up to the write");
+    assert!(a[at..].iter().zip(&b[at..]).any(|(x, y)| x != y), "{chip}: a different trajectory after it");
+    let pid = layout.signals.iter().position(|s| s.name == "pid").expect("the PID output is sent");
+    let after = |r: &MonitorRun| -> Vec<f32> {
+        r.session.samples().iter().filter(|s| s.0 > WRITE_AT + 0.05).map(|s| s.2[pid]).collect()
+    };
+    assert_ne!(after(&baseline), after(&changed), "{chip}: the telemetry shows the new gain");
+    let csv = changed.session.csv();
+    assert!(csv.starts_with("time_s,step,gate_open,forward,reverse,pot [counts],pid [1]\n"), "{csv}");
+    assert_eq!(csv.lines().count(), samples.len() + 1);
+    changed.session.svg().expect("the plot draws");
+}
+
+#[test]
+fn monitor_on_simavr() {
+    check(Chip::Atmega328p);
+}
+
+#[test]
+fn monitor_on_qemu() {
+    check(Chip::CortexM4);
+}
+
+/// The frames the tests send are what the protocol says they are.
+#[test]
+fn the_bad_frames_are_bad_for_the_right_reason() {
+    let good = frame_bytes(9, &Frame::Read { param: 0 });
+    assert_eq!(rip_model::link::parse(&good).map(|p| p.seq), Ok(9));
+    let mut d = rip_model::link::Decoder::new();
+    let mut errors = Vec::new();
+    for a in bad_frames().into_iter().take(4) {
+        let Action::Raw(bytes) = a else { unreachable!() };
+        let got = d.feed(&bytes);
+        assert_eq!(got.len(), 1, "{bytes:?}");
+        errors.push(got[0].clone().expect_err("a bad frame"));
+    }
+    assert!(matches!(
+        errors[..],
+        [LinkError::Length(6), LinkError::Crc(..), LinkError::Encoding, LinkError::Length(_)]
+    ), "{errors:?}");
+}
