@@ -95,6 +95,17 @@ pub enum Command {
     /// Exits 0 on a pass, 1 on a deviation, 2 for an invalid model or arguments, 3 when the
     /// cross compiler or emulator is missing (naming the Debian package).
     Pil(PilArgs),
+    /// Watch a running firmware over the rip link, and set its live parameters.
+    ///
+    /// Decodes the telemetry the firmware sends (the model's sensor readings and `log` signals,
+    /// at the model's `[target] telemetry` rate) into a live view, records it as CSV and plots it
+    /// as SVG at the end. `set NAME VALUE` lines on stdin (and `--write`) change a `tunable`
+    /// parameter, checked against the model's unit and bounds before it is sent; the firmware
+    /// checks again and acknowledges. With --port it talks to a board over a serial port; with
+    /// --pil it runs the firmware on an emulator (QEMU or simavr) against the plant model.
+    /// docs/link.md has the frames. Exits 0 when the link held, 1 on a refused write or a frame
+    /// that did not decode, 2 for an invalid model or arguments, 3 when a tool is missing.
+    Monitor(MonitorArgs),
 }
 
 /// `rip verify`.
@@ -231,6 +242,52 @@ pub struct PilArgs {
     #[arg(long)]
     pub json: bool,
     /// No progress display (it shows on a terminal's stderr for long runs, never with --json).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `rip monitor`.
+#[derive(Debug, Args)]
+#[command(group = clap::ArgGroup::new("link").required(true).args(["port", "pil"]))]
+pub struct MonitorArgs {
+    /// The model file the firmware was generated from.
+    pub model: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// The serial port of the board (/dev/ttyUSB0, /dev/ttyACM0).
+    #[arg(long, value_name = "DEV")]
+    pub port: Option<PathBuf>,
+    /// Baud rate [default: the model's `[target] baud`].
+    #[arg(long, value_name = "N", requires = "port")]
+    pub baud: Option<u32>,
+    /// Run the firmware on an emulator instead: cortex-m4 (QEMU) or atmega328p (simavr)
+    /// [default: the model's target].
+    #[arg(long, value_name = "TARGET", num_args = 0..=1, default_missing_value = "")]
+    pub pil: Option<String>,
+    /// The scenario the plant runs under --pil [default: the model's first].
+    #[arg(long, value_name = "NAME", requires = "pil")]
+    pub scenario: Option<String>,
+    /// Stop after this long, with a unit ("10 s") [--pil: the scenario's duration; --port: until
+    /// `quit` or the end of stdin].
+    #[arg(long, value_name = "T")]
+    pub duration: Option<String>,
+    /// Write a live parameter at a time: `pid.kp=2` (at the start) or `pid.kp=2@5s`;
+    /// repeatable. (`--set` changes the model file's values before anything is built.)
+    #[arg(long = "write", value_name = "NAME=VALUE[@T]")]
+    pub writes: Vec<String>,
+    /// Write the telemetry as CSV here.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write a plot of the telemetry (SVG) here.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Build folder under --pil [default: out/<model name>/monitor-<target>].
+    #[arg(long, value_name = "DIR", requires = "pil")]
+    pub out: Option<PathBuf>,
+    /// Replace --csv and --plot files that exist.
+    #[arg(long)]
+    pub force: bool,
+    /// Only the events (hello, acknowledgements, refusals) and the summary; no live view.
     #[arg(long, short)]
     pub quiet: bool,
 }

@@ -221,9 +221,7 @@ impl Session {
                     Frame::Telemetry { step, flags, values } if values.len() == self.layout.signals.len() => {
                         Event::Telemetry { step, flags, values }
                     }
-                    Frame::Telemetry { .. } => {
-                        Event::Malformed(LinkError::Payload(rip_model::link::kind::TELEMETRY))
-                    }
+                    Frame::Telemetry { .. } => Event::Malformed(LinkError::Payload(rip_model::link::kind::TELEMETRY)),
                     Frame::Ack { param, status, value } => Event::Ack { seq: p.seq, param, status, value },
                     Frame::Nak { reason } => Event::Nak { seq: p.seq, reason },
                     // Requests come from the host, not to it.
@@ -450,7 +448,13 @@ mod tests {
             decimation: 2,
             baud: 250_000,
             signals: vec![LinkSignal { name: "pot".into(), unit: "counts".into() }],
-            params: vec![LiveParam { name: "pid.kp".into(), unit: "%/count".into(), default: 4.0, min: 0.0, max: 20.0 }],
+            params: vec![LiveParam {
+                name: "pid.kp".into(),
+                unit: "%/count".into(),
+                default: 4.0,
+                min: 0.0,
+                max: 20.0,
+            }],
         }
     }
 

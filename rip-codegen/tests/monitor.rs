@@ -74,8 +74,8 @@ fn run(chip: Chip, tag: &str, actions: Vec<(f64, Action)>) -> MonitorRun {
     let mut scenario = model.scenarios[0].clone();
     scenario.duration = DURATION;
     let dir = scratch(&format!("{chip}-{tag}"));
-    let r = monitor::run(&model, text.as_bytes(), chip, &scenario, &dir, actions)
-        .unwrap_or_else(|e| panic!("{chip}: {e}"));
+    let r =
+        monitor::run(&model, text.as_bytes(), chip, &scenario, &dir, actions).unwrap_or_else(|e| panic!("{chip}: {e}"));
     let _ = std::fs::remove_dir_all(&dir);
     r
 }
@@ -100,7 +100,12 @@ fn check(chip: Chip) {
     assert!(matches!(hello.event, Event::Hello { matches: true, .. }), "{chip}: {hello:?}");
     let samples = baseline.session.samples();
     let steps = (DURATION / layout.period).round() as usize;
-    assert_eq!(samples.len(), steps / usize::from(layout.decimation), "{chip}: one sample every {} steps", layout.decimation);
+    assert_eq!(
+        samples.len(),
+        steps / usize::from(layout.decimation),
+        "{chip}: one sample every {} steps",
+        layout.decimation
+    );
     assert!(samples.iter().all(|s| s.2.len() == layout.signals.len()));
     let malformed = |r: &MonitorRun| r.session.events.iter().filter(|e| matches!(e.event, Event::Malformed(_))).count();
     assert_eq!(malformed(&baseline), 0, "{chip}: the host decodes every frame the firmware sends");
@@ -190,8 +195,8 @@ fn the_bad_frames_are_bad_for_the_right_reason() {
         assert_eq!(got.len(), 1, "{bytes:?}");
         errors.push(got[0].clone().expect_err("a bad frame"));
     }
-    assert!(matches!(
-        errors[..],
-        [LinkError::Length(6), LinkError::Crc(..), LinkError::Encoding, LinkError::Length(_)]
-    ), "{errors:?}");
+    assert!(
+        matches!(errors[..], [LinkError::Length(6), LinkError::Crc(..), LinkError::Encoding, LinkError::Length(_)]),
+        "{errors:?}"
+    );
 }

@@ -462,7 +462,11 @@ mod tests {
     fn all_frames() -> Vec<Frame> {
         vec![
             Frame::Hello { model: 0xDEAD_BEEF, decimation: 10, period_us: 10_000, params: 3, signals: 2 },
-            Frame::Telemetry { step: 1_000_000, flags: flags::GATE_OPEN | flags::REVERSE, values: vec![1.5, -0.0, 2048.0] },
+            Frame::Telemetry {
+                step: 1_000_000,
+                flags: flags::GATE_OPEN | flags::REVERSE,
+                values: vec![1.5, -0.0, 2048.0],
+            },
             Frame::Telemetry { step: 0, flags: 0, values: vec![] },
             Frame::Write { param: 1, value: 2.5 },
             Frame::Read { param: 0 },

@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod build;
 pub mod check;
 pub mod r#gen;
+pub mod monitor;
 pub mod output;
 pub mod pil;
 pub mod schema;

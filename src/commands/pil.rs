@@ -33,35 +33,10 @@ pub fn run(args: &PilArgs) -> Exit {
         eprintln!("error: {message}");
         return Exit::Invalid;
     }
-    let mut scenario = match &args.scenario {
-        Some(name) => match model.scenario(name) {
-            Some(s) => s.clone(),
-            None => {
-                let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
-                let message = format!("model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
-                super::json_error(args.json, &message);
-                eprintln!("error: {}", terminal::safe(&message));
-                return Exit::Invalid;
-            }
-        },
-        None => model.scenarios.first().cloned().unwrap_or_else(|| rip_model::sim::plain_scenario("default", 10.0)),
+    let scenario = match pick_scenario(&model, args.scenario.as_deref(), args.duration.as_deref(), args.json) {
+        Ok(s) => s,
+        Err(code) => return code,
     };
-    if let Some(d) = &args.duration {
-        match parse_quantity(d) {
-            Ok(q)
-                if q.dim == Dim::TIME
-                    && rip_model::sim::check_length(q.si, model.period, scenario.substeps, false).is_ok() =>
-            {
-                scenario.duration = q.si;
-            }
-            _ => {
-                let message = format!("--duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
-                super::json_error(args.json, &message);
-                eprintln!("error: {}", terminal::safe(&message));
-                return Exit::Invalid;
-            }
-        }
-    }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(format!("pil-{chip}")));
     let progress = Progress::new(args.quiet || args.json);
     progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
@@ -101,6 +76,46 @@ pub fn run(args: &PilArgs) -> Exit {
             Exit::Failed
         }
     }
+}
+
+/// The scenario `name` of `model` (its first, or a plain 10 s run, if `None`), cut to
+/// `duration` (`"2 s"`) if given; an error printed (as JSON with `json`) if there is none.
+pub(crate) fn pick_scenario(
+    model: &rip_model::ir::Model,
+    name: Option<&str>,
+    duration: Option<&str>,
+    json: bool,
+) -> Result<rip_model::ir::Scenario, Exit> {
+    let mut scenario = match name {
+        Some(name) => match model.scenario(name) {
+            Some(s) => s.clone(),
+            None => {
+                let names: Vec<&str> = model.scenarios.iter().map(|s| s.name.as_str()).collect();
+                let message = format!("model `{}` has no scenario `{name}`; it has: {}", model.name, names.join(", "));
+                super::json_error(json, &message);
+                eprintln!("error: {}", terminal::safe(&message));
+                return Err(Exit::Invalid);
+            }
+        },
+        None => model.scenarios.first().cloned().unwrap_or_else(|| rip_model::sim::plain_scenario("default", 10.0)),
+    };
+    if let Some(d) = duration {
+        match parse_quantity(d) {
+            Ok(q)
+                if q.dim == Dim::TIME
+                    && rip_model::sim::check_length(q.si, model.period, scenario.substeps, false).is_ok() =>
+            {
+                scenario.duration = q.si;
+            }
+            _ => {
+                let message = format!("--duration {d:?}: expected a positive time up to 24 h (\"2 s\")");
+                super::json_error(json, &message);
+                eprintln!("error: {}", terminal::safe(&message));
+                return Err(Exit::Invalid);
+            }
+        }
+    }
+    Ok(scenario)
 }
 
 /// The `--json` object.

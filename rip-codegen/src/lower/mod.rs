@@ -437,10 +437,12 @@ impl<'m> Cx<'m> {
         for b in logged {
             let id = self.model.blocks[b].id.clone();
             let mut g = self.begin(b, format!("end of step: keep {id} for the telemetry link (log = true)"));
-            let doc = format!("{id}'s output this period, for the telemetry link (log = true); the step never reads it");
+            let doc =
+                format!("{id}'s output this period, for the telemetry link (log = true); the step never reads it");
             let place = self.state(b, "log", Scalar::F32, Value::F32(0.0), doc);
             let v = self.input(&mut g, b);
-            let v = if v.ty == Scalar::F32 { v } else { fold::convert(v, Scalar::F32, crate::program::Rounding::Exact) };
+            let v =
+                if v.ty == Scalar::F32 { v } else { fold::convert(v, Scalar::F32, crate::program::Rounding::Exact) };
             g.push(Stmt::Assign(place, v));
             self.finish(g);
             signals.push(crate::program::LinkSignal {

@@ -476,9 +476,9 @@ impl Link {
             frame.push('\n');
             self.send(&frame)?;
             let reply = self.read()?;
-            let hex = reply
-                .strip_prefix('L')
-                .ok_or_else(|| PilError::Link(format!("sent link bytes, got {reply:?} (a firmware without the link?)")))?;
+            let hex = reply.strip_prefix('L').ok_or_else(|| {
+                PilError::Link(format!("sent link bytes, got {reply:?} (a firmware without the link?)"))
+            })?;
             if hex.len() % 2 != 0 {
                 return Err(PilError::Link(format!("an odd number of hex digits in {reply:?}")));
             }

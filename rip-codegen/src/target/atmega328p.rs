@@ -352,12 +352,15 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
     }
 
     if let Some(link) = &prog.link {
-        let serial = target.serial.as_ref().ok_or_else(|| CodegenError::invalid("the ATmega328P has no serial port"))?;
+        let serial =
+            target.serial.as_ref().ok_or_else(|| CodegenError::invalid("the ATmega328P has no serial port"))?;
         let (ubrr, actual) = serial.divider(link.baud).map_err(CodegenError::invalid)?;
         setup.push(format!("UBRR0 = {ubrr}u; /* {} baud: f_cpu / (8 * (UBRR0 + 1)) = {actual:.0} */", link.baud));
         setup.push("UCSR0A = (uint8_t)(1u << U2X0); /* double speed */".to_string());
         setup.push("UCSR0C = (uint8_t)((1u << UCSZ01) | (1u << UCSZ00)); /* 8N1 */".to_string());
-        setup.push("UCSR0B = (uint8_t)((1u << RXEN0) | (1u << TXEN0)); /* the rip link on PD0 (RXD), PD1 (TXD) */".to_string());
+        setup.push(
+            "UCSR0B = (uint8_t)((1u << RXEN0) | (1u << TXEN0)); /* the rip link on PD0 (RXD), PD1 (TXD) */".to_string(),
+        );
         facts.push(format!(
             "Link: USART0 at {} baud (UBRR0 = {ubrr}, U2X0: {actual:.0} baud), telemetry every {} steps (rip_link.c)",
             link.baud, link.decimation

@@ -75,7 +75,10 @@ pub fn files(prog: &Program, meta: &Meta) -> Vec<Marked> {
                 field: t.name.clone(),
                 min: c(1),
                 max: c(2),
-                doc: comment(&format!("{}: {}, {}, within [{}, {}]", t.name, t.source(&prog.file), t.unit, t.min, t.max), 110),
+                doc: comment(
+                    &format!("{}: {}, {}, within [{}, {}]", t.name, t.source(&prog.file), t.unit, t.min, t.max),
+                    110,
+                ),
             }
         })
         .collect();
@@ -141,7 +144,8 @@ fn signals(prog: &Program, link: &LinkSpec) -> Vec<Signal> {
                 Var::Input(_) => "reading",
                 _ => "output",
             };
-            let doc = format!("{} ({}, {}:{}): its {what}, {}", s.name, s.origin.kind, prog.file, s.origin.line, s.unit);
+            let doc =
+                format!("{} ({}, {}:{}): its {what}, {}", s.name, s.origin.kind, prog.file, s.origin.line, s.unit);
             Signal { read, doc: comment(&doc, 110) }
         })
         .collect()
