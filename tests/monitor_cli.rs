@@ -92,3 +92,113 @@ fn a_pil_session_records_the_telemetry_and_the_acknowledgement() {
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("exists; pass --force"));
 }
+
+/// The live example for the Cortex-M4 board layer: the same model on UART0 and PWM1..PWM3.
+fn cortex_m4_model(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join(LIVE)).unwrap();
+    let text = text
+        .replace("name = \"atmega328p\"", "name = \"cortex-m4\"")
+        .replace("pin_a = \"PD7\", pin_b = \"PB0\", pin_enable = \"OC1A\"", "pin_a = \"PWM1\", pin_b = \"PWM2\", pin_enable = \"PWM3\"");
+    assert!(text.contains("\"cortex-m4\"") && text.contains("\"PWM3\""), "the example changed: update this test");
+    let path = dir.join("live-m4.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Kills QEMU when the test ends, however it ends.
+struct Emulator(std::process::Child);
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `rip monitor --port` against the firmware a user flashes: `rip gen`'s main.c, board layer and
+/// rip_link.c, built with the Makefile's flags, on QEMU's mps2-an386 with its UART0 on a
+/// pseudo-terminal. The board is already running when the monitor attaches, so the hello comes
+/// from the monitor's identify request; a write in bounds is acknowledged, one outside them is not
+/// sent, a read answers with the value in use.
+#[test]
+fn the_port_monitor_talks_to_the_real_firmware() {
+    if [tools::ARM_GCC, tools::QEMU_ARM].iter().any(|&t| tools::require_or_skip(t).is_none()) {
+        return;
+    }
+    use rip_codegen::target::cortex_m4::{ARCH_FLAGS, CFLAGS, LDFLAGS};
+    let dir = tmp("port");
+    let model = cortex_m4_model(&dir);
+    let fw = dir.join("fw");
+    let out = rip().args(["gen"]).arg(&model).arg("--out").arg(&fw).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cc = tools::ARM_GCC.find().unwrap();
+    let built = Command::new(cc)
+        .current_dir(&fw)
+        .args(ARCH_FLAGS)
+        .args(CFLAGS)
+        .args(["main.c", "board_mps2.c", "startup.c", "paper_rip_avr_live.c", "rip_link.c"])
+        .args(LDFLAGS)
+        .args(["-o", "firmware.elf"])
+        .output()
+        .unwrap();
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let qemu = tools::QEMU_ARM.find().unwrap();
+    let mut child = Command::new(qemu)
+        .current_dir(&fw)
+        .args(["-M", "mps2-an386", "-display", "none", "-monitor", "none", "-serial", "pty", "-kernel", "firmware.elf"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // QEMU names the pty on stdout; read it on a thread so that a silent QEMU fails the test.
+    let stdout = child.stdout.take().unwrap();
+    let emulator = Emulator(child);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::BufRead;
+        for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut said = String::new();
+    let pts = loop {
+        let line = rx.recv_timeout(std::time::Duration::from_secs(20)).unwrap_or_else(|_| panic!("QEMU named no pty: {said}"));
+        said += &line;
+        if let Some(at) = line.find("/dev/pts/") {
+            break line[at..].chars().take_while(|c| !c.is_whitespace()).collect::<String>();
+        }
+    };
+    let csv = dir.join("port.csv");
+    let mut monitor = rip()
+        .args(["monitor"])
+        .arg(&model)
+        .args(["--port", &pts, "--duration", "3 s", "--write", "pid.kp=8@1s", "--quiet", "--csv"])
+        .arg(&csv)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write as _;
+        let mut stdin = monitor.stdin.take().unwrap();
+        writeln!(stdin, "set pid.kp 30").unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        writeln!(stdin, "read pid.ki").unwrap();
+        // stdin stays open until --duration ends the session.
+        std::thread::sleep(std::time::Duration::from_millis(2500));
+        drop(stdin);
+    }
+    let out = monitor.wait_with_output().unwrap();
+    drop(emulator);
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(0), "{said}\n{stdout}\n{stderr}");
+    assert!(stdout.contains("hello: the firmware of `paper_rip_avr_live`"), "{stdout}");
+    assert!(stdout.contains("pid.kp = 8 %/count: acknowledged"), "{stdout}");
+    assert!(stdout.contains("pid.ki is 40 %/count/s"), "{stdout}");
+    assert!(stderr.contains("not sent: 30 %/count is outside `pid.kp`'s bounds [0, 20]"), "{stderr}");
+    let csv = std::fs::read_to_string(&csv).unwrap();
+    assert!(csv.lines().count() > 20, "telemetry at 50 Hz for about 3 s: {csv}");
+}

@@ -34,8 +34,9 @@ fn tmp(tag: &str) -> PathBuf {
 
 /// The examples whose requirements hold in simulation; the others carry the paper's claim, which
 /// fails (the paper's gains drop the rod).
-const BEHAVES: [&str; 6] = [
+const BEHAVES: [&str; 7] = [
     "encoder-cascade.toml",
+    "paper-rip-avr-live.toml",
     "paper-rip-avr-tuned-fixed.toml",
     "paper-rip-tuned.toml",
     "paper-rip-tuned-calibrated.toml",

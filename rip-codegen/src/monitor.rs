@@ -227,6 +227,7 @@ impl Session {
                     // Requests come from the host, not to it.
                     Frame::Write { .. } => Event::Malformed(LinkError::Kind(rip_model::link::kind::WRITE)),
                     Frame::Read { .. } => Event::Malformed(LinkError::Kind(rip_model::link::kind::READ)),
+                    Frame::Identify => Event::Malformed(LinkError::Kind(rip_model::link::kind::IDENTIFY)),
                 },
             };
             self.events.push(Timed { t, event });
@@ -315,7 +316,8 @@ impl Session {
         svg::stack(&charts, 900, 260)
     }
 
-    fn wrote(&self, seq: u8) -> bool {
+    /// Whether request `seq` was a write (not a read or an identify).
+    pub fn wrote(&self, seq: u8) -> bool {
         self.sent.iter().any(|(_, s, f)| *s == seq && matches!(f, Frame::Write { .. }))
     }
 }

@@ -55,6 +55,53 @@ pub struct Trace {
     /// (absent when the model has none): what a debugger or a tuning link may write.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub params: Vec<ParamTrace>,
+    /// The rip link's telemetry (absent without one): what a host decoder needs besides
+    /// `params`, whose order is the parameter indices on the wire (docs/link.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkTrace>,
+}
+
+/// The rip link's telemetry frame.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct LinkTrace {
+    /// Protocol version.
+    pub version: u8,
+    /// Steps between telemetry frames.
+    pub decimation: u16,
+    /// Serial baud rate.
+    pub baud: u32,
+    /// The model id the hello frame carries (the first four bytes of `sha256`, little-endian).
+    pub model_id: u32,
+    /// The signals, in frame order: each block's id and its unit.
+    pub signals: Vec<LinkSignalTrace>,
+}
+
+/// One telemetry signal.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct LinkSignalTrace {
+    /// The block id.
+    pub name: String,
+    /// Its unit.
+    pub unit: String,
+    /// The block's line in the model file.
+    pub line: usize,
+}
+
+impl LinkTrace {
+    /// The link of `program` generated from a model whose SHA-256 is `sha256`, if it has one.
+    pub fn of(program: &crate::program::Program, sha256: &str) -> Option<LinkTrace> {
+        program.link.as_ref().map(|l| LinkTrace {
+            version: rip_model::link::VERSION,
+            decimation: l.decimation,
+            baud: l.baud,
+            model_id: crate::target::link::model_id(sha256),
+            signals: l
+                .signals
+                .iter()
+                .map(|s| LinkSignalTrace { name: s.name.clone(), unit: s.unit.clone(), line: s.origin.line })
+                .collect(),
+        })
+    }
 }
 
 /// One live parameter: a field of the parameter block.
@@ -272,6 +319,7 @@ pub fn collect(
         blocks,
         fixed: FixedTrace::of(&program.fixed),
         params: ParamTrace::of(program),
+        link: LinkTrace::of(program, &header.sha256),
     };
     (out, trace)
 }

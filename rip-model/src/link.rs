@@ -39,6 +39,8 @@ pub mod kind {
     pub const ACK: u8 = 0x05;
     /// Chip → host: a frame the chip could not take.
     pub const NAK: u8 = 0x06;
+    /// Host → chip: send the hello again (a monitor attaching to a running board).
+    pub const IDENTIFY: u8 = 0x07;
 }
 
 /// What a frame carries.
@@ -94,6 +96,8 @@ pub enum Frame {
         /// Why.
         reason: NakReason,
     },
+    /// Ask for the hello again; the chip answers with it, echoing the sequence number.
+    Identify,
 }
 
 /// Telemetry flag bits.
@@ -337,6 +341,7 @@ fn payload(frame: &Frame) -> (u8, Vec<u8>) {
             p.push(reason.byte());
             kind::NAK
         }
+        Frame::Identify => kind::IDENTIFY,
     };
     (k, p)
 }
@@ -404,7 +409,10 @@ pub fn parse(bytes: &[u8]) -> Result<Packet, LinkError> {
             Frame::Ack { param: p[0], status: Status::from_byte(p[1]).ok_or(bad)?, value: f32_at(p, 2) }
         }
         kind::NAK if p.len() == 1 => Frame::Nak { reason: NakReason::from_byte(p[0]).ok_or(bad)? },
-        kind::HELLO | kind::TELEMETRY | kind::WRITE | kind::READ | kind::ACK | kind::NAK => return Err(bad),
+        kind::IDENTIFY if p.is_empty() => Frame::Identify,
+        kind::HELLO | kind::TELEMETRY | kind::WRITE | kind::READ | kind::ACK | kind::NAK | kind::IDENTIFY => {
+            return Err(bad);
+        }
         other => return Err(LinkError::Kind(other)),
     };
     Ok(Packet { seq, frame })
@@ -472,6 +480,7 @@ mod tests {
             Frame::Read { param: 0 },
             Frame::Ack { param: 2, status: Status::AboveMax, value: 0.05 },
             Frame::Nak { reason: NakReason::Crc },
+            Frame::Identify,
         ]
     }
 

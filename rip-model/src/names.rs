@@ -219,6 +219,9 @@ pub const TEMPLATE_FILES: &[(&str, &str)] = &[
     ("rip_pil_port.h", "the PIL firmware"),
     ("rip_simavr_host.c", "the ATmega328P PIL host"),
     ("rip_sil_shim.c", "the SIL harness"),
+    ("rip_link.c", "the rip link"),
+    ("rip_link.h", "the rip link"),
+    ("rip_link_port.h", "the rip link"),
 ];
 
 /// Identifiers the templates and the SIL harness define at file scope that a model's C names
@@ -236,6 +239,9 @@ pub const TEMPLATE_SYMBOLS: &[(&str, &str)] = &[
     ("rip_pil_port_init", "rip_pil_port.h"),
     ("RIP_PIL_PORT_H", "rip_pil_port.h"),
     ("rip_sil_fw_step", "the SIL harness's rip_sil_shim.c"),
+    ("rip_link_init", "rip_link.h"),
+    ("RIP_LINK_H", "rip_link.h"),
+    ("RIP_LINK_PORT_H", "rip_link_port.h"),
 ];
 
 /// The C names the core declares for a model `name`: its types, functions and include guard.

@@ -56,7 +56,8 @@ fn parse_set(layout: &Layout, text: &str) -> Result<(f64, u8, f32), String> {
 }
 
 /// One event as a line of the log.
-fn describe(layout: &Layout, e: &Event) -> Option<String> {
+fn describe(session: &Session, e: &Event) -> Option<String> {
+    let layout = &session.layout;
     let param = |i: u8| layout.params.get(usize::from(i)).map_or(format!("parameter {i}"), |p| p.name.clone());
     let unit = |i: u8| layout.params.get(usize::from(i)).map_or(String::new(), |p| format!(" {}", p.unit));
     Some(match e {
@@ -65,8 +66,11 @@ fn describe(layout: &Layout, e: &Event) -> Option<String> {
             format!("hello from another firmware ({frame:?}): rebuild it from this model, or monitor its own")
         }
         Event::Telemetry { .. } => return None,
-        Event::Ack { param: p, status: Status::Accepted, value, .. } => {
+        Event::Ack { param: p, status: Status::Accepted, value, seq } if session.wrote(*seq) => {
             format!("{} = {value}{}: acknowledged", param(*p), unit(*p))
+        }
+        Event::Ack { param: p, status: Status::Accepted, value, .. } => {
+            format!("{} is {value}{}", param(*p), unit(*p))
         }
         Event::Ack { param: p, status, value, .. } => {
             format!("{}: {status}; it stays {value}{}", param(*p), unit(*p))
@@ -179,7 +183,7 @@ fn pil_mode(args: &MonitorArgs, model: &Model, bytes: &[u8], target: &str) -> Ex
         }
     };
     for e in &run.session.events {
-        if let Some(line) = describe(&run.session.layout, &e.event) {
+        if let Some(line) = describe(&run.session, &e.event) {
             println!("t = {:>7.3} s  {}", e.t, terminal::safe(&line));
         }
     }
@@ -270,6 +274,12 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
     );
     let mut session = Session::new(layout);
     let started = Instant::now();
+    // A board that is already running sent its hello long ago: ask again.
+    let identify = session.request(Frame::Identify, 0.0);
+    if let Err(e) = port.write_all(&identify) {
+        eprintln!("error: writing to {}: {e}", dev.display());
+        return Exit::Failed;
+    }
     let mut buf = [0u8; 256];
     let mut shown = 0;
     let mut last_view = Instant::now();
@@ -316,7 +326,7 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
             }
         }
         for e in &session.events[shown..] {
-            if let Some(line) = describe(&session.layout, &e.event) {
+            if let Some(line) = describe(&session, &e.event) {
                 if live {
                     eprint!("\r\x1b[K");
                 }

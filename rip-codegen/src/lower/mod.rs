@@ -68,17 +68,6 @@ pub fn lower(model: &Model, target: &dyn TargetInfo) -> Result<Program, CodegenE
                 .with_help(help));
         }
     }
-    let telemetry = model.target.as_ref().and_then(|t| t.telemetry).is_some();
-    if let (Some(rip_model::ir::Numeric::Fixed), true) = (model.numeric, telemetry && target.has_link()) {
-        if let Some(b) = model.blocks.iter().find(|b| b.log && b.live) {
-            return Err(CodegenError::at_block(
-                &b.id,
-                b.line,
-                "telemetry of a `log` signal is not supported with `numeric = \"fixed\"` yet",
-            )
-            .with_help("use `numeric = \"float32\"`, or remove `log` (the link then sends the sensor readings)"));
-        }
-    }
     let mut cx = Cx::new(model, target);
     for &b in &model.schedule {
         if model.blocks[b].live {
@@ -428,8 +417,11 @@ impl<'m> Cx<'m> {
                 origin: s.origin.clone(),
             })
             .collect();
+        // A fixed-point model's signals are raw words in formats of their own: its link sends the
+        // sensor readings only, for now.
+        let fixed = self.model.numeric == Some(rip_model::ir::Numeric::Fixed);
         let logged: Vec<BlockId> = (0..self.model.blocks.len())
-            .filter(|&b| self.model.blocks[b].log && self.model.blocks[b].live)
+            .filter(|&b| !fixed && self.model.blocks[b].log && self.model.blocks[b].live)
             .filter(|&b| matches!(self.model.blocks[b].output, rip_model::ir::SignalType::Real(_)))
             .filter(|&b| self.values[b].as_ref().is_some_and(|v| v.expr.is_some()))
             .filter(|&b| !self.prog.sensors.iter().any(|s| s.origin.block == b))

@@ -54,7 +54,7 @@ void rip_board_pwm_write(uint32_t channel, uint16_t counts);
 void rip_board_pin_write(uint32_t channel, bool level);
 /* The rip link's serial port: set up with the baud-rate divider; a received byte, if any; room
  * in the transmitter; one byte sent. */
-void rip_board_serial_init(uint32_t divider);
+void rip_board_serial_open(uint32_t divider);
 bool rip_board_serial_read(uint8_t *byte);
 bool rip_board_serial_ready(void);
 void rip_board_serial_write(uint8_t byte);

@@ -44,7 +44,7 @@ void rip_board_pin_write(uint32_t channel, bool level)
     }
 }
 
-void rip_board_serial_init(uint32_t divider)
+void rip_board_serial_open(uint32_t divider)
 {
     RIP_UART0_BAUDDIV = divider;
     RIP_UART0_CTRL = 3u; /* TX and RX enabled, no interrupts */

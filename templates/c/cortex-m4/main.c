@@ -61,7 +61,7 @@ int main(void)
     RIP_SYST_RVR = RIP_SYSTICK_LOAD;
     RIP_SYST_CVR = 0u;
 {%- if link %}
-    rip_board_serial_init({{ serial_divider }}u); /* {{ serial_doc }} */
+    rip_board_serial_open({{ serial_divider }}u); /* {{ serial_doc }} */
     rip_link_init();
 {%- endif %}
     RIP_SYST_CSR = 7u; /* enabled, interrupt, processor clock */

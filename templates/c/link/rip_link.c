@@ -33,6 +33,7 @@
 #define RIP_LINK_READ 0x04u
 #define RIP_LINK_ACK 0x05u
 #define RIP_LINK_NAK 0x06u
+#define RIP_LINK_IDENTIFY 0x07u
 
 /* Ack status. */
 #define RIP_LINK_ACCEPTED 0u
@@ -215,6 +216,19 @@ static void rip_link_access(uint8_t seq, uint8_t index, bool write, float value)
     rip_link_send(RIP_LINK_ACK, seq, p, 6u);
 }
 
+/* The hello, numbered `seq`. */
+static void rip_link_hello(uint8_t seq)
+{
+    uint8_t p[12];
+    rip_link_put_u32(&p[0], RIP_LINK_MODEL);
+    p[4] = (uint8_t)RIP_LINK_DECIMATION;
+    p[5] = (uint8_t)(RIP_LINK_DECIMATION >> 8);
+    rip_link_put_u32(&p[6], RIP_LINK_PERIOD_US);
+    p[10] = (uint8_t)RIP_LINK_PARAMS;
+    p[11] = (uint8_t)RIP_LINK_SIGNALS;
+    rip_link_send(RIP_LINK_HELLO, seq, p, 12u);
+}
+
 /* Decodes the COBS frame in rip_link_rx and acts on it. */
 static void rip_link_frame(void)
 {
@@ -264,7 +278,9 @@ static void rip_link_frame(void)
         rip_link_access(seq, p[0], true, rip_link_get_f32(&p[1]));
     } else if (f[1] == RIP_LINK_READ && f[3] == 1u) {
         rip_link_access(seq, p[0], false, 0.0f);
-    } else if (f[1] == RIP_LINK_WRITE || f[1] == RIP_LINK_READ) {
+    } else if (f[1] == RIP_LINK_IDENTIFY && f[3] == 0u) {
+        rip_link_hello(seq);
+    } else if (f[1] == RIP_LINK_WRITE || f[1] == RIP_LINK_READ || f[1] == RIP_LINK_IDENTIFY) {
         rip_link_nak(seq, RIP_LINK_BAD_LENGTH);
     } else {
         rip_link_nak(seq, RIP_LINK_BAD_KIND);
@@ -273,14 +289,7 @@ static void rip_link_frame(void)
 
 void rip_link_init(void)
 {
-    uint8_t p[12];
-    rip_link_put_u32(&p[0], RIP_LINK_MODEL);
-    p[4] = (uint8_t)RIP_LINK_DECIMATION;
-    p[5] = (uint8_t)(RIP_LINK_DECIMATION >> 8);
-    rip_link_put_u32(&p[6], RIP_LINK_PERIOD_US);
-    p[10] = (uint8_t)RIP_LINK_PARAMS;
-    p[11] = (uint8_t)RIP_LINK_SIGNALS;
-    rip_link_send(RIP_LINK_HELLO, rip_link_seq, p, 12u);
+    rip_link_hello(rip_link_seq);
     rip_link_seq++;
 }
 
