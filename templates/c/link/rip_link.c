@@ -68,9 +68,9 @@ static uint8_t rip_link_seq;
 static volatile bool rip_link_due;
 static uint32_t rip_link_steps;
 static uint16_t rip_link_countdown;
-static volatile uint32_t rip_link_sample_step;
-static volatile uint8_t rip_link_sample_flags;
-static volatile float rip_link_sample_values[RIP_LINK_SIGNALS];
+static volatile uint32_t rip_link_sampled_at;
+static volatile uint8_t rip_link_sampled_flags;
+static volatile float rip_link_sampled_values[RIP_LINK_SIGNALS];
 
 /* CRC-16/CCITT-FALSE: polynomial 0x1021, initial value 0xFFFF. */
 static uint16_t rip_link_crc(const uint8_t *p, uint8_t n)
@@ -307,10 +307,10 @@ void rip_link_sample(const {{ name }}_state *state, const {{ name }}_in *in, con
     if (rip_link_due) {
         return; /* the last sample is not framed yet: this one is left out */
     }
-    rip_link_sample_step = rip_link_steps;
-    rip_link_sample_flags = (uint8_t)({{ flags }});
+    rip_link_sampled_at = rip_link_steps;
+    rip_link_sampled_flags = (uint8_t)({{ flags }});
 {%- for s in signals %}
-    rip_link_sample_values[{{ loop.index0 }}] = {{ s.read }}; /* {{ s.doc }} */
+    rip_link_sampled_values[{{ loop.index0 }}] = {{ s.read }}; /* {{ s.doc }} */
 {%- endfor %}
     rip_link_due = true;
 }
@@ -321,10 +321,10 @@ void rip_link_poll(void)
         return;
     }
     uint8_t p[5u + 4u * RIP_LINK_SIGNALS];
-    rip_link_put_u32(&p[0], rip_link_sample_step);
-    p[4] = rip_link_sample_flags;
+    rip_link_put_u32(&p[0], rip_link_sampled_at);
+    p[4] = rip_link_sampled_flags;
     for (uint8_t i = 0u; i < RIP_LINK_SIGNALS; i++) {
-        rip_link_put_f32(&p[5u + 4u * i], rip_link_sample_values[i]);
+        rip_link_put_f32(&p[5u + 4u * i], rip_link_sampled_values[i]);
     }
     rip_link_due = false;
     rip_link_send(RIP_LINK_TELEMETRY, rip_link_seq, p, (uint8_t)sizeof p);
