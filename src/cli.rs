@@ -76,8 +76,8 @@ pub enum Command {
     ///
     /// Writes into a temporary folder and renames it into place, so the output folder holds a
     /// complete tree or is left as it was. An existing folder is replaced only if `rip gen` made
-    /// it. Targets today: f2812 (core + CCS firmware project), cortex-m4 (mps2-an386, STM32 board layer),
-    /// atmega328p (Arduino Uno), c (portable core), rust (no_std crate).
+    /// it. Targets today: f2812 (core + CCS firmware project), cortex-m4 (mps2-an386 demo board layer),
+    /// stm32f4 (STM32F407 Discovery, register level), atmega328p (Arduino Uno), c (portable core), rust (no_std crate).
     Gen(GenArgs),
     /// Verify the generated code back to back against the model (MIL vs SIL-C, SIL-Rust, SIL-firmware).
     ///
@@ -89,7 +89,7 @@ pub enum Command {
     Verify(VerifyArgs),
     /// Processor in the loop: run the generated controller on an emulated chip against the plant.
     ///
-    /// Cross-compiles the core with its PIL main, starts QEMU (cortex-m4, mps2-an386) or simavr
+    /// Cross-compiles the core with its PIL main, starts QEMU (cortex-m4 on mps2-an386, stm32f4 on netduinoplus2) or simavr
     /// (atmega328p), runs the scenario in lockstep with the plant over the chip's UART, and
     /// compares every step with SIL (the step program in f32) and MIL (the f64 interpreter).
     /// Exits 0 on a pass, 1 on a deviation, 2 for an invalid model or arguments, 3 when the
@@ -212,7 +212,7 @@ pub struct PilArgs {
     pub model: PathBuf,
     #[command(flatten)]
     pub overrides: Overrides,
-    /// The emulated chip: cortex-m4 or atmega328p.
+    /// The emulated chip: cortex-m4, stm32f4 or atmega328p.
     #[arg(long, value_name = "TARGET")]
     pub target: String,
     /// The scenario to run [default: the model's first].
@@ -242,7 +242,7 @@ pub struct GenArgs {
     pub model: PathBuf,
     #[command(flatten)]
     pub overrides: Overrides,
-    /// Target: f2812, cortex-m4, atmega328p, c or rust [default: the model's `[target] name`].
+    /// Target: f2812, cortex-m4, stm32f4, atmega328p, c or rust [default: the model's `[target] name`].
     #[arg(long, value_name = "TARGET")]
     pub target: Option<String>,
     /// Output folder [default: out/<model name>/<target>].

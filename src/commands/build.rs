@@ -19,7 +19,7 @@ use rip_model::{summary, terminal};
 use std::path::{Path, PathBuf};
 
 /// The targets `rip build` generates, each where the model fits it.
-const TARGETS: [&str; 5] = ["c", "rust", "f2812", "cortex-m4", "atmega328p"];
+const TARGETS: [&str; 6] = ["c", "rust", "f2812", "cortex-m4", "stm32f4", "atmega328p"];
 
 /// Why a model without a plant has no verdicts.
 const NO_PLANT: &str = "no [plant]: nothing to simulate the controller against";

@@ -16,7 +16,7 @@ pub fn run(args: &GenArgs) -> Exit {
         (None, Some(t)) => t.name.clone(),
         (None, None) => {
             eprintln!(
-                "error: the model names no `[target]`; choose one with --target (f2812, cortex-m4, atmega328p, c or rust)"
+                "error: the model names no `[target]`; choose one with --target (f2812, cortex-m4, stm32f4, atmega328p, c or rust)"
             );
             return Exit::Invalid;
         }

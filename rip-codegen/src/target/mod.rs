@@ -3,7 +3,7 @@
 //! A target description (`targets/*.toml`, loaded by [`rip_model::target`]) names the template
 //! sets that make up its output. `core` is the portable C99 controller; `f2812` adds the
 //! firmware of [`f2812`], `cortex-m4` that of [`cortex_m4`], `atmega328p` that of
-//! [`atmega328p`]. The two emulated chips also get the processor-in-the-loop build
+//! [`atmega328p`], `stm32f4` that of [`stm32f4`]. The three emulated chips also get the processor-in-the-loop build
 //! (`rip_pil.c`, see [`pil_source`] and [`crate::pil`]). Targets whose templates are not written
 //! yet are refused with [`ErrorKind::NotYetSupported`](crate::ErrorKind::NotYetSupported).
 
@@ -11,6 +11,7 @@ pub mod atmega328p;
 pub mod cortex_m4;
 pub mod f2812;
 pub mod pwm;
+pub mod stm32f4;
 
 use crate::backend::Meta;
 use crate::error::CodegenError;
@@ -51,6 +52,8 @@ pub enum Plan<'t> {
     CortexM4(&'t TargetDesc),
     /// The core and the ATmega328P firmware, with its PIL build.
     Atmega328p(&'t TargetDesc),
+    /// The core and the STM32F407 firmware, with its PIL build (QEMU netduinoplus2).
+    Stm32f4(&'t TargetDesc),
 }
 
 impl<'t> Plan<'t> {
@@ -61,8 +64,9 @@ impl<'t> Plan<'t> {
             "f2812" => Ok(Plan::F2812(target)),
             "cortex-m4" => Ok(Plan::CortexM4(target)),
             "atmega328p" => Ok(Plan::Atmega328p(target)),
+            "stm32f4" => Ok(Plan::Stm32f4(target)),
             other => Err(CodegenError::not_yet_supported(format!(
-                "code generation for target `{other}` is not supported yet; today: f2812, cortex-m4, atmega328p, c, rust"
+                "code generation for target `{other}` is not supported yet; today: f2812, cortex-m4, stm32f4, atmega328p, c, rust"
             ))
             .with_help("generate `--target c` and add your own glue, or wait for the release that brings it")),
         }
@@ -75,6 +79,7 @@ impl<'t> Plan<'t> {
             Plan::F2812(t) => Box::new(f2812::Info::new(t)),
             Plan::CortexM4(t) => Box::new(cortex_m4::Info::new(t)),
             Plan::Atmega328p(t) => Box::new(atmega328p::Info::new(t)),
+            Plan::Stm32f4(t) => Box::new(stm32f4::Info::new(t)),
         }
     }
 }

@@ -225,6 +225,12 @@ pub fn step_timer(target: &TargetDesc, period: f64) -> Option<Timer> {
                 reload(cpu, period, 2.0, max),
             ))
         }
+        // TIM6: 16-bit prescaler and 16-bit auto-reload, (PSC + 1) * (ARR + 1) ticks a period.
+        "stm32f4" => {
+            let clock = target.timer.as_ref().map_or(cpu, |t| t.clock_hz as f64);
+            let max = 65536.0 * 65536.0;
+            Some(timer(format!("TIM6 at {}", frequency(clock)), 2.0 / clock, max / clock, reload(clock, period, 2.0, max)))
+        }
         "atmega328p" => {
             let clock = target.timer.as_ref().map_or(cpu, |t| t.clock_hz as f64);
             Some(timer(
@@ -251,8 +257,8 @@ pub fn pwm_timer(target: &TargetDesc, f: f64) -> Option<Timer> {
             exact_up_to: clock / 100.0,
             made: pwm_up_down(clock, f, pwm.max_prescale),
         }),
-        "cortex-m4" | "atmega328p" => {
-            let m4 = target.name == "cortex-m4";
+        "cortex-m4" | "stm32f4" | "atmega328p" => {
+            let m4 = target.name != "atmega328p";
             let dividers = if m4 { CORTEX_M4_PWM_DIVIDERS } else { ATMEGA_T1_DIVIDERS };
             let largest = f64::from(*dividers.last().expect("dividers"));
             Some(Timer {
@@ -456,7 +462,7 @@ fn sensors(t: &TargetDesc, blocks: &[RawBlock<'_>], built: &[Option<BlockKind>],
         }
         // The F2812 and ATmega328P firmware read the converter's full resolution; a Cortex-M4
         // board layer takes any resolution up to its own (checked with the channel).
-        if matches!(t.name.as_str(), "f2812" | "atmega328p") {
+        if matches!(t.name.as_str(), "f2812" | "atmega328p" | "stm32f4") {
             for (b, bits) in adcs.iter().filter(|(_, bits)| *bits < adc.bits) {
                 diags.push(
                     Diagnostic::error(
@@ -578,8 +584,8 @@ fn pwm(t: &TargetDesc, bridges: &[Bridge<'_, '_>], diags: &mut Diagnostics) {
                 )));
             }
         }
-        // One PWM timer: every bridge runs at the first one's frequency (F2812 EV-A, ATmega Timer1).
-        if matches!(t.name.as_str(), "f2812" | "atmega328p") && i > 0 && f != bridges[0].params.pwm_frequency {
+        // One PWM timer: every bridge runs at the first one's frequency (F2812 EV-A, ATmega Timer1, STM32F4 TIM1).
+        if matches!(t.name.as_str(), "f2812" | "atmega328p" | "stm32f4") && i > 0 && f != bridges[0].params.pwm_frequency {
             let first = &bridges[0];
             diags.push(
                 Diagnostic::error(
@@ -637,10 +643,26 @@ fn pwm(t: &TargetDesc, bridges: &[Bridge<'_, '_>], diags: &mut Diagnostics) {
                     .with_help("use `pin_enable = \"OC1A\"` or `\"OC1B\"`, and a GPIO pin such as PD7 for direction"),
                 );
             }
+            "stm32f4" if !STM32F4_TIM1_PINS.iter().any(|(p, _)| *p == b.params.pin_enable) => {
+                diags.push(
+                    Diagnostic::error(
+                        "target-range",
+                        b.span("pin_enable"),
+                        format!("the stm32f4 makes its duty on a TIM1 channel pin, not `{}`", b.params.pin_enable),
+                    )
+                    .with_label("TIM1_CH1..4 (AF1) carry the PWM; the other pins only switch")
+                    .with_help("use `pin_enable = \"PE9\"` (TIM1_CH1), PE11, PE13, PE14 or PA8..PA11, and GPIO pins such as PE7/PE8 for direction"),
+                );
+            }
             _ => {}
         }
     }
 }
+
+/// The STM32F4's TIM1 channel pins (alternate function 1) and their channels, from the
+/// STM32F407 datasheet (DS8626, Table 9, "Alternate function mapping").
+pub const STM32F4_TIM1_PINS: &[(&str, u32)] =
+    &[("PA8", 1), ("PE9", 1), ("PA9", 2), ("PE11", 2), ("PA10", 3), ("PE13", 3), ("PA11", 4), ("PE14", 4)];
 
 #[cfg(test)]
 mod tests {

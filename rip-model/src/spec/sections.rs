@@ -6,7 +6,7 @@ use super::{SectionSpec, p};
 use crate::units::Dim;
 
 /// Targets rip generates code for.
-pub const TARGETS: &[&str] = &["f2812", "cortex-m4", "atmega328p", "c", "rust"];
+pub const TARGETS: &[&str] = &["f2812", "cortex-m4", "stm32f4", "atmega328p", "c", "rust"];
 
 /// The top level of a model file.
 pub const ROOT: SectionSpec = SectionSpec {

@@ -1,0 +1,638 @@
+//! The STM32F407 firmware (STM32F407G-DISC1 Discovery, 8 MHz HSE crystal), at register level.
+//!
+//! - **Clocks** ([`clock`]): HSE → PLL → 168 MHz SYSCLK, AHB 168, APB1 42, APB2 84 MHz, the flash
+//!   wait states set and read back before the switch; computed from the crystal, and the timer
+//!   clocks from the bus prescalers (×2 when the prescaler is not 1).
+//! - **Step**: TIM6 (basic timer, APB1 timer clock) update interrupt, `(PSC + 1)(ARR + 1)` ticks
+//!   a period, exact when the tick count factors into two 16-bit numbers.
+//! - **PWM**: TIM1 (APB2 timer clock) up-counting, PWM mode 1 with preload on the channel of the
+//!   model's `pin_enable` (PE9 = TIM1_CH1, AF1; see [`STM32F4_TIM1_PINS`]): `f = f_tim / (PSC + 1)
+//!   / (ARR + 1)`, the duty in counts of `ARR + 1` written to `CCRn` (0 is 0 %). BDTR.MOE on, as
+//!   TIM1 is an advanced timer.
+//! - **Direction**: two GPIO outputs written through BSRR, the pin turning off released first,
+//!   each write atomic, so the two are never on together.
+//! - **ADC**: ADC1, one regular conversion per channel per step, software start, 12-bit
+//!   right-aligned, ADCCLK = PCLK2 / 4 = 21 MHz, 84-cycle sampling.
+//!
+//! Registers are named as in ST's CMSIS header, from the table in [`regs`].
+
+pub mod clock;
+pub mod regs;
+
+use super::pwm::{self, UpTiming};
+use crate::backend::text::comment;
+use crate::backend::{Meta, duration, frequency};
+use crate::error::CodegenError;
+use crate::lower::{PwmPeriod, TargetInfo};
+use crate::program::Program;
+use crate::trace::Marked;
+use askama::Template;
+pub use clock::ClockTree;
+pub use rip_model::elaborate::hardware::STM32F4_TIM1_PINS;
+use rip_model::target::TargetDesc;
+
+/// Compiler flags: the Cortex-M4F with its FPU, hard-float ABI (as the `cortex-m4` target).
+pub const ARCH_FLAGS: &[&str] = super::cortex_m4::ARCH_FLAGS;
+/// Optimisation and strictness, as the `cortex-m4` target.
+pub const CFLAGS: &[&str] = super::cortex_m4::CFLAGS;
+/// Link flags (after the sources): bare metal, our own start-up and memory map.
+pub const LDFLAGS: &[&str] =
+    &["-nostdlib", "-nostartfiles", "-T", "stm32f407.ld", "-Wl,--gc-sections", "-lc", "-lgcc"];
+/// The define that selects the PIL build's emulator switches (see `rip_clock.c`).
+pub const PIL_DEFINE: &str = "-DRIP_PIL";
+
+/// TIM1's prescaler values used for the PWM (the same set as the `cortex-m4` target and its check).
+const DIVIDERS: &[u32] = rip_model::elaborate::hardware::CORTEX_M4_PWM_DIVIDERS;
+/// ADC sampling time code: 84 ADC clocks (SMPx = 100, RM0090 §13.13.4).
+const SMP_84: u32 = 0b100;
+
+/// The memory map.
+pub const LINKER: &str = include_str!("../../../templates/c/stm32f4/stm32f407.ld");
+/// The PIL link's USART and timer.
+pub const PIL_PORT_H: &str = include_str!("../../../templates/c/stm32f4/rip_pil_port.h");
+
+/// The clock tree of `target`: its `oscillator_hz` crystal to its `clock_hz` SYSCLK.
+pub fn clock_tree(target: &TargetDesc) -> Result<ClockTree, String> {
+    let hse = target.cpu.oscillator_hz.ok_or("the stm32f4 target names no `oscillator_hz` crystal")?;
+    ClockTree::new(hse as f64, target.cpu.clock_hz as f64)
+}
+
+/// What lowering needs from the STM32F4: TIM1's period.
+pub struct Info {
+    clocks: Result<ClockTree, String>,
+}
+
+impl Info {
+    /// For the STM32F4 description.
+    pub fn new(target: &TargetDesc) -> Self {
+        Info { clocks: clock_tree(target) }
+    }
+
+    /// TIM1's clock, computed from the clock tree.
+    pub fn pwm_clock(&self) -> Result<f64, String> {
+        self.clocks.as_ref().map(ClockTree::tim_apb2).map_err(Clone::clone)
+    }
+
+    /// TIM1's set-up for `f` Hz.
+    pub fn timing(&self, f: f64) -> Result<UpTiming, String> {
+        pwm::up(self.pwm_clock()?, f, DIVIDERS)
+    }
+}
+
+impl TargetInfo for Info {
+    fn pwm_period(&self, f: f64) -> Result<PwmPeriod, String> {
+        let t = self.timing(f)?;
+        Ok(PwmPeriod {
+            counts: t.counts,
+            overridable: false,
+            doc: format!(
+                "TIM1 at {} (APB2 timer clock) / {}: {} counts per period (PSC = {}, ARR = {}) -> {:.3} Hz ({:+.0} ppm)",
+                frequency(self.pwm_clock()?),
+                t.divider,
+                t.counts,
+                t.divider - 1,
+                t.counts - 1,
+                t.actual_hz,
+                t.error_ppm(f)
+            ),
+        })
+    }
+}
+
+/// TIM6's set-up for one period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTiming {
+    /// TIM6_PSC.
+    pub psc: u32,
+    /// TIM6_ARR.
+    pub arr: u32,
+    /// The period this gives, s.
+    pub actual: f64,
+}
+
+/// TIM6's PSC and ARR for `period` at `clock` Hz: `round(period · clock)` ticks as
+/// `(PSC + 1)(ARR + 1)`, exactly when a factor pair fits 16 bits each (the smallest prescaler),
+/// else the smallest prescaler that fits and the nearest reload.
+pub fn step_timer(clock: f64, period: f64) -> Result<StepTiming, CodegenError> {
+    let ticks = (period * clock).round();
+    if !(2.0..=65536.0 * 65536.0).contains(&ticks) {
+        return Err(CodegenError::invalid(format!(
+            "the period {} cannot be timed by TIM6 at {}",
+            duration(period),
+            frequency(clock)
+        ))
+        .with_help("TIM6 times 2 to 2^32 ticks of its clock: (PSC + 1)(ARR + 1)"));
+    }
+    let ticks = ticks as u64;
+    let first = ticks.div_ceil(65536).max(1);
+    let d = (first..=65536).find(|d| ticks % d == 0 && ticks / d >= 2).unwrap_or(first);
+    let n = ((ticks as f64 / d as f64).round() as u64).clamp(2, 65536);
+    Ok(StepTiming { psc: d as u32 - 1, arr: n as u32 - 1, actual: (d * n) as f64 / clock })
+}
+
+/// ADC1's channel of `name` (`ADC1_IN1` or its pin `PA1`), with its pin.
+pub fn adc_channel(name: &str) -> Option<(u32, Gpio)> {
+    let pin_of = |ch: u32| match ch {
+        0..=7 => Gpio { port: 'A', bit: ch },
+        8 | 9 => Gpio { port: 'B', bit: ch - 8 },
+        _ => Gpio { port: 'C', bit: ch - 10 },
+    };
+    if let Some(n) = name.strip_prefix("ADC1_IN") {
+        let ch: u32 = n.parse().ok().filter(|c| *c < 16)?;
+        return (n == ch.to_string()).then(|| (ch, pin_of(ch)));
+    }
+    let g = gpio(name)?;
+    (0..16).find(|&ch| pin_of(ch) == g).map(|ch| (ch, g))
+}
+
+/// A GPIO pin, `PE7`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gpio {
+    /// Port letter, A..E.
+    pub port: char,
+    /// Pin number, 0..15.
+    pub bit: u32,
+}
+
+impl std::fmt::Display for Gpio {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "P{}{}", self.port, self.bit)
+    }
+}
+
+/// The pin named `name`: ports A..E (the LQFP100 STM32F407VG), 0..15.
+pub fn gpio(name: &str) -> Option<Gpio> {
+    let rest = name.strip_prefix('P')?;
+    let mut chars = rest.chars();
+    let port = chars.next().filter(|c| ('A'..='E').contains(c))?;
+    let digits = chars.as_str();
+    let bit: u32 = digits.parse().ok().filter(|b| *b < 16)?;
+    (digits == bit.to_string()).then_some(Gpio { port, bit })
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/main.c")]
+struct MainC<'a> {
+    banner: Vec<String>,
+    name: &'a str,
+    has_adc: bool,
+    setup: Vec<String>,
+    start: Vec<String>,
+    reads: Vec<String>,
+    writes: Vec<String>,
+    has_params: bool,
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/rip_clock.h")]
+struct ClockH<'a> {
+    version: &'a str,
+    hse: String,
+    tree: Vec<String>,
+    hse_hz: u64,
+    sysclk_hz: u64,
+    hclk_hz: u64,
+    pclk1_hz: u64,
+    pclk2_hz: u64,
+    tim1_hz: u64,
+    tim2_hz: u64,
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/rip_clock.c")]
+struct ClockC<'a> {
+    version: &'a str,
+    summary: String,
+    hse: String,
+    hclk: String,
+    pll_doc: String,
+    pllcfgr: String,
+    wait_states: u32,
+    bus_doc: String,
+    hpre: u32,
+    ppre1: u32,
+    ppre2: u32,
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/startup.c")]
+struct StartupC<'a> {
+    version: &'a str,
+    weak: Vec<&'static str>,
+    irqs: u32,
+    vectors: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/Makefile", ext = "txt")]
+struct Makefile<'a> {
+    name: &'a str,
+    version: &'a str,
+    arch_flags: String,
+    cflags: String,
+    ldflags: String,
+}
+
+#[derive(Template)]
+#[template(path = "c/stm32f4/README.md")]
+struct Readme<'a> {
+    name: &'a str,
+    title: String,
+    version: &'a str,
+    file: String,
+    sha256: &'a str,
+    facts: Vec<String>,
+}
+
+const TIM6_IRQ: u32 = 54;
+
+fn render(r: Result<String, askama::Error>) -> String {
+    r.expect("STM32F4 templates render")
+}
+
+/// The files every STM32F4 build shares, the PIL build included: the clock tree, the register
+/// header, the start-up and the memory map. They depend on the target only.
+pub fn board_files(target: &TargetDesc, version: &str) -> Result<Vec<Marked>, CodegenError> {
+    let t = clock_tree(target).map_err(CodegenError::invalid)?;
+    let mhz = |f: f64| frequency(f);
+    let tree = vec![
+        format!(
+            "HSE {} / PLLM {} = {} VCO input, x PLLN {} = {} VCO, / PLLP {} = SYSCLK {} (PLLQ {}: {} USB)",
+            mhz(t.hse_hz),
+            t.pllm,
+            mhz(t.vco_in()),
+            t.plln,
+            mhz(t.vco_out()),
+            t.pllp,
+            mhz(t.sysclk()),
+            t.pllq,
+            mhz(t.usb())
+        ),
+        format!(
+            "HCLK {} (AHB / {}), PCLK1 {} (APB1 / {}), PCLK2 {} (APB2 / {})",
+            mhz(t.hclk()),
+            t.ahb_div,
+            mhz(t.pclk1()),
+            t.apb1_div,
+            mhz(t.pclk2()),
+            t.apb2_div
+        ),
+        format!(
+            "timer clocks: APB1 {} (TIM6), APB2 {} (TIM1); flash {} wait states",
+            mhz(t.tim_apb1()),
+            mhz(t.tim_apb2()),
+            t.flash_wait_states()
+        ),
+    ];
+    let clock_h = ClockH {
+        version,
+        hse: mhz(t.hse_hz),
+        tree,
+        hse_hz: t.hse_hz as u64,
+        sysclk_hz: t.sysclk() as u64,
+        hclk_hz: t.hclk() as u64,
+        pclk1_hz: t.pclk1() as u64,
+        pclk2_hz: t.pclk2() as u64,
+        tim1_hz: t.tim_apb1() as u64,
+        tim2_hz: t.tim_apb2() as u64,
+    };
+    let clock_c = ClockC {
+        version,
+        summary: format!("HSE {} -> PLL -> SYSCLK {}", mhz(t.hse_hz), mhz(t.sysclk())),
+        hse: mhz(t.hse_hz),
+        hclk: mhz(t.hclk()),
+        pll_doc: format!("PLLM = {}, PLLN = {}, PLLP = {}, PLLQ = {}, PLLSRC = HSE", t.pllm, t.plln, t.pllp, t.pllq),
+        pllcfgr: format!("0x{:08X}u", t.pllcfgr()),
+        wait_states: t.flash_wait_states(),
+        bus_doc: format!("AHB / {}, APB1 / {}, APB2 / {}", t.ahb_div, t.apb1_div, t.apb2_div),
+        hpre: t.hpre(),
+        ppre1: t.ppre1(),
+        ppre2: t.ppre2(),
+    };
+    let exceptions = [
+        ("Reset_Handler", "Reset"),
+        ("rip_fault", "NMI"),
+        ("rip_fault", "HardFault"),
+        ("rip_fault", "MemManage"),
+        ("rip_fault", "BusFault"),
+        ("rip_fault", "UsageFault"),
+        ("0", "reserved"),
+        ("0", "reserved"),
+        ("0", "reserved"),
+        ("0", "reserved"),
+        ("rip_fault", "SVCall"),
+        ("rip_fault", "DebugMon"),
+        ("0", "reserved"),
+        ("rip_fault", "PendSV"),
+        ("SysTick_Handler", "SysTick"),
+    ];
+    let mut vectors: Vec<String> =
+        exceptions.iter().map(|(h, what)| format!("{{.handler = {h}}}, /* {what} */")).collect();
+    for irq in 0..regs::DEVICE_IRQS {
+        let h = if irq == TIM6_IRQ { "TIM6_DAC_IRQHandler" } else { "rip_fault" };
+        vectors.push(format!("{{.handler = {h}}}, /* IRQ {irq} */"));
+    }
+    let startup = StartupC {
+        version,
+        weak: vec!["SysTick_Handler", "TIM6_DAC_IRQHandler"],
+        irqs: regs::DEVICE_IRQS,
+        vectors,
+    };
+    Ok(vec![
+        Marked { path: "rip_stm32f4.h".into(), text: regs::header(version) },
+        Marked { path: "rip_clock.h".into(), text: render(clock_h.render()) },
+        Marked { path: "rip_clock.c".into(), text: render(clock_c.render()) },
+        Marked { path: "startup.c".into(), text: render(startup.render()) },
+        Marked { path: "stm32f407.ld".into(), text: LINKER.to_string() },
+    ])
+}
+
+fn rcc_bits(bits: &[&str]) -> String {
+    bits.join(" | ")
+}
+
+/// The firmware files for `prog`.
+pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<Marked>, CodegenError> {
+    let name = prog.name.as_str();
+    let info = Info::new(target);
+    let tree = clock_tree(target).map_err(CodegenError::invalid)?;
+    let tim6_clock = tree.tim_apb1();
+    let st = step_timer(tim6_clock, prog.period)?;
+    let err_ppm = (st.actual - prog.period) / prog.period * 1e6;
+    let mut facts = vec![
+        format!(
+            "Clocks: HSE {} -> PLL (M {}, N {}, P {}, Q {}) -> SYSCLK {}; AHB {}, APB1 {}, APB2 {}; flash {} wait states",
+            frequency(tree.hse_hz),
+            tree.pllm,
+            tree.plln,
+            tree.pllp,
+            tree.pllq,
+            frequency(tree.sysclk()),
+            frequency(tree.hclk()),
+            frequency(tree.pclk1()),
+            frequency(tree.pclk2()),
+            tree.flash_wait_states()
+        ),
+        format!(
+            "Step: TIM6 update interrupt at {} (2 x PCLK1): (PSC {} + 1) * (ARR {} + 1) = {} ({err_ppm:+.0} ppm)",
+            frequency(tim6_clock),
+            st.psc,
+            st.arr,
+            duration(st.actual)
+        ),
+    ];
+    let mut ahb1: Vec<String> = Vec::new();
+    let mut apb2: Vec<&str> = Vec::new();
+    let mut pins_setup = Vec::new();
+    let mut adc_setup = Vec::new();
+    let mut used: Vec<Gpio> = Vec::new();
+    let port_on = |g: Gpio, ahb1: &mut Vec<String>| {
+        let bit = format!("RCC_AHB1ENR_GPIO{}EN", g.port);
+        if !ahb1.contains(&bit) {
+            ahb1.push(bit);
+        }
+    };
+
+    let mut reads = Vec::new();
+    let (mut smpr1, mut smpr2) = (0u32, 0u32);
+    for s in &prog.sensors {
+        let field = &prog.inputs[s.field].name;
+        let e = |m: String| CodegenError::at_block(&s.origin.id, s.origin.line, m);
+        let Some(bits) = s.adc_bits else {
+            return Err(e(format!("`{}`: the STM32F4 firmware has no encoder input yet", s.channel.escape_debug()))
+                .with_help("use a potentiometer on an ADC1 input, or the cortex-m4 target's board layer"));
+        };
+        let (ch, pin) = adc_channel(&s.channel).ok_or_else(|| {
+            e(format!("`{}` is not an STM32F4 ADC1 input", s.channel.escape_debug()))
+                .with_help("use ADC1_IN0..ADC1_IN15 or its pin (PA0..PA7, PB0, PB1, PC0..PC5)")
+        })?;
+        if bits != 12 {
+            return Err(e(format!("the STM32F4's ADC1 converts 12 bits, not {bits}")).with_help("set `bits = 12`"));
+        }
+        if used.contains(&pin) {
+            return Err(e(format!("{pin} is used twice")));
+        }
+        used.push(pin);
+        port_on(pin, &mut ahb1);
+        pins_setup.push(format!(
+            "GPIO{}->MODER |= 3u << {}u; /* {pin}: analog (ADC1_IN{ch}) */",
+            pin.port,
+            2 * pin.bit
+        ));
+        if ch < 10 {
+            smpr2 |= SMP_84 << (3 * ch);
+        } else {
+            smpr1 |= SMP_84 << (3 * (ch - 10));
+        }
+        let both = format!("ADC1_IN{ch} ({pin})");
+        reads.push(format!("inputs.{field} = rip_adc_read({ch}u); /* {both}, 0-3.3 V */"));
+        facts.push(format!(
+            "ADC: {} = {both}, 12-bit right-aligned, ADCCLK {} (PCLK2 / 4), 84 + 12 cycles = {} per conversion",
+            s.channel,
+            frequency(tree.pclk2() / 4.0),
+            duration(96.0 / (tree.pclk2() / 4.0))
+        ));
+    }
+    if !prog.sensors.is_empty() {
+        apb2.push("RCC_APB2ENR_ADC1EN");
+        adc_setup.push("ADC123_COMMON->CCR = 1u << ADC_CCR_ADCPRE_Pos; /* ADCCLK = PCLK2 / 4 (at most 36 MHz) */".into());
+        if smpr1 != 0 {
+            adc_setup.push(format!("ADC1->SMPR1 = 0x{smpr1:08X}u; /* 84-cycle sampling */"));
+        }
+        if smpr2 != 0 {
+            adc_setup.push(format!("ADC1->SMPR2 = 0x{smpr2:08X}u; /* 84-cycle sampling */"));
+        }
+        adc_setup.push("ADC1->SQR1 = 0u; /* one regular conversion (L = 0) */".into());
+        adc_setup.push("ADC1->CR2 = ADC_CR2_ADON; /* on, right-aligned, single conversion */".into());
+    }
+
+    let mut writes = Vec::new();
+    let mut tim1_setup = Vec::new();
+    let mut timer1: Option<(f64, UpTiming)> = None;
+    let mut channels: Vec<u32> = Vec::new();
+    for br in &prog.bridges {
+        let err = |m: String| CodegenError::at_block(&br.origin.id, br.origin.line, m);
+        let t = info.timing(br.pwm_frequency).map_err(err)?;
+        if let Some((f, _)) = timer1 {
+            if f != br.pwm_frequency {
+                return Err(err(format!("TIM1 makes one PWM frequency: every hbridge must use {}", frequency(f))));
+            }
+        }
+        timer1 = Some((br.pwm_frequency, t));
+        let ch = STM32F4_TIM1_PINS.iter().find(|(p, _)| *p == br.pin_enable).map(|(_, c)| *c).ok_or_else(|| {
+            err(format!("`{}`: the duty must be on a TIM1 channel pin", br.pin_enable.escape_debug())).with_help(
+                "use PE9 (TIM1_CH1), PE11, PE13, PE14 or PA8..PA11; on the Discovery PA9..PA11 are taken by USB",
+            )
+        })?;
+        if channels.contains(&ch) {
+            return Err(err(format!("TIM1_CH{ch} is used twice")));
+        }
+        channels.push(ch);
+        let mut pins = Vec::new();
+        for p in [&br.pin_a, &br.pin_b, &br.pin_enable] {
+            let g = gpio(p).ok_or_else(|| err(format!("`{}` is not an STM32F407 pin (PA0..PE15)", p.escape_debug())))?;
+            if used.contains(&g) || (g.port == 'A' && (g.bit == 13 || g.bit == 14)) {
+                return Err(err(format!("{p} is taken (used twice, or PA13/PA14 of the SWD debugger)")));
+            }
+            used.push(g);
+            port_on(g, &mut ahb1);
+            pins.push(g);
+        }
+        for (g, what) in [(pins[0], "forward"), (pins[1], "reverse")] {
+            pins_setup.push(format!("GPIO{}->BSRR = 1u << {}u; /* {g}: low ({what} off) */", g.port, g.bit + 16));
+            pins_setup.push(format!(
+                "GPIO{p}->MODER = (GPIO{p}->MODER & ~(3u << {s}u)) | (1u << {s}u); /* {g}: output */",
+                p = g.port,
+                s = 2 * g.bit
+            ));
+        }
+        let e = pins[2];
+        let (afr, shift) = (e.bit / 8, 4 * (e.bit % 8));
+        pins_setup.push(format!(
+            "GPIO{p}->AFR[{afr}] = (GPIO{p}->AFR[{afr}] & ~(0xFu << {shift}u)) | (1u << {shift}u); /* {e}: AF1 = TIM1_CH{ch} */",
+            p = e.port
+        ));
+        pins_setup.push(format!(
+            "GPIO{p}->MODER = (GPIO{p}->MODER & ~(3u << {s}u)) | (2u << {s}u); /* {e}: alternate function */",
+            p = e.port,
+            s = 2 * e.bit
+        ));
+        let ccmr = if ch <= 2 { 1 } else { 2 };
+        tim1_setup.push(format!("TIM1->CCR{ch} = 0u;"));
+        tim1_setup.push(format!(
+            "TIM1->CCMR{ccmr} |= (6u << TIM_CCMR{ccmr}_OC{ch}M_Pos) | TIM_CCMR{ccmr}_OC{ch}PE; /* CH{ch}: PWM mode 1, preload */"
+        ));
+        tim1_setup.push(format!("TIM1->CCER |= TIM_CCER_CC{ch}E;"));
+
+        let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
+        let dir = [(pins[0], out(br.a), "forward"), (pins[1], out(br.b), "reverse")];
+        writes.push(format!(
+            "/* {}: the direction pin turning off is released before the other is set (BSRR writes are atomic), so {} and {} are never on together */",
+            br.origin.id, pins[0], pins[1]
+        ));
+        for (g, o, what) in &dir {
+            writes.push(format!("if (!{o}) {{ GPIO{}->BSRR = 1u << {}u; }} /* {g}: {what} off */", g.port, g.bit + 16));
+        }
+        for (g, o, what) in &dir {
+            writes.push(format!("if ({o}) {{ GPIO{}->BSRR = 1u << {}u; }} /* {g}: {what} */", g.port, g.bit));
+        }
+        writes.push(format!("TIM1->CCR{ch} = {}; /* {}: duty, TIM1_CH{ch} */", out(br.duty), br.pin_enable));
+        facts.push(format!(
+            "PWM: {}: {} forward, {} reverse (GPIO outputs), duty on {} = TIM1_CH{ch} (AF1), CCR{ch} = counts",
+            br.origin.id, br.pin_a, br.pin_b, br.pin_enable
+        ));
+    }
+    if let Some((f, t)) = timer1 {
+        apb2.insert(0, "RCC_APB2ENR_TIM1EN");
+        let clk = info.pwm_clock().map_err(CodegenError::invalid)?;
+        let mut tim1 = vec![
+            format!("TIM1->PSC = {}u; /* {} / {} */", t.divider - 1, frequency(clk), t.divider),
+            format!("TIM1->ARR = {}u; /* {} counts: {:.3} Hz */", t.counts - 1, t.counts, t.actual_hz),
+        ];
+        tim1.extend(tim1_setup);
+        tim1.push("TIM1->BDTR = TIM_BDTR_MOE; /* advanced timer: main output enable */".into());
+        tim1.push("TIM1->EGR = TIM_EGR_UG; /* load PSC and ARR */".into());
+        tim1.push("TIM1->CR1 = TIM_CR1_ARPE | TIM_CR1_CEN; /* up-counting, ARR preloaded */".into());
+        tim1_setup = tim1;
+        facts.push(format!(
+            "TIM1: {} (APB2 timer clock, 2 x PCLK2) / (PSC {} + 1) / (ARR {} + 1) = {:.3} Hz for {} ({:+.0} ppm); duty resolution 1/{}",
+            frequency(clk),
+            t.divider - 1,
+            t.counts - 1,
+            t.actual_hz,
+            frequency(f),
+            t.error_ppm(f),
+            t.counts
+        ));
+    }
+
+    let mut setup = Vec::new();
+    if !ahb1.is_empty() {
+        setup.push(format!("RCC->AHB1ENR |= {};", ahb1.join(" | ")));
+    }
+    setup.push("RCC->APB1ENR |= RCC_APB1ENR_TIM6EN;".to_string());
+    if !apb2.is_empty() {
+        setup.push(format!("RCC->APB2ENR |= {};", rcc_bits(&apb2)));
+    }
+    setup.push("(void)RCC->APB2ENR; /* the clocks are on two AHB cycles after the write (ST errata) */".into());
+    setup.extend(pins_setup);
+    setup.extend(adc_setup);
+    setup.extend(tim1_setup);
+    setup.push(format!("TIM6->PSC = {}u;", st.psc));
+    setup.push(format!("TIM6->ARR = {}u;", st.arr));
+    setup.push("TIM6->EGR = TIM_EGR_UG; /* load PSC */".into());
+    setup.push("TIM6->SR = 0u;".into());
+    setup.push("TIM6->DIER = TIM_DIER_UIE;".into());
+    setup.push("NVIC->ISER[TIM6_DAC_IRQn / 32] = 1u << (TIM6_DAC_IRQn % 32);".into());
+    let start = vec!["TIM6->CR1 = TIM_CR1_CEN; /* the first step one period from now */".to_string()];
+
+    let mut banner = vec![
+        format!(" main.c - STM32F407 firmware of `{name}`, generated by rip {}.", meta.version),
+        " Board: STM32F407G-DISC1 (Discovery), 8 MHz HSE crystal.".to_string(),
+        String::new(),
+        format!(" Model: {} (sha256 {})", comment(&prog.file, 90), meta.sha256),
+        String::new(),
+    ];
+    banner.extend(facts.iter().map(|f| format!(" {}", comment(f, 200))));
+    let main = MainC {
+        banner,
+        name,
+        has_adc: !prog.sensors.is_empty(),
+        setup,
+        start,
+        reads,
+        writes,
+        has_params: !prog.tunables.is_empty(),
+    };
+    let make = Makefile {
+        name,
+        version: meta.version,
+        arch_flags: ARCH_FLAGS.join(" "),
+        cflags: CFLAGS.join(" "),
+        ldflags: LDFLAGS.join(" "),
+    };
+    let readme = Readme {
+        name,
+        title: comment(prog.description.as_deref().unwrap_or(name), 120),
+        version: meta.version,
+        file: comment(&prog.file, 90),
+        sha256: &meta.sha256,
+        facts: facts.iter().map(|f| comment(f, 200)).collect(),
+    };
+    let mut files = vec![Marked { path: "main.c".into(), text: render(main.render()) }];
+    files.extend(board_files(target, meta.version)?);
+    files.extend([
+        Marked { path: "rip_pil.c".into(), text: super::pil_source(prog, meta) },
+        Marked { path: "rip_pil_port.h".into(), text: PIL_PORT_H.to_string() },
+        Marked { path: "Makefile".into(), text: render(make.render()) },
+        Marked { path: "README.md".into(), text: render(readme.render()) },
+    ]);
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ten_ms_on_tim6_is_exact() {
+        let t = step_timer(84e6, 0.01).unwrap();
+        assert_eq!((t.psc, t.arr), (13, 59999));
+        assert_eq!(t.actual, 0.01);
+        assert!(step_timer(84e6, 1.0 / 84e6).is_err());
+        assert!(step_timer(84e6, 100.0).is_err());
+    }
+
+    #[test]
+    fn channels_and_pins_parse_both_ways() {
+        assert_eq!(adc_channel("ADC1_IN1"), Some((1, Gpio { port: 'A', bit: 1 })));
+        assert_eq!(adc_channel("PC5"), Some((15, Gpio { port: 'C', bit: 5 })));
+        assert_eq!(adc_channel("PB1"), Some((9, Gpio { port: 'B', bit: 1 })));
+        for bad in ["ADC1_IN16", "ADC1_IN01", "PD0", "PA", "ADC0"] {
+            assert_eq!(adc_channel(bad), None, "{bad}");
+        }
+        assert_eq!(gpio("PE15"), Some(Gpio { port: 'E', bit: 15 }));
+        assert_eq!(gpio("PF1"), None);
+        assert_eq!(gpio("PE16"), None);
+    }
+}
