@@ -1,4 +1,4 @@
-//! `rip pil MODEL --target cortex-m4|atmega328p [--scenario NAME] [--duration T] [--out DIR] [--json]`:
+//! `rip pil MODEL --target cortex-m4|stm32f4|atmega328p [--scenario NAME] [--duration T] [--out DIR] [--json]`:
 //! the generated controller cross-compiled and run on an emulated chip, in closed loop with the
 //! plant, compared with SIL and MIL on the same inputs.
 
@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 pub fn run(args: &PilArgs) -> Exit {
     let Some(chip) = Chip::from_target(&args.target) else {
         let message = format!(
-            "`rip pil` runs on an emulated chip: --target cortex-m4 or atmega328p, not `{}`",
+            "`rip pil` runs on an emulated chip: --target cortex-m4, stm32f4 or atmega328p, not `{}`",
             args.target.escape_debug()
         );
         super::json_error(args.json, &message);
@@ -118,7 +118,7 @@ fn to_json(r: &PilRun, verdicts: &Verdicts, period: f64) -> serde_json::Value {
         "metrics": row.metrics,
         "requirements": row.requirements,
         "cycles_meaning": match r.chip {
-            Chip::CortexM4 => "instructions executed by NAME_step (QEMU -icount, read through SysTick)",
+            Chip::CortexM4 | Chip::Stm32f4 => "instructions executed by NAME_step (QEMU -icount, read through SysTick)",
             Chip::Atmega328p => "CPU cycles of NAME_step, exact (simavr), bracket included (2 cycles)",
         },
         "text_bytes": r.core.text,

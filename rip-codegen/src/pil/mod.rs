@@ -4,7 +4,7 @@
 //! [`build`] writes the core of a model, lowered for the chip (its PWM period), with the chip's
 //! PIL main (`rip_pil.c`, see [`crate::target::pil_source`]) and compiles it with the flags of
 //! the generated Makefile. [`Link`] starts the emulator — QEMU `mps2-an386` for the Cortex-M4F,
-//! simavr's ATmega328P through `rip_simavr_host` — and speaks the frames over its UART, one
+//! QEMU `netduinoplus2` (an STM32F405) for the STM32F4, simavr's ATmega328P through `rip_simavr_host` — and speaks the frames over its UART, one
 //! line per period. [`PilController`] puts the link behind [`Controller`], so
 //! [`rip_model::sim::simulate`] runs the real firmware against the plant; [`run`] does that for
 //! a scenario and compares the recorded steps with SIL ([`crate::eval`], the step program in f32)
@@ -18,6 +18,8 @@
 //!   `instructions = round(ticks · 40 / 128)`, exact to the instruction. QEMU does not model the
 //!   M4's pipeline, so this is not clock cycles: a real M4 takes ≥ 1 cycle per instruction, more
 //!   for loads, taken branches, VDIV.F32 (14) and flash wait states.
+//! - **stm32f4**: the same count on `netduinoplus2`, whose SysTick runs at the 168 MHz HCLK
+//!   (5.95 ns a tick): `instructions = round(ticks · 5.95 / 128)`.
 //!
 //! Both are deterministic: the same run gives the same figures.
 
@@ -29,7 +31,7 @@ use crate::backend::{self, Meta};
 use crate::error::CodegenError;
 use crate::private;
 use crate::program::Program;
-use crate::target::{self, atmega328p, cortex_m4};
+use crate::target::{self, atmega328p, cortex_m4, stm32f4};
 use crate::tools::{self, Tool};
 use crate::{lower, sha256_hex, trace};
 use rip_model::ir::{Model, Scenario};
@@ -45,8 +47,6 @@ use std::time::Instant;
 
 /// QEMU's `-icount` shift: each instruction advances virtual time by 2^7 ns.
 pub const ICOUNT_SHIFT: u32 = 7;
-/// SysTick's tick on mps2-an386, ns (25 MHz).
-const SYSTICK_NS: f64 = 40.0;
 
 /// An emulated chip.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,17 +55,20 @@ pub enum Chip {
     CortexM4,
     /// ATmega328P on simavr.
     Atmega328p,
+    /// STM32F407 firmware on QEMU `netduinoplus2` (STM32F405, the same peripheral map).
+    Stm32f4,
 }
 
 impl Chip {
-    /// Both chips.
-    pub const ALL: [Chip; 2] = [Chip::CortexM4, Chip::Atmega328p];
+    /// Every chip.
+    pub const ALL: [Chip; 3] = [Chip::CortexM4, Chip::Atmega328p, Chip::Stm32f4];
 
-    /// The chip of target `name` (`cortex-m4`, `atmega328p`).
+    /// The chip of target `name` (`cortex-m4`, `atmega328p`, `stm32f4`).
     pub fn from_target(name: &str) -> Option<Chip> {
         match name {
             "cortex-m4" => Some(Chip::CortexM4),
             "atmega328p" => Some(Chip::Atmega328p),
+            "stm32f4" => Some(Chip::Stm32f4),
             _ => None,
         }
     }
@@ -75,6 +78,7 @@ impl Chip {
         match self {
             Chip::CortexM4 => "cortex-m4",
             Chip::Atmega328p => "atmega328p",
+            Chip::Stm32f4 => "stm32f4",
         }
     }
 
@@ -86,7 +90,7 @@ impl Chip {
     /// The external tools a PIL run needs, in the order they are used.
     pub fn tools(self) -> &'static [Tool] {
         match self {
-            Chip::CortexM4 => &[tools::ARM_GCC, tools::ARM_SIZE, tools::QEMU_ARM],
+            Chip::CortexM4 | Chip::Stm32f4 => &[tools::ARM_GCC, tools::ARM_SIZE, tools::QEMU_ARM],
             Chip::Atmega328p => &[tools::AVR_GCC, tools::AVR_SIZE, tools::GCC, tools::LIBSIMAVR],
         }
     }
@@ -100,7 +104,18 @@ impl Chip {
         match self {
             Chip::CortexM4 => (cortex_m4::ARCH_FLAGS, cortex_m4::CFLAGS, cortex_m4::LDFLAGS),
             Chip::Atmega328p => (atmega328p::ARCH_FLAGS, atmega328p::CFLAGS, atmega328p::LDFLAGS),
+            Chip::Stm32f4 => (stm32f4::ARCH_FLAGS, stm32f4::CFLAGS, stm32f4::LDFLAGS),
         }
+    }
+
+    /// True where the firmware sends SysTick ticks that rip turns into instructions (QEMU).
+    pub fn counts_instructions(self) -> bool {
+        matches!(self, Chip::CortexM4 | Chip::Stm32f4)
+    }
+
+    /// Nanoseconds per SysTick tick on the QEMU boards: the processor clock's period.
+    fn tick_ns(self) -> f64 {
+        1e9 / self.target().cpu.clock_hz as f64
     }
 
     fn compiler(self) -> Tool {
@@ -228,7 +243,8 @@ pub fn compile(chip: Chip, dir: &Path, sources: &[&str], out: &str, link: bool) 
 }
 
 /// The files of the PIL build of `model` for `chip`: the core lowered for the chip and its PIL
-/// main, port header and (Cortex-M4) start-up and memory map. Unlike `rip gen`, the model's
+/// main, port header and (Cortex-M4, STM32F4) start-up and memory map (and the STM32F4's clock
+/// set-up and register header: the PIL build runs the clock tree as the board does). Unlike `rip gen`, the model's
 /// channel and pin names are not checked against the chip: the PIL build reads no peripheral.
 pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, Vec<(String, String)>), CodegenError> {
     let target = chip.target();
@@ -254,6 +270,10 @@ pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, 
             {
                 marked.push(trace::Marked { path: path.into(), text: text.into() });
             }
+        }
+        Chip::Stm32f4 => {
+            marked.push(trace::Marked { path: "rip_pil_port.h".into(), text: stm32f4::PIL_PORT_H.into() });
+            marked.extend(stm32f4::board_files(target, meta.version)?);
         }
     }
     let header = trace::TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target };
@@ -285,13 +305,16 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
     }
     compile(chip, dir, &[&core_c], &core_o, false)?;
     let mut sources = vec!["rip_pil.c"];
-    if chip == Chip::CortexM4 {
-        sources.push("startup.c");
+    match chip {
+        Chip::CortexM4 => sources.push("startup.c"),
+        // The emulator switch of rip_clock.c: QEMU never sets the RCC's ready flags.
+        Chip::Stm32f4 => sources.extend([stm32f4::PIL_DEFINE, "rip_clock.c", "startup.c"]),
+        Chip::Atmega328p => {}
     }
     sources.push(&core_o);
     compile(chip, dir, &sources, "firmware-pil.elf", true)?;
     let host = match chip {
-        Chip::CortexM4 => None,
+        Chip::CortexM4 | Chip::Stm32f4 => None,
         Chip::Atmega328p => {
             run_tool(tools::GCC, dir, &["-O2", "rip_simavr_host.c", "-lsimavr", "-o", "rip_simavr_host"])?;
             Some(dir.join("rip_simavr_host"))
@@ -327,10 +350,12 @@ impl Link {
     /// Starts the emulator on `fw` and waits for the firmware's hello.
     pub fn start(fw: &Firmware) -> Result<Link, PilError> {
         let mut cmd = match fw.chip {
-            Chip::CortexM4 => {
+            Chip::CortexM4 | Chip::Stm32f4 => {
                 let qemu = tools::QEMU_ARM.find().ok_or(PilError::ToolMissing(tools::QEMU_ARM))?;
                 let mut c = Command::new(qemu);
-                c.args(["-M", "mps2-an386", "-display", "none", "-monitor", "none", "-serial", "stdio"])
+                // netduinoplus2 connects its first serial port to USART1.
+                let board = if fw.chip == Chip::Stm32f4 { "netduinoplus2" } else { "mps2-an386" };
+                c.args(["-M", board, "-display", "none", "-monitor", "none", "-serial", "stdio"])
                     .arg("-icount")
                     .arg(format!("shift={ICOUNT_SHIFT}"))
                     .arg("-kernel")
@@ -440,9 +465,10 @@ impl Link {
             return Err(PilError::Link(format!("expected {} outputs and the cycles, got {fields:?}", self.outputs)));
         }
         let raw_cycles = fields[self.outputs];
-        let cycles = match self.chip {
-            Chip::CortexM4 => (raw_cycles as f64 * SYSTICK_NS / f64::from(1u32 << ICOUNT_SHIFT)).round() as u64,
-            Chip::Atmega328p => raw_cycles,
+        let cycles = if self.chip.counts_instructions() {
+            (raw_cycles as f64 * self.chip.tick_ns() / f64::from(1u32 << ICOUNT_SHIFT)).round() as u64
+        } else {
+            raw_cycles
         };
         Ok((fields[..self.outputs].iter().map(|&v| v as i64).collect(), cycles))
     }
@@ -607,7 +633,7 @@ pub struct PilRun {
     pub stack_bytes: u64,
     /// Against SIL and MIL on the same inputs.
     pub deviation: Deviation,
-    /// The equivalence verdict: bit-identical to SIL on the Cortex-M4F; within the tolerance of
+    /// The equivalence verdict: bit-identical to SIL on the Cortex-M4F (both boards); within the tolerance of
     /// MIL on the ATmega328P.
     pub equivalence: Verdict,
     /// The closed-loop trace.
@@ -642,7 +668,7 @@ pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, d
     let records = std::mem::take(&mut ctl.records);
     let deviation = compare(model, &fw.program, &records).map_err(PilError::Link)?;
     let equivalence = match chip {
-        Chip::CortexM4 => Verdict::check(deviation.sil_steps_differing == 0, || {
+        Chip::CortexM4 | Chip::Stm32f4 => Verdict::check(deviation.sil_steps_differing == 0, || {
             format!(
                 "{} of {} steps differ from SIL, first at step {}",
                 deviation.sil_steps_differing,
@@ -725,10 +751,7 @@ impl PilRun {
             chip: self.chip.name().to_string(),
             scenario: self.scenario.clone(),
             steps: self.steps,
-            cycles_unit: match self.chip {
-                Chip::CortexM4 => "instructions",
-                Chip::Atmega328p => "cycles",
-            },
+            cycles_unit: if self.chip.counts_instructions() { "instructions" } else { "cycles" },
             cycles: [self.cycles.min, self.cycles.median, self.cycles.max],
             clock_hz,
             period_share: [self.cycles.median as f64 / budget, self.cycles.max as f64 / budget],
