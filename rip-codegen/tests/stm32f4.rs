@@ -1,0 +1,417 @@
+//! The STM32F4 target against ST's documents: every base address, register offset, bit field
+//! and interrupt number of its register table (rip_codegen::target::stm32f4::regs) against a
+//! table of facts from RM0090 (STM32F405/415, 407/417, 427/437, 429/439 reference manual,
+//! Rev 19) and PM0214 (Cortex-M4 programming manual) written out here, apart from the table; the
+//! printed header against the table (a C probe of static assertions); and the generated
+//! firmware's clock and timer registers decoded back, independently of the generator's clock
+//! model, into the PWM frequency and the control period the model asks for.
+
+mod common;
+
+use rip_codegen::target::stm32f4::{self, regs};
+use rip_codegen::tools;
+use rip_model::ir::BlockKind;
+use std::fmt::Write as _;
+use std::process::Command;
+
+/// (instance, base). RM0090 §2.3, Table 1 "STM32F4xx register boundary addresses"; the core
+/// peripherals from PM0214 §4.1 (Table 36, "Core peripheral register regions").
+const BASES: &[(&str, u32)] = &[
+    ("TIM6", 0x4000_1000),
+    ("USART2", 0x4000_4400),
+    ("PWR", 0x4000_7000),
+    ("TIM1", 0x4001_0000),
+    ("USART1", 0x4001_1000),
+    ("ADC1", 0x4001_2000),
+    // §13.13.18: the common registers sit at ADC1 + 0x300.
+    ("ADC123_COMMON", 0x4001_2300),
+    ("GPIOA", 0x4002_0000),
+    ("GPIOB", 0x4002_0400),
+    ("GPIOC", 0x4002_0800),
+    ("GPIOD", 0x4002_0C00),
+    ("GPIOE", 0x4002_1000),
+    ("RCC", 0x4002_3800),
+    ("FLASH", 0x4002_3C00),
+    ("SysTick", 0xE000_E010),
+    ("NVIC", 0xE000_E100),
+    ("SCB", 0xE000_ED00),
+];
+
+/// (block type, register, offset).
+const OFFSETS: &[(&str, &str, u32)] = &[
+    // RM0090 §6.3.27, Table 34 "RCC register map and reset values".
+    ("RCC_TypeDef", "CR", 0x00),
+    ("RCC_TypeDef", "PLLCFGR", 0x04),
+    ("RCC_TypeDef", "CFGR", 0x08),
+    ("RCC_TypeDef", "CIR", 0x0C),
+    ("RCC_TypeDef", "AHB1RSTR", 0x10),
+    ("RCC_TypeDef", "AHB2RSTR", 0x14),
+    ("RCC_TypeDef", "AHB3RSTR", 0x18),
+    ("RCC_TypeDef", "APB1RSTR", 0x20),
+    ("RCC_TypeDef", "APB2RSTR", 0x24),
+    ("RCC_TypeDef", "AHB1ENR", 0x30),
+    ("RCC_TypeDef", "AHB2ENR", 0x34),
+    ("RCC_TypeDef", "AHB3ENR", 0x38),
+    ("RCC_TypeDef", "APB1ENR", 0x40),
+    ("RCC_TypeDef", "APB2ENR", 0x44),
+    // RM0090 §3.9.8 "Flash interface register map".
+    ("FLASH_TypeDef", "ACR", 0x00),
+    ("FLASH_TypeDef", "KEYR", 0x04),
+    ("FLASH_TypeDef", "OPTKEYR", 0x08),
+    ("FLASH_TypeDef", "SR", 0x0C),
+    ("FLASH_TypeDef", "CR", 0x10),
+    ("FLASH_TypeDef", "OPTCR", 0x14),
+    // RM0090 §5.5, "PWR register map" (STM32F405xx/07xx).
+    ("PWR_TypeDef", "CR", 0x00),
+    ("PWR_TypeDef", "CSR", 0x04),
+    // RM0090 §8.4.11, "GPIO register map".
+    ("GPIO_TypeDef", "MODER", 0x00),
+    ("GPIO_TypeDef", "OTYPER", 0x04),
+    ("GPIO_TypeDef", "OSPEEDR", 0x08),
+    ("GPIO_TypeDef", "PUPDR", 0x0C),
+    ("GPIO_TypeDef", "IDR", 0x10),
+    ("GPIO_TypeDef", "ODR", 0x14),
+    ("GPIO_TypeDef", "BSRR", 0x18),
+    ("GPIO_TypeDef", "LCKR", 0x1C),
+    ("GPIO_TypeDef", "AFR", 0x20), // AFRL; AFRH at 0x24
+    // RM0090 §17.4.21, "TIM1 and TIM8 register map" (TIM6 has the subset of §20.4.9 at the same offsets).
+    ("TIM_TypeDef", "CR1", 0x00),
+    ("TIM_TypeDef", "CR2", 0x04),
+    ("TIM_TypeDef", "SMCR", 0x08),
+    ("TIM_TypeDef", "DIER", 0x0C),
+    ("TIM_TypeDef", "SR", 0x10),
+    ("TIM_TypeDef", "EGR", 0x14),
+    ("TIM_TypeDef", "CCMR1", 0x18),
+    ("TIM_TypeDef", "CCMR2", 0x1C),
+    ("TIM_TypeDef", "CCER", 0x20),
+    ("TIM_TypeDef", "CNT", 0x24),
+    ("TIM_TypeDef", "PSC", 0x28),
+    ("TIM_TypeDef", "ARR", 0x2C),
+    ("TIM_TypeDef", "RCR", 0x30),
+    ("TIM_TypeDef", "CCR1", 0x34),
+    ("TIM_TypeDef", "CCR2", 0x38),
+    ("TIM_TypeDef", "CCR3", 0x3C),
+    ("TIM_TypeDef", "CCR4", 0x40),
+    ("TIM_TypeDef", "BDTR", 0x44),
+    ("TIM_TypeDef", "DCR", 0x48),
+    ("TIM_TypeDef", "DMAR", 0x4C),
+    // RM0090 §13.13.18, "ADC register map" (Table 71).
+    ("ADC_TypeDef", "SR", 0x00),
+    ("ADC_TypeDef", "CR1", 0x04),
+    ("ADC_TypeDef", "CR2", 0x08),
+    ("ADC_TypeDef", "SMPR1", 0x0C),
+    ("ADC_TypeDef", "SMPR2", 0x10),
+    ("ADC_TypeDef", "JOFR1", 0x14),
+    ("ADC_TypeDef", "JOFR2", 0x18),
+    ("ADC_TypeDef", "JOFR3", 0x1C),
+    ("ADC_TypeDef", "JOFR4", 0x20),
+    ("ADC_TypeDef", "HTR", 0x24),
+    ("ADC_TypeDef", "LTR", 0x28),
+    ("ADC_TypeDef", "SQR1", 0x2C),
+    ("ADC_TypeDef", "SQR2", 0x30),
+    ("ADC_TypeDef", "SQR3", 0x34),
+    ("ADC_TypeDef", "JSQR", 0x38),
+    ("ADC_TypeDef", "JDR1", 0x3C),
+    ("ADC_TypeDef", "JDR2", 0x40),
+    ("ADC_TypeDef", "JDR3", 0x44),
+    ("ADC_TypeDef", "JDR4", 0x48),
+    ("ADC_TypeDef", "DR", 0x4C),
+    ("ADC_Common_TypeDef", "CSR", 0x00),
+    ("ADC_Common_TypeDef", "CCR", 0x04),
+    ("ADC_Common_TypeDef", "CDR", 0x08),
+    // RM0090 §30.6.8, "USART register map".
+    ("USART_TypeDef", "SR", 0x00),
+    ("USART_TypeDef", "DR", 0x04),
+    ("USART_TypeDef", "BRR", 0x08),
+    ("USART_TypeDef", "CR1", 0x0C),
+    ("USART_TypeDef", "CR2", 0x10),
+    ("USART_TypeDef", "CR3", 0x14),
+    ("USART_TypeDef", "GTPR", 0x18),
+    // PM0214 §4.5, Table 54 "SysTick register summary" (from 0xE000E010).
+    ("SysTick_Type", "CTRL", 0x00),
+    ("SysTick_Type", "LOAD", 0x04),
+    ("SysTick_Type", "VAL", 0x08),
+    ("SysTick_Type", "CALIB", 0x0C),
+    // PM0214 §4.3, Table 39 "NVIC register summary" (from 0xE000E100).
+    ("NVIC_Type", "ISER", 0x000),
+    ("NVIC_Type", "ICER", 0x080),
+    ("NVIC_Type", "ISPR", 0x100),
+    ("NVIC_Type", "ICPR", 0x180),
+    // PM0214 §4.4, Table 49 "Summary of the system control block registers" (from 0xE000ED00),
+    // and §4.6.1 CPACR at 0xE000ED88.
+    ("SCB_Type", "CPUID", 0x00),
+    ("SCB_Type", "ICSR", 0x04),
+    ("SCB_Type", "VTOR", 0x08),
+    ("SCB_Type", "AIRCR", 0x0C),
+    ("SCB_Type", "SCR", 0x10),
+    ("SCB_Type", "CCR", 0x14),
+    ("SCB_Type", "CPACR", 0x88),
+];
+
+/// (CMSIS macro, lsb, width), from the register descriptions of RM0090 (section given) and
+/// PM0214 §4.5.1 (SysTick CTRL), §4.6.1 (CPACR).
+const FIELDS: &[(&str, u32, u32)] = &[
+    // §6.3.1 RCC_CR
+    ("RCC_CR_HSION", 0, 1),
+    ("RCC_CR_HSIRDY", 1, 1),
+    ("RCC_CR_HSEON", 16, 1),
+    ("RCC_CR_HSERDY", 17, 1),
+    ("RCC_CR_HSEBYP", 18, 1),
+    ("RCC_CR_CSSON", 19, 1),
+    ("RCC_CR_PLLON", 24, 1),
+    ("RCC_CR_PLLRDY", 25, 1),
+    // §6.3.2 RCC_PLLCFGR
+    ("RCC_PLLCFGR_PLLM", 0, 6),
+    ("RCC_PLLCFGR_PLLN", 6, 9),
+    ("RCC_PLLCFGR_PLLP", 16, 2),
+    ("RCC_PLLCFGR_PLLSRC", 22, 1),
+    ("RCC_PLLCFGR_PLLQ", 24, 4),
+    // §6.3.3 RCC_CFGR
+    ("RCC_CFGR_SW", 0, 2),
+    ("RCC_CFGR_SWS", 2, 2),
+    ("RCC_CFGR_HPRE", 4, 4),
+    ("RCC_CFGR_PPRE1", 10, 3),
+    ("RCC_CFGR_PPRE2", 13, 3),
+    // §6.3.10 RCC_AHB1ENR, §6.3.13 RCC_APB1ENR, §6.3.14 RCC_APB2ENR
+    ("RCC_AHB1ENR_GPIOAEN", 0, 1),
+    ("RCC_AHB1ENR_GPIOBEN", 1, 1),
+    ("RCC_AHB1ENR_GPIOCEN", 2, 1),
+    ("RCC_AHB1ENR_GPIODEN", 3, 1),
+    ("RCC_AHB1ENR_GPIOEEN", 4, 1),
+    ("RCC_APB1ENR_TIM6EN", 4, 1),
+    ("RCC_APB1ENR_USART2EN", 17, 1),
+    ("RCC_APB1ENR_PWREN", 28, 1),
+    ("RCC_APB2ENR_TIM1EN", 0, 1),
+    ("RCC_APB2ENR_USART1EN", 4, 1),
+    ("RCC_APB2ENR_ADC1EN", 8, 1),
+    // §3.9.1 FLASH_ACR (LATENCY is 3 bits on the F405/407)
+    ("FLASH_ACR_LATENCY", 0, 3),
+    ("FLASH_ACR_PRFTEN", 8, 1),
+    ("FLASH_ACR_ICEN", 9, 1),
+    ("FLASH_ACR_DCEN", 10, 1),
+    // §5.4.1 PWR_CR (STM32F405xx/07xx: VOS is one bit)
+    ("PWR_CR_VOS", 14, 1),
+    // §17.4.1 TIMx_CR1, §17.4.4 DIER, §17.4.5 SR, §17.4.6 EGR, §17.4.7 CCMR1, §17.4.8 CCMR2,
+    // §17.4.9 CCER, §17.4.18 BDTR
+    ("TIM_CR1_CEN", 0, 1),
+    ("TIM_CR1_ARPE", 7, 1),
+    ("TIM_DIER_UIE", 0, 1),
+    ("TIM_SR_UIF", 0, 1),
+    ("TIM_EGR_UG", 0, 1),
+    ("TIM_CCMR1_OC1PE", 3, 1),
+    ("TIM_CCMR1_OC1M", 4, 3),
+    ("TIM_CCMR1_OC2PE", 11, 1),
+    ("TIM_CCMR1_OC2M", 12, 3),
+    ("TIM_CCMR2_OC3PE", 3, 1),
+    ("TIM_CCMR2_OC3M", 4, 3),
+    ("TIM_CCMR2_OC4PE", 11, 1),
+    ("TIM_CCMR2_OC4M", 12, 3),
+    ("TIM_CCER_CC1E", 0, 1),
+    ("TIM_CCER_CC2E", 4, 1),
+    ("TIM_CCER_CC3E", 8, 1),
+    ("TIM_CCER_CC4E", 12, 1),
+    ("TIM_BDTR_MOE", 15, 1),
+    // §13.13.1 ADC_SR, §13.13.3 ADC_CR2, §13.13.9 ADC_SQR1, §13.13.11 ADC_SQR3, §13.13.16 ADC_CCR
+    ("ADC_SR_EOC", 1, 1),
+    ("ADC_CR2_ADON", 0, 1),
+    ("ADC_CR2_ALIGN", 11, 1),
+    ("ADC_CR2_SWSTART", 30, 1),
+    ("ADC_SQR1_L", 20, 4),
+    ("ADC_SQR3_SQ1", 0, 5),
+    ("ADC_CCR_ADCPRE", 16, 2),
+    // §30.6.1 USART_SR, §30.6.4 USART_CR1
+    ("USART_SR_RXNE", 5, 1),
+    ("USART_SR_TC", 6, 1),
+    ("USART_SR_TXE", 7, 1),
+    ("USART_CR1_RE", 2, 1),
+    ("USART_CR1_TE", 3, 1),
+    ("USART_CR1_UE", 13, 1),
+    // PM0214 §4.5.1 SYST_CSR, §4.6.1 CPACR
+    ("SysTick_CTRL_ENABLE", 0, 1),
+    ("SysTick_CTRL_TICKINT", 1, 1),
+    ("SysTick_CTRL_CLKSOURCE", 2, 1),
+    ("SCB_CPACR_CP10", 20, 2),
+    ("SCB_CPACR_CP11", 22, 2),
+];
+
+/// RM0090 §12.2, Table 61 "Vector table for STM32F405xx/07xx and STM32F415xx/17xx": positions.
+const IRQS: &[(&str, u32)] = &[("TIM1_UP_TIM10_IRQn", 25), ("USART1_IRQn", 37), ("TIM6_DAC_IRQn", 54)];
+
+#[test]
+fn every_address_offset_and_field_is_rm0090s() {
+    let mut wrong = Vec::new();
+    for p in regs::PERIPHERALS {
+        match BASES.iter().find(|(n, _)| *n == p.name) {
+            Some((_, base)) if *base == p.base => {}
+            other => wrong.push(format!("{} at 0x{:08X}, RM0090: {other:?}", p.name, p.base)),
+        }
+    }
+    for b in regs::BLOCKS {
+        for &(name, offset, _) in b.registers {
+            match OFFSETS.iter().find(|(t, r, _)| *t == b.type_name && *r == name) {
+                Some((_, _, o)) if *o == offset => {}
+                other => wrong.push(format!("{}.{name} at 0x{offset:X}, RM0090: {other:?}", b.type_name)),
+            }
+        }
+    }
+    for f in regs::FIELDS {
+        match FIELDS.iter().find(|(m, _, _)| *m == f.macro_name()) {
+            Some((_, lsb, width)) if (*lsb, *width) == (f.lsb, f.width) => {}
+            other => wrong.push(format!("{} at {}+{}, RM0090: {other:?}", f.macro_name(), f.lsb, f.width)),
+        }
+    }
+    for (name, n) in regs::IRQS {
+        if !IRQS.contains(&(name, *n)) {
+            wrong.push(format!("{name} = {n}"));
+        }
+    }
+    assert!(wrong.is_empty(), "definitions that disagree with RM0090 or have no fact here: {wrong:#?}");
+    // Every fact is defined: the table does not drop what the firmware relies on.
+    assert_eq!(regs::PERIPHERALS.len(), BASES.len());
+    assert_eq!(regs::BLOCKS.iter().map(|b| b.registers.len()).sum::<usize>(), OFFSETS.len());
+    assert_eq!(regs::FIELDS.len(), FIELDS.len());
+    assert_eq!(regs::IRQS.len(), IRQS.len());
+    assert_eq!(regs::DEVICE_IRQS, 82, "RM0090 §12.1.1: 82 maskable interrupt channels on the F405/407");
+}
+
+#[test]
+fn the_printed_header_puts_every_register_where_the_table_says() {
+    let Some(cc) = tools::require_or_skip(tools::GCC) else { return };
+    let dir = rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-stm32f4-probe-")
+        .expect("a private folder")
+        .keep();
+    std::fs::write(dir.join("rip_stm32f4.h"), regs::header("test")).unwrap();
+    let mut probe = String::from("#include <stddef.h>\n#include \"rip_stm32f4.h\"\n");
+    for (i, (t, r, o)) in OFFSETS.iter().enumerate() {
+        let _ = writeln!(probe, "_Static_assert(offsetof({t}, {r}) == 0x{o:X}u, \"{t}.{r} {i}\");");
+    }
+    let _ = writeln!(probe, "_Static_assert(offsetof(GPIO_TypeDef, AFR[1]) == 0x24u, \"AFRH\");");
+    for (n, b) in BASES {
+        let _ = writeln!(probe, "_Static_assert({n}_BASE == 0x{b:08X}u, \"{n}\");");
+    }
+    for (m, lsb, w) in FIELDS {
+        let mask = (((1u64 << w) - 1) << lsb) as u32;
+        let _ = writeln!(probe, "_Static_assert({m}_Pos == {lsb}u && {m}_Msk == 0x{mask:X}u && {m} == {m}_Msk, \"{m}\");");
+    }
+    for (n, v) in IRQS {
+        let _ = writeln!(probe, "_Static_assert({n} == {v}, \"{n}\");");
+    }
+    probe.push_str("int main(void) { return (int)(sizeof(RCC_TypeDef) + (size_t)RCC * 0u) > 0 ? 0 : 1; }\n");
+    std::fs::write(dir.join("probe.c"), probe).unwrap();
+    common::run(Command::new(cc).current_dir(&dir).args(["-std=c11", "-Wall", "-Werror", "-c", "probe.c", "-o", "probe.o"]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The value written by `lhs = VALUE;` in `text` (decimal `123u` or hex `0x1Fu`).
+fn written(text: &str, lhs: &str) -> u64 {
+    let at = text.find(&format!("{lhs} = ")).unwrap_or_else(|| panic!("no `{lhs} = ` in\n{text}"));
+    let v: String = text[at + lhs.len() + 3..].chars().take_while(|c| c.is_ascii_hexdigit() || *c == 'x').collect();
+    match v.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16).unwrap(),
+        None => v.parse().unwrap(),
+    }
+}
+
+/// The `N` of `(Nu << MACRO_Pos)` in `text`.
+fn shifted(text: &str, pos: &str) -> u64 {
+    let at = text.find(&format!("u << {pos})")).unwrap_or_else(|| panic!("no `{pos}` in\n{text}"));
+    let digits: String = text[..at].chars().rev().take_while(char::is_ascii_digit).collect();
+    digits.chars().rev().collect::<String>().parse().unwrap()
+}
+
+/// What the generated registers make: (PWM Hz, control period s), decoded from the RCC, flash and
+/// timer values as RM0090 defines them.
+fn decode(files: &rip_codegen::Generated, hse: f64) -> (f64, f64) {
+    let file = |p: &str| {
+        String::from_utf8(files.files.iter().find(|f| f.path == p).unwrap_or_else(|| panic!("no {p}")).contents.clone())
+            .unwrap()
+    };
+    let (clock, main) = (file("rip_clock.c"), file("main.c"));
+    // §6.3.2 RCC_PLLCFGR: PLLM 5:0, PLLN 14:6, PLLP 17:16 (00 = /2 … 11 = /8), PLLSRC 22, PLLQ 27:24.
+    let pll = written(&clock, "RCC->PLLCFGR");
+    let (m, n, p, q) = (pll & 0x3F, (pll >> 6) & 0x1FF, 2 * (((pll >> 16) & 3) + 1), (pll >> 24) & 0xF);
+    assert_eq!((pll >> 22) & 1, 1, "PLLSRC = HSE");
+    let vin = hse / m as f64;
+    let vco = vin * n as f64;
+    assert!((1e6..=2e6).contains(&vin) && (100e6..=432e6).contains(&vco), "VCO {vin} -> {vco}");
+    assert_eq!(vco / q as f64, 48e6, "the USB clock");
+    let sysclk = vco / p as f64;
+    // §6.3.3 RCC_CFGR: HPRE 0xxx = /1, 1000 = /2 … 1011 = /16, 1100 = /64 …; PPREx 0xx = /1, 100 = /2 …
+    let hpre = shifted(&clock, "RCC_CFGR_HPRE_Pos");
+    let ahb = match hpre {
+        0..=7 => 1.0,
+        8..=11 => f64::from(1u32 << (hpre - 7)),
+        _ => f64::from(1u32 << (hpre - 6)),
+    };
+    let apb = |code: u64| if code < 4 { 1.0 } else { f64::from(1u32 << (code - 3)) };
+    let (d1, d2) = (apb(shifted(&clock, "RCC_CFGR_PPRE1_Pos")), apb(shifted(&clock, "RCC_CFGR_PPRE2_Pos")));
+    let hclk = sysclk / ahb;
+    let (pclk1, pclk2) = (hclk / d1, hclk / d2);
+    assert!(hclk <= 168e6 && pclk1 <= 42e6 && pclk2 <= 84e6, "bus limits (DS8626 §6.3.1): {hclk} {pclk1} {pclk2}");
+    // §3.5.1 Table 10, 2.7–3.6 V: one wait state per 30 MHz of HCLK.
+    let ws = shifted(&clock, "FLASH_ACR_LATENCY_Pos");
+    assert!(ws as f64 >= (hclk / 30e6).ceil() - 1.0, "{ws} wait states for {hclk} Hz");
+    let acr = clock.find("FLASH->ACR =").unwrap();
+    assert!(acr < clock.find("RCC->CFGR |= 2u << RCC_CFGR_SW_Pos").unwrap(), "wait states before the switch");
+    // §6.2: a timer clock is its APB clock if the prescaler is 1, else twice it.
+    let tim = |pclk: f64, d: f64| if d == 1.0 { pclk } else { 2.0 * pclk };
+    let f_pwm = tim(pclk2, d2) / (written(&main, "TIM1->PSC") + 1) as f64 / (written(&main, "TIM1->ARR") + 1) as f64;
+    let period = (written(&main, "TIM6->PSC") + 1) as f64 * (written(&main, "TIM6->ARR") + 1) as f64 / tim(pclk1, d1);
+    (f_pwm, period)
+}
+
+#[test]
+fn the_generated_registers_make_the_models_pwm_frequency_and_period() {
+    let (mut model, text) = common::load("paper-rip-stm32f4");
+    let target = rip_model::target::find("stm32f4").unwrap();
+    // The Discovery's X2 crystal (UM1472 §6.3.1: 8 MHz).
+    assert_eq!(target.cpu.oscillator_hz, Some(8_000_000));
+    for hz in [20e3, 100.0, 7_300.0, 33_333.0, 1e6] {
+        for b in &mut model.blocks {
+            if let BlockKind::HBridge { params, .. } = &mut b.kind {
+                params.pwm_frequency = hz;
+            }
+        }
+        let g = rip_codegen::generate(&model, text.as_bytes(), target).unwrap_or_else(|e| panic!("{hz} Hz: {e}"));
+        let (f, period) = decode(&g, 8e6);
+        assert!(((f - hz) / hz).abs() < 0.01, "{hz} Hz asked, the registers make {f} Hz");
+        assert!(((period - model.period) / model.period).abs() < 1e-9, "period {period} for {}", model.period);
+    }
+}
+
+#[test]
+fn the_target_file_states_the_clocks_the_tree_computes() {
+    let target = rip_model::target::find("stm32f4").unwrap();
+    let t = stm32f4::clock_tree(target).unwrap();
+    assert_eq!(target.cpu.clock_hz as f64, t.sysclk());
+    assert_eq!(target.pwm.as_ref().unwrap().timer_clock_hz as f64, t.tim_apb2(), "TIM1's clock");
+    assert_eq!(target.timer.as_ref().unwrap().clock_hz as f64, t.tim_apb1(), "TIM6's clock");
+    assert_eq!(stm32f4::Info::new(target).pwm_clock(), Ok(168e6));
+}
+
+#[test]
+fn the_firmware_refuses_pins_the_chip_cannot_use() {
+    let (model, text) = common::load("paper-rip-stm32f4");
+    let target = rip_model::target::find("stm32f4").unwrap();
+    let with = |f: &dyn Fn(&mut rip_model::ir::Model)| {
+        let mut m = model.clone();
+        f(&mut m);
+        rip_codegen::generate(&m, text.as_bytes(), target).map(drop).map_err(|e| e.to_string())
+    };
+    assert_eq!(with(&|_| {}), Ok(()));
+    let bridge = |edit: fn(&mut rip_model::ir::HBridgeParams)| {
+        move |m: &mut rip_model::ir::Model| {
+            for b in &mut m.blocks {
+                if let BlockKind::HBridge { params, .. } = &mut b.kind {
+                    edit(params);
+                }
+            }
+        }
+    };
+    let e = with(&bridge(|p| p.pin_enable = "PE10".into())).unwrap_err();
+    assert!(e.contains("TIM1 channel"), "{e}");
+    let e = with(&bridge(|p| p.pin_a = "PA13".into())).unwrap_err();
+    assert!(e.contains("SWD"), "{e}");
+    let e = with(&bridge(|p| p.pin_b = "PA1".into())).unwrap_err();
+    assert!(e.contains("taken"), "the ADC's pin as a direction output: {e}");
+}
