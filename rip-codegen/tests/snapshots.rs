@@ -12,9 +12,16 @@ const REGS_H: &str = "rip_f281x_regs.h";
 
 /// The emulated chips' examples, each for its own chip, and the files copied verbatim from
 /// templates/c/<target>/.
-const CHIPS: &[(&str, &str)] = &[("paper-rip-m4", "cortex-m4"), ("paper-rip-avr", "atmega328p")];
-const CHIP_VERBATIM: &[&str] =
-    &["startup.c", "mps2-an386.ld", "board.h", "board_mps2.c", "rip_pil_port.h", "rip_simavr_host.c"];
+const CHIPS: &[(&str, &str)] =
+    &[("paper-rip-m4", "cortex-m4"), ("paper-rip-avr", "atmega328p"), ("paper-rip-stm32f4", "stm32f4")];
+const CHIP_VERBATIM: &[(&str, &[&str])] = &[
+    ("cortex-m4", &["startup.c", "mps2-an386.ld", "board.h", "board_mps2.c", "rip_pil_port.h"]),
+    ("atmega328p", &["rip_pil_port.h", "rip_simavr_host.c"]),
+    ("stm32f4", &["stm32f407.ld", "rip_pil_port.h"]),
+];
+
+/// Printed from the STM32F4 register table alone, whatever the model.
+const STM32F4_REGS_H: &str = "rip_stm32f4.h";
 
 fn settings() -> insta::Settings {
     let mut s = insta::Settings::clone_current();
@@ -61,9 +68,14 @@ fn every_chip_firmware_file_matches_its_snapshot() {
     let _guard = settings().bind_to_scope();
     for (example, target) in CHIPS {
         let g = common::generate(example, target).unwrap_or_else(|e| panic!("{example} for {target}: {e}"));
+        let verbatim = CHIP_VERBATIM.iter().find(|(t, _)| t == target).map_or(&[][..], |(_, v)| v);
         for f in &g.files {
             let text = String::from_utf8(f.contents.clone()).expect("generated text is UTF-8");
-            if CHIP_VERBATIM.contains(&f.path.as_str()) {
+            if f.path == STM32F4_REGS_H {
+                insta::assert_snapshot!("stm32f4__rip_stm32f4_h", text);
+                continue;
+            }
+            if verbatim.contains(&f.path.as_str()) {
                 let template = common::root().join("templates/c").join(target).join(&f.path);
                 assert_eq!(text, std::fs::read_to_string(template).unwrap(), "{example}/{} is a copy", f.path);
                 continue;

@@ -426,11 +426,11 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         }
         let both = format!("ADC1_IN{ch} ({pin})");
         reads.push(format!("inputs.{field} = rip_adc_read({ch}u); /* {both}, 0-3.3 V */"));
+        let named = if s.channel.starts_with("ADC1_IN") { both.clone() } else { format!("{} = {both}", s.channel) };
         facts.push(format!(
-            "ADC: {} = {both}, 12-bit right-aligned, ADCCLK {} (PCLK2 / 4), 84 + 12 cycles = {} per conversion",
-            s.channel,
+            "ADC: {named}, 12-bit right-aligned, ADCCLK {} (PCLK2 / 4), 84 + 12 cycles = {:.2} us per conversion",
             frequency(tree.pclk2() / 4.0),
-            duration(96.0 / (tree.pclk2() / 4.0))
+            96.0 / (tree.pclk2() / 4.0) * 1e6
         ));
     }
     if !prog.sensors.is_empty() {
