@@ -105,6 +105,7 @@ fn model_for(target: &str) -> (Model, String) {
     let file = match target {
         "f2812" => "examples/paper-rip-tuned.toml",
         "cortex-m4" => "examples/paper-rip-m4.toml",
+        "stm32f4" => "examples/paper-rip-stm32f4.toml",
         _ => "examples/paper-rip-avr.toml",
     };
     let text = std::fs::read_to_string(file).unwrap();
@@ -123,7 +124,7 @@ fn sweep(lo: f64, hi: f64, n: usize, edges: &[f64]) -> Vec<f64> {
 
 #[test]
 fn pwm_frequencies_the_check_accepts_are_the_ones_the_generator_makes() {
-    for name in ["f2812", "cortex-m4", "atmega328p"] {
+    for name in ["f2812", "cortex-m4", "stm32f4", "atmega328p"] {
         let (mut model, text) = model_for(name);
         let t = target(name);
         let timer = hardware::pwm_timer(t, 20e3).unwrap();
@@ -153,7 +154,7 @@ fn pwm_frequencies_the_check_accepts_are_the_ones_the_generator_makes() {
 
 #[test]
 fn periods_the_check_accepts_are_the_ones_the_generator_times() {
-    for name in ["f2812", "cortex-m4", "atmega328p"] {
+    for name in ["f2812", "cortex-m4", "stm32f4", "atmega328p"] {
         let (mut model, text) = model_for(name);
         let t = target(name);
         let timer = hardware::step_timer(t, 0.01).unwrap();

@@ -1,12 +1,12 @@
-//! The Cortex-M4F firmware (QEMU `mps2-an386`, portable to an STM32F4 through the board layer).
+//! The Cortex-M4F firmware on QEMU `mps2-an386`: the pure CPU, for cycle counts (a real STM32F4
+//! is the `stm32f4` target, [`super::stm32f4`]).
 //!
 //! `startup.c` holds the vector table and the reset handler, which copies `.data`, zeroes `.bss`
 //! and enables the FPU (CPACR CP10/CP11) before `main`. `main.c` starts SysTick from the
 //! processor clock with `LOAD = f_cpu · period − 1` and runs one step per SysTick interrupt:
 //! ADC reads, `NAME_step`, PWM compare and direction writes, all through `board.h`, whose mps2
-//! implementation keeps them in memory (QEMU has no ADC or PWM) and whose comments name the
-//! STM32 registers of a port. The PWM period is an up-counting timer's: `counts = f_timer /
-//! f_pwm` (TIM1 `ARR = counts − 1` on an STM32). The direction pins are written as the Rust glue
+//! implementation keeps them in memory (QEMU has no ADC or PWM). The PWM period is an
+//! up-counting timer's at the 25 MHz board clock: `counts = f_timer / f_pwm`. The direction pins are written as the Rust glue
 //! does: the pin turning off is released first, then the other set, so the two are never on
 //! together, not even between two writes.
 
@@ -42,7 +42,7 @@ pub const CFLAGS: &[&str] = &[
 pub const LDFLAGS: &[&str] =
     &["-nostdlib", "-nostartfiles", "-T", "mps2-an386.ld", "-Wl,--gc-sections", "-lc", "-lgcc"];
 
-/// Clock dividers the PWM timer can use (an STM32's PSC takes any; powers of two suffice).
+/// Clock dividers the PWM timer can use (powers of two, as the check's).
 const DIVIDERS: &[u32] = &[1, 2, 4, 8, 16, 32, 64, 128];
 
 /// What lowering needs from the Cortex-M4: the PWM timer's period.
@@ -72,7 +72,7 @@ impl TargetInfo for Info<'_> {
             counts: t.counts,
             overridable: false,
             doc: format!(
-                "up-counting timer at {} / {}: {} counts per period (TIM1 ARR = {}) -> {:.3} Hz ({:+.0} ppm)",
+                "up-counting timer at {} / {}: {} counts per period (top = {}) -> {:.3} Hz ({:+.0} ppm)",
                 frequency(self.clock()),
                 t.divider,
                 t.counts,

@@ -4,23 +4,12 @@
  *
  * board_mps2.c implements them for QEMU's mps2-an386, which has no ADC or PWM: readings come
  * from rip_board_adc[] and the outputs land in rip_board_pwm (a debugger or test can watch
- * them). To port to an STM32F4 (e.g. STM32F407 at 168 MHz), write board_stm32.c with:
- *
- *   rip_board_init():  RCC->AHB1ENR |= GPIOAEN | GPIOBEN; RCC->APB2ENR |= ADC1EN | TIM1EN;
- *                      ADC: GPIOA->MODER analog on PA0..PA7 (ADC_IN0..7); ADC->CCR ADCPRE = /4;
- *                      ADC1->SMPR2 sample time; ADC1->CR2 = ADON.
- *                      PWM: TIM1->PSC = 0; TIM1->ARR = period - 1 (PWM period in counts, see
- *                      main.c); TIM1->CCMR1 OC1M = 110 (PWM mode 1) | OC1PE; TIM1->CCER CC1E;
- *                      TIM1->BDTR MOE; TIM1->CR1 ARPE | CEN; PA8 (TIM1_CH1) in AF1.
- *                      Direction: GPIOB->MODER outputs on the two direction pins.
- *   rip_board_adc_read(ch): ADC1->SQR3 = ch; ADC1->CR2 |= SWSTART; wait for ADC1->SR EOC;
- *                      return (uint16_t)ADC1->DR (12-bit, right-aligned).
- *   rip_board_encoder_read(ch): TIM2 (ENC0) / TIM5 (ENC1), SMCR SMS = 011 (x4), return
- *                      (int32_t)TIM2->CNT (32-bit counters on the STM32F4).
- *   rip_board_pwm_write(ch, counts): TIM1->CCR1 (CCR2.. for further channels) = counts.
- *   rip_board_pin_write(pin, level): GPIOB->BSRR = level ? (1u << pin) : (1u << (pin + 16)).
- *
- * and SystemCoreClock in main.c's SysTick reload: SysTick->LOAD = f_cpu * period - 1.
+ * them). This target measures the CPU; it is not a port to a real chip: its PWM period and
+ * SysTick reload are counted for the 25 MHz mps2 clock, and PWM1..PWM4 are no chip's pins.
+ * For an STM32F4 board generate `--target stm32f4` instead (STM32F407 Discovery, see
+ * examples/paper-rip-stm32f4.toml): its clock tree is set up from the crystal, TIM1 runs the
+ * PWM at the model's frequency on the TIM1 channel of the model's pin (PE9 = TIM1_CH1), with
+ * direction GPIOs, ADC1 and the TIM6 step interrupt, at register level.
  */
 #ifndef RIP_BOARD_H
 #define RIP_BOARD_H
