@@ -58,7 +58,7 @@ pub const TARGET: SectionSpec = SectionSpec {
             "name",
             Choice(TARGETS),
             Required,
-            "The target: `f2812`, `cortex-m4`, `atmega328p`, `c` (portable core) or `rust`.",
+            "The target: `f2812`, `cortex-m4` (QEMU mps2-an386), `stm32f4` (STM32F407 Discovery), `atmega328p`, `c` (portable core) or `rust`.",
         ),
         p(
             "watchdog",
