@@ -96,9 +96,10 @@ fn a_pil_session_records_the_telemetry_and_the_acknowledgement() {
 /// The live example for the Cortex-M4 board layer: the same model on UART0 and PWM1..PWM3.
 fn cortex_m4_model(dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(root().join(LIVE)).unwrap();
-    let text = text
-        .replace("name = \"atmega328p\"", "name = \"cortex-m4\"")
-        .replace("pin_a = \"PD7\", pin_b = \"PB0\", pin_enable = \"OC1A\"", "pin_a = \"PWM1\", pin_b = \"PWM2\", pin_enable = \"PWM3\"");
+    let text = text.replace("name = \"atmega328p\"", "name = \"cortex-m4\"").replace(
+        "pin_a = \"PD7\", pin_b = \"PB0\", pin_enable = \"OC1A\"",
+        "pin_a = \"PWM1\", pin_b = \"PWM2\", pin_enable = \"PWM3\"",
+    );
     assert!(text.contains("\"cortex-m4\"") && text.contains("\"PWM3\""), "the example changed: update this test");
     let path = dir.join("live-m4.toml");
     std::fs::write(&path, text).unwrap();
@@ -164,7 +165,8 @@ fn the_port_monitor_talks_to_the_real_firmware() {
     });
     let mut said = String::new();
     let pts = loop {
-        let line = rx.recv_timeout(std::time::Duration::from_secs(20)).unwrap_or_else(|_| panic!("QEMU named no pty: {said}"));
+        let line =
+            rx.recv_timeout(std::time::Duration::from_secs(20)).unwrap_or_else(|_| panic!("QEMU named no pty: {said}"));
         said += &line;
         if let Some(at) = line.find("/dev/pts/") {
             break line[at..].chars().take_while(|c| !c.is_whitespace()).collect::<String>();

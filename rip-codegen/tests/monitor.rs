@@ -1,4 +1,4 @@
-//! The rip link end to end on both emulators: the PIL firmware of examples/paper-rip-avr-live.toml
+//! The rip link end to end on the emulators (simavr; QEMU mps2-an386 and netduinoplus2): the PIL firmware of examples/paper-rip-avr-live.toml
 //! (its `rip_link.c`, the one `rip gen` writes) runs against the plant while the host sends it
 //! frames, good and bad, at set times.
 //!
@@ -180,6 +180,11 @@ fn monitor_on_simavr() {
 #[test]
 fn monitor_on_qemu() {
     check(Chip::CortexM4);
+}
+
+#[test]
+fn monitor_on_qemu_netduinoplus2() {
+    check(Chip::Stm32f4);
 }
 
 /// The frames the tests send are what the protocol says they are.

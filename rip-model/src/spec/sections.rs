@@ -6,7 +6,7 @@ use super::{SectionSpec, p};
 use crate::units::Dim;
 
 /// Targets rip generates code for.
-pub const TARGETS: &[&str] = &["f2812", "cortex-m4", "atmega328p", "c", "rust"];
+pub const TARGETS: &[&str] = &["f2812", "cortex-m4", "stm32f4", "atmega328p", "c", "rust"];
 
 /// The top level of a model file.
 pub const ROOT: SectionSpec = SectionSpec {
@@ -58,7 +58,7 @@ pub const TARGET: SectionSpec = SectionSpec {
             "name",
             Choice(TARGETS),
             Required,
-            "The target: `f2812`, `cortex-m4`, `atmega328p`, `c` (portable core) or `rust`.",
+            "The target: `f2812`, `cortex-m4` (QEMU mps2-an386), `stm32f4` (STM32F407 Discovery), `atmega328p`, `c` (portable core) or `rust`.",
         ),
         p(
             "watchdog",
