@@ -260,7 +260,8 @@ pub struct MonitorArgs {
     /// Baud rate [default: the model's `[target] baud`].
     #[arg(long, value_name = "N", requires = "port")]
     pub baud: Option<u32>,
-    /// Run the firmware on an emulator instead: cortex-m4 (QEMU) or atmega328p (simavr)
+    /// Run the firmware on an emulator instead: cortex-m4 (QEMU mps2-an386), stm32f4 (QEMU
+    /// netduinoplus2) or atmega328p (simavr)
     /// [default: the model's target].
     #[arg(long, value_name = "TARGET", num_args = 0..=1, default_missing_value = "")]
     pub pil: Option<String>,

@@ -145,7 +145,7 @@ fn pil_mode(args: &MonitorArgs, model: &Model, bytes: &[u8], target: &str) -> Ex
     let name = if target.is_empty() { model.target.as_ref().map_or("", |t| t.name.as_str()) } else { target };
     let Some(chip) = Chip::from_target(name) else {
         return invalid(&format!(
-            "`rip monitor --pil` runs on an emulated chip: cortex-m4 or atmega328p, not `{}`",
+            "`rip monitor --pil` runs on an emulated chip: cortex-m4, stm32f4 or atmega328p, not `{}`",
             name.escape_debug()
         ));
     };
