@@ -196,7 +196,8 @@ fn tuned(chip: Chip, seconds: Option<f64>) -> bool {
             f.name = "paper_rip_avr_tuned".into();
             (m, t.clone(), f, t)
         }
-        Chip::CortexM4 => {
+        // The reference bench runs the two chips of the loop in main(); the STM32F4 is a Cortex-M4.
+        Chip::CortexM4 | Chip::Stm32f4 => {
             let (m, t) = load("paper-rip-tuned-fixed");
             let (f, ft) = load("paper-rip-tuned");
             (m, t, f, ft)

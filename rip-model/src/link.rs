@@ -561,15 +561,13 @@ mod tests {
         #[test]
         fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
             let mut d = Decoder::new();
-            for r in d.feed(&bytes) {
-                if let Ok(p) = r {
-                    // Whatever parses re-encodes to a frame that parses to the same bytes.
-                    let wire = encode(p.seq, &p.frame);
-                    let again = Decoder::new().feed(&wire);
-                    prop_assert_eq!(again.len(), 1);
-                    let q = again[0].clone().expect("a frame rip encoded parses");
-                    prop_assert_eq!(encode(q.seq, &q.frame), wire);
-                }
+            for p in d.feed(&bytes).into_iter().flatten() {
+                // Whatever parses re-encodes to a frame that parses to the same bytes.
+                let wire = encode(p.seq, &p.frame);
+                let again = Decoder::new().feed(&wire);
+                prop_assert_eq!(again.len(), 1);
+                let q = again[0].clone().expect("a frame rip encoded parses");
+                prop_assert_eq!(encode(q.seq, &q.frame), wire);
             }
         }
 

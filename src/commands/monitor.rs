@@ -42,7 +42,7 @@ fn parse_set(layout: &Layout, text: &str) -> Result<(f64, u8, f32), String> {
     let (assign, at) = match text.rsplit_once('@') {
         Some((a, t)) => {
             let q = parse_quantity(t.trim()).map_err(|e| format!("--write {text:?}: `{t}`: {e}"))?;
-            if q.dim != Dim::TIME || !(q.si >= 0.0) {
+            if q.dim != Dim::TIME || q.si.is_nan() || q.si < 0.0 {
                 return Err(format!("--write {text:?}: `{t}` is not a time from the start (\"5 s\")"));
             }
             (a, q.si)
