@@ -12,11 +12,15 @@ const REGS_H: &str = "rip_f281x_regs.h";
 
 /// The emulated chips' examples, each for its own chip, and the files copied verbatim from
 /// templates/c/<target>/.
-const CHIPS: &[(&str, &str)] =
-    &[("paper-rip-m4", "cortex-m4"), ("paper-rip-avr", "atmega328p"), ("paper-rip-stm32f4", "stm32f4")];
+const CHIPS: &[(&str, &str)] = &[
+    ("paper-rip-m4", "cortex-m4"),
+    ("paper-rip-avr", "atmega328p"),
+    ("paper-rip-avr-live", "atmega328p"),
+    ("paper-rip-stm32f4", "stm32f4"),
+];
 const CHIP_VERBATIM: &[(&str, &[&str])] = &[
     ("cortex-m4", &["startup.c", "mps2-an386.ld", "board.h", "board_mps2.c", "rip_pil_port.h"]),
-    ("atmega328p", &["rip_pil_port.h", "rip_simavr_host.c"]),
+    ("atmega328p", &["rip_pil_port.h", "rip_simavr_host.c", "rip_link_port.h"]),
     ("stm32f4", &["stm32f407.ld", "rip_pil_port.h"]),
 ];
 

@@ -110,7 +110,8 @@ pub(crate) fn gain_unit(model: &rip_model::ir::Model, b: BlockId, g: PidGain, sc
     match g {
         PidGain::Kp => format!("{out}{per}"),
         PidGain::Ki => format!("{out}{per}/s"),
-        PidGain::Kd => format!("{out}·s{per}"),
+        // ASCII, as the model format writes units (`N m s/rad`): trace.json and `rip monitor` show it.
+        PidGain::Kd => format!("{out} s{per}"),
     }
 }
 
