@@ -4,6 +4,7 @@
 //! clocks and template sets.
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 /// One code-generation target.
@@ -31,6 +32,19 @@ pub struct TargetDesc {
     /// The serial port used for telemetry, if any.
     #[serde(default)]
     pub serial: Option<Serial>,
+    /// The board's header names for the chip's pins (the Arduino Uno's `D7`, `A0`), if any.
+    #[serde(default)]
+    pub board: Option<Board>,
+}
+
+/// A board's names for the chip's pins, accepted in models as aliases of the chip's names.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Board {
+    /// The board's short name, for messages: `Uno`.
+    pub name: String,
+    /// Header name → the chip's name (`D7` → `PD7`, `D9` → `OC1A`, `A0` → `ADC0`).
+    pub pins: BTreeMap<String, String>,
 }
 
 /// CPU word sizes and clock.
@@ -153,6 +167,58 @@ impl TargetDesc {
     }
 }
 
+impl TargetDesc {
+    /// The chip's name for `name`: itself, or what a board alias stands for.
+    pub fn resolve<'a>(&'a self, name: &'a str) -> &'a str {
+        self.board.as_ref().and_then(|b| b.pins.get(name)).map_or(name, String::as_str)
+    }
+
+    /// The board's name for the chip's pin `pin`, if it has one: `D7` for `PD7`.
+    pub fn board_name(&self, pin: &str) -> Option<&str> {
+        let b = self.board.as_ref()?;
+        b.pins.iter().find(|(_, p)| *p == pin).map(|(n, _)| n.as_str())
+    }
+
+    /// `name` for messages, both ways: "`D7` (PD7)" for an alias, "`PD7` (Uno D7)" for a chip pin
+    /// the board names, else "`PD7`".
+    pub fn show(&self, name: &str) -> String {
+        let resolved = self.resolve(name);
+        if resolved != name {
+            format!("`{name}` ({resolved})")
+        } else {
+            match (self.board_name(name), &self.board) {
+                (Some(alias), Some(b)) => format!("`{name}` ({} {alias})", b.name),
+                _ => format!("`{name}`"),
+            }
+        }
+    }
+
+    /// The chip's pin `pin` for generated comments: "PD7 (Uno D7)", or "PD7".
+    pub fn label(&self, pin: &str) -> String {
+        match (self.board_name(pin), &self.board) {
+            (Some(alias), Some(b)) => format!("{pin} ({} {alias})", b.name),
+            _ => pin.to_string(),
+        }
+    }
+
+    /// When `name` looks like one of the board's names (same letters, another number, as `D14`
+    /// or `A6`) but is none: the board's names of that kind, in order, for the help.
+    pub fn near_alias(&self, name: &str) -> Option<Vec<&str>> {
+        let b = self.board.as_ref()?;
+        if b.pins.contains_key(name) {
+            return None;
+        }
+        let stem = |n: &str| n.trim_end_matches(|c: char| c.is_ascii_digit()).to_string();
+        let s = stem(name);
+        if s.is_empty() || s.len() == name.len() {
+            return None;
+        }
+        let mut same: Vec<&str> = b.pins.keys().map(String::as_str).filter(|k| stem(k) == s).collect();
+        same.sort_by_key(|k| k[s.len()..].parse::<u32>().unwrap_or(u32::MAX));
+        (!same.is_empty()).then_some(same)
+    }
+}
+
 /// Longest channel or pin name.
 pub const NAME_MAX: usize = 32;
 
@@ -208,6 +274,32 @@ mod tests {
                 assert_eq!(super::name_problem(n), None, "{}: `{n}`", t.name);
             }
         }
+    }
+
+    #[test]
+    fn uno_names_resolve_and_show_both_ways() {
+        let avr = super::find("atmega328p").unwrap();
+        assert_eq!(avr.resolve("D7"), "PD7");
+        assert_eq!(avr.resolve("D9"), "OC1A");
+        assert_eq!(avr.resolve("A0"), "ADC0");
+        assert_eq!(avr.resolve("PD7"), "PD7");
+        assert_eq!(avr.show("D7"), "`D7` (PD7)");
+        assert_eq!(avr.show("PB0"), "`PB0` (Uno D8)");
+        assert_eq!(avr.label("OC1B"), "OC1B (Uno D10)");
+        assert_eq!(avr.near_alias("D14").unwrap().first(), Some(&"D0"));
+        assert_eq!(avr.near_alias("D14").unwrap().last(), Some(&"D13"));
+        assert_eq!(avr.near_alias("A6").unwrap().len(), 6);
+        assert_eq!(avr.near_alias("D3"), None);
+        assert_eq!(avr.near_alias("PD9"), None);
+        // Every alias names a pin the chip lists, or one of the USART's (D0, D1).
+        let pwm = avr.pwm.as_ref().unwrap();
+        for (alias, pin) in &avr.board.as_ref().unwrap().pins {
+            let listed = pwm.pins.contains(pin) || avr.adc.as_ref().unwrap().channels.contains(pin);
+            assert!(listed || matches!(pin.as_str(), "PD0" | "PD1"), "{alias} -> {pin}");
+            assert_eq!(super::name_problem(alias), None);
+        }
+        let f2812 = super::find("f2812").unwrap();
+        assert_eq!((f2812.resolve("D7"), f2812.show("PWM1")), ("D7", "`PWM1`".to_string()));
     }
 
     #[test]

@@ -11,6 +11,9 @@
 //! - **Direction**: two GPIO pins (`PD7`, `PB0`, … any free `Pxn`), written as the Rust glue
 //!   does: the pin turning off is cleared first, then the other set, each by one `cbi`/`sbi`, so
 //!   the two are never high together, not for one cycle, whether or not they share a port.
+//! - **Uno names**: a model may write the Uno's header names (`D7`, `D9`, `A0`); elaboration
+//!   resolves them to the chip's (`targets/atmega328p.toml` `[board]`), and the comments here give
+//!   both, "PD7 (Uno D7)", whichever was written.
 //! - **ADC**: AVcc reference (REFS0), right-adjusted, prescaler 128 (125 kHz, within the
 //!   datasheet's 50–200 kHz for 10 bits), one conversion per channel per step.
 
@@ -246,10 +249,10 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
             return Err(e(format!("the ATmega328P ADC has 10 bits, not {bits}")).with_help("set `bits = 10`"));
         }
         didr |= 1 << ch;
-        reads.push(format!("inputs.{field} = rip_adc_read({ch}u); /* {}, AVcc reference */", s.channel));
+        reads.push(format!("inputs.{field} = rip_adc_read({ch}u); /* {}, AVcc reference */", target.label(&s.channel)));
         facts.push(format!(
-            "ADC: {} (PC{ch}), AVcc reference (ADMUX = 0x{:02X}), right-adjusted, ADC clock 125 kHz: 13 ADC clocks = 104 us per conversion",
-            s.channel,
+            "ADC: {} on PC{ch}, AVcc reference (ADMUX = 0x{:02X}), right-adjusted, ADC clock 125 kHz: 13 ADC clocks = 104 us per conversion",
+            target.label(&s.channel),
             0x40 | ch
         ));
     }
@@ -289,7 +292,7 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
                 return Err(err(format!("{p} is taken (used twice, or PD0/PD1 of the USART)")));
             }
             used.push((g.port, g.bit));
-            setup.push(format!("DDR{} |= (uint8_t)(1u << {}); /* {p}: output */", g.port, g.bit));
+            setup.push(format!("DDR{} |= (uint8_t)(1u << {}); /* {}: output */", g.port, g.bit, target.label(p)));
             pins.push(g);
         }
         com_bits.push(com);
@@ -316,11 +319,14 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         let duty = out(br.duty);
         writes.push(format!(
             "if ({duty} == 0u) {{ TCCR1A &= (uint8_t)~(1u << {com}); }} else {{ OCR1{oc} = (uint16_t)({duty} - 1u); TCCR1A |= (uint8_t)(1u << {com}); }} /* {}: duty */",
-            br.pin_enable
+            target.label(&br.pin_enable)
         ));
         facts.push(format!(
             "PWM: {}: {} forward, {} reverse (GPIO), duty on {} (Timer1 OCR1{oc} = counts - 1; 0 disconnects the pin)",
-            br.origin.id, br.pin_a, br.pin_b, br.pin_enable
+            br.origin.id,
+            target.label(&br.pin_a),
+            target.label(&br.pin_b),
+            target.label(&br.pin_enable)
         ));
     }
     if let Some((f, t)) = timer1 {

@@ -338,9 +338,10 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
     let choice = |name: &str| f.str(name).unwrap_or_default().to_string();
     let kind = match b.kind.section.name {
         "adc" => {
-            let channel = f.str("channel")?.to_string();
+            let written = f.str("channel")?;
             let bits = f.int("bits")? as u32;
-            check_channel(cx.target, &channel, f.span_of("channel"), "adc", diags);
+            check_channel(cx.target, written, f.span_of("channel"), "adc", diags);
+            let channel = cx.target.map_or(written, |t| t.resolve(written)).to_string();
             if let Some(adc) = cx.target.and_then(|t| t.adc.as_ref()) {
                 if bits > adc.bits {
                     diags.push(
@@ -360,8 +361,9 @@ pub fn build(b: &RawBlock<'_>, cx: &BuildCx<'_>, diags: &mut Diagnostics) -> Opt
             BlockKind::Adc { channel, bits }
         }
         "encoder" => {
-            let channel = f.str("channel")?.to_string();
-            check_channel(cx.target, &channel, f.span_of("channel"), "encoder", diags);
+            let written = f.str("channel")?;
+            check_channel(cx.target, written, f.span_of("channel"), "encoder", diags);
+            let channel = cx.target.map_or(written, |t| t.resolve(written)).to_string();
             BlockKind::Encoder { channel, counts_per_rev: f.int("counts_per_rev")? as u32 }
         }
         "constant" => super::tunable::constant(b, cx, diags)?,
@@ -524,29 +526,51 @@ fn ordered(lo: f64, hi: f64, lo_name: &str, hi_name: &str, span: Span, diags: &m
     }
 }
 
-fn check_channel(target: Option<&TargetDesc>, channel: &str, span: Span, what: &str, diags: &mut Diagnostics) {
+fn check_channel(target: Option<&TargetDesc>, written: &str, span: Span, what: &str, diags: &mut Diagnostics) {
     let Some(t) = target.filter(|t| t.has_hardware()) else { return };
     let (list, what): (Vec<&str>, &str) = match what {
         "adc" => (t.adc.iter().flat_map(|a| a.channels.iter().map(String::as_str)).collect(), "ADC"),
         _ => (t.encoder.iter().flat_map(|e| e.channels.iter().map(String::as_str)).collect(), "encoder"),
     };
+    let channel = t.resolve(written);
     if !list.contains(&channel) {
         // A name that differs only in case is a typo; otherwise list what there is, since channel
         // names differ in one digit and edit distance would pick an arbitrary one.
         let help = match list.iter().find(|c| c.eq_ignore_ascii_case(channel)) {
-            Some(c) => Some(format!("did you mean `{c}`?")),
+            Some(c) => Some(format!("did you mean {}?", t.show(c))),
             None if list.is_empty() => None,
-            None => Some(format!("the {}'s {what} channels are {}", t.name, quoted_list(&list))),
+            None => Some(board_help(
+                t,
+                written,
+                &list,
+                &format!("the {}'s {what} channels are {}", t.name, quoted_list(&list)),
+            )),
         };
         diags.push(
             Diagnostic::error(
                 "unknown-channel",
                 span,
-                format!("the {} target has no {what} channel `{channel}`", t.name),
+                format!("the {} target has no {what} channel {}", t.name, t.show(written)),
             )
             .with_label(format!("not an {what} input of the {}", t.name))
             .with_help_opt(help),
         );
+    }
+}
+
+/// `chip_help`, led by the board's names of the `accepted` pins when `written` looks like one of
+/// the board's names (`D14`, `A6`).
+fn board_help(t: &TargetDesc, written: &str, accepted: &[&str], chip_help: &str) -> String {
+    match (t.near_alias(written), &t.board) {
+        (Some(names), Some(b)) => {
+            let ok: Vec<String> = names
+                .iter()
+                .filter(|n| accepted.contains(&t.resolve(n)))
+                .map(|n| format!("`{n}` ({})", t.resolve(n)))
+                .collect();
+            format!("the {}'s names for them are {}; {chip_help}", b.name, ok.join(", "))
+        }
+        _ => chip_help.to_string(),
     }
 }
 
@@ -679,26 +703,25 @@ fn build_hbridge(
     let pwm = cx.target.and_then(|t| t.pwm.as_ref());
     let mut pin = |name: &str, idx: usize| -> String {
         let given = f.str(name).map(str::to_string);
-        let pin = given
+        // A board's name (`D7`) stands for the chip's pin (`PD7`): the model keeps the chip's.
+        let resolved = given.as_deref().map(|g| cx.target.map_or(g, |t| t.resolve(g)).to_string());
+        let pin = resolved
             .clone()
             .or_else(|| pwm.map(|p| p.bridge_pins[idx].clone()))
             .unwrap_or_else(|| ["PWM1", "PWM2", "PWM4"][idx].to_string());
-        if let (Some(p), Some(_)) = (pwm, &given) {
+        if let (Some(p), Some(t), Some(written)) = (pwm, cx.target, &given) {
             if !p.pins.contains(&pin) {
                 let pins: Vec<&str> = p.pins.iter().map(String::as_str).collect();
+                let chip_help = format!("the {}'s PWM pins are {}", t.name, quoted_list(&pins));
                 diags.push(
                     Diagnostic::error(
                         "unknown-pin",
                         f.span_of(name),
-                        format!("the {} target has no PWM pin `{pin}`", cx.target.map_or("", |t| t.name.as_str())),
+                        format!("the {} target has no PWM pin {}", t.name, t.show(written)),
                     )
                     .with_help(match pins.iter().find(|p| p.eq_ignore_ascii_case(&pin)) {
-                        Some(p) => format!("did you mean `{p}`?"),
-                        None => format!(
-                            "the {}'s PWM pins are {}",
-                            cx.target.map_or("", |t| t.name.as_str()),
-                            quoted_list(&pins)
-                        ),
+                        Some(p) => format!("did you mean {}?", t.show(p)),
+                        None => board_help(t, written, &pins, &chip_help),
                     }),
                 );
             }

@@ -244,7 +244,7 @@ fn sensors(f: &Fields<'_>, model: &Model, target: Option<&TargetDesc>, diags: &m
             unreadable = true;
             continue;
         };
-        let Some(channel) = s.str("channel").map(str::to_string) else {
+        let Some(channel) = s.str("channel").map(|c| target.map_or(c, |t| t.resolve(c)).to_string()) else {
             unreadable = true;
             continue;
         };

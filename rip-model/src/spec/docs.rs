@@ -103,6 +103,24 @@ fn targets_table(s: &mut String) {
         );
     }
     s.push('\n');
+    for t in target::all() {
+        let Some(b) = &t.board else { continue };
+        // Header order (D0, D1, … D13, then A0 …), not the map's string order.
+        let mut names: Vec<(&String, &String)> = b.pins.iter().collect();
+        let key = |n: &str| {
+            let digits = n.trim_start_matches(|c: char| !c.is_ascii_digit());
+            (n.starts_with('A'), digits.parse::<u32>().unwrap_or(0))
+        };
+        names.sort_by_key(|(n, _)| key(n));
+        let pairs: Vec<String> = names.iter().map(|(n, p)| format!("`{n}` = `{p}`")).collect();
+        let _ = writeln!(
+            s,
+            "`{}` also accepts the {}'s header names, as aliases of the chip's (messages show both): {}.\n",
+            t.name,
+            b.name,
+            pairs.join(", ")
+        );
+    }
 }
 
 fn drivers_table(s: &mut String) {
