@@ -8,6 +8,7 @@ mod common;
 
 use rip_codegen::pil::{self, Chip, PilRun};
 use rip_codegen::tools;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -166,4 +167,140 @@ fn rip_pil_json_has_the_documented_keys() {
     }
     assert_eq!(v["steps"], 50);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `platformio.ini` as PlatformIO reads it, as far as the generated project uses it: `[section]`,
+/// `key = value`, indented continuation lines (one value each), `;` and `#` comments, and
+/// `extends` (the named section's keys, overridden by the section's own).
+fn ini_env(text: &str, env: &str) -> BTreeMap<String, Vec<String>> {
+    let mut sections: BTreeMap<String, BTreeMap<String, Vec<String>>> = BTreeMap::new();
+    let (mut section, mut key) = (String::new(), None::<String>);
+    for line in text.lines() {
+        let content = line.split([';', '#']).next().unwrap_or("");
+        if content.trim().is_empty() {
+            continue;
+        }
+        if line.starts_with([' ', '\t']) {
+            let k = key.clone().expect("a continuation line follows a key");
+            sections.entry(section.clone()).or_default().entry(k).or_default().push(content.trim().to_string());
+        } else if let Some(name) = content.trim().strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
+            section = name.to_string();
+        } else {
+            let (k, v) = content.split_once('=').unwrap_or_else(|| panic!("not `key = value`: {line:?}"));
+            let values = if v.trim().is_empty() { vec![] } else { vec![v.trim().to_string()] };
+            sections.entry(section.clone()).or_default().insert(k.trim().to_string(), values);
+            key = Some(k.trim().to_string());
+        }
+    }
+    let own = sections.get(env).unwrap_or_else(|| panic!("no [{env}] in platformio.ini")).clone();
+    let mut merged = match own.get("extends") {
+        Some(base) => ini_env(text, &base[0]),
+        None => BTreeMap::new(),
+    };
+    merged.extend(own);
+    merged
+}
+
+/// The `src/` files `build_src_filter` keeps: `+<*>` takes every C file, `-<name>` drops one.
+fn src_filter(filter: &str, files: &[String]) -> Vec<String> {
+    let mut kept: Vec<String> = Vec::new();
+    for rule in filter.split_whitespace() {
+        let pattern = rule[1..].strip_prefix('<').and_then(|p| p.strip_suffix('>')).expect("+<…> or -<…>");
+        let hit = |f: &String| pattern == "*" || f == pattern;
+        match &rule[..1] {
+            "+" => {
+                let new: Vec<String> = files.iter().filter(|f| hit(f) && !kept.contains(f)).cloned().collect();
+                kept.extend(new);
+            }
+            "-" => kept.retain(|f| !hit(f)),
+            _ => panic!("unknown filter rule {rule}"),
+        }
+    }
+    kept
+}
+
+/// What `board = uno` adds to every compile and link: PlatformIO's `boards/uno.json` gives
+/// `build.mcu = atmega328p` and `build.f_cpu = 16000000L`, which its bare-metal build script
+/// (platform-atmelavr `builder/frameworks/_bare.py`) passes as `-mmcu=$BOARD_MCU` and
+/// `F_CPU=$BOARD_F_CPU`. PlatformIO also puts the project's `include/` and `src/` on the path.
+fn board_flags(board: &str) -> Vec<String> {
+    assert_eq!(board, "uno", "the test knows the Uno's board manifest only");
+    ["-mmcu=atmega328p", "-DF_CPU=16000000L", "-Iinclude", "-Isrc"].map(String::from).to_vec()
+}
+
+/// A [`pil::Recipe`] for one env of the project in `dir`: the flags and files its
+/// `platformio.ini` names, split as PlatformIO splits `build_flags` (`-Wl,…` to the linker).
+fn platformio_recipe(dir: &std::path::Path, env: &str, core: &str) -> (pil::Recipe, Vec<String>) {
+    let ini = std::fs::read_to_string(dir.join("platformio.ini")).expect("platformio.ini");
+    let e = ini_env(&ini, env);
+    assert_eq!(e["platform"], ["atmelavr"]);
+    assert!(!e.contains_key("framework"), "no Arduino core in the control path: {e:?}");
+    let flags = &e["build_flags"];
+    let mut cflags = board_flags(&e["board"][0]);
+    cflags.extend(flags.iter().filter(|f| !f.starts_with("-Wl,")).cloned());
+    let ldflags: Vec<String> = flags.iter().filter(|f| f.starts_with("-Wl,")).cloned().collect();
+    let mut files: Vec<String> = std::fs::read_dir(dir.join("src"))
+        .unwrap()
+        .map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.ends_with(".c"))
+        .collect();
+    files.sort();
+    let kept = src_filter(&e["build_src_filter"][0], &files);
+    let sources: Vec<String> = kept.iter().filter(|f| *f != core).map(|f| format!("src/{f}")).collect();
+    assert!(kept.iter().any(|f| f == core), "[{env}] leaves out the core: {kept:?}");
+    let recipe = pil::Recipe {
+        cflags,
+        ldflags,
+        core: format!("src/{core}"),
+        sources,
+        host: Some("../rip_simavr_host.c".into()),
+    };
+    (recipe, kept)
+}
+
+#[test]
+fn the_platformio_project_builds_with_its_ini_flags_and_gives_the_makefiles_verdicts() {
+    let chip = Chip::Atmega328p;
+    if !tools_present(chip) {
+        return;
+    }
+    // The tuned fixed-point example: its tap scenario passes, so the verdicts compared are
+    // passes and measured metrics, not two failures.
+    let example = "paper-rip-avr-tuned-fixed";
+    let (model, text) = common::load(example);
+    let g = common::generate(example, chip.name()).expect("generates");
+    let out = common::write_temp(&g, "platformio");
+    let dir = out.join(rip_codegen::target::atmega328p::PLATFORMIO_DIR);
+    let core = format!("{}.c", g.program.name);
+
+    // The flashable firmware, env `uno`: main.c and the core, with exactly the ini's flags.
+    let (uno, kept) = platformio_recipe(&dir, "env:uno", &core);
+    assert_eq!(kept, ["main.c".to_string(), core.clone()]);
+    let flags: Vec<&str> = uno.cflags.iter().map(String::as_str).collect();
+    let ldflags: Vec<&str> = uno.ldflags.iter().map(String::as_str).collect();
+    let mut sources: Vec<&str> = uno.sources.iter().map(String::as_str).collect();
+    sources.push(&uno.core);
+    pil::compile_with(chip, &dir, &flags, &ldflags, &sources, "firmware.elf", true).unwrap_or_else(|e| panic!("{e}"));
+    // The ini carries the Makefile's flags, no fewer: the Makefile's -Werror set among them.
+    let make = std::fs::read_to_string(out.join("Makefile")).unwrap();
+    let make_cflags = make.lines().find_map(|l| l.strip_prefix("CFLAGS  = ")).expect("CFLAGS in the Makefile");
+    for f in make_cflags.split_whitespace() {
+        assert!(uno.cflags.iter().any(|g| g == f), "platformio.ini lacks the Makefile's {f}");
+    }
+
+    // The PIL build, env `uno_pil`, against the Makefile's `make pil` on the same scenario.
+    let (recipe, kept) = platformio_recipe(&dir, "env:uno_pil", &core);
+    assert!(kept.contains(&"rip_pil.c".to_string()) && !kept.contains(&"main.c".to_string()), "{kept:?}");
+    let scenario = model.scenarios.iter().find(|s| s.name == "tap").expect("a `tap` scenario").clone();
+    let fw = pil::compile_firmware(chip, &dir, g.program.clone(), &recipe).unwrap_or_else(|e| panic!("{e}"));
+    let pio = pil::run_firmware(&model, &fw, &scenario).unwrap_or_else(|e| panic!("platformio: {e}"));
+    let make_dir = work_dir("platformio-make");
+    let made = pil::run(&model, text.as_bytes(), chip, &scenario, &make_dir).unwrap_or_else(|e| panic!("make: {e}"));
+    assert_eq!(pio.behaviour, made.behaviour);
+    assert_eq!(pio.equivalence, made.equivalence);
+    assert_eq!(pio.requirements, made.requirements);
+    assert_eq!(pio.records, made.records, "the two builds run differently");
+    assert!(made.behaviour.is_pass(), "the tap scenario should pass: {:?}", made.requirements);
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&make_dir);
 }

@@ -215,7 +215,22 @@ pub fn sizes(chip: Chip, dir: &Path, file: &str) -> Result<Sizes, PilError> {
 /// `out`: objects with `-c`, else a linked ELF.
 pub fn compile(chip: Chip, dir: &Path, sources: &[&str], out: &str, link: bool) -> Result<(), PilError> {
     let (arch, cflags, ldflags) = chip.flags();
-    let mut args: Vec<&str> = arch.iter().chain(cflags).copied().collect();
+    let cflags: Vec<&str> = arch.iter().chain(cflags).copied().collect();
+    compile_with(chip, dir, &cflags, ldflags, sources, out, link)
+}
+
+/// [`compile`] with the flags given: `cflags` before the sources, `ldflags` after them when
+/// linking.
+pub fn compile_with(
+    chip: Chip,
+    dir: &Path,
+    cflags: &[&str],
+    ldflags: &[&str],
+    sources: &[&str],
+    out: &str,
+    link: bool,
+) -> Result<(), PilError> {
+    let mut args: Vec<&str> = cflags.to_vec();
     if !link {
         args.push("-c");
     }
@@ -225,6 +240,42 @@ pub fn compile(chip: Chip, dir: &Path, sources: &[&str], out: &str, link: bool) 
     }
     args.extend(["-o", out]);
     run_tool(chip.compiler(), dir, &args).map(drop)
+}
+
+/// How a PIL firmware is compiled from files already in its folder: the generated Makefile's
+/// way ([`Recipe::makefile`]), or another project's (the Uno's PlatformIO layout, whose test
+/// reads the flags out of `platformio.ini`). Paths are relative to the folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recipe {
+    /// Arguments before the sources, when compiling and when linking.
+    pub cflags: Vec<String>,
+    /// Arguments after the sources, when linking.
+    pub ldflags: Vec<String>,
+    /// The controller core's C file, also compiled alone for its sizes.
+    pub core: String,
+    /// The other sources of the PIL image: its main first.
+    pub sources: Vec<String>,
+    /// The simavr host program's C source (ATmega328P).
+    pub host: Option<String>,
+}
+
+impl Recipe {
+    /// The generated Makefile's `make pil` (and `make host`) for the core `name`.
+    pub fn makefile(chip: Chip, name: &str) -> Recipe {
+        let (arch, cflags, ldflags) = chip.flags();
+        let owned = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let mut sources = vec!["rip_pil.c".to_string()];
+        if chip == Chip::CortexM4 {
+            sources.push("startup.c".into());
+        }
+        Recipe {
+            cflags: owned(arch).into_iter().chain(owned(cflags)).collect(),
+            ldflags: owned(ldflags),
+            core: format!("{name}.c"),
+            sources,
+            host: (chip == Chip::Atmega328p).then(|| "rip_simavr_host.c".to_string()),
+        }
+    }
 }
 
 /// The files of the PIL build of `model` for `chip`: the core lowered for the chip and its PIL
@@ -277,23 +328,29 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
         private::replace_file(&dir.join(path), text.as_bytes())
             .map_err(|e| PilError::Build(format!("cannot write {path}: {e}")))?;
     }
-    let core_c = format!("{}.c", program.name);
+    let prog_name = program.name.clone();
+    compile_firmware(chip, dir, program, &Recipe::makefile(chip, &prog_name))
+}
+
+/// Compiles the PIL firmware of `program` for `chip` from the files in `dir` as `recipe` says:
+/// the core alone (`NAME.o`, for its sizes), then the image `firmware-pil.elf`, and the simavr
+/// host program. Outputs already there are removed first, never written through.
+pub fn compile_firmware(chip: Chip, dir: &Path, program: Program, recipe: &Recipe) -> Result<Firmware, PilError> {
     let core_o = format!("{}.o", program.name);
     // The compilers and the linker open their outputs without O_EXCL: clear the way first.
     for out in [core_o.as_str(), "firmware-pil.elf", "rip_simavr_host"] {
         private::remove_entry(&dir.join(out)).map_err(|e| PilError::Build(format!("cannot replace {out}: {e}")))?;
     }
-    compile(chip, dir, &[&core_c], &core_o, false)?;
-    let mut sources = vec!["rip_pil.c"];
-    if chip == Chip::CortexM4 {
-        sources.push("startup.c");
-    }
+    let cflags: Vec<&str> = recipe.cflags.iter().map(String::as_str).collect();
+    let ldflags: Vec<&str> = recipe.ldflags.iter().map(String::as_str).collect();
+    compile_with(chip, dir, &cflags, &ldflags, &[&recipe.core], &core_o, false)?;
+    let mut sources: Vec<&str> = recipe.sources.iter().map(String::as_str).collect();
     sources.push(&core_o);
-    compile(chip, dir, &sources, "firmware-pil.elf", true)?;
-    let host = match chip {
-        Chip::CortexM4 => None,
-        Chip::Atmega328p => {
-            run_tool(tools::GCC, dir, &["-O2", "rip_simavr_host.c", "-lsimavr", "-o", "rip_simavr_host"])?;
+    compile_with(chip, dir, &cflags, &ldflags, &sources, "firmware-pil.elf", true)?;
+    let host = match &recipe.host {
+        None => None,
+        Some(src) => {
+            run_tool(tools::GCC, dir, &["-O2", src, "-lsimavr", "-o", "rip_simavr_host"])?;
             Some(dir.join("rip_simavr_host"))
         }
     };
@@ -625,13 +682,24 @@ pub struct PilRun {
 /// Builds the PIL firmware of `model` for `chip` in `dir`, runs `scenario` in closed loop with
 /// the plant, and compares the steps with SIL and MIL.
 pub fn run(model: &Model, model_bytes: &[u8], chip: Chip, scenario: &Scenario, dir: &Path) -> Result<PilRun, PilError> {
+    if model.plant.is_none() {
+        // Before building: there is nothing to run the firmware against.
+        return Err(PilError::Link(format!("model `{}` has no [plant] to run against", model.name)));
+    }
+    let fw = build(model, model_bytes, chip, dir)?;
+    run_firmware(model, &fw, scenario)
+}
+
+/// Runs `scenario` in closed loop on the built firmware `fw` and compares its steps with SIL
+/// and MIL, as [`run`] does after building.
+pub fn run_firmware(model: &Model, fw: &Firmware, scenario: &Scenario) -> Result<PilRun, PilError> {
+    let chip = fw.chip;
     let plant = model
         .plant
         .as_ref()
         .ok_or_else(|| PilError::Link(format!("model `{}` has no [plant] to run against", model.name)))?;
-    let fw = build(model, model_bytes, chip, dir)?;
     let started = Instant::now();
-    let link = Link::start(&fw)?;
+    let link = Link::start(fw)?;
     let mut ctl = PilController::new(model, &fw.program, link)?;
     let trace = sim::simulate(plant, scenario, model.period, &mut ctl).map_err(PilError::Sim)?;
     if let Some(e) = ctl.error.take() {

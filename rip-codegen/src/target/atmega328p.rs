@@ -185,6 +185,42 @@ struct Makefile<'a> {
 }
 
 #[derive(Template)]
+#[template(path = "c/atmega328p/platformio.ini")]
+struct PlatformioIni<'a> {
+    name: &'a str,
+    version: &'a str,
+    build_flags: Vec<&'static str>,
+}
+
+/// The PlatformIO project's folder inside the ATmega328P output.
+pub const PLATFORMIO_DIR: &str = "platformio";
+
+/// The firmware again as a PlatformIO project for the Uno, in [`PLATFORMIO_DIR`]:
+/// `platformio.ini`, `src/` (the firmware's and the PIL build's mains, the core), `include/`
+/// (the core's and the PIL port's headers). `files` are the core and [`firmware`]'s files, whose
+/// text is reused as is.
+pub fn platformio(name: &str, meta: &Meta, files: &[Marked]) -> Vec<Marked> {
+    let ini =
+        PlatformioIni { name, version: meta.version, build_flags: CFLAGS.iter().chain(LDFLAGS).copied().collect() };
+    let mut out = vec![Marked {
+        path: format!("{PLATFORMIO_DIR}/platformio.ini"),
+        text: ini.render().expect("platformio.ini renders"),
+    }];
+    let (core_c, core_h) = (format!("{name}.c"), format!("{name}.h"));
+    for f in files {
+        let folder = if f.path == core_h || f.path == "rip_pil_port.h" {
+            "include"
+        } else if f.path == core_c || f.path == "main.c" || f.path == "rip_pil.c" {
+            "src"
+        } else {
+            continue;
+        };
+        out.push(Marked { path: format!("{PLATFORMIO_DIR}/{folder}/{}", f.path), text: f.text.clone() });
+    }
+    out
+}
+
+#[derive(Template)]
 #[template(path = "c/atmega328p/README.md")]
 struct Readme<'a> {
     name: &'a str,
