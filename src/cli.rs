@@ -95,6 +95,36 @@ pub enum Command {
     /// Exits 0 on a pass, 1 on a deviation, 2 for an invalid model or arguments, 3 when the
     /// cross compiler or emulator is missing (naming the Debian package).
     Pil(PilArgs),
+    /// Move a model to another chip: rename its channels and pins, rescale its ADC counts.
+    ///
+    /// Writes the model translated for --to, its comments and layout kept: channels and pins the
+    /// new chip lacks take its names (the same ADC position, the default bridge pins), `bits`
+    /// becomes the new chip's resolution, and every value in ADC counts (setpoints, gate limits,
+    /// saturation limits, fault counts) is multiplied by 2^(new bits − old bits), every gain per
+    /// count divided by it; the plant's potentiometer is powered from the ADC reference, so its
+    /// volts scale with the reference. Prints a unified diff, checks the result and writes
+    /// nothing if it does not check. Exits 0 when written, 2 for an invalid model, arguments or
+    /// result, or an existing --out without --force.
+    Port(PortArgs),
+}
+
+/// `rip port`.
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// The model file.
+    pub model: PathBuf,
+    /// The chip to port to: f2812, cortex-m4 or atmega328p.
+    #[arg(long, value_name = "TARGET")]
+    pub to: String,
+    /// The translated model [default: MODEL's name with `-<TARGET>` before `.toml`, beside it].
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Replace --out if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the diff only; write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// `rip verify`.

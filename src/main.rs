@@ -40,6 +40,7 @@ fn main() {
         cli::Command::Gen(a) => commands::r#gen::run(&a),
         cli::Command::Verify(a) => commands::verify::run(&a),
         cli::Command::Pil(a) => commands::pil::run(&a),
+        cli::Command::Port(a) => commands::port::run(&a),
     };
     // An interrupt tore the command's work down under it (its emulator killed, its scratch
     // removed), so its own error is not the outcome: the handler ends the process with 130.

@@ -54,10 +54,13 @@ fn invalid_input_exits_2_and_writes_nothing() {
         assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"), "{a:?} panicked");
         assert!(!d.join("out").exists(), "{a:?} wrote something");
     }
-    // A model written for the F2812's channels is refused for another chip, naming the channel.
+    // A model written for the F2812's channels is refused for another chip, naming the channel
+    // at its line and column and what the other chip calls it.
     let foreign = rip(&d, &["gen", &example("paper-rip.toml"), "--target", "atmega328p"]);
     assert_eq!(foreign.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&foreign.stderr).contains("`ADCINA0` is not an ATmega328P ADC input"));
+    let err = String::from_utf8_lossy(&foreign.stderr);
+    assert!(err.contains("the atmega328p has no ADC channel `ADCINA0`; it calls it `ADC0`"), "{err}");
+    assert!(err.contains("paper-rip.toml:25:38"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -19,6 +19,7 @@ pub mod load;
 pub mod names;
 pub mod plant;
 pub mod render;
+pub mod retarget;
 pub mod sim;
 pub mod source;
 pub mod span;

@@ -26,6 +26,24 @@ pub fn run(args: &GenArgs) -> Exit {
         eprintln!("error: unknown target `{}`; known targets: {}", name.escape_debug(), known.join(", "));
         return Exit::Invalid;
     };
+    // A model written for another chip: say what to change, at each value, rather than fail
+    // in the generator on the first name.
+    if let Some(own) = model.target.as_ref().filter(|t| t.name != target.name && target.has_hardware()) {
+        if let Ok(port) = rip_model::retarget::plan(&checked.source, &model, target) {
+            if port.required() {
+                let diags = port.diagnostics(&args.model.display().to_string()).into_sorted();
+                eprint!("{}", rip_model::render::render_all(&diags, &checked.source, super::color()));
+                let errors = diags.iter().filter(|d| d.severity == rip_model::Severity::Error).count();
+                eprintln!(
+                    "error: {} is written for the {}: {errors} name(s) to change for the {} (and the counts above); nothing written",
+                    args.model.display(),
+                    own.name,
+                    target.name
+                );
+                return Exit::Invalid;
+            }
+        }
+    }
     if args.explain_fixed && model.numeric != Some(rip_model::ir::Numeric::Fixed) {
         eprintln!(
             "error: --explain-fixed: model `{}` computes in float32; set `numeric = \"fixed\"` in [model] for fixed point",

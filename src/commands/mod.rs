@@ -6,6 +6,7 @@ pub mod check;
 pub mod r#gen;
 pub mod output;
 pub mod pil;
+pub mod port;
 pub mod schema;
 pub mod sim;
 pub mod sweep;

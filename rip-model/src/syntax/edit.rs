@@ -14,12 +14,15 @@ pub enum Step {
     Key(String),
     /// The element of an array of tables (`[[scenario]]`) whose `name` is this.
     Named(String),
+    /// The element of an array of tables at this position (`[[plant.sensor]]` has no names).
+    Index(usize),
 }
 
 impl fmt::Display for Step {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Step::Key(k) | Step::Named(k) => f.write_str(k),
+            Step::Index(i) => write!(f, "{i}"),
         }
     }
 }
@@ -128,14 +131,15 @@ impl Document {
         while let Some(step) = steps.next() {
             let Step::Key(k) = step else { return None };
             let item = table.get(k)?;
-            table = match steps.next_if(|s| matches!(s, Step::Named(_))) {
+            table = match steps.next_if(|s| matches!(s, Step::Named(_) | Step::Index(_))) {
                 Some(Step::Named(n)) => item.as_array_of_tables()?.iter().find(|t| name_is(t, n))?,
+                Some(Step::Index(i)) => item.as_array_of_tables()?.get(*i)?,
                 _ => item.as_table_like()?,
             };
         }
         match last {
             Step::Key(k) => table.get(k),
-            Step::Named(_) => None,
+            Step::Named(_) | Step::Index(_) => None,
         }
     }
 
@@ -151,7 +155,12 @@ impl Document {
             let array = at.is_empty().then(String::new).unwrap_or(format!("{at}.")) + k;
             let item = table.get_mut(k);
             inline = item.as_ref().is_some_and(|i| i.is_inline_table());
-            table = match steps.next_if(|s| matches!(s, Step::Named(_))) {
+            table = match steps.next_if(|s| matches!(s, Step::Named(_) | Step::Index(_))) {
+                Some(Step::Index(i)) => item
+                    .and_then(Item::as_array_of_tables_mut)
+                    .and_then(|a| a.get_mut(*i))
+                    .map(|t| t as &mut dyn toml_edit::TableLike)
+                    .ok_or_else(|| EditError(format!("no `[[{array}]]` number {}", i + 1)))?,
                 Some(Step::Named(n)) => item
                     .and_then(Item::as_array_of_tables_mut)
                     .ok_or_else(|| EditError(format!("no `[[{array}]]` in the model file")))?
