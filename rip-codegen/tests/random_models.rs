@@ -726,7 +726,10 @@ fn generate_into(
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("src")).unwrap();
     for f in &g.files {
-        std::fs::write(dir.join(&f.path), &f.contents).unwrap();
+        // The ATmega328P's PlatformIO project sits in folders of its own.
+        let path = dir.join(&f.path);
+        std::fs::create_dir_all(path.parent().expect("inside the folder")).unwrap();
+        std::fs::write(path, &f.contents).unwrap();
     }
     Ok((g, dir))
 }
