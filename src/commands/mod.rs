@@ -7,6 +7,7 @@ pub mod r#gen;
 pub mod monitor;
 pub mod output;
 pub mod pil;
+pub mod port;
 pub mod schema;
 pub mod sim;
 pub mod sweep;
