@@ -96,8 +96,10 @@ fn hand(
     std::fs::write(dir.join(&core), format!("{defines}{reference}")).unwrap();
     pil::compile(chip, &dir, &[&core], &obj, false).expect("the reference compiles");
     let mut sources = vec!["rip_pil.c"];
-    if chip == Chip::CortexM4 {
-        sources.push("startup.c");
+    match chip {
+        Chip::CortexM4 => sources.push("startup.c"),
+        Chip::Stm32f4 => sources.extend([rip_codegen::target::stm32f4::PIL_DEFINE, "rip_clock.c", "startup.c"]),
+        Chip::Atmega328p => {}
     }
     sources.push(&obj);
     pil::compile(chip, &dir, &sources, "firmware-pil.elf", true).expect("the reference links");
@@ -132,7 +134,7 @@ fn pid_share(model: &Model, run: &PilRun) -> f64 {
 }
 
 fn unit(chip: Chip) -> &'static str {
-    if chip == Chip::CortexM4 { "instructions" } else { "cycles" }
+    if chip.counts_instructions() { "instructions" } else { "cycles" }
 }
 
 fn table(chip: Chip, rows: &[&Measured]) {
@@ -169,7 +171,11 @@ fn ratio(a: &Measured, b: &Measured, what: &str) {
 
 /// The paper's controller, float32: generated against `paper_rip_ref.c`.
 fn paper(chip: Chip, seconds: Option<f64>) -> bool {
-    let example = if chip == Chip::CortexM4 { "paper-rip-m4" } else { "paper-rip-avr" };
+    let example = match chip {
+        Chip::CortexM4 => "paper-rip-m4",
+        Chip::Stm32f4 => "paper-rip-stm32f4",
+        Chip::Atmega328p => "paper-rip-avr",
+    };
     let reference = std::fs::read_to_string(root().join("benches/reference/paper_rip_ref.c")).expect("the reference");
     let (model, text) = load(example);
     let (run, g) = generated("generated", chip, &model, &text, seconds);
@@ -196,7 +202,7 @@ fn tuned(chip: Chip, seconds: Option<f64>) -> bool {
             f.name = "paper_rip_avr_tuned".into();
             (m, t.clone(), f, t)
         }
-        Chip::CortexM4 => {
+        Chip::CortexM4 | Chip::Stm32f4 => {
             let (m, t) = load("paper-rip-tuned-fixed");
             let (f, ft) = load("paper-rip-tuned");
             (m, t, f, ft)

@@ -157,12 +157,8 @@ fn rip_pil_json(example: &str, target: &str) -> serde_json::Value {
 /// their header comments): each verdict's status, and each requirement's metric, bounds, value
 /// and status; with the metrics themselves.
 fn conclusions(v: &serde_json::Value) -> serde_json::Value {
-    let verdicts: Vec<(String, serde_json::Value)> = v["verdicts"]
-        .as_object()
-        .expect("verdicts")
-        .iter()
-        .map(|(k, x)| (k.clone(), x["status"].clone()))
-        .collect();
+    let verdicts: Vec<(String, serde_json::Value)> =
+        v["verdicts"].as_object().expect("verdicts").iter().map(|(k, x)| (k.clone(), x["status"].clone())).collect();
     let requirements: Vec<serde_json::Value> = v["requirements"]
         .as_array()
         .expect("requirements")

@@ -277,9 +277,10 @@ fn every_address_offset_and_field_is_rm0090s() {
 #[test]
 fn the_printed_header_puts_every_register_where_the_table_says() {
     let Some(cc) = tools::require_or_skip(tools::GCC) else { return };
-    let dir = rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-stm32f4-probe-")
-        .expect("a private folder")
-        .keep();
+    let dir =
+        rip_codegen::private::temp_dir_in(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")), "rip-stm32f4-probe-")
+            .expect("a private folder")
+            .keep();
     std::fs::write(dir.join("rip_stm32f4.h"), regs::header("test")).unwrap();
     let mut probe = String::from("#include <stddef.h>\n#include \"rip_stm32f4.h\"\n");
     for (i, (t, r, o)) in OFFSETS.iter().enumerate() {
@@ -291,14 +292,17 @@ fn the_printed_header_puts_every_register_where_the_table_says() {
     }
     for (m, lsb, w) in FIELDS {
         let mask = (((1u64 << w) - 1) << lsb) as u32;
-        let _ = writeln!(probe, "_Static_assert({m}_Pos == {lsb}u && {m}_Msk == 0x{mask:X}u && {m} == {m}_Msk, \"{m}\");");
+        let _ =
+            writeln!(probe, "_Static_assert({m}_Pos == {lsb}u && {m}_Msk == 0x{mask:X}u && {m} == {m}_Msk, \"{m}\");");
     }
     for (n, v) in IRQS {
         let _ = writeln!(probe, "_Static_assert({n} == {v}, \"{n}\");");
     }
     probe.push_str("int main(void) { return (int)(sizeof(RCC_TypeDef) + (size_t)RCC * 0u) > 0 ? 0 : 1; }\n");
     std::fs::write(dir.join("probe.c"), probe).unwrap();
-    common::run(Command::new(cc).current_dir(&dir).args(["-std=c11", "-Wall", "-Werror", "-c", "probe.c", "-o", "probe.o"]));
+    common::run(
+        Command::new(cc).current_dir(&dir).args(["-std=c11", "-Wall", "-Werror", "-c", "probe.c", "-o", "probe.o"]),
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -36,8 +36,7 @@ pub const ARCH_FLAGS: &[&str] = super::cortex_m4::ARCH_FLAGS;
 /// Optimisation and strictness, as the `cortex-m4` target.
 pub const CFLAGS: &[&str] = super::cortex_m4::CFLAGS;
 /// Link flags (after the sources): bare metal, our own start-up and memory map.
-pub const LDFLAGS: &[&str] =
-    &["-nostdlib", "-nostartfiles", "-T", "stm32f407.ld", "-Wl,--gc-sections", "-lc", "-lgcc"];
+pub const LDFLAGS: &[&str] = &["-nostdlib", "-nostartfiles", "-T", "stm32f407.ld", "-Wl,--gc-sections", "-lc", "-lgcc"];
 /// The define that selects the PIL build's emulator switches (see `rip_clock.c`).
 pub const PIL_DEFINE: &str = "-DRIP_PIL";
 
@@ -332,12 +331,8 @@ pub fn board_files(target: &TargetDesc, version: &str) -> Result<Vec<Marked>, Co
         let h = if irq == TIM6_IRQ { "TIM6_DAC_IRQHandler" } else { "rip_fault" };
         vectors.push(format!("{{.handler = {h}}}, /* IRQ {irq} */"));
     }
-    let startup = StartupC {
-        version,
-        weak: vec!["SysTick_Handler", "TIM6_DAC_IRQHandler"],
-        irqs: regs::DEVICE_IRQS,
-        vectors,
-    };
+    let startup =
+        StartupC { version, weak: vec!["SysTick_Handler", "TIM6_DAC_IRQHandler"], irqs: regs::DEVICE_IRQS, vectors };
     Ok(vec![
         Marked { path: "rip_stm32f4.h".into(), text: regs::header(version) },
         Marked { path: "rip_clock.h".into(), text: render(clock_h.render()) },
@@ -435,7 +430,8 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
     }
     if !prog.sensors.is_empty() {
         apb2.push("RCC_APB2ENR_ADC1EN");
-        adc_setup.push("ADC123_COMMON->CCR = 1u << ADC_CCR_ADCPRE_Pos; /* ADCCLK = PCLK2 / 4 (at most 36 MHz) */".into());
+        adc_setup
+            .push("ADC123_COMMON->CCR = 1u << ADC_CCR_ADCPRE_Pos; /* ADCCLK = PCLK2 / 4 (at most 36 MHz) */".into());
         if smpr1 != 0 {
             adc_setup.push(format!("ADC1->SMPR1 = 0x{smpr1:08X}u; /* 84-cycle sampling */"));
         }
@@ -470,7 +466,8 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         channels.push(ch);
         let mut pins = Vec::new();
         for p in [&br.pin_a, &br.pin_b, &br.pin_enable] {
-            let g = gpio(p).ok_or_else(|| err(format!("`{}` is not an STM32F407 pin (PA0..PE15)", p.escape_debug())))?;
+            let g =
+                gpio(p).ok_or_else(|| err(format!("`{}` is not an STM32F407 pin (PA0..PE15)", p.escape_debug())))?;
             if used.contains(&g) || (g.port == 'A' && (g.bit == 13 || g.bit == 14)) {
                 return Err(err(format!("{p} is taken (used twice, or PA13/PA14 of the SWD debugger)")));
             }

@@ -229,7 +229,12 @@ pub fn step_timer(target: &TargetDesc, period: f64) -> Option<Timer> {
         "stm32f4" => {
             let clock = target.timer.as_ref().map_or(cpu, |t| t.clock_hz as f64);
             let max = 65536.0 * 65536.0;
-            Some(timer(format!("TIM6 at {}", frequency(clock)), 2.0 / clock, max / clock, reload(clock, period, 2.0, max)))
+            Some(timer(
+                format!("TIM6 at {}", frequency(clock)),
+                2.0 / clock,
+                max / clock,
+                reload(clock, period, 2.0, max),
+            ))
         }
         "atmega328p" => {
             let clock = target.timer.as_ref().map_or(cpu, |t| t.clock_hz as f64);
@@ -585,7 +590,10 @@ fn pwm(t: &TargetDesc, bridges: &[Bridge<'_, '_>], diags: &mut Diagnostics) {
             }
         }
         // One PWM timer: every bridge runs at the first one's frequency (F2812 EV-A, ATmega Timer1, STM32F4 TIM1).
-        if matches!(t.name.as_str(), "f2812" | "atmega328p" | "stm32f4") && i > 0 && f != bridges[0].params.pwm_frequency {
+        if matches!(t.name.as_str(), "f2812" | "atmega328p" | "stm32f4")
+            && i > 0
+            && f != bridges[0].params.pwm_frequency
+        {
             let first = &bridges[0];
             diags.push(
                 Diagnostic::error(

@@ -72,7 +72,17 @@ pub const BLOCKS: &[Block] = &[
             ("APB2ENR", 0x44, 1),
         ],
     },
-    Block { type_name: "FLASH_TypeDef", registers: &[("ACR", 0x00, 1), ("KEYR", 0x04, 1), ("OPTKEYR", 0x08, 1), ("SR", 0x0C, 1), ("CR", 0x10, 1), ("OPTCR", 0x14, 1)] },
+    Block {
+        type_name: "FLASH_TypeDef",
+        registers: &[
+            ("ACR", 0x00, 1),
+            ("KEYR", 0x04, 1),
+            ("OPTKEYR", 0x08, 1),
+            ("SR", 0x0C, 1),
+            ("CR", 0x10, 1),
+            ("OPTCR", 0x14, 1),
+        ],
+    },
     Block { type_name: "PWR_TypeDef", registers: &[("CR", 0x00, 1), ("CSR", 0x04, 1)] },
     Block {
         type_name: "GPIO_TypeDef",
@@ -141,12 +151,37 @@ pub const BLOCKS: &[Block] = &[
     Block { type_name: "ADC_Common_TypeDef", registers: &[("CSR", 0x00, 1), ("CCR", 0x04, 1), ("CDR", 0x08, 1)] },
     Block {
         type_name: "USART_TypeDef",
-        registers: &[("SR", 0x00, 1), ("DR", 0x04, 1), ("BRR", 0x08, 1), ("CR1", 0x0C, 1), ("CR2", 0x10, 1), ("CR3", 0x14, 1), ("GTPR", 0x18, 1)],
+        registers: &[
+            ("SR", 0x00, 1),
+            ("DR", 0x04, 1),
+            ("BRR", 0x08, 1),
+            ("CR1", 0x0C, 1),
+            ("CR2", 0x10, 1),
+            ("CR3", 0x14, 1),
+            ("GTPR", 0x18, 1),
+        ],
     },
     // Cortex-M4 core peripherals, CMSIS core_cm4.h names.
-    Block { type_name: "SysTick_Type", registers: &[("CTRL", 0x00, 1), ("LOAD", 0x04, 1), ("VAL", 0x08, 1), ("CALIB", 0x0C, 1)] },
-    Block { type_name: "NVIC_Type", registers: &[("ISER", 0x000, 8), ("ICER", 0x080, 8), ("ISPR", 0x100, 8), ("ICPR", 0x180, 8)] },
-    Block { type_name: "SCB_Type", registers: &[("CPUID", 0x00, 1), ("ICSR", 0x04, 1), ("VTOR", 0x08, 1), ("AIRCR", 0x0C, 1), ("SCR", 0x10, 1), ("CCR", 0x14, 1), ("CPACR", 0x88, 1)] },
+    Block {
+        type_name: "SysTick_Type",
+        registers: &[("CTRL", 0x00, 1), ("LOAD", 0x04, 1), ("VAL", 0x08, 1), ("CALIB", 0x0C, 1)],
+    },
+    Block {
+        type_name: "NVIC_Type",
+        registers: &[("ISER", 0x000, 8), ("ICER", 0x080, 8), ("ISPR", 0x100, 8), ("ICPR", 0x180, 8)],
+    },
+    Block {
+        type_name: "SCB_Type",
+        registers: &[
+            ("CPUID", 0x00, 1),
+            ("ICSR", 0x04, 1),
+            ("VTOR", 0x08, 1),
+            ("AIRCR", 0x0C, 1),
+            ("SCR", 0x10, 1),
+            ("CCR", 0x14, 1),
+            ("CPACR", 0x88, 1),
+        ],
+    },
 ];
 
 /// The peripheral instances.
