@@ -173,9 +173,10 @@ fn no_model_name_replaces_a_generated_file() {
     let mut files: BTreeSet<String> =
         template_files(&["c", "h"]).iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
     // What `rip gen` writes for every target, and what the harnesses add beside it.
-    for target in ["f2812", "cortex-m4", "atmega328p", "c"] {
+    for target in ["f2812", "cortex-m4", "stm32f4", "atmega328p", "c"] {
         let example = match target {
             "cortex-m4" => "paper-rip-m4",
+            "stm32f4" => "paper-rip-stm32f4",
             "atmega328p" => "paper-rip-avr",
             _ => "paper-rip",
         };
@@ -184,8 +185,11 @@ fn no_model_name_replaces_a_generated_file() {
         files.extend(g.files.iter().map(|f| f.path.clone()).filter(|p| !core.contains(p)));
     }
     for chip in rip_codegen::pil::Chip::ALL {
-        let (model, text) =
-            common::load(if chip == rip_codegen::pil::Chip::CortexM4 { "paper-rip-m4" } else { "paper-rip-avr" });
+        let (model, text) = common::load(match chip {
+            rip_codegen::pil::Chip::CortexM4 => "paper-rip-m4",
+            rip_codegen::pil::Chip::Stm32f4 => "paper-rip-stm32f4",
+            rip_codegen::pil::Chip::Atmega328p => "paper-rip-avr",
+        });
         let (prog, pil_files) = rip_codegen::pil::files(&model, text.as_bytes(), chip).expect("the PIL files generate");
         let core = [format!("{}.h", prog.name), format!("{}.c", prog.name)];
         files.extend(pil_files.into_iter().map(|(p, _)| p).filter(|p| !core.contains(p)));

@@ -214,7 +214,10 @@ pub const TEMPLATE_FILES: &[(&str, &str)] = &[
     ("rip_f281x_regs.c", "the F2812 firmware"),
     ("board.h", "the Cortex-M4 firmware"),
     ("board_mps2.c", "the Cortex-M4 firmware"),
-    ("startup.c", "the Cortex-M4 firmware"),
+    ("startup.c", "the Cortex-M4 and STM32F4 firmware"),
+    ("rip_clock.c", "the STM32F4 firmware"),
+    ("rip_clock.h", "the STM32F4 firmware"),
+    ("rip_stm32f4.h", "the STM32F4 firmware"),
     ("rip_pil.c", "the PIL firmware"),
     ("rip_pil_port.h", "the PIL firmware"),
     ("rip_simavr_host.c", "the ATmega328P PIL host"),
@@ -235,6 +238,9 @@ pub const TEMPLATE_SYMBOLS: &[(&str, &str)] = &[
     ("RIP_F281X_REGS_H", "rip_f281x_regs.h"),
     ("rip_pil_port_init", "rip_pil_port.h"),
     ("RIP_PIL_PORT_H", "rip_pil_port.h"),
+    ("rip_clock_init", "rip_clock.h"),
+    ("RIP_CLOCK_H", "rip_clock.h"),
+    ("RIP_STM32F4_H", "rip_stm32f4.h"),
     ("rip_sil_fw_step", "the SIL harness's rip_sil_shim.c"),
 ];
 

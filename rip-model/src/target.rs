@@ -119,8 +119,8 @@ pub struct Timer {
 const SOURCES: &[(&str, &str)] = &[
     ("f2812", include_str!("../../targets/f2812.toml")),
     ("cortex-m4", include_str!("../../targets/cortex-m4.toml")),
-    ("atmega328p", include_str!("../../targets/atmega328p.toml")),
     ("stm32f4", include_str!("../../targets/stm32f4.toml")),
+    ("atmega328p", include_str!("../../targets/atmega328p.toml")),
     ("c", include_str!("../../targets/c.toml")),
     ("rust", include_str!("../../targets/rust.toml")),
 ];
