@@ -693,4 +693,20 @@ mod tests {
         assert!(matches!(step_timer(m4, 1.0).unwrap().made, Err(Unreachable::TooSlow)));
         assert!(step_timer(crate::target::find("c").unwrap(), 1.0).is_none());
     }
+
+    #[test]
+    fn the_stm32f4_takes_its_duty_on_a_tim1_channel_and_12_bits() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-rip-stm32f4.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let check = |t: String| crate::load::check_source(crate::source::SourceFile::new("m.toml", t));
+        let ok = check(text.clone());
+        assert!(ok.model.is_some(), "{:?}", ok.diagnostics);
+        let bad = check(text.replace("pin_enable = \"PE9\"", "pin_enable = \"PE10\""));
+        assert!(bad.diagnostics.iter().any(|d| d.message.contains("TIM1 channel pin")), "{:?}", bad.diagnostics);
+        let bad = check(text.replace("channel = \"ADC1_IN1\", bits = 12", "channel = \"ADC1_IN1\", bits = 10"));
+        assert!(bad.diagnostics.iter().any(|d| d.message.contains("12 bits, not 10")), "{:?}", bad.diagnostics);
+        let stm = crate::target::find("stm32f4").unwrap();
+        assert_eq!(step_timer(stm, 0.01).unwrap().made, Ok(0.01));
+        assert_eq!(pwm_timer(stm, 20e3).unwrap().made, Ok(20e3));
+    }
 }
