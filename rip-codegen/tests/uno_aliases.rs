@@ -13,10 +13,13 @@ const SPELLINGS: &[(&str, &str)] = &[
     ("channel = \"ADC0\"               #", "channel = \"A0\"                 #"),
 ];
 
+fn model_of(text: &str) -> rip_model::ir::Model {
+    let checked = check_source(SourceFile::new("examples/paper-rip-avr.toml", text));
+    checked.model.unwrap_or_else(|| panic!("does not check: {:?}", checked.diagnostics))
+}
+
 fn generate(text: &str) -> Vec<(String, String)> {
-    let name = "examples/paper-rip-avr.toml";
-    let checked = check_source(SourceFile::new(name, text));
-    let model = checked.model.unwrap_or_else(|| panic!("does not check: {:?}", checked.diagnostics));
+    let model = model_of(text);
     let target = rip_model::target::find("atmega328p").unwrap();
     let sha = rip_codegen::sha256_hex(text.as_bytes());
     rip_codegen::generate(&model, text.as_bytes(), target)
@@ -35,12 +38,20 @@ fn uno_names_generate_the_same_firmware_as_port_pins() {
         assert_eq!(uno.matches(from).count(), 1, "the example no longer has `{from}` once");
         uno = uno.replacen(from, to, 1);
     }
+    // A fault on the sensor, named both ways too.
+    let fault = |ch: &str| {
+        format!("\n[[scenario.fault]]\nkind = \"adc_jump\"\nchannel = \"{ch}\"\nat = \"1 s\"\ncounts = 20\n")
+    };
+    let (chip, uno) = (chip + &fault("ADC0"), uno + &fault("A0"));
     assert_ne!(uno, chip);
     let (a, b) = (generate(&chip), generate(&uno));
     assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
     for ((path, x), (_, y)) in a.iter().zip(&b) {
         assert!(x == y, "{path} differs between the chip's and the Uno's pin names");
     }
+    let (ma, mb) = (model_of(&chip), model_of(&uno));
+    assert_eq!(ma.scenarios, mb.scenarios, "the fault on A0 is the fault on ADC0");
+    assert_eq!(ma.scenarios.last().unwrap().faults.len(), 1);
     let main = &b.iter().find(|f| f.0 == "main.c").expect("main.c").1;
     for both in ["PD7 (Uno D7)", "PB0 (Uno D8)", "OC1A (Uno D9)", "ADC0 (Uno A0)"] {
         assert!(main.contains(both), "main.c does not name `{both}`");

@@ -221,7 +221,7 @@ pub fn elaborate(root: &Value, file: &str, line_of: &dyn Fn(Span) -> usize, diag
         );
     }
     let stops = model.plant.as_ref().and_then(|p| p.arm_stops);
-    let scenarios = scenario::read(&scenario_values, model.period, &channels, stops, line_of, diags);
+    let scenarios = scenario::read(&scenario_values, model.period, &channels, target, stops, line_of, diags);
     model.scenarios = scenarios;
     (!diags.has_errors()).then_some(model)
 }

@@ -21,6 +21,7 @@ pub fn read(
     values: &[&Value],
     period: f64,
     channels: &[&str],
+    target: Option<&crate::target::TargetDesc>,
     stops: Option<(f64, f64)>,
     line_of: &dyn Fn(crate::span::Span) -> usize,
     diags: &mut Diagnostics,
@@ -97,7 +98,7 @@ pub fn read(
         // When the run's end is known, events after it are reported (they never happen).
         let end = (f.given("duration") && duration > 0.0).then_some(duration);
         let disturbances = f.sections("disturbance").into_iter().filter_map(|d| disturbance(d, end, diags)).collect();
-        let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, end, diags)).collect();
+        let faults = f.sections("fault").into_iter().filter_map(|d| fault(d, channels, target, end, diags)).collect();
         let requirements: Vec<_> =
             f.sections("require").into_iter().filter_map(|d| requirement(d, line_of, diags)).collect();
         if requirements.is_empty() && f.sections("require").is_empty() {
@@ -208,7 +209,13 @@ fn disturbance(v: &Value, end: Option<f64>, diags: &mut Diagnostics) -> Option<D
     Some(Disturbance { joint, at, kind })
 }
 
-fn fault(v: &Value, channels: &[&str], end: Option<f64>, diags: &mut Diagnostics) -> Option<Fault> {
+fn fault(
+    v: &Value,
+    channels: &[&str],
+    target: Option<&crate::target::TargetDesc>,
+    end: Option<f64>,
+    diags: &mut Diagnostics,
+) -> Option<Fault> {
     let f = reader::read(v, &sections::FAULT, "a fault", &[], diags)?;
     let kind_name = f.str("kind")?.to_string();
     if !timing(&f, "a fault", end, diags) {
@@ -227,7 +234,8 @@ fn fault(v: &Value, channels: &[&str], end: Option<f64>, diags: &mut Diagnostics
         return None;
     }
     let channel = |diags: &mut Diagnostics| -> Option<String> {
-        let Some(c) = f.str("channel") else {
+        // A board's name (`A0`) stands for the chip's channel, as in the blocks.
+        let Some(c) = f.str("channel").map(|c| target.map_or(c, |t| t.resolve(c))) else {
             diags.push(Diagnostic::error(
                 "missing-key",
                 v.span.sub(0, 1),
