@@ -121,11 +121,16 @@ pub fn plan(source: &SourceFile, model: &Model, to: &'static TargetDesc) -> Resu
     if from.name == to.name {
         return Err(format!("the model is already written for the {}", to.name));
     }
-    if !to.has_hardware() || !from.has_hardware() {
-        let portable = if to.has_hardware() { from } else { to };
+    if !to.has_hardware() {
         return Err(format!(
-            "`{}` is portable: its code takes any channel and pin name, so `rip gen --target {}` needs no port",
-            portable.name, to.name
+            "`{}` is portable: its code takes any channel and pin name, so `rip gen --target {}` takes the model as it is",
+            to.name, to.name
+        ));
+    }
+    if !from.has_hardware() {
+        return Err(format!(
+            "the model is written for `{}`, a portable target with no ADC to convert counts from: set `[target] name` to the chip it was written for, then port it",
+            from.name
         ));
     }
     let mut diags = Diagnostics::default();
