@@ -70,7 +70,7 @@ pub const TARGET: SectionSpec = SectionSpec {
             "telemetry",
             Quantity(Dim::FREQUENCY),
             Optional,
-            "Send the tilt over the serial port at this rate, as the paper's plotter did.",
+            "Send telemetry over the serial port at this rate, as the paper's plotter did: on the ATmega328P, STM32F4 and Cortex-M4 the rip link (the sensor readings and every `log = true` signal, and live writes of the `tunable` parameters; `rip monitor` reads it, docs/link.md), on the F2812 the tilt reading.",
         ),
         p("baud", Integer { min: 300, max: 4_000_000 }, Value("115200"), "Serial baud rate for telemetry."),
     ],
