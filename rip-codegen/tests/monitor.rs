@@ -205,3 +205,99 @@ fn the_bad_frames_are_bad_for_the_right_reason() {
         "{errors:?}"
     );
 }
+
+/// The Uno firmware a user flashes (`main.c` with `rip_link.c`, built with the Makefile's flags)
+/// on simavr, its USART0 wired to a host that sends real link frames at set times
+/// (`tests/c/simavr_link.c`): the raw-UART path of the link, interrupts and all. The ADC reads
+/// 2503 mV, 512 counts, the example's upright reading.
+#[test]
+fn the_uno_firmware_speaks_the_link_on_its_usart() {
+    use rip_codegen::target::atmega328p::{ARCH_FLAGS, CFLAGS, LDFLAGS};
+    if !tools_present(Chip::Atmega328p) {
+        return;
+    }
+    let g = common::generate("paper-rip-avr-live", "atmega328p").expect("the live example generates");
+    let dir = common::write_temp(&g, "uno-link");
+    let cc = tools::AVR_GCC.find().unwrap();
+    let core = format!("{}.c", g.program.name);
+    common::run(
+        std::process::Command::new(cc)
+            .current_dir(&dir)
+            .args(ARCH_FLAGS)
+            .args(CFLAGS)
+            .args(["main.c", core.as_str(), "rip_link.c"])
+            .args(LDFLAGS)
+            .args(["-o", "firmware.elf"]),
+    );
+    let harness = dir.join("simavr_link");
+    common::run(
+        std::process::Command::new("gcc")
+            .args(["-O2", "-Wall", "-Wextra", "-Werror"])
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/simavr_link.c"))
+            .arg("-o")
+            .arg(&harness)
+            .arg("-lsimavr"),
+    );
+    let hex = |bytes: &[u8]| bytes.iter().map(|b| format!("{b:02x}")).collect::<String>();
+    let mut flipped = frame_bytes(4, &Frame::Read { param: 1 });
+    flipped[4] ^= 0x01;
+    let schedule = [
+        (100.0, rip_model::link::encode(1, &Frame::Identify)),
+        (300.0, rip_model::link::encode(2, &Frame::Write { param: 0, value: 8.0 })),
+        (500.0, rip_model::link::encode(3, &Frame::Write { param: 0, value: 30.0 })),
+        (700.0, wire(&flipped)),
+    ];
+    let input: String = schedule.iter().map(|(t, b)| format!("{t} {}\n", hex(b))).collect();
+    let mut child = std::process::Command::new(&harness)
+        .arg(dir.join("firmware.elf"))
+        .args(["2503", "1000"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("the harness runs");
+    {
+        use std::io::Write as _;
+        child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "the harness failed");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut decoder = rip_model::link::Decoder::new();
+    let mut packets = Vec::new();
+    // simavr's ELF loader says a line or two first; the bytes are "MS HEX".
+    let bytes = text.lines().filter_map(|l| {
+        let (t, b) = l.split_once(' ')?;
+        Some((t.parse::<f64>().ok()?, u8::from_str_radix(b, 16).ok().filter(|_| b.len() == 2)?))
+    });
+    for (t, byte) in bytes {
+        if let Some(p) = decoder.push(byte) {
+            packets.push((t, p.expect("every frame the firmware sends decodes")));
+        }
+    }
+    let answers: Vec<(f64, u8, Frame)> = packets
+        .iter()
+        .filter(|(_, p)| !matches!(p.frame, Frame::Telemetry { .. }))
+        .map(|(t, p)| (*t, p.seq, p.frame.clone()))
+        .collect();
+    let hello = |f: &Frame| matches!(f, Frame::Hello { decimation: 2, period_us: 10_000, params: 3, signals: 2, .. });
+    assert!(hello(&answers[0].2) && answers[0].0 < 10.0, "the hello at power-up, before the first step: {answers:?}");
+    assert!(hello(&answers[1].2) && answers[1].1 == 1 && answers[1].0 > 100.0, "the hello again on identify");
+    assert_eq!(answers[2].1, 2);
+    assert_eq!(answers[2].2, Frame::Ack { param: 0, status: Status::Accepted, value: 8.0 });
+    assert_eq!(answers[3].2, Frame::Ack { param: 0, status: Status::AboveMax, value: 8.0 });
+    assert_eq!((answers[4].1, &answers[4].2), (4, &Frame::Nak { reason: NakReason::Crc }));
+    assert_eq!(answers.len(), 5, "{answers:?}");
+    // Telemetry: every 2nd step, none lost, the reading as the ADC gave it.
+    let steps: Vec<u32> = packets
+        .iter()
+        .filter_map(|(_, p)| match &p.frame {
+            Frame::Telemetry { step, values, .. } => {
+                assert_eq!(values[0], 512.0, "pot reads 2503 mV as 512 counts (simavr: mV * 1023 / 5000)");
+                Some(*step)
+            }
+            _ => None,
+        })
+        .collect();
+    assert!(steps.len() >= 45, "about 50 samples in 1 s, got {}", steps.len());
+    assert!(steps.windows(2).all(|w| w[1] == w[0] + 2), "no sample lost: {steps:?}");
+}
