@@ -297,8 +297,8 @@ impl Session {
             .enumerate()
             .map(|(i, sig)| Chart {
                 title: Some(format!("{}: telemetry of `{}`", sig.name, self.layout.model)),
-                x_label: "time [s]".into(),
-                y_label: format!("{} [{}]", sig.name, sig.unit),
+                x_label: "time (s)".into(),
+                y_label: format!("{} ({})", sig.name, sig.unit),
                 x: (0.0, end),
                 y_include: vec![],
                 y_limit: None,

@@ -251,7 +251,9 @@ fn draw_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> DrawResul
         builder.caption(t, (FONT, 16));
     }
     let mut chart = builder.build_cartesian_2d(x0..x1, lo..hi)?;
-    let fmt = |v: &f64| sig(*v);
+    // A tick plotters puts at 0 can come out as 5.55e-17: show it as the 0 it is.
+    let tiny = 1e-9 * ((hi - lo).abs() + (x1 - x0).abs());
+    let fmt = |v: &f64| sig(if v.abs() < tiny { 0.0 } else { *v });
     chart
         .configure_mesh()
         .light_line_style(TRANSPARENT)
