@@ -353,10 +353,19 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
 }
 
 /// The one-line live view: time, gate and direction, each signal's value and recent sparkline.
+/// It reads only the last samples, so a long session does not slow the refresh.
 fn view(session: &Session) -> String {
-    let samples = session.samples();
-    let Some(last) = samples.last() else { return "waiting for telemetry…".into() };
-    let f = last.1;
+    let recent: Vec<(u32, u8, &[f32])> = session
+        .events
+        .iter()
+        .rev()
+        .filter_map(|e| match &e.event {
+            Event::Telemetry { step, flags, values } => Some((*step, *flags, values.as_slice())),
+            _ => None,
+        })
+        .take(20)
+        .collect();
+    let Some(&(step, f, last)) = recent.first() else { return "waiting for telemetry…".into() };
     let gate = if f & rip_model::link::flags::GATE_OPEN != 0 { "gate open" } else { "gate OFF " };
     let dir = match (f & rip_model::link::flags::FORWARD != 0, f & rip_model::link::flags::REVERSE != 0) {
         (true, false) => "fwd",
@@ -364,10 +373,10 @@ fn view(session: &Session) -> String {
         (false, false) => "off",
         (true, true) => "BOTH",
     };
-    let mut s = format!("t = {:>7.2} s  {gate}  {dir}", last.0);
+    let mut s = format!("t = {:>7.2} s  {gate}  {dir}", f64::from(step) * session.layout.period);
     for (i, sig) in session.layout.signals.iter().enumerate() {
-        let v: Vec<f32> = samples.iter().rev().take(20).rev().map(|x| x.2[i]).collect();
-        s += &format!("  {} {:.4} {} {}", sig.name, last.2[i], sig.unit, sparkline(&v, 20));
+        let v: Vec<f32> = recent.iter().rev().map(|x| x.2[i]).collect();
+        s += &format!("  {} {:.4} {} {}", sig.name, last[i], sig.unit, sparkline(&v, 20));
     }
     s
 }

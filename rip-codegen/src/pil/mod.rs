@@ -315,14 +315,11 @@ pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, 
     let program = lower::lower(model, plan.info().as_ref())?;
     let mut marked = backend::c::core(&program, &meta);
     marked.push(trace::Marked { path: "rip_pil.c".into(), text: target::pil_source(&program, &meta) });
-    marked.extend(target::link::files(&program, &meta));
-    if program.link.is_some() {
-        let port = match chip {
-            Chip::CortexM4 | Chip::Stm32f4 => cortex_m4::LINK_PORT_H,
-            Chip::Atmega328p => atmega328p::LINK_PORT_H,
-        };
-        marked.push(trace::Marked { path: "rip_link_port.h".into(), text: port.into() });
-    }
+    let link_port = match chip {
+        Chip::CortexM4 | Chip::Stm32f4 => cortex_m4::LINK_PORT_H,
+        Chip::Atmega328p => atmega328p::LINK_PORT_H,
+    };
+    marked.extend(target::link::files(&program, &meta, link_port));
     match chip {
         Chip::CortexM4 => {
             for (path, text) in [

@@ -452,10 +452,7 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         Marked { path: "Makefile".into(), text: render(make.render()) },
         Marked { path: "README.md".into(), text: render(readme.render()) },
     ];
-    if prog.link.is_some() {
-        files.extend(super::link::files(prog, meta));
-        files.push(Marked { path: "rip_link_port.h".into(), text: LINK_PORT_H.to_string() });
-    }
+    files.extend(super::link::files(prog, meta, LINK_PORT_H));
     Ok(files)
 }
 

@@ -548,19 +548,13 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
                 .with_help("choose a rate at most 1 / period"));
             }
             let baud = cfg.map_or(9600, |t| t.baud);
-            let lsp = target.serial.as_ref().map_or(sysclk / 4, |s| s.clock_hz) as f64;
-            let brr = (lsp / (f64::from(baud) * 8.0) - 1.0).round();
-            if !(1.0..=65535.0).contains(&brr) {
-                return Err(CodegenError::invalid(format!("SCI-A cannot run at {baud} baud")));
-            }
-            let actual = lsp / ((brr + 1.0) * 8.0);
+            // baud = LSPCLK / ((BRR + 1) · 8): the description's [serial], as `rip check` uses it.
+            let serial = target
+                .serial
+                .as_ref()
+                .ok_or_else(|| CodegenError::invalid("the F2812 target description has no [serial] (SCI-A)"))?;
+            let (brr, actual) = serial.divider(baud).map_err(CodegenError::invalid)?;
             let err = (actual - f64::from(baud)) / f64::from(baud);
-            if err.abs() > 0.02 {
-                return Err(CodegenError::invalid(format!(
-                    "SCI-A can only make {actual:.0} baud for {baud} ({:+.1} %)",
-                    err * 100.0
-                )));
-            }
             let s = &prog.sensors[tilt];
             let field = &prog.inputs[s.field].name;
             let value = match prog.inputs[s.field].ty {
@@ -573,7 +567,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
                 err * 100.0,
                 frequency(sent)
             ));
-            Some(Telemetry { brr: brr as u32, steps: steps as u32, mark: mark(&[s.origin.block]), value })
+            Some(Telemetry { brr, steps: steps as u32, mark: mark(&[s.origin.block]), value })
         }
     };
 

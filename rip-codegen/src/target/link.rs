@@ -60,8 +60,9 @@ pub fn model_id(sha256_hex: &str) -> u32 {
     u32::from_le_bytes([byte(0), byte(1), byte(2), byte(3)])
 }
 
-/// `rip_link.c` and `rip_link.h` for `prog`, or nothing if it has no link.
-pub fn files(prog: &Program, meta: &Meta) -> Vec<Marked> {
+/// `rip_link.c`, `rip_link.h` and the chip's `port_h` (its `rip_link_port.h`) for `prog`, or
+/// nothing if it has no link.
+pub fn files(prog: &Program, meta: &Meta, port_h: &str) -> Vec<Marked> {
     let Some(link) = &prog.link else { return vec![] };
     let name = prog.name.as_str();
     let upper = name.to_uppercase();
@@ -128,6 +129,7 @@ pub fn files(prog: &Program, meta: &Meta) -> Vec<Marked> {
     vec![
         Marked { path: "rip_link.h".into(), text: render(h.render()) },
         Marked { path: "rip_link.c".into(), text: render(c.render()) },
+        Marked { path: "rip_link_port.h".into(), text: port_h.to_string() },
     ]
 }
 
