@@ -115,7 +115,10 @@ fn summary(session: &Session) -> (String, bool) {
         })
         .count();
     let hello = session.events.iter().any(|e| matches!(e.event, Event::Hello { matches: true, .. }));
-    if !hello {
+    let foreign = session.events.iter().any(|e| matches!(e.event, Event::Hello { matches: false, .. }));
+    if foreign {
+        s += "the firmware was built from another model: its telemetry is read with this model's layout\n";
+    } else if !hello {
         s += "no hello from the firmware: is it running, and built from this model?\n";
     }
     (s, bad == 0 && hello && !samples.is_empty())
@@ -255,6 +258,8 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
         }
     };
     let (tx, rx) = std::sync::mpsc::channel();
+    // With --duration the session runs its time even when stdin is closed (a script, cron).
+    let quit_at_eof = duration.is_none();
     std::thread::spawn(move || {
         for line in std::io::stdin().lines() {
             let Ok(line) = line else { break };
@@ -264,7 +269,9 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
                 }
             }
         }
-        let _ = tx.send(Command::Quit);
+        if quit_at_eof {
+            let _ = tx.send(Command::Quit);
+        }
     });
     let live = !args.quiet && std::io::stderr().is_terminal();
     eprintln!(
@@ -284,21 +291,38 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
     let mut shown = 0;
     let mut last_view = Instant::now();
     let mut failed = false;
+    // Whether the firmware's hello named this model (None until it arrives).
+    let mut identity: Option<bool> = None;
     loop {
         let t = started.elapsed().as_secs_f64();
         if duration.is_some_and(|d| t >= d) {
             break;
         }
         let mut out = Vec::new();
-        while scheduled.first().is_some_and(|s| s.0 <= t) {
+        // A write goes only to this model's firmware: its indices are this model's parameters.
+        // Until the hello answers the identify request, scheduled writes wait.
+        while identity.is_some() && scheduled.first().is_some_and(|s| s.0 <= t) {
             let (_, param, value) = scheduled.remove(0);
-            out.extend(session.request(Frame::Write { param, value }, t));
+            match identity {
+                Some(true) => out.extend(session.request(Frame::Write { param, value }, t)),
+                _ => eprintln!(
+                    "not sent: the firmware is not `{}`'s, so its parameters may differ",
+                    session.layout.model
+                ),
+            }
         }
         match rx.try_recv() {
             Ok(Command::Quit) => break,
-            Ok(Command::Set(name, value)) => match session.layout.check_write(&name, &value) {
-                Ok((param, value)) => out.extend(session.request(Frame::Write { param, value }, t)),
-                Err(e) => eprintln!("not sent: {}", terminal::safe(&e)),
+            Ok(Command::Set(name, value)) => match (identity, session.layout.check_write(&name, &value)) {
+                (Some(true), Ok((param, value))) => out.extend(session.request(Frame::Write { param, value }, t)),
+                (_, Err(e)) => eprintln!("not sent: {}", terminal::safe(&e)),
+                (Some(false), Ok(_)) => {
+                    eprintln!(
+                        "not sent: the firmware is not `{}`'s, so its parameters may differ",
+                        session.layout.model
+                    )
+                }
+                (None, Ok(_)) => eprintln!("not sent: no hello from the firmware yet"),
             },
             Ok(Command::Read(name)) => match session.layout.params.iter().position(|p| p.name == name) {
                 Some(i) => out.extend(session.request(Frame::Read { param: i as u8 }, t)),
@@ -326,6 +350,9 @@ fn port_mode(args: &MonitorArgs, model: &Model, bytes: &[u8]) -> Exit {
             }
         }
         for e in &session.events[shown..] {
+            if let Event::Hello { matches, .. } = e.event {
+                identity.get_or_insert(matches);
+            }
             if let Some(line) = describe(&session, &e.event) {
                 if live {
                     eprint!("\r\x1b[K");
