@@ -276,6 +276,11 @@ pub struct PilArgs {
     /// The emulated chip: cortex-m4, stm32f4 or atmega328p.
     #[arg(long, value_name = "TARGET")]
     pub target: String,
+    /// The core to run: `c` (the generated C) or `rust` (the generated `no_std` crate, built for
+    /// the chip and called by the same PIL main; the C core runs too, as the reference that
+    /// every step must match bit for bit).
+    #[arg(long, value_name = "LANG", value_parser = ["c", "rust"], default_value = "c")]
+    pub lang: String,
     /// The scenario to run [default: the model's first].
     #[arg(long, value_name = "NAME")]
     pub scenario: Option<String>,

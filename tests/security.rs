@@ -11,7 +11,7 @@ use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const SETPRIV: Tool = Tool { name: "setpriv", package: "util-linux" };
+const SETPRIV: Tool = Tool::program("setpriv", "util-linux");
 /// The attacker's uid and gid when the tests run as root.
 const NOBODY: u32 = 65534;
 

@@ -341,7 +341,7 @@ fn no_c_compiler_exits_3_naming_the_package() {
     let _ = std::fs::remove_dir_all(&empty);
 }
 
-const CHROMIUM: Tool = Tool { name: "chromium", package: "chromium" };
+const CHROMIUM: Tool = Tool::program("chromium", "chromium");
 
 /// Headless Chromium on `page` at `width` × `height`, with a fresh profile under `dir`.
 fn chromium(exe: &Path, dir: &Path, page: &Path, width: u32, height: u32, extra: &[&str]) -> std::process::Output {

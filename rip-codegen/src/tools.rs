@@ -9,39 +9,68 @@ use std::path::PathBuf;
 /// A tool and the Debian package that provides it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tool {
-    /// Executable name.
+    /// Executable name (or what is looked for, as [`Tool::probe`] says).
     pub name: &'static str,
     /// Debian package.
     pub package: &'static str,
+    /// How it is found.
+    pub probe: Probe,
 }
 
+/// How a [`Tool`] is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Probe {
+    /// An executable of that name on `PATH`.
+    Path,
+    /// A header under `/usr/include` or `/usr/local/include`.
+    Header,
+    /// A Rust compiler that builds `core` for this target triple ([`crate::pil::rust::toolchain`]).
+    RustTarget(&'static str),
+}
+
+
 /// The host C compiler.
-pub const GCC: Tool = Tool { name: "gcc", package: "gcc" };
+pub const GCC: Tool = Tool::program("gcc", "gcc");
 /// The Arm cross compiler (with newlib for a bare-metal libc).
-pub const ARM_GCC: Tool = Tool { name: "arm-none-eabi-gcc", package: "gcc-arm-none-eabi libnewlib-arm-none-eabi" };
+pub const ARM_GCC: Tool = Tool::program("arm-none-eabi-gcc", "gcc-arm-none-eabi libnewlib-arm-none-eabi");
 /// The AVR cross compiler (with avr-libc).
-pub const AVR_GCC: Tool = Tool { name: "avr-gcc", package: "gcc-avr avr-libc" };
+pub const AVR_GCC: Tool = Tool::program("avr-gcc", "gcc-avr avr-libc");
 /// Arm `size`.
-pub const ARM_SIZE: Tool = Tool { name: "arm-none-eabi-size", package: "binutils-arm-none-eabi" };
+pub const ARM_SIZE: Tool = Tool::program("arm-none-eabi-size", "binutils-arm-none-eabi");
 /// AVR `size`.
-pub const AVR_SIZE: Tool = Tool { name: "avr-size", package: "binutils-avr" };
+pub const AVR_SIZE: Tool = Tool::program("avr-size", "binutils-avr");
 /// QEMU for Arm boards (the Cortex-M4F's `mps2-an386`).
-pub const QEMU_ARM: Tool = Tool { name: "qemu-system-arm", package: "qemu-system-arm" };
-/// simavr's library headers, for the PIL host program. A name with a `/` is a header under
-/// `/usr/include`, not an executable.
-pub const LIBSIMAVR: Tool = Tool { name: "simavr/sim_avr.h", package: "libsimavr-dev" };
+pub const QEMU_ARM: Tool = Tool::program("qemu-system-arm", "qemu-system-arm");
+/// simavr's library headers, for the PIL host program.
+pub const LIBSIMAVR: Tool = Tool { name: "simavr/sim_avr.h", package: "libsimavr-dev", probe: Probe::Header };
+/// The packages of a Rust compiler with its library source, for `-Zbuild-std` (Debian's Rust 1.96).
+const RUST_CROSS_PACKAGES: &str = "rustc-web rust-web-src cargo-web";
+/// Rust for the Cortex-M4F (the `thumbv7em-none-eabihf` target's `core`).
+pub const RUST_THUMBV7EM: Tool =
+    Tool { name: "rustc for thumbv7em-none-eabihf", package: RUST_CROSS_PACKAGES, probe: Probe::RustTarget("thumbv7em-none-eabihf") };
+/// Rust for the ATmega328P (the `avr-none` target's `core`).
+pub const RUST_AVR: Tool =
+    Tool { name: "rustc for avr-none", package: RUST_CROSS_PACKAGES, probe: Probe::RustTarget("avr-none") };
 
 impl Tool {
-    /// The executable on `PATH`, if any.
+    /// An executable on `PATH` from Debian `package`.
+    pub const fn program(name: &'static str, package: &'static str) -> Tool {
+        Tool { name, package, probe: Probe::Path }
+    }
+
+    /// The executable on `PATH` (the header, the Rust compiler), if any.
     pub fn find(&self) -> Option<PathBuf> {
-        if self.name.contains('/') {
-            return ["/usr/include", "/usr/local/include"]
+        match self.probe {
+            Probe::Header => ["/usr/include", "/usr/local/include"]
                 .iter()
                 .map(|d| std::path::Path::new(d).join(self.name))
-                .find(|p| p.is_file());
+                .find(|p| p.is_file()),
+            Probe::Path => {
+                let path = std::env::var_os("PATH")?;
+                std::env::split_paths(&path).map(|d| d.join(self.name)).find(|p| p.is_file())
+            }
+            Probe::RustTarget(triple) => crate::pil::rust::toolchain(triple).map(|t| t.rustc.clone()),
         }
-        let path = std::env::var_os("PATH")?;
-        std::env::split_paths(&path).map(|d| d.join(self.name)).find(|p| p.is_file())
     }
 
     /// The line a test prints when it skips for want of this tool.

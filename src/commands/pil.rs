@@ -5,7 +5,7 @@
 use crate::cli::PilArgs;
 use crate::exit::Exit;
 use crate::progress::Progress;
-use rip_codegen::pil::{self, Chip, PilError, PilRow, PilRun};
+use rip_codegen::pil::{self, Chip, Lang, PilError, PilRow, PilRun, RustPilRun};
 use rip_model::terminal;
 use rip_model::units::{Dim, parse_quantity};
 use rip_model::verdict::{Verdict, Verdicts};
@@ -37,7 +37,12 @@ pub fn run(args: &PilArgs) -> Exit {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(format!("pil-{chip}")));
+    let lang = if args.lang == "rust" { Lang::Rust } else { Lang::C };
+    let folder = match lang {
+        Lang::C => format!("pil-{chip}"),
+        Lang::Rust => format!("pil-rust-{chip}"),
+    };
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&model.name).join(folder));
     // The folder is claimed first (refused if rip did not make it, locked), the firmware built in
     // a private scratch folder, and the whole build folder then written at once.
     let build = match super::output::ScratchBuild::start(&dir, args.force, &args.model, "pil") {
@@ -49,8 +54,12 @@ pub fn run(args: &PilArgs) -> Exit {
         }
     };
     let progress = Progress::new(args.quiet || args.json);
-    progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
-    let result = pil::run(&model, checked.source.text.as_bytes(), chip, &scenario, build.path());
+    progress.stage(format!("{} on {chip}: building and running {}", lang.label(), scenario.name));
+    let bytes = checked.source.text.as_bytes();
+    let result = match lang {
+        Lang::C => pil::run(&model, bytes, chip, &scenario, build.path()).map(|r| (r, None)),
+        Lang::Rust => pil::run_rust(&model, bytes, chip, &scenario, build.path()).map(|r| (r.rust.clone(), Some(r))),
+    };
     drop(progress);
     if !matches!(result, Err(PilError::ToolMissing(_) | PilError::Codegen(_))) {
         // What was built is kept for a look, also when the build or the run failed.
@@ -61,7 +70,7 @@ pub fn run(args: &PilArgs) -> Exit {
         }
     }
     match result {
-        Ok(r) => {
+        Ok((r, pair)) => {
             let verdicts = Verdicts {
                 behaviour: r.behaviour.clone(),
                 equivalence: r.equivalence.clone(),
@@ -71,10 +80,18 @@ pub fn run(args: &PilArgs) -> Exit {
             };
             if args.json {
                 let mut value = to_json(&r, &verdicts, model.period);
+                value["lang"] = lang.name().into();
+                if let Some(p) = &pair {
+                    value["toolchain"] = toolchain_line(chip).into();
+                    value["vs_c"] = vs_c_json(p);
+                }
                 value["ok"] = true.into();
                 println!("{}", terminal::safe_json(&value.to_string()));
             } else {
                 print_table(&r, model.period);
+                if let Some(p) = &pair {
+                    print_vs_c(p, chip);
+                }
                 print!("\n{}", verdicts.terminal(super::color_stdout()));
             }
             if verdicts.failed() { Exit::Failed } else { Exit::Ok }
@@ -183,10 +200,61 @@ fn to_json(r: &PilRun, verdicts: &Verdicts, period: f64) -> serde_json::Value {
     })
 }
 
+/// The Rust toolchain used for `chip`, in words.
+fn toolchain_line(chip: Chip) -> String {
+    pil::rust::toolchain(chip.rust_triple()).map_or_else(String::new, |t| t.describe(chip.rust_triple()))
+}
+
+/// `"vs_c"`: PIL-Rust against PIL-C, step by step, and the C core's figures beside Rust's.
+fn vs_c_json(p: &RustPilRun) -> serde_json::Value {
+    let c = &p.c;
+    json!({
+        "steps_differing": p.steps_differing,
+        "first_step": p.first_step,
+        "cycles_per_step": {"min": c.cycles.min, "median": c.cycles.median, "max": c.cycles.max},
+        "text_bytes": c.core.text,
+        "data_bytes": c.core.data,
+        "bss_bytes": c.core.bss,
+        "stack_bytes": c.stack_bytes,
+        "image": {"text_bytes": c.image.text, "data_bytes": c.image.data, "bss_bytes": c.image.bss},
+        "equivalence": c.equivalence.to_json(),
+    })
+}
+
+fn print_vs_c(p: &RustPilRun, chip: Chip) {
+    let (c, r) = (&p.c, &p.rust);
+    println!(
+        "  vs PIL-C          {} of {} steps differ{}",
+        p.steps_differing,
+        r.steps.max(c.steps),
+        p.first_step.map_or(String::new(), |k| format!(", first at step {k}"))
+    );
+    let ratio = |a: u64, b: u64| if b == 0 { "-".to_string() } else { format!("{:.2}×", a as f64 / b as f64) };
+    println!(
+        "  C core            {} per step min {}  median {}  max {}  .text {} B  stack {} B  (Rust/C: median {}, .text {})",
+        if chip.counts_instructions() { "instructions" } else { "cycles" },
+        c.cycles.min,
+        c.cycles.median,
+        c.cycles.max,
+        c.core.text,
+        c.stack_bytes,
+        ratio(r.cycles.median, c.cycles.median),
+        ratio(r.core.text, c.core.text)
+    );
+    println!("  toolchain         {}", toolchain_line(chip));
+}
+
 fn print_table(r: &PilRun, period: f64) {
     let d = &r.deviation;
     let row = r.row(period);
-    println!("PIL `{}` on {} ({} steps, {:.1} s wall):", terminal::safe(&r.scenario), r.chip, r.steps, r.wall_seconds);
+    println!(
+        "{} `{}` on {} ({} steps, {:.1} s wall):",
+        r.lang.label(),
+        terminal::safe(&r.scenario),
+        r.chip,
+        r.steps,
+        r.wall_seconds
+    );
     println!(
         "  {:<17} min {}  median {}  max {}  ({} and {} of the {} period at {})",
         format!("{} per step", row.cycles_unit),

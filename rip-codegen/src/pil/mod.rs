@@ -24,6 +24,7 @@
 //! Both are deterministic: the same run gives the same figures.
 
 mod compare;
+pub mod rust;
 
 pub use compare::{Deviation, compare};
 
@@ -100,6 +101,72 @@ impl Chip {
         self.tools().iter().copied().find(|t| t.find().is_none())
     }
 
+    /// The external tools a PIL run of the core in `lang` needs: the C ones (the PIL main is C),
+    /// and for Rust a Rust compiler for the chip.
+    pub fn tools_for(self, lang: Lang) -> Vec<Tool> {
+        let mut tools = self.tools().to_vec();
+        if lang == Lang::Rust {
+            tools.push(self.rust_tool());
+        }
+        tools
+    }
+
+    /// The first missing tool for a PIL run in `lang`, if any.
+    pub fn missing_tool_for(self, lang: Lang) -> Option<Tool> {
+        self.tools_for(lang).into_iter().find(|t| t.find().is_none())
+    }
+
+    /// The Rust target triple of the chip.
+    pub fn rust_triple(self) -> &'static str {
+        match self {
+            Chip::CortexM4 | Chip::Stm32f4 => "thumbv7em-none-eabihf",
+            Chip::Atmega328p => "avr-none",
+        }
+    }
+
+    /// The `-C` option naming the chip's CPU, for `core` and the crate alike (`avr-none` needs it).
+    pub fn rust_cpu_flag(self) -> &'static str {
+        match self {
+            Chip::CortexM4 | Chip::Stm32f4 => "target-cpu=cortex-m4",
+            Chip::Atmega328p => "target-cpu=atmega328p",
+        }
+    }
+
+    /// The Rust toolchain this chip needs, as a [`Tool`] (for the skip line and exit code 3).
+    pub fn rust_tool(self) -> Tool {
+        match self {
+            Chip::CortexM4 | Chip::Stm32f4 => tools::RUST_THUMBV7EM,
+            Chip::Atmega328p => tools::RUST_AVR,
+        }
+    }
+
+    /// rustc's flags for the crate: the C build's optimisation (`-O2` on the Cortex-M4F, `-Os`
+    /// on the AVR), one codegen unit (so `NAME_rs.o` is the whole core), `panic=abort`. Rust
+    /// never contracts `a * b + c` into a fused multiply-add, as `-ffp-contract=off` asks of C. No
+    /// frame pointer, as gcc's `-O2` keeps none.
+    pub fn rust_flags(self) -> [&'static str; 14] {
+        let opt = match self {
+            Chip::CortexM4 | Chip::Stm32f4 => "opt-level=2",
+            Chip::Atmega328p => "opt-level=s",
+        };
+        [
+            "--target",
+            self.rust_triple(),
+            "-C",
+            self.rust_cpu_flag(),
+            "-C",
+            opt,
+            "-C",
+            "panic=abort",
+            "-C",
+            "codegen-units=1",
+            "-C",
+            "debuginfo=0",
+            "-C",
+            "force-frame-pointers=no",
+        ]
+    }
+
     fn flags(self) -> (&'static [&'static str], &'static [&'static str], &'static [&'static str]) {
         match self {
             Chip::CortexM4 => (cortex_m4::ARCH_FLAGS, cortex_m4::CFLAGS, cortex_m4::LDFLAGS),
@@ -124,6 +191,34 @@ impl Chip {
 
     fn size_tool(self) -> Tool {
         self.tools()[1]
+    }
+}
+
+/// The language of the controller core in a PIL image (its main is always C).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Lang {
+    /// The generated C core (`NAME.c`).
+    #[default]
+    C,
+    /// The generated `no_std` Rust crate (`src/lib.rs`), behind its C-ABI shim.
+    Rust,
+}
+
+impl Lang {
+    /// `c` or `rust`, as `--lang` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Lang::C => "c",
+            Lang::Rust => "rust",
+        }
+    }
+
+    /// The label of its rows: `PIL` or `PIL-Rust`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Lang::C => "PIL",
+            Lang::Rust => "PIL-Rust",
+        }
     }
 }
 
@@ -184,6 +279,8 @@ pub struct Sizes {
 pub struct Firmware {
     /// The chip.
     pub chip: Chip,
+    /// The language of its core.
+    pub lang: Lang,
     /// The folder it was built in.
     pub dir: PathBuf,
     /// The PIL ELF.
@@ -275,6 +372,11 @@ pub struct Recipe {
 }
 
 impl Recipe {
+    /// The compile flags and the link flags.
+    fn flags(&self) -> (Vec<&str>, Vec<&str>) {
+        (self.cflags.iter().map(String::as_str).collect(), self.ldflags.iter().map(String::as_str).collect())
+    }
+
     /// The generated Makefile's `make pil` (and `make host`) for `program`.
     pub fn makefile(chip: Chip, program: &Program) -> Recipe {
         let (arch, cflags, ldflags) = chip.flags();
@@ -309,8 +411,7 @@ impl Recipe {
 /// channel and pin names are not checked against the chip: the PIL build reads no peripheral.
 pub fn files(model: &Model, model_bytes: &[u8], chip: Chip) -> Result<(Program, Vec<(String, String)>), CodegenError> {
     let target = chip.target();
-    let meta =
-        Meta { version: env!("CARGO_PKG_VERSION"), sha256: sha256_hex(model_bytes), target: target.name.clone() };
+    let meta = meta(model_bytes, chip);
     let plan = target::Plan::for_target(target)?;
     let program = lower::lower(model, plan.info().as_ref())?;
     let mut marked = backend::c::core(&program, &meta);
@@ -356,6 +457,36 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
     if let Some(t) = chip.missing_tool() {
         return Err(PilError::ToolMissing(t));
     }
+    let program = write_files(model, model_bytes, chip, dir)?;
+    let recipe = Recipe::makefile(chip, &program);
+    compile_firmware(chip, dir, program, &recipe)
+}
+
+/// [`build`] with the generated Rust crate as the core: the same files and PIL main, plus the
+/// crate root `NAME_rs.rs` ([`rust::crate_root`]), linked into `firmware-pil-rust.elf`.
+pub fn build_rust(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Result<Firmware, PilError> {
+    if let Some(t) = chip.missing_tool_for(Lang::Rust) {
+        return Err(PilError::ToolMissing(t));
+    }
+    let program = write_files(model, model_bytes, chip, dir)?;
+    let meta = meta(model_bytes, chip);
+    let lib_rs = backend::rust::lib_rs(&program, &meta);
+    let header = trace::TraceHeader { file: program.file.clone(), sha256: meta.sha256.clone(), target: meta.target };
+    let (mut crate_files, _) = trace::collect(model, &header, vec![lib_rs], &program);
+    let lib_rs = String::from_utf8(crate_files.remove(0).contents).expect("generated text is UTF-8");
+    let root = format!("{}_rs.rs", program.name);
+    private::replace_file(&dir.join(&root), rust::crate_root(&lib_rs, &program).as_bytes())
+        .map_err(|e| PilError::Build(format!("cannot write {root}: {e}")))?;
+    let recipe = Recipe::makefile(chip, &program);
+    compile_rust_firmware(chip, dir, program, &recipe, &root)
+}
+
+fn meta(model_bytes: &[u8], chip: Chip) -> Meta {
+    Meta { version: env!("CARGO_PKG_VERSION"), sha256: sha256_hex(model_bytes), target: chip.target().name.clone() }
+}
+
+/// Writes the files of the PIL build ([`files`]) and `pil.json` into `dir`.
+fn write_files(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Result<Program, PilError> {
     let (program, files) = files(model, model_bytes, chip)?;
     std::fs::create_dir_all(dir).map_err(|e| PilError::Build(format!("cannot create {}: {e}", dir.display())))?;
     // The mark that rip made the folder (a later run may replace it), and what it holds.
@@ -366,8 +497,7 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
         private::replace_file(&dir.join(path), text.as_bytes())
             .map_err(|e| PilError::Build(format!("cannot write {path}: {e}")))?;
     }
-    let recipe = Recipe::makefile(chip, &program);
-    compile_firmware(chip, dir, program, &recipe)
+    Ok(program)
 }
 
 /// Compiles the PIL firmware of `program` for `chip` from the files in `dir` as `recipe` says:
@@ -375,16 +505,55 @@ pub fn build(model: &Model, model_bytes: &[u8], chip: Chip, dir: &Path) -> Resul
 /// host program. Outputs already there are removed first, never written through.
 pub fn compile_firmware(chip: Chip, dir: &Path, program: Program, recipe: &Recipe) -> Result<Firmware, PilError> {
     let core_o = format!("{}.o", program.name);
-    // The compilers and the linker open their outputs without O_EXCL: clear the way first.
-    for out in [core_o.as_str(), "firmware-pil.elf", "rip_simavr_host"] {
+    remove_outputs(dir, &[core_o.as_str(), "firmware-pil.elf"])?;
+    let (cflags, ldflags) = recipe.flags();
+    compile_with(chip, dir, &cflags, &ldflags, &[&recipe.core], &core_o, false)?;
+    link_image(chip, dir, program, recipe, Lang::C, &core_o, &[&core_o], "firmware-pil.elf")
+}
+
+/// [`compile_firmware`] with the Rust crate root `root_rs` (in `dir`) as the core, linked into
+/// `firmware-pil-rust.elf`: the crate's object `NAME_rs.o` (also for the core's sizes), then the
+/// C library's maths (`-lm`), then `libNAME_rs.a` for what else of `core` the crate calls. So the
+/// float routines the AVR does in software are avr-libc's for both cores, as a C project links
+/// them, and the comparison is of the generated code; `compiler_builtins`' own (generic Rust,
+/// about twice the cycles on the AVR) would otherwise come first from the static library.
+pub fn compile_rust_firmware(
+    chip: Chip,
+    dir: &Path,
+    program: Program,
+    recipe: &Recipe,
+    root_rs: &str,
+) -> Result<Firmware, PilError> {
+    remove_outputs(dir, &["firmware-pil-rust.elf"])?;
+    let (lib, obj) = rust::compile_core(chip, dir, &program, root_rs)?;
+    link_image(chip, dir, program, recipe, Lang::Rust, &obj, &[&obj, "-lm", &lib], "firmware-pil-rust.elf")
+}
+
+/// The compilers and the linker open their outputs without O_EXCL: clear the way first.
+fn remove_outputs(dir: &Path, outputs: &[&str]) -> Result<(), PilError> {
+    for out in outputs.iter().chain(&["rip_simavr_host"]) {
         private::remove_entry(&dir.join(out)).map_err(|e| PilError::Build(format!("cannot replace {out}: {e}")))?;
     }
-    let cflags: Vec<&str> = recipe.cflags.iter().map(String::as_str).collect();
-    let ldflags: Vec<&str> = recipe.ldflags.iter().map(String::as_str).collect();
-    compile_with(chip, dir, &cflags, &ldflags, &[&recipe.core], &core_o, false)?;
+    Ok(())
+}
+
+/// Links the recipe's sources with the compiled `core` into `elf`, builds the simavr host, and
+/// reads the sizes (of the core object `core_o`, and of the image).
+#[allow(clippy::too_many_arguments)]
+fn link_image(
+    chip: Chip,
+    dir: &Path,
+    program: Program,
+    recipe: &Recipe,
+    lang: Lang,
+    core_o: &str,
+    core: &[&str],
+    elf: &str,
+) -> Result<Firmware, PilError> {
+    let (cflags, ldflags) = recipe.flags();
     let mut sources: Vec<&str> = recipe.sources.iter().map(String::as_str).collect();
-    sources.push(&core_o);
-    compile_with(chip, dir, &cflags, &ldflags, &sources, "firmware-pil.elf", true)?;
+    sources.extend(core);
+    compile_with(chip, dir, &cflags, &ldflags, &sources, elf, true)?;
     let host = match &recipe.host {
         None => None,
         Some(src) => {
@@ -394,9 +563,10 @@ pub fn compile_firmware(chip: Chip, dir: &Path, program: Program, recipe: &Recip
     };
     Ok(Firmware {
         chip,
-        core: sizes(chip, dir, &core_o)?,
-        image: sizes(chip, dir, "firmware-pil.elf")?,
-        elf: dir.join("firmware-pil.elf"),
+        lang,
+        core: sizes(chip, dir, core_o)?,
+        image: sizes(chip, dir, elf)?,
+        elf: dir.join(elf),
         dir: dir.to_path_buf(),
         host,
         program,
@@ -728,6 +898,8 @@ impl CycleStats {
 pub struct PilRun {
     /// The chip.
     pub chip: Chip,
+    /// The language of the core that ran.
+    pub lang: Lang,
     /// The scenario's name.
     pub scenario: String,
     /// Steps run.
@@ -814,6 +986,7 @@ pub fn run_firmware(model: &Model, fw: &Firmware, scenario: &Scenario) -> Result
     let cycles = CycleStats::of(&records.iter().map(|r| r.cycles).collect::<Vec<_>>());
     Ok(PilRun {
         chip,
+        lang: fw.lang,
         scenario: scenario.name.clone(),
         steps: records.len(),
         records,
@@ -829,6 +1002,65 @@ pub fn run_firmware(model: &Model, fw: &Firmware, scenario: &Scenario) -> Result
         behaviour,
         wall_seconds,
     })
+}
+
+/// PIL-Rust and PIL-C of one model on one chip and scenario ([`run_rust`]).
+#[derive(Debug, Clone)]
+pub struct RustPilRun {
+    /// The Rust core's run. Its equivalence verdict: every step bit-identical to PIL-C (inputs
+    /// sent and outputs received), and PIL-C's own verdict (against SIL or MIL) held.
+    pub rust: PilRun,
+    /// The C core's run on the same chip: the reference, and the figures beside Rust's.
+    pub c: PilRun,
+    /// Steps whose inputs or outputs differ between the two runs (a step one run lacks counts).
+    pub steps_differing: usize,
+    /// The first of them.
+    pub first_step: Option<usize>,
+}
+
+/// Steps where `a` and `b` differ (inputs or outputs), and the first of them.
+pub fn records_differing(a: &[Record], b: &[Record]) -> (usize, Option<usize>) {
+    let n = a.len().max(b.len());
+    let differs = |k: usize| match (a.get(k), b.get(k)) {
+        (Some(x), Some(y)) => x.raw != y.raw || x.outputs != y.outputs,
+        _ => true,
+    };
+    let steps: Vec<usize> = (0..n).filter(|&k| differs(k)).collect();
+    (steps.len(), steps.first().copied())
+}
+
+/// Builds the PIL firmware of `model` for `chip` twice in `dir`, with the C core and with the
+/// Rust crate, runs `scenario` on each and compares them step by step.
+pub fn run_rust(
+    model: &Model,
+    model_bytes: &[u8],
+    chip: Chip,
+    scenario: &Scenario,
+    dir: &Path,
+) -> Result<RustPilRun, PilError> {
+    if model.plant.is_none() {
+        return Err(PilError::Link(format!("model `{}` has no [plant] to run against", model.name)));
+    }
+    if let Some(t) = chip.missing_tool_for(Lang::Rust) {
+        return Err(PilError::ToolMissing(t));
+    }
+    let c_fw = build(model, model_bytes, chip, dir)?;
+    let rust_fw = build_rust(model, model_bytes, chip, dir)?;
+    let c = run_firmware(model, &c_fw, scenario)?;
+    let mut rust = run_firmware(model, &rust_fw, scenario)?;
+    let (steps_differing, first_step) = records_differing(&rust.records, &c.records);
+    let identical = Verdict::check(steps_differing == 0, || {
+        format!(
+            "{steps_differing} of {} steps differ from PIL-C on {chip}, first at step {}",
+            rust.records.len().max(c.records.len()),
+            first_step.unwrap_or(0)
+        )
+    });
+    rust.equivalence = Verdict::combine(
+        [("bit-identical to PIL-C".to_string(), identical), ("PIL-C".to_string(), c.equivalence.clone())],
+        "nothing compared",
+    );
+    Ok(RustPilRun { rust, c, steps_differing, first_step })
 }
 
 /// One processor-in-the-loop run, as `rip verify --json`, `rip build` and the report list it.

@@ -55,7 +55,7 @@ pub fn rustc() -> Result<PathBuf, SilError> {
 }
 
 /// The Rust compiler (installed with rustup; Debian's package is `rustc`).
-pub const RUSTC: Tool = Tool { name: "rustc", package: "rustc" };
+pub const RUSTC: Tool = Tool::program("rustc", "rustc");
 
 fn on_path(name: &str) -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
