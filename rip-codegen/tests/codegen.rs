@@ -31,6 +31,8 @@ mod monitor;
 mod names;
 #[path = "pil.rs"]
 mod pil;
+#[path = "pil_rust.rs"]
+mod pil_rust;
 #[path = "pin_trace.rs"]
 mod pin_trace;
 #[path = "random_models.rs"]

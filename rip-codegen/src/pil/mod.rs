@@ -1029,6 +1029,26 @@ pub fn records_differing(a: &[Record], b: &[Record]) -> (usize, Option<usize>) {
     (steps.len(), steps.first().copied())
 }
 
+/// The equivalence verdict of a PIL-Rust run whose steps are `rust` against the PIL-C run `c` of
+/// the same chip and scenario: every step bit-identical (inputs and outputs), and PIL-C's own
+/// verdict held. Also returns the steps differing and the first of them.
+pub fn rust_equivalence(rust: &[Record], c: &PilRun) -> (Verdict, usize, Option<usize>) {
+    let (steps_differing, first_step) = records_differing(rust, &c.records);
+    let identical = Verdict::check(steps_differing == 0, || {
+        format!(
+            "{steps_differing} of {} steps differ from PIL-C on {}, first at step {}",
+            rust.len().max(c.records.len()),
+            c.chip,
+            first_step.unwrap_or(0)
+        )
+    });
+    let verdict = Verdict::combine(
+        [("bit-identical to PIL-C".to_string(), identical), ("PIL-C".to_string(), c.equivalence.clone())],
+        "nothing compared",
+    );
+    (verdict, steps_differing, first_step)
+}
+
 /// Builds the PIL firmware of `model` for `chip` twice in `dir`, with the C core and with the
 /// Rust crate, runs `scenario` on each and compares them step by step.
 pub fn run_rust(
@@ -1048,18 +1068,8 @@ pub fn run_rust(
     let rust_fw = build_rust(model, model_bytes, chip, dir)?;
     let c = run_firmware(model, &c_fw, scenario)?;
     let mut rust = run_firmware(model, &rust_fw, scenario)?;
-    let (steps_differing, first_step) = records_differing(&rust.records, &c.records);
-    let identical = Verdict::check(steps_differing == 0, || {
-        format!(
-            "{steps_differing} of {} steps differ from PIL-C on {chip}, first at step {}",
-            rust.records.len().max(c.records.len()),
-            first_step.unwrap_or(0)
-        )
-    });
-    rust.equivalence = Verdict::combine(
-        [("bit-identical to PIL-C".to_string(), identical), ("PIL-C".to_string(), c.equivalence.clone())],
-        "nothing compared",
-    );
+    let (verdict, steps_differing, first_step) = rust_equivalence(&rust.records, &c);
+    rust.equivalence = verdict;
     Ok(RustPilRun { rust, c, steps_differing, first_step })
 }
 

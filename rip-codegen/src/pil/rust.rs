@@ -1,8 +1,8 @@
 //! The generated Rust core on the chip (PIL-Rust): a Rust cross toolchain found, its `core` built
 //! once, and the crate compiled into a static library that the chip's C PIL main calls.
 //!
-//! - **Toolchain** ([`toolchain`]): `rustc` on `PATH`, then `/usr/bin/rustc` (Debian's
-//!   `rustc-web`). A compiler whose sysroot already holds the target's `core` (`rustup target
+//! - **Toolchain** ([`toolchain`]): `$RIP_RUSTC` if set (and then only it), else `rustc` on
+//!   `PATH`, then `/usr/bin/rustc` (Debian's `rustc-web`). A compiler whose sysroot already holds the target's `core` (`rustup target
 //!   add`) is used as it is, and is preferred; else one whose sysroot holds the library source
 //!   (rustup's `rust-src`, Debian's `rust-web-src`), with a `cargo` beside it, builds `core` with
 //!   `-Zbuild-std=core,panic_abort` (`RUSTC_BOOTSTRAP=1`, as that flag is unstable).
@@ -11,8 +11,8 @@
 //!   `rust-core-<key>-<sha256>`, named by the hash of its manifest (the sha256 of each library in
 //!   it), and checked against it before each process first uses it; about 25 s to build.
 //! - **The crate** ([`compile_core`]): the generated `src/lib.rs` of the program as lowered for
-//!   the chip, with the C-ABI shim of SIL-Rust ([`crate::sil::shim::rust_shim`]) and a panic
-//!   handler, by `rustc --crate-type staticlib` with the chip's flags ([`Chip::rust_flags`]):
+//!   the chip, with the C-ABI shim of SIL-Rust ([`crate::sil::shim::rust_shim`], and
+//!   [`crate::sil::shim::rust_params_shim`] for live parameters) and a panic handler, by `rustc --crate-type staticlib` with the chip's flags ([`Chip::rust_flags`]):
 //!   `libNAME_rs.a` for the image, `NAME_rs.o` (one codegen unit) for the core's sizes.
 
 use super::{Chip, PilError};
@@ -78,6 +78,9 @@ fn probe(rustc: &Path, triple: &str) -> Option<Toolchain> {
 }
 
 fn candidates() -> Vec<PathBuf> {
+    if let Some(only) = std::env::var_os("RIP_RUSTC").filter(|v| !v.is_empty()) {
+        return vec![PathBuf::from(only)];
+    }
     let mut found: Vec<PathBuf> = Vec::new();
     let on_path = std::env::var_os("PATH")
         .and_then(|p| std::env::split_paths(&p).map(|d| d.join("rustc")).find(|p| p.is_file()));
@@ -242,7 +245,7 @@ pub fn crate_root(lib_rs: &str, prog: &Program) -> String {
          // answer and the run fails on the link's timeout.\n\
          #[panic_handler]\n\
          fn rip_pil_panic(_: &core::panic::PanicInfo) -> ! {{\n    loop {{}}\n}}\n",
-        crate::sil::shim::rust_shim(prog)
+        crate::sil::shim::rust_shim(prog) + &crate::sil::shim::rust_params_shim(prog)
     )
 }
 

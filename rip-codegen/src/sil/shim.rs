@@ -122,3 +122,69 @@ void rip_sil_fw_step(const int32_t *in, uint16_t *regs)
 "#
     )
 }
+
+/// The live-parameter half of the C ABI over the Rust crate, for a model with live parameters
+/// (empty otherwise): `NAME_params_init`, `NAME_set_params` (returning how many values were not
+/// used, as the C core does) and `NAME_get_params`, over the crate's `Params`,
+/// `Controller::set_params` and `Controller::params`. Append it after [`rust_shim`].
+pub fn rust_params_shim(prog: &Program) -> String {
+    if prog.tunables.is_empty() {
+        return String::new();
+    }
+    let n = &prog.name;
+    let mut s = String::from("\n#[repr(C)]\n#[derive(Clone, Copy)]\npub struct RipSilParams {\n");
+    for t in &prog.tunables {
+        let _ = writeln!(s, "    pub {}: f32,", t.name);
+    }
+    s.push_str("}\n");
+    let names: Vec<&str> = prog.tunables.iter().map(|t| t.name.as_str()).collect();
+    let from = |v: &str| names.iter().map(|f| format!("{f}: {v}.{f}, ")).collect::<String>();
+    let rejected: String = names
+        .iter()
+        .map(|f| format!("    if used.{f} != wanted.{f} {{\n        rejected += 1;\n    }}\n"))
+        .collect();
+    let _ = write!(
+        s,
+        r#"
+/// # Safety
+/// `params` points to a writable `RipSilParams`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn {n}_params_init(params: *mut RipSilParams) {{
+    let d = Params::default();
+    unsafe {{ core::ptr::write_volatile(params, RipSilParams {{ {d} }}) }};
+}}
+
+/// # Safety
+/// The pointers are valid and do not alias.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn {n}_set_params(state: *mut RipSilState, params: *const RipSilParams) -> u16 {{
+    let st = unsafe {{ &mut *state }};
+    let p = unsafe {{ core::ptr::read_volatile(params) }};
+    let mut c = Controller {{ {load} }};
+    let wanted = Params {{ {p} }};
+    let _ = c.set_params(&wanted);
+    let used = c.params();
+    *st = RipSilState {{ {init} }};
+    // A value not used leaves the one in use, which lies within its bounds, so the two differ.
+    let mut rejected = 0u16;
+{rejected}    rejected
+}}
+
+/// # Safety
+/// The pointers are valid and do not alias.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn {n}_get_params(state: *const RipSilState, params: *mut RipSilParams) {{
+    let st = unsafe {{ &*state }};
+    let c = Controller {{ {load} }};
+    let used = c.params();
+    unsafe {{ core::ptr::write_volatile(params, RipSilParams {{ {used} }}) }};
+}}
+"#,
+        d = from("d"),
+        p = from("p"),
+        used = from("used"),
+        load = copy(&prog.state, "st"),
+        init = copy(&prog.state, "c"),
+    );
+    s
+}
