@@ -4,10 +4,11 @@
 //! cargo run --release -p rip-codegen --example pil_reference [-- paper|tuned] [SECONDS]
 //! ```
 //!
-//! - `paper`: the paper's controller (examples/paper-rip-m4.toml, examples/paper-rip-avr.toml) in
-//!   float32, generated and hand-written (`benches/reference/paper_rip_ref.c`).
+//! - `paper`: the paper's controller (examples/paper-rip-m4.toml, examples/paper-rip-avr.toml,
+//!   examples/paper-rip-stm32f4.toml) in float32: generated C, generated Rust (the `no_std`
+//!   crate, PIL-Rust) and hand-written (`benches/reference/paper_rip_ref.c`).
 //! - `tuned`: the tuned controller, whose rod balances the whole run so that the PID runs in
-//!   every step, in four builds: generated float32, generated fixed point, hand-written float32
+//!   every step, in six builds: generated float32 and fixed point, in C and in Rust, hand-written float32
 //!   (`paper_rip_ref.c` with `RIP_REF_TUNED`) and hand-written fixed point
 //!   (`benches/reference/paper_rip_fixed_ref.c`). The ATmega328P runs
 //!   examples/paper-rip-avr-tuned-fixed.toml (and it with `numeric = "float32"`), the Cortex-M4F
@@ -57,26 +58,35 @@ fn mean(cycles: &[u64]) -> f64 {
     cycles.iter().sum::<u64>() as f64 / cycles.len().max(1) as f64
 }
 
-/// The generated core in PIL through `scenario`.
-fn generated(label: &'static str, chip: Chip, model: &Model, text: &str, seconds: Option<f64>) -> (PilRun, Measured) {
+fn measured(label: &'static str, run: &PilRun, differing: usize) -> Measured {
+    let cycles: Vec<u64> = run.records.iter().map(|r| r.cycles).collect();
+    Measured { label, cycles: run.cycles, mean: mean(&cycles), text: run.core.text, stack: run.stack_bytes, differing }
+}
+
+/// The generated C core in PIL through `scenario`, and the generated Rust crate beside it (fed
+/// by the same plant; `differing` counts the steps it differs from C), when `rust` names its row.
+fn generated(
+    label: &'static str,
+    rust: Option<&'static str>,
+    chip: Chip,
+    model: &Model,
+    text: &str,
+    seconds: Option<f64>,
+) -> (PilRun, Measured, Option<Measured>) {
     let mut scenario = model.scenarios[0].clone();
     if let Some(s) = seconds {
         scenario.duration = s;
     }
     let dir = scratch(&format!("{chip}-{}", model.name));
     let run = pil::run(model, text.as_bytes(), chip, &scenario, &dir).expect("PIL runs");
-    let _ = std::fs::remove_dir_all(&dir);
-    let cycles: Vec<u64> = run.records.iter().map(|r| r.cycles).collect();
-    let m = Measured {
-        label,
-        cycles: run.cycles,
-        mean: mean(&cycles),
-        text: run.core.text,
-        stack: run.stack_bytes,
-        differing: 0,
-    };
     assert!(run.equivalence.is_pass(), "{label} on {chip}: {}", run.equivalence);
-    (run, m)
+    let m = measured(label, &run, 0);
+    let r = rust.map(|rust_label| {
+        let pair = pil::run_rust_beside(model, text.as_bytes(), &scenario, &dir, run.clone()).expect("PIL-Rust runs");
+        measured(rust_label, &pair.rust, pair.steps_differing)
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    (run, m, r)
 }
 
 /// The same PIL firmware with `reference` (prefixed by `defines`) as the core, fed `run`'s inputs.
@@ -94,15 +104,14 @@ fn hand(
     let core = format!("{}.c", fw.program.name);
     let obj = format!("{}.o", fw.program.name);
     std::fs::write(dir.join(&core), format!("{defines}{reference}")).unwrap();
-    pil::compile(chip, &dir, &[&core], &obj, false).expect("the reference compiles");
-    let mut sources = vec!["rip_pil.c"];
-    match chip {
-        Chip::CortexM4 => sources.push("startup.c"),
-        Chip::Stm32f4 => sources.extend([rip_codegen::target::stm32f4::PIL_DEFINE, "rip_clock.c", "startup.c"]),
-        Chip::Atmega328p => {}
-    }
+    // The generated Makefile's PIL recipe, with the reference in place of the core.
+    let recipe = pil::Recipe::makefile(chip, &fw.program);
+    let cflags: Vec<&str> = recipe.cflags.iter().map(String::as_str).collect();
+    let ldflags: Vec<&str> = recipe.ldflags.iter().map(String::as_str).collect();
+    pil::compile_with(chip, &dir, &cflags, &ldflags, &[&core], &obj, false).expect("the reference compiles");
+    let mut sources: Vec<&str> = recipe.sources.iter().map(String::as_str).collect();
     sources.push(&obj);
-    pil::compile(chip, &dir, &sources, "firmware-pil.elf", true).expect("the reference links");
+    pil::compile_with(chip, &dir, &cflags, &ldflags, &sources, "firmware-pil.elf", true).expect("the reference links");
     fw.core = pil::sizes(chip, &dir, &obj).unwrap();
     let mut link = Link::start(&fw).expect("the emulator starts");
     link.init().unwrap();
@@ -177,8 +186,13 @@ fn paper(chip: Chip, seconds: Option<f64>) -> bool {
         Chip::Atmega328p => "paper-rip-avr",
     };
     let reference = std::fs::read_to_string(root().join("benches/reference/paper_rip_ref.c")).expect("the reference");
-    let (model, text) = load(example);
-    let (run, g) = generated("generated", chip, &model, &text, seconds);
+    let (mut model, text) = load(example);
+    if chip == Chip::Stm32f4 {
+        // The reference is written against the Cortex-M4F model's names (`paper_rip_m4.h`).
+        model.name = "paper_rip_m4".into();
+    }
+    let (run, g, r) = generated("generated", Some("generated Rust"), chip, &model, &text, seconds);
+    let r = r.expect("the Rust row");
     let h = hand("hand-written", chip, &model, &text, &reference, "", &run);
     println!(
         "{chip}, paper model ({example}, `{}`, {} steps, PID active in {:.1} %):",
@@ -186,10 +200,14 @@ fn paper(chip: Chip, seconds: Option<f64>) -> bool {
         run.steps,
         100.0 * pid_share(&model, &run)
     );
-    table(chip, &[&g, &h]);
+    table(chip, &[&g, &r, &h]);
     ratio(&g, &h, "generated / hand");
-    println!("  outputs: hand-written differs from generated on {} of {} steps (must be 0)\n", h.differing, run.steps);
-    h.differing == 0
+    ratio(&r, &g, "Rust / C (generated)");
+    println!(
+        "  outputs: hand-written differs from generated on {} of {} steps, generated Rust on {} (must be 0)\n",
+        h.differing, run.steps, r.differing
+    );
+    h.differing == 0 && r.differing == 0
 }
 
 /// The tuned controller: generated float32 and fixed point against both references.
@@ -211,8 +229,11 @@ fn tuned(chip: Chip, seconds: Option<f64>) -> bool {
     let dir = root().join("benches/reference");
     let float_ref = std::fs::read_to_string(dir.join("paper_rip_ref.c")).expect("the float reference");
     let fixed_ref = std::fs::read_to_string(dir.join("paper_rip_fixed_ref.c")).expect("the fixed reference");
-    let (float_run, gf) = generated("generated float32", chip, &float_model, &float_text, seconds);
-    let (fixed_run, gx) = generated("generated fixed", chip, &fixed_model, &fixed_text, seconds);
+    let (float_run, gf, rf) =
+        generated("generated float32", Some("generated Rust float32"), chip, &float_model, &float_text, seconds);
+    let (fixed_run, gx, rx) =
+        generated("generated fixed", Some("generated Rust fixed"), chip, &fixed_model, &fixed_text, seconds);
+    let (rf, rx) = (rf.expect("the Rust row"), rx.expect("the Rust row"));
     let hf = hand(
         "hand-written float32",
         chip,
@@ -230,17 +251,19 @@ fn tuned(chip: Chip, seconds: Option<f64>) -> bool {
         100.0 * pid_share(&float_model, &float_run),
         100.0 * pid_share(&fixed_model, &fixed_run)
     );
-    table(chip, &[&gf, &gx, &hf, &hx]);
+    table(chip, &[&gf, &gx, &rf, &rx, &hf, &hx]);
     println!("  {:<22} {:>7} {:>7} {:>7} {:>9} {:>7}", "ratios", "min", "median", "max", "mean", ".text");
     ratio(&gf, &gx, "float32 / fixed (gen)");
     ratio(&gx, &hx, "gen / hand (fixed)");
     ratio(&gf, &hf, "gen / hand (float32)");
+    ratio(&rf, &gf, "Rust / C (float32)");
+    ratio(&rx, &gx, "Rust / C (fixed)");
     println!(
-        "  outputs: hand-written float32 differs from generated on {} of {} steps, hand-written fixed on {} of {} \
-         (must be 0)\n",
-        hf.differing, float_run.steps, hx.differing, fixed_run.steps
+        "  outputs: hand-written float32 differs from generated on {} of {} steps, hand-written fixed on {} of {}, \
+         generated Rust on {} and {} (must be 0)\n",
+        hf.differing, float_run.steps, hx.differing, fixed_run.steps, rf.differing, rx.differing
     );
-    hf.differing == 0 && hx.differing == 0
+    hf.differing == 0 && hx.differing == 0 && rf.differing == 0 && rx.differing == 0
 }
 
 fn main() -> ExitCode {
@@ -255,8 +278,8 @@ fn main() -> ExitCode {
     };
     let seconds: Option<f64> = args.next().map(|s| s.parse().expect("SECONDS is a number"));
     let mut ok = true;
-    for chip in [Chip::CortexM4, Chip::Atmega328p] {
-        if let Some(t) = chip.missing_tool() {
+    for chip in Chip::ALL {
+        if let Some(t) = chip.missing_tool_for(pil::Lang::Rust) {
             eprintln!("skipped {chip}: {} missing (apt-get install {})", t.name, t.package);
             continue;
         }

@@ -1003,7 +1003,7 @@ fn verdict_cell(v: &Verdict) -> CellView {
 fn pil_view(r: &PilRow) -> PilView {
     let cell = verdict_cell;
     PilView {
-        chip: r.chip.clone(),
+        chip: if r.lang == crate::pil::Lang::Rust.name() { format!("{} (Rust)", r.chip) } else { r.chip.clone() },
         scenario: r.scenario.clone(),
         steps: r.steps,
         unit: r.cycles_unit,

@@ -28,7 +28,6 @@ pub enum Probe {
     RustTarget(&'static str),
 }
 
-
 /// The host C compiler.
 pub const GCC: Tool = Tool::program("gcc", "gcc");
 /// The Arm cross compiler (with newlib for a bare-metal libc).
@@ -46,8 +45,11 @@ pub const LIBSIMAVR: Tool = Tool { name: "simavr/sim_avr.h", package: "libsimavr
 /// The packages of a Rust compiler with its library source, for `-Zbuild-std` (Debian's Rust 1.96).
 const RUST_CROSS_PACKAGES: &str = "rustc-web rust-web-src cargo-web";
 /// Rust for the Cortex-M4F (the `thumbv7em-none-eabihf` target's `core`).
-pub const RUST_THUMBV7EM: Tool =
-    Tool { name: "rustc for thumbv7em-none-eabihf", package: RUST_CROSS_PACKAGES, probe: Probe::RustTarget("thumbv7em-none-eabihf") };
+pub const RUST_THUMBV7EM: Tool = Tool {
+    name: "rustc for thumbv7em-none-eabihf",
+    package: RUST_CROSS_PACKAGES,
+    probe: Probe::RustTarget("thumbv7em-none-eabihf"),
+};
 /// Rust for the ATmega328P (the `avr-none` target's `core`).
 pub const RUST_AVR: Tool =
     Tool { name: "rustc for avr-none", package: RUST_CROSS_PACKAGES, probe: Probe::RustTarget("avr-none") };

@@ -104,7 +104,8 @@ fn a_crate_that_computes_differently_fails_equivalence() {
 
 #[test]
 fn steps_compare_by_inputs_and_outputs_and_a_missing_step_differs() {
-    let rec = |raw: i64, out: i64, cycles: u64| pil::Record { counts: vec![0], raw: vec![raw], outputs: vec![out], cycles };
+    let rec =
+        |raw: i64, out: i64, cycles: u64| pil::Record { counts: vec![0], raw: vec![raw], outputs: vec![out], cycles };
     let a = vec![rec(1, 2, 10), rec(3, 4, 10)];
     // Cycles are the cores' own; they are not compared.
     assert_eq!(pil::records_differing(&a, &[rec(1, 2, 99), rec(3, 4, 7)]), (0, None));

@@ -304,7 +304,8 @@ pub struct Fitting {
 }
 
 /// PIL on every emulated chip whose channels fit the model and whose tools are installed, over the
-/// model's first scenario. A chip that does not fit, or lacks a tool, is skipped with its reason.
+/// model's first scenario, with the C core and then the Rust crate (compared with the C run step
+/// by step). A chip that does not fit, or lacks a tool, is skipped with its reason.
 /// A run that does not complete (an emulator that crashed) is listed in [`Fitting::failed`].
 pub fn run_fitting(
     model: &rip_model::ir::Model,
@@ -333,7 +334,8 @@ pub fn run_fitting(
             continue;
         }
         progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
-        match pil::run(model, bytes, chip, scenario, &out.join(format!("pil-{chip}"))) {
+        let dir = out.join(format!("pil-{chip}"));
+        let c = match pil::run(model, bytes, chip, scenario, &dir) {
             Ok(r) => {
                 let row = r.row(model.period);
                 say(format!(
@@ -344,10 +346,41 @@ pub fn run_fitting(
                     row.equivalence.status.word()
                 ));
                 found.rows.push(row);
-                found.traces.push((chip.name().to_string(), r.scenario, r.trace));
+                found.traces.push((chip.name().to_string(), r.scenario.clone(), r.trace.clone()));
+                r
             }
             Err(e) => {
                 say(format!("  {chip:<10} FAIL: {e}"));
+                found.failed.push((label, e.to_string()));
+                continue;
+            }
+        };
+        // The Rust crate on the same chip, against that run step by step.
+        let label = format!("{} {chip}", Lang::Rust.label());
+        let rust_tool = chip.rust_tool();
+        if rust_tool.find().is_none() {
+            let why = format!("{} missing (apt-get install {})", rust_tool.name, rust_tool.package);
+            say(format!("  {:<10} skipped: {why}", format!("{chip} Rust")));
+            found.skipped.push((label, why));
+            continue;
+        }
+        progress.stage(format!("PIL-Rust on {chip}: building and running {}", scenario.name));
+        match pil::run_rust_beside(model, bytes, scenario, &dir, c) {
+            Ok(p) => {
+                let row = p.rust.row(model.period);
+                say(format!(
+                    "  {:<10} {} steps in {:.1} s: behaviour {}, equivalence {} ({} of them differ from PIL-C)",
+                    format!("{chip} Rust"),
+                    p.rust.steps,
+                    p.rust.wall_seconds,
+                    row.behaviour.status.word(),
+                    row.equivalence.status.word(),
+                    p.steps_differing
+                ));
+                found.rows.push(row);
+            }
+            Err(e) => {
+                say(format!("  {:<10} FAIL: {e}", format!("{chip} Rust")));
                 found.failed.push((label, e.to_string()));
             }
         }

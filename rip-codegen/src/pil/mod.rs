@@ -142,9 +142,10 @@ impl Chip {
 
     /// rustc's flags for the crate: the C build's optimisation (`-O2` on the Cortex-M4F, `-Os`
     /// on the AVR), one codegen unit (so `NAME_rs.o` is the whole core), `panic=abort`. Rust
-    /// never contracts `a * b + c` into a fused multiply-add, as `-ffp-contract=off` asks of C. No
-    /// frame pointer, as gcc's `-O2` keeps none.
-    pub fn rust_flags(self) -> [&'static str; 14] {
+    /// never contracts `a * b + c` into a fused multiply-add, as `-ffp-contract=off` asks of C.
+    /// rustc's `thumbv7em-none-eabihf` keeps a frame pointer (`"frame-pointer": "always"` in its
+    /// target spec; `-C force-frame-pointers=no` does not override it): two instructions a step.
+    pub fn rust_flags(self) -> [&'static str; 12] {
         let opt = match self {
             Chip::CortexM4 | Chip::Stm32f4 => "opt-level=2",
             Chip::Atmega328p => "opt-level=s",
@@ -162,8 +163,6 @@ impl Chip {
             "codegen-units=1",
             "-C",
             "debuginfo=0",
-            "-C",
-            "force-frame-pointers=no",
         ]
     }
 
@@ -1065,8 +1064,20 @@ pub fn run_rust(
         return Err(PilError::ToolMissing(t));
     }
     let c_fw = build(model, model_bytes, chip, dir)?;
-    let rust_fw = build_rust(model, model_bytes, chip, dir)?;
     let c = run_firmware(model, &c_fw, scenario)?;
+    run_rust_beside(model, model_bytes, scenario, dir, c)
+}
+
+/// PIL-Rust beside the finished PIL-C run `c` of `model` on `scenario`, built in the folder `c`
+/// was built in (`dir`), and compared with it ([`rust_equivalence`]).
+pub fn run_rust_beside(
+    model: &Model,
+    model_bytes: &[u8],
+    scenario: &Scenario,
+    dir: &Path,
+    c: PilRun,
+) -> Result<RustPilRun, PilError> {
+    let rust_fw = build_rust(model, model_bytes, c.chip, dir)?;
     let mut rust = run_firmware(model, &rust_fw, scenario)?;
     let (verdict, steps_differing, first_step) = rust_equivalence(&rust.records, &c);
     rust.equivalence = verdict;
@@ -1078,6 +1089,8 @@ pub fn run_rust(
 pub struct PilRow {
     /// Chip name.
     pub chip: String,
+    /// The language of the core: `c`, or `rust` (its equivalence is against PIL-C).
+    pub lang: &'static str,
     /// Scenario name.
     pub scenario: String,
     /// Steps run.
@@ -1106,6 +1119,19 @@ pub struct PilRow {
     pub equivalence: Verdict,
 }
 
+impl PilRow {
+    /// `PIL cortex-m4`, `PIL-Rust cortex-m4`: how verdicts and reports name the run.
+    pub fn label(&self) -> String {
+        let lang = if self.lang == Lang::Rust.name() { Lang::Rust } else { Lang::C };
+        format!("{} {}", lang.label(), self.chip)
+    }
+
+    /// What its equivalence verdict compares against.
+    pub fn reference(&self) -> &'static str {
+        if self.lang == Lang::Rust.name() { "PIL-C" } else { "SIL/MIL" }
+    }
+}
+
 impl PilRun {
     /// The run as a [`PilRow`], with the share of `period` (s) that a step takes.
     pub fn row(&self, period: f64) -> PilRow {
@@ -1113,6 +1139,7 @@ impl PilRun {
         let budget = clock_hz as f64 * period;
         PilRow {
             chip: self.chip.name().to_string(),
+            lang: self.lang.name(),
             scenario: self.scenario.clone(),
             steps: self.steps,
             cycles_unit: if self.chip.counts_instructions() { "instructions" } else { "cycles" },

@@ -74,7 +74,11 @@ fn probe(rustc: &Path, triple: &str) -> Option<Toolchain> {
     }
     let source = sysroot.join("lib/rustlib/src/rust/library/core/Cargo.toml").is_file();
     let cargo = rustc.with_file_name("cargo");
-    (source && cargo.is_file()).then(|| Toolchain { rustc: rustc.to_path_buf(), version, core: CoreSource::BuildStd { cargo } })
+    (source && cargo.is_file()).then(|| Toolchain {
+        rustc: rustc.to_path_buf(),
+        version,
+        core: CoreSource::BuildStd { cargo },
+    })
 }
 
 fn candidates() -> Vec<PathBuf> {
@@ -82,8 +86,8 @@ fn candidates() -> Vec<PathBuf> {
         return vec![PathBuf::from(only)];
     }
     let mut found: Vec<PathBuf> = Vec::new();
-    let on_path = std::env::var_os("PATH")
-        .and_then(|p| std::env::split_paths(&p).map(|d| d.join("rustc")).find(|p| p.is_file()));
+    let on_path =
+        std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).map(|d| d.join("rustc")).find(|p| p.is_file()));
     for c in on_path.into_iter().chain([PathBuf::from("/usr/bin/rustc")]) {
         let real = std::fs::canonicalize(&c).unwrap_or(c.clone());
         if c.is_file() && !found.iter().any(|f| std::fs::canonicalize(f).unwrap_or(f.clone()) == real) {
@@ -221,7 +225,8 @@ pub fn sysroot(tc: &Toolchain, chip: Chip) -> Result<Option<PathBuf>, PilError> 
     for entry in std::fs::read_dir(&deps).map_err(|e| PilError::Build(format!("{}: {e}", deps.display())))? {
         let entry = entry.map_err(|e| PilError::Build(e.to_string()))?;
         let name = entry.file_name().to_string_lossy().into_owned();
-        let crate_name = name.strip_prefix("lib").and_then(|n| n.strip_suffix(".rlib")).and_then(|n| n.rsplit_once('-'));
+        let crate_name =
+            name.strip_prefix("lib").and_then(|n| n.strip_suffix(".rlib")).and_then(|n| n.rsplit_once('-'));
         if crate_name.is_some_and(|(c, _)| CORE_CRATES.contains(&c)) {
             std::fs::rename(entry.path(), lib.join(&name)).map_err(|e| PilError::Build(format!("{name}: {e}")))?;
         }

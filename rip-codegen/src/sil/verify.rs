@@ -689,7 +689,7 @@ impl Report {
                     self.pil
                         .iter()
                         .filter(|r| r.scenario == c.scenario)
-                        .map(|r| (format!("{} PIL {}", r.scenario, r.chip), r.behaviour.clone())),
+                        .map(|r| (format!("{} {}", r.scenario, r.label()), r.behaviour.clone())),
                 );
             }
         }
@@ -699,7 +699,7 @@ impl Report {
             .pairs
             .iter()
             .map(|p| (format!("{} vs {} {}", p.a, p.b, p.output), pair_verdict(p)))
-            .chain(self.pil.iter().map(|r| (format!("PIL {} vs SIL/MIL", r.chip), r.equivalence.clone())));
+            .chain(self.pil.iter().map(|r| (format!("{} vs {}", r.label(), r.reference()), r.equivalence.clone())));
         let equivalence = Verdict::combine(equivalence.chain(skipped()), "no code to compare");
         let safety = Verdict::combine(
             self.safety.iter().map(|p| (format!("{} {}", p.code, p.name), property_verdict(p))),

@@ -119,8 +119,10 @@ pub fn items(prog: &Program, traced: bool) -> TokenStream {
         pub struct Outputs { #(#outputs)* }
 
         #[doc = #model_doc]
-        /// The controller and what it remembers between periods.
+        /// The controller and what it remembers between periods. Laid out as the C core's
+        /// state struct (`repr(C)`, the same fields in the same order).
         #[derive(Debug, Clone, PartialEq)]
+        #[repr(C)]
         pub struct Controller { #(#state)* }
 
         impl Default for Controller {
