@@ -286,7 +286,8 @@ fn main() -> ExitCode {
         if set.as_deref() != Some("tuned") {
             ok &= paper(chip, seconds);
         }
-        if set.as_deref() != Some("paper") {
+        // The fixed-point reference's duty scale is the mps2-an386 PWM's; the STM32F4's differs.
+        if set.as_deref() != Some("paper") && chip != Chip::Stm32f4 {
             ok &= tuned(chip, seconds);
         }
     }
