@@ -311,8 +311,9 @@ fn rip_verify_includes_pil_on_the_chips_that_fit() {
     let out = rip().args(["verify", "examples/paper-rip-avr.toml", "--json"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "the paper's gains fail: {}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    let pil = v["pil"].as_array().expect("a pil array");
-    assert_eq!(pil.len(), 1, "{pil:?}");
+    let rows = v["pil"].as_array().expect("a pil array");
+    let pil: Vec<&serde_json::Value> = rows.iter().filter(|r| r["lang"] == "c").collect();
+    assert_eq!(pil.len(), 1, "{rows:?}");
     assert_eq!(pil[0]["chip"], "atmega328p");
     assert_eq!(pil[0]["equivalence"]["status"], "pass");
     assert_eq!(pil[0]["behaviour"]["status"], "fail", "the rod falls on the chip too");
@@ -322,6 +323,19 @@ fn rip_verify_includes_pil_on_the_chips_that_fit() {
     assert!(share > 0.0 && share < 1.0, "the slowest step fits the period: {share}");
     assert_eq!(status(&v, "behaviour"), "fail");
     assert_eq!(status(&v, "equivalence"), "pass");
+    // The Rust crate on the same chip, beside it: bit for bit the C run's steps.
+    let rust: Vec<&serde_json::Value> = rows.iter().filter(|r| r["lang"] == "rust").collect();
+    if tools::require_or_skip(tools::RUST_AVR).is_some() {
+        assert_eq!(rust.len(), 1, "{rows:?}");
+        assert_eq!(rust[0]["chip"], "atmega328p");
+        assert_eq!(rust[0]["equivalence"]["status"], "pass", "{:?}", rust[0]);
+        assert_eq!(rust[0]["metrics"], pil[0]["metrics"], "the same trajectory");
+        assert_ne!(rust[0]["core"], pil[0]["core"], "a different build");
+    } else {
+        assert!(rust.is_empty());
+        let listed = v["verdicts"]["equivalence"]["not_checked"].to_string();
+        assert!(listed.contains("PIL-Rust atmega328p: rustc for avr-none missing"), "{listed}");
+    }
 }
 
 #[test]
