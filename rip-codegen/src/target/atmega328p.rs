@@ -411,9 +411,14 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         com_bits.push(com);
         let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
         let dir = [(&pins[0], out(br.a), "forward"), (&pins[1], out(br.b), "reverse")];
-        writes.push(format!(
-            "/* {}: the direction pin turning off is released before the other is set, so P{}{} and P{}{} are never high together */",
-            br.origin.id, pins[0].port, pins[0].bit, pins[1].port, pins[1].bit
+        // The writes sit inside `if (rip_tripped == 0u)` when there is a trip input: 8 columns.
+        writes.extend(super::comment_lines(
+            &format!(
+                "{}: the direction pin turning off is released before the other is set, so P{}{} and P{}{} are \
+                 never high together",
+                br.origin.id, pins[0].port, pins[0].bit, pins[1].port, pins[1].bit
+            ),
+            8,
         ));
         for (g, o, what) in &dir {
             writes.push(format!(
@@ -439,10 +444,15 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
             trip = Some(t);
         }
         let duty = out(br.duty);
-        writes.push(format!(
-            "if ({duty} == 0u) {{ TCCR1A &= (uint8_t)~(1u << {com}); }} else {{ OCR1{oc} = (uint16_t)({duty} - 1u); TCCR1A |= (uint8_t)(1u << {com}); }} /* {}: duty */",
-            target.label(&br.pin_enable)
-        ));
+        writes.extend([
+            format!("/* {}: duty */", target.label(&br.pin_enable)),
+            format!("if ({duty} == 0u) {{"),
+            format!("    TCCR1A &= (uint8_t)~(1u << {com});"),
+            "} else {".to_string(),
+            format!("    OCR1{oc} = (uint16_t)({duty} - 1u);"),
+            format!("    TCCR1A |= (uint8_t)(1u << {com});"),
+            "}".to_string(),
+        ]);
         facts.push(format!(
             "PWM: {}: {} forward, {} reverse (GPIO), duty on {} (Timer1 OCR1{oc} = counts - 1; 0 disconnects the pin)",
             br.origin.id,
@@ -454,9 +464,12 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
     if !com_bits.is_empty() {
         let bits: Vec<String> = com_bits.iter().map(|c| format!("(1u << {c})")).collect();
         let mask = if bits.len() == 1 { bits[0].clone() } else { format!("({})", bits.join(" | ")) };
-        off.insert(
-            0,
-            format!("TCCR1A &= (uint8_t)~{mask}; /* Timer1's compare outputs disconnected: PORTB drives them low */"),
+        off.splice(
+            0..0,
+            [
+                "/* Timer1's compare outputs disconnected: PORTB drives them low */".to_string(),
+                format!("TCCR1A &= (uint8_t)~{mask};"),
+            ],
         );
     }
     if let Some((f, t)) = timer1 {
@@ -557,9 +570,8 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         setup.push(format!("UBRR0 = {ubrr}u; /* {} baud: f_cpu / (8 * (UBRR0 + 1)) = {actual:.0} */", link.baud));
         setup.push("UCSR0A = (uint8_t)(1u << U2X0); /* double speed */".to_string());
         setup.push("UCSR0C = (uint8_t)((1u << UCSZ01) | (1u << UCSZ00)); /* 8N1 */".to_string());
-        setup.push(
-            "UCSR0B = (uint8_t)((1u << RXCIE0) | (1u << RXEN0) | (1u << TXEN0)); /* the rip link on PD0 (RXD), PD1 (TXD); receive interrupt */".to_string(),
-        );
+        setup.push("/* the rip link on PD0 (RXD), PD1 (TXD); receive interrupt */".to_string());
+        setup.push("UCSR0B = (uint8_t)((1u << RXCIE0) | (1u << RXEN0) | (1u << TXEN0));".to_string());
         rx = rx_ring(link.baud, prog.period);
         facts.push(format!(
             "Link: USART0 at {} baud (UBRR0 = {ubrr}, U2X0: {actual:.0} baud), telemetry every {} steps (rip_link.c)",

@@ -238,9 +238,13 @@ pub fn firmware(prog: &Program, target: &TargetDesc, meta: &Meta) -> Result<Vec<
         }
         let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
         let dir = [(pins[0], out(br.a), &br.pin_a, "forward"), (pins[1], out(br.b), &br.pin_b, "reverse")];
-        writes.push(format!(
-            "/* {}: the direction pin turning off is released before the other is set, so {} and {} are never on together */",
-            br.origin.id, br.pin_a, br.pin_b
+        writes.extend(super::comment_lines(
+            &format!(
+                "{}: the direction pin turning off is released before the other is set, so {} and {} are \
+                 never on together",
+                br.origin.id, br.pin_a, br.pin_b
+            ),
+            4,
         ));
         for (n, o, pin, what) in &dir {
             writes.push(format!("if (!{o}) {{ rip_board_pin_write({n}u, false); }} /* {pin}: {what} off */"));

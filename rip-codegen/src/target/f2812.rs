@@ -191,8 +191,9 @@ struct Telemetry {
     mark: String,
     value: String,
     /// The line's status field, the rip link's flag bits of what stopped the bridge (8 tripped,
-    /// 16 a calibration failed), as a C expression; `None` when the model has neither.
-    status: Option<String>,
+    /// 16 a calibration failed): one C expression per cause, OR-ed together; empty when the
+    /// model has neither (the line then carries the reading alone).
+    status: Vec<String>,
 }
 
 #[derive(Template)]
@@ -530,11 +531,14 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
                 en.compare()
             ),
             format!(
-                "    /* CMPR{c} >= 1 keeps {pin} low at T1CNT = 0, where a debugger halt stops the timer: 100 % is (T1PR - 1) / T1PR */",
+                "    /* CMPR{c} >= 1 keeps {pin} low at T1CNT = 0, where a debugger halt stops the timer:",
                 c = en.compare(),
                 pin = br.pin_enable
             ),
-            format!("    EvaRegs.CMPR{} = ({duty} < {period}) ? (uint16_t)({period} - {duty}) : 1u;", en.compare()),
+            "     * 100 % is (T1PR - 1) / T1PR */".to_string(),
+            format!("    EvaRegs.CMPR{} = ({duty} < {period})", en.compare()),
+            format!("        ? (uint16_t)({period} - {duty})"),
+            "        : 1u;".to_string(),
             "}".to_string(),
         ];
         writes.extend(lines.into_iter().map(|text| Line { mark: m.clone(), text }));
@@ -590,7 +594,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
                 err * 100.0,
                 frequency(sent)
             ));
-            Some(Telemetry { brr, steps: steps as u32, mark: mark(&[s.origin.block]), value, status: None })
+            Some(Telemetry { brr, steps: steps as u32, mark: mark(&[s.origin.block]), value, status: Vec::new() })
         }
     };
 
@@ -636,7 +640,7 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         failed.iter().map(|&f| format!("controller.{}", prog.state[f].name)).collect::<Vec<_>>().join(" || ")
     });
     if let Some(t) = telemetry.as_mut().filter(|_| !status.is_empty()) {
-        t.status = Some(format!("(uint16_t)({})", status.join(" | ")));
+        t.status = status;
         facts.push(
             "Telemetry status: after the reading, a space and the link's flag bits (8 tripped, 16 a calibration failed) once either holds"
                 .to_string(),

@@ -63,6 +63,29 @@ pub fn model_id(sha256_hex: &str) -> u32 {
     u32::from_le_bytes([byte(0), byte(1), byte(2), byte(3)])
 }
 
+/// `terms` OR-ed together, continued on lines of their own (indented 8) so that the statement
+/// they end (`    rip_link_sampled_flags = (uint8_t)(…);`, 40 columns before them) stays within
+/// 100 columns.
+fn or_wrapped(terms: &[String]) -> String {
+    const WIDTH: usize = 56;
+    let mut s = String::new();
+    let mut col = 0;
+    for (i, t) in terms.iter().enumerate() {
+        if i > 0 {
+            if col + 3 + t.len() > WIDTH {
+                s.push_str(" |\n        ");
+                col = 0;
+            } else {
+                s.push_str(" | ");
+                col += 3;
+            }
+        }
+        s.push_str(t);
+        col += t.len();
+    }
+    s
+}
+
 /// `rip_link.c`, `rip_link.h` and the chip's `port_h` (its `rip_link_port.h`) for `prog`, or
 /// nothing if it has no link. `trip` is the C type of the chip's trip latch, `rip_tripped` in
 /// its `main.c` (set by the trip interrupt, never cleared), when the model wires a trip: the
@@ -131,7 +154,7 @@ pub fn files(prog: &Program, meta: &Meta, port_h: &str, trip: Option<&str>) -> V
         decimation: link.decimation,
         signals: &signals,
         params: &params,
-        flags: flags.join(" | "),
+        flags: or_wrapped(&flags),
         trip,
         unused,
     };

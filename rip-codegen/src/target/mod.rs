@@ -122,6 +122,23 @@ pub(crate) fn main_banner(head: &[String], prog: &Program, meta: &Meta, facts: &
     b
 }
 
+/// A C block comment of `text` as lines for a function body indented by `indent` columns,
+/// wrapped so that none passes 100 columns: `/* …`, ` * …`, ` * … */` (one line when it fits).
+pub(crate) fn comment_lines(text: &str, indent: usize) -> Vec<String> {
+    let width = crate::backend::c::expr::LINE_MAX.saturating_sub(indent + 6).max(40);
+    let lines = crate::backend::text::wrap(text, width);
+    let n = lines.len();
+    lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let open = if i == 0 { "/*" } else { " *" };
+            let close = if i + 1 == n { " */" } else { "" };
+            format!("{open} {l}{close}")
+        })
+        .collect()
+}
+
 /// `rip_pil.c`: the processor-in-the-loop main of `prog`, the same for every chip (the chip's
 /// UART and step timer are in its `rip_pil_port.h`). The frames are documented in its header.
 pub fn pil_source(prog: &Program, meta: &Meta) -> String {

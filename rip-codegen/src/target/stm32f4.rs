@@ -455,17 +455,16 @@ pub fn board_files(target: &TargetDesc, version: &str) -> Result<Vec<Marked>, Co
     let mhz = |f: f64| frequency(f);
     let tree = vec![
         format!(
-            "HSE {} / PLLM {} = {} VCO input, x PLLN {} = {} VCO, / PLLP {} = SYSCLK {} (PLLQ {}: {} USB)",
+            "HSE {} / PLLM {} = {} VCO input, x PLLN {} = {} VCO, / PLLP {} = SYSCLK {}",
             mhz(t.hse_hz),
             t.pllm,
             mhz(t.vco_in()),
             t.plln,
             mhz(t.vco_out()),
             t.pllp,
-            mhz(t.sysclk()),
-            t.pllq,
-            mhz(t.usb())
+            mhz(t.sysclk())
         ),
+        format!("  (PLLQ {}: {} USB)", t.pllq, mhz(t.usb())),
         format!(
             "HCLK {} (AHB / {}), PCLK1 {} (APB1 / {}), PCLK2 {} (APB2 / {})",
             mhz(t.hclk()),
@@ -752,9 +751,13 @@ pub fn firmware(model: &Model, prog: &Program, target: &TargetDesc, meta: &Meta)
         }
         let out = |i: usize| format!("outputs.{}", prog.outputs[i].name);
         let dir = [(pins[0], out(br.a), "forward"), (pins[1], out(br.b), "reverse")];
-        writes.push(format!(
-            "/* {}: the direction pin turning off is released before the other is set (BSRR writes are atomic), so {} and {} are never on together */",
-            br.origin.id, pins[0], pins[1]
+        writes.extend(super::comment_lines(
+            &format!(
+                "{}: the direction pin turning off is released before the other is set (BSRR writes are \
+                 atomic), so {} and {} are never on together",
+                br.origin.id, pins[0], pins[1]
+            ),
+            4,
         ));
         for (g, o, what) in &dir {
             writes.push(format!("if (!{o}) {{ GPIO{}->BSRR = 1u << {}u; }} /* {g}: {what} off */", g.port, g.bit + 16));

@@ -60,8 +60,8 @@ static inline void rip_bridge_off(void)
 }
 {%- if let Some(t) = trip %}
 
-/* The driver's fault output on {{ t.pin_doc }}: INT{{ t.int }} ({{ t.edge_doc }}) forces the bridge off
- * and latches here until reset. */
+/* The driver's fault output on {{ t.pin_doc }}: INT{{ t.int }} ({{ t.edge_doc }}) forces the
+ * bridge off and latches here until reset. */
 volatile uint8_t rip_tripped;
 
 /* INT{{ t.int }}: the driver reports a fault. The bridge off at once, latched until reset (the step
@@ -91,11 +91,13 @@ ISR(BADISR_vect)
  * arrival and the USART's two-byte buffer (DS 20.7) never overruns; the ring holds what
  * arrives while the step keeps the main loop from reading:
  * {{ rx_doc }}. */
-#define RIP_RX_SIZE {{ rx_size }}u /* a power of two, at most 128: byte counters tell full from empty */
+/* A power of two, at most 128: byte counters tell full from empty. */
+#define RIP_RX_SIZE {{ rx_size }}u
 static volatile uint8_t rip_rx[RIP_RX_SIZE];
 static volatile uint8_t rip_rx_head;
 static volatile uint8_t rip_rx_tail;
-/* Bytes lost, for the debugger: the USART's data overrun (DOR0, DS 20.11, UCSR0A) or a full ring. */
+/* Bytes lost, for the debugger: the USART's data overrun (DOR0, DS 20.11, UCSR0A) or a full
+ * ring. */
 volatile uint8_t rip_rx_overruns;
 
 ISR(USART_RX_vect)

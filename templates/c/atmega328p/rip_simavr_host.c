@@ -85,7 +85,8 @@ int main(int argc, char **argv)
     avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
     flags &= ~(uint32_t)AVR_UART_FLAG_STDIO;
     avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
-    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_output, NULL);
+    avr_irq_t *tx = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT);
+    avr_irq_register_notify(tx, uart_output, NULL);
     uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
     avr_register_io_write(avr, GPIOR0_ADDR, gpior0_write, NULL);
 
@@ -93,7 +94,8 @@ int main(int argc, char **argv)
     for (;;) {
         int state = avr_run(avr);
         if (state == cpu_Done || state == cpu_Crashed) {
-            fprintf(stderr, "rip_simavr_host: the firmware stopped (%s)\n", state == cpu_Done ? "done" : "crashed");
+            const char *how = state == cpu_Done ? "done" : "crashed";
+            fprintf(stderr, "rip_simavr_host: the firmware stopped (%s)\n", how);
             return 1;
         }
         if (want_input) {

@@ -39,8 +39,8 @@ static uint16_t rip_telemetry_count;
 #if !defined(RIP_HOST)
 /* Linked to run from L0 SARAM (F2812.cmd): the flash set-up may not run from flash it is
  * changing (SPRU078), and the ISR's own code runs without wait states. What the ISR calls,
- * {{ name }}_step() (.text) and the run-time library's software floating point, runs from
- * flash at the wait states rip_init_flash() sets, with the flash pipeline on. */
+ * {{ name }}_step() (.text) and the run-time library's software floating point,
+ * runs from flash at the wait states rip_init_flash() sets, with the flash pipeline on. */
 #pragma CODE_SECTION(rip_init_flash, "ramfuncs");
 #pragma CODE_SECTION(rip_timer0_isr, "ramfuncs");
 #endif
@@ -77,7 +77,8 @@ static void rip_watchdog_start(void)
     EALLOW;
     SysCtrlRegs.WDKEY = 0x0055u;
     SysCtrlRegs.WDKEY = 0x00AAu;
-    SysCtrlRegs.WDCR = {{ w.wdcr }}; /* WDDIS = 0, WDCHK = 101, WDPS = {{ w.wdps }}: OSCCLK / 512 / {{ w.divider }} */
+    /* WDDIS = 0, WDCHK = 101, WDPS = {{ w.wdps }}: OSCCLK / 512 / {{ w.divider }} */
+    SysCtrlRegs.WDCR = {{ w.wdcr }};
     EDIS;
 }
 
@@ -235,8 +236,8 @@ static void rip_init_adc(void)
 {% endif %}
 {%- if has_pwm %}
 /* EV-A (SPRU065), every register written whole. GP Timer 1 counts up/down (symmetric PWM) from
- * HSPCLK / {{ 1u32 << pwm_prescale }}; the compare values and pin actions are reloaded when the count passes zero, so
- * each period gets one consistent set.
+ * HSPCLK / {{ 1u32 << pwm_prescale }}; the compare values and pin actions are reloaded when the count
+ * passes zero, so each period gets one consistent set.
  *
  * Debugger halt: T1CON FREE = 0, SOFT = 1, so on a breakpoint Timer 1 finishes its period
  * (SPRU065, TxCON: "stop after current timer period is complete"), which in up/down mode ends
@@ -257,26 +258,33 @@ static void rip_init_adc(void)
 {%- endif %}
 static void rip_init_pwm(void)
 {
-    EvaRegs.T1CON.all = {{ t1con_stopped }}; /* FREE = 0, SOFT = 1, TMODE = 01 up/down, TPS = {{ pwm_prescale }}, TENABLE = 0, HSPCLK, TECMPR = 0 */
+    /* FREE = 0, SOFT = 1, TMODE = 01 up/down, TPS = {{ pwm_prescale }}, TENABLE = 0, HSPCLK, TECMPR = 0 */
+    EvaRegs.T1CON.all = {{ t1con_stopped }};
     EvaRegs.T1CNT = 0x0000u;
     EvaRegs.T1PR = {{ pwm_period }};
-    EvaRegs.EXTCONA.all = 0x0000u; /* INDCOE = 0: PWM1..6 enabled together (FCOMPOE), trip by PDPINTA; no QEP index, no EVASOC */
+    /* INDCOE = 0: PWM1..6 enabled together (FCOMPOE), trip by PDPINTA; no QEP index, no EVASOC */
+    EvaRegs.EXTCONA.all = 0x0000u;
     EvaRegs.COMCONA.all = 0x0000u; /* CENABLE = 0: CMPRx and ACTRA written directly (no shadow) */
     EvaRegs.CMPR1 = {{ pwm_period }};
     EvaRegs.CMPR2 = {{ pwm_period }};
     EvaRegs.CMPR3 = {{ pwm_period }};
     EvaRegs.ACTRA.all = 0x0000u; /* every PWM pin forced low: motor off */
     EvaRegs.DBTCONA.all = 0x0000u; /* no dead band: the direction pins are static levels */
-    EvaRegs.COMCONA.all = 0x8200u; /* CENABLE = 1, CLD = 00 and ACTRLD = 00 (reload at T1CNT = 0), SVENABLE = 0, FCOMPOE = 1 */
-    EvaRegs.GPTCONA.all = 0x0000u; /* T1PWM/T2PWM unused: TCMPOE = 0, no ADC start from the timers, TxCTRIPE = 0 */
+    /* CENABLE = 1, CLD = 00 and ACTRLD = 00 (reload at T1CNT = 0), SVENABLE = 0, FCOMPOE = 1 */
+    EvaRegs.COMCONA.all = 0x8200u;
+    /* T1PWM/T2PWM unused: TCMPOE = 0, no ADC start from the timers, TxCTRIPE = 0 */
+    EvaRegs.GPTCONA.all = 0x0000u;
 {%- if trip %}
-    EvaRegs.EVAIMRA.all = 0x0001u; /* PDPINTA enabled: the hardware trip (see above); no compare or Timer 1 interrupts */
+    /* PDPINTA enabled: the hardware trip (see above); no compare or Timer 1 interrupts */
+    EvaRegs.EVAIMRA.all = 0x0001u;
 {%- else %}
-    EvaRegs.EVAIMRA.all = 0x0000u; /* PDPINTA masked (see above); no compare or Timer 1 interrupts */
+    /* PDPINTA masked (see above); no compare or Timer 1 interrupts */
+    EvaRegs.EVAIMRA.all = 0x0000u;
 {%- endif %}
     EvaRegs.EVAIMRB.all = 0x0000u; /* no Timer 2 interrupts */
     EvaRegs.EVAIMRC.all = 0x0000u; /* no capture interrupts */
-    EvaRegs.EVAIFRA.all = {{ evaifra_clear }}; /* clear every flag (write 1): PDPINTA, CMP1..3INT, T1P/C/UF/OFINT; bits 6:4 reserved */
+    /* clear every flag (write 1): PDPINTA, CMP1..3INT, T1P/C/UF/OFINT; bits 6:4 reserved */
+    EvaRegs.EVAIFRA.all = {{ evaifra_clear }};
     EvaRegs.EVAIFRB.all = 0x000Fu; /* T2P/C/UF/OFINT */
     EvaRegs.EVAIFRC.all = 0x0007u; /* CAP1..3INT */
     EALLOW;
@@ -294,10 +302,13 @@ static void rip_init_pwm(void)
 /* EV-A QEP1/QEP2 on GP Timer 2 (x4 decoding, 16 bits); rip_timer0_isr() extends it to 32 bits. */
 static void rip_init_qep(void)
 {
-    EvaRegs.CAPCONA.all = 0x6000u; /* CAPRES = 0 (clear), CAP12EN = 11: CAP1/CAP2 pins feed the QEP decoder */
+    /* CAPRES = 0 (clear), CAP12EN = 11: CAP1/CAP2 pins feed the QEP decoder */
+    EvaRegs.CAPCONA.all = 0x6000u;
     EvaRegs.T2PR = 0xFFFFu;
     EvaRegs.T2CNT = 0x0000u;
-    EvaRegs.T2CON.all = 0x9870u; /* FREE = 1: counts through a debugger halt; TMODE = 11 directional, TCLKS10 = 11 QEP, TENABLE = 1 */
+    /* FREE = 1: counts through a debugger halt; TMODE = 11 directional, TCLKS10 = 11 QEP,
+     * TENABLE = 1 */
+    EvaRegs.T2CON.all = 0x9870u;
     rip_qep_last = 0x0000u; /* the arm's position at start-up is its zero */
     rip_qep_count = 0;
     EALLOW;
@@ -325,7 +336,7 @@ static void rip_init_sci(void)
     EDIS;
 }
 
-{%- if t.status.is_some() %}
+{%- if !t.status.is_empty() %}
 
 /* Queues `v` as decimal text, then, when `status` is not 0, a space and `status` in decimal (the
  * rip link's flag bits of what stopped the bridge: 8 tripped, 16 a calibration failed), and
@@ -402,7 +413,8 @@ static void rip_init_timer0(void)
     CpuTimer0Regs.PRD.all = {{ timer_prd }}UL;
     CpuTimer0Regs.TPR.all = 0x0000u;
     CpuTimer0Regs.TPRH.all = 0x0000u;
-    /* TIF = 1 (clear), TIE = 1, FREE = SOFT = 0 (stops at a breakpoint), TRB = 1 (reload), TSS = 0 */
+    /* TIF = 1 (clear), TIE = 1, FREE = SOFT = 0 (stops at a breakpoint), TRB = 1 (reload),
+     * TSS = 0 */
     CpuTimer0Regs.TCR.all = 0xC020u;
 }
 {%- if status_pin.is_some() %}
@@ -486,15 +498,20 @@ interrupt void rip_timer0_isr(void)
 {%- endif %}
 {%- if let Some(failed) = status_pin %}
     if ({{ failed }}) {
-        GpioDataRegs.GPFSET.bit.GPIOF14 = 1u; /* XF high (the eZdsp's LED DS2): a calibration failed, the bridge is off */
+        /* XF high (the eZdsp's LED DS2): a calibration failed, the bridge is off */
+        GpioDataRegs.GPFSET.bit.GPIOF14 = 1u;
     }
 {%- endif %}
 {%- if let Some(t) = telemetry %}
 {{ t.mark }}    rip_telemetry_count++;
 {{ t.mark }}    if (rip_telemetry_count >= RIP_TELEMETRY_STEPS) {
 {{ t.mark }}        rip_telemetry_count = 0u;
-{%- if let Some(status) = t.status %}
-{{ t.mark }}        rip_send({{ t.value }}, {{ status }});
+{%- if !t.status.is_empty() %}
+{{ t.mark }}        uint16_t status = 0u;
+{%- for s in t.status %}
+{{ t.mark }}        status = (uint16_t)(status | {{ s }});
+{%- endfor %}
+{{ t.mark }}        rip_send({{ t.value }}, status);
 {%- else %}
 {{ t.mark }}        rip_send({{ t.value }});
 {%- endif %}

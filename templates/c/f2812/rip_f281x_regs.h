@@ -87,7 +87,8 @@ extern volatile uint16_t IFR;
 /* Under EABI (--abi=eabi) C symbols lose their leading underscore (rip_codestart.asm branches
  * to _c_int00), the run-time zero-initialises uninitialised globals, and with them these
  * register blocks unless every section is NOINIT: a 0 written to WDCR resets the chip. */
-#error "rip_f281x_regs.h: build with the COFF ABI (--abi=coffabi); rip's F2812 start-up and linker file are COFF"
+/* rip's F2812 start-up and linker file are COFF. */
+#error "rip_f281x_regs.h: build with the COFF ABI (--abi=coffabi)"
 #endif
 
 #if defined(__TI_STRICT_ANSI_MODE__) && __TI_STRICT_ANSI_MODE__

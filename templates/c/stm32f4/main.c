@@ -47,7 +47,8 @@ volatile {{ name }}_parameters {{ name }}_params;
 static volatile uint8_t rip_rx_ring[RIP_RX_RING];
 static volatile uint32_t rip_rx_head; /* written by the interrupt only */
 static volatile uint32_t rip_rx_tail; /* written by the main loop only */
-/* Bytes lost: the ring full (the main loop starved) or an overrun (the interrupt masked too long). */
+/* Bytes lost: the ring full (the main loop starved) or an overrun (the interrupt masked too
+ * long). */
 volatile uint32_t rip_rx_lost;
 {%- endif %}
 

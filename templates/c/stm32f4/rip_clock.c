@@ -58,7 +58,8 @@ uint32_t rip_clock_init(void)
 
     /* Flash: {{ wait_states }} wait states for {{ hclk }} at 2.7-3.6 V (RM0090 Table 10), set and
      * read back before SYSCLK is raised; prefetch and both caches on. */
-    FLASH->ACR = FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN | ({{ wait_states }}u << FLASH_ACR_LATENCY_Pos);
+    FLASH->ACR =
+        FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN | ({{ wait_states }}u << FLASH_ACR_LATENCY_Pos);
 #ifndef RIP_PIL
     if (!rip_clock_wait(&FLASH->ACR, FLASH_ACR_LATENCY_Msk, {{ wait_states }}u << FLASH_ACR_LATENCY_Pos)) {
         return RIP_CLOCK_NO_FLASH;
@@ -66,7 +67,8 @@ uint32_t rip_clock_init(void)
 #endif
 
     /* Buses: {{ bus_doc }}; then SYSCLK from the PLL (SW = 10). */
-    RCC->CFGR = ({{ hpre }}u << RCC_CFGR_HPRE_Pos) | ({{ ppre1 }}u << RCC_CFGR_PPRE1_Pos) | ({{ ppre2 }}u << RCC_CFGR_PPRE2_Pos);
+    RCC->CFGR = ({{ hpre }}u << RCC_CFGR_HPRE_Pos) | ({{ ppre1 }}u << RCC_CFGR_PPRE1_Pos)
+              | ({{ ppre2 }}u << RCC_CFGR_PPRE2_Pos);
     RCC->CFGR |= 2u << RCC_CFGR_SW_Pos;
 #ifndef RIP_PIL
     if (!rip_clock_wait(&RCC->CFGR, RCC_CFGR_SWS_Msk, 2u << RCC_CFGR_SWS_Pos)) {

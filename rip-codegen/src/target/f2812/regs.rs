@@ -290,7 +290,7 @@ fn checks(table: &Table) -> String {
     for (k, name) in v.all().enumerate() {
         let _ = writeln!(
             c,
-            "RIP_F281X_CHECK(vect_{name}, offsetof(struct {}, {name}) == {k}u * sizeof(PINT));",
+            "RIP_F281X_CHECK(vect_{name},\n                offsetof(struct {}, {name}) == {k}u * sizeof(PINT));",
             v.struct_name
         );
     }
