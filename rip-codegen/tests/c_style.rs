@@ -1,4 +1,5 @@
-//! The generated C core reads as written by hand: lines within 100 columns, integer literals
+//! The generated C reads as written by hand: lines within 100 columns (the core, and every C file
+//! of every chip's firmware and PIL build), integer literals
 //! without `INT32_C` where their context fixes the type, integer comparisons the natural way
 //! round, |x| through a named helper.
 
@@ -44,6 +45,40 @@ fn every_line_of_every_generated_c_core_fits_in_100_columns() {
             assert!(line.chars().count() <= 100, "{what}:{}: {} columns:\n{line}", i + 1, line.chars().count());
         }
     }
+}
+
+/// Every `.c` and `.h` of every example's firmware on every chip, and of its PIL build on every
+/// emulated chip: `main.c`, the register headers, the link, the PIL main, the simavr host.
+#[test]
+fn every_line_of_every_generated_c_file_fits_in_100_columns() {
+    let mut files = 0;
+    let mut check = |what: String, text: &str| {
+        files += 1;
+        for (i, line) in text.lines().enumerate() {
+            assert!(line.chars().count() <= 100, "{what}:{}: {} columns:\n{line}", i + 1, line.chars().count());
+        }
+    };
+    for entry in std::fs::read_dir(common::root().join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+        for chip in ["f2812", "cortex-m4", "stm32f4", "atmega328p"] {
+            let Ok(g) = common::generate(&stem, chip) else { continue };
+            for f in g.files.iter().filter(|f| f.path.ends_with(".c") || f.path.ends_with(".h")) {
+                check(format!("{stem} ({chip}) {}", f.path), &String::from_utf8_lossy(&f.contents));
+            }
+        }
+        let (model, text) = common::load(&stem);
+        for chip in rip_codegen::pil::Chip::ALL {
+            let (_, pil) = rip_codegen::pil::files(&model, text.as_bytes(), chip).expect("the PIL files generate");
+            for (name, body) in pil.iter().filter(|(n, _)| n.ends_with(".c") || n.ends_with(".h")) {
+                check(format!("{stem} (PIL {chip}) {name}"), body);
+            }
+        }
+    }
+    assert!(files >= 200, "the examples give {files} C files");
 }
 
 fn core(example: &str, target: &str) -> String {

@@ -121,7 +121,7 @@ fn a_debugger_halt_at_any_duty_leaves_the_f2812_bridge_enable_low() {
     }
     assert!(full >= 2, "full duty was reached (CMPR2 = 1) in {full} steps");
     // The mutant: full duty as CMPR2 = 0, high all period and at T1CNT = 0, is caught.
-    let Some(bad) = f2812_rows(&id, &|m: &str| m.replace(") : 1u;", ") : 0u;"), &input) else { return };
+    let Some(bad) = f2812_rows(&id, &|m: &str| m.replace("        : 1u;", "        : 0u;"), &input) else { return };
     assert!(bad.iter().any(|r| pwm4_high_at_zero(r[0], r[2])), "the mutant goes unnoticed");
 }
 

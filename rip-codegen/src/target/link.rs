@@ -14,7 +14,7 @@ use askama::Template;
 /// One telemetry signal, for the template.
 struct Signal {
     read: String,
-    doc: String,
+    doc: Doc,
 }
 
 /// One live parameter, for the template.
@@ -22,7 +22,22 @@ struct Param {
     field: String,
     min: String,
     max: String,
-    doc: String,
+    doc: Doc,
+}
+
+/// A signal's or parameter's description, wrapped for the two places it is printed, both
+/// within 100 columns: `listed` after ` *   N  ` in the file's header comment, `noted` inside
+/// `    /* … */` in a function body (continued on `     * ` lines).
+struct Doc {
+    listed: String,
+    noted: String,
+}
+
+impl Doc {
+    fn new(text: String) -> Doc {
+        let wrapped = |width: usize, cont: &str| crate::backend::text::wrap(&text, width).join(cont);
+        Doc { listed: wrapped(91, "\n *      "), noted: wrapped(89, "\n     * ") }
+    }
 }
 
 #[derive(Template)]
@@ -104,10 +119,10 @@ pub fn files(prog: &Program, meta: &Meta, port_h: &str, trip: Option<&str>) -> V
                 field: t.name.clone(),
                 min: c(1),
                 max: c(2),
-                doc: comment(
+                doc: Doc::new(comment(
                     &format!("{}: {}, {}, within [{}, {}]", t.name, t.source(&prog.file), t.unit, t.min, t.max),
                     110,
-                ),
+                )),
             }
         })
         .collect();
@@ -181,7 +196,7 @@ fn signals(prog: &Program, link: &LinkSpec) -> Vec<Signal> {
             };
             let doc =
                 format!("{} ({}, {}:{}): its {what}, {}", s.name, s.origin.kind, prog.file, s.origin.line, s.unit);
-            Signal { read, doc: comment(&doc, 110) }
+            Signal { read, doc: Doc::new(comment(&doc, 110)) }
         })
         .collect()
 }

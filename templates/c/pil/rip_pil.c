@@ -187,7 +187,8 @@ int main(void)
         rip_read_line();
         if (rip_line[0] == 'S' && rip_parse_inputs()) {
 {%- if has_params %}
-            (void){{ name }}_set_params(&rip_state, &{{ name }}_params);
+            (void){{ name }}_set_params(
+                &rip_state, &{{ name }}_params);
 {%- endif %}
             const uint32_t before = rip_pil_clock();
             RIP_PIL_STEP_BEGIN();

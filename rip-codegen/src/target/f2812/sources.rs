@@ -56,7 +56,7 @@ pub const FACTS: &[Fact] = &[
         claim: "in continuous up/down mode a period runs 0 -> T1PR -> 0 and ends at the underflow, T1CNT = 0, where TxPR reloads",
         source: "SPRU065, Continuous Up/Down Counting Mode, and TI's C28x workshop, Event Manager ('TxPR is automatically loaded ... on a counter underflow, which is defined as TxCNT = 0')",
         basis: Basis::GuideAsQuoted,
-        used_by: ") : 1u;",
+        used_by: "        : 1u;",
     },
     Fact {
         id: "active-high-compare",
