@@ -1003,7 +1003,10 @@ fn verdict_cell(v: &Verdict) -> CellView {
 fn pil_view(r: &PilRow) -> PilView {
     let cell = verdict_cell;
     PilView {
-        chip: if r.lang == crate::pil::Lang::Rust.name() { format!("{} (Rust)", r.chip) } else { r.chip.clone() },
+        chip: match r.lang {
+            crate::pil::Lang::C => r.chip.clone(),
+            crate::pil::Lang::Rust => format!("{} (Rust)", r.chip),
+        },
         scenario: r.scenario.clone(),
         steps: r.steps,
         unit: r.cycles_unit,

@@ -75,9 +75,14 @@ impl Tool {
         }
     }
 
+    /// `<tool> missing (apt-get install <pkg>)`: why something needing it was not run.
+    pub fn missing(&self) -> String {
+        format!("{} missing (apt-get install {})", self.name, self.package)
+    }
+
     /// The line a test prints when it skips for want of this tool.
     pub fn skip_line(&self) -> String {
-        format!("skipped: {} missing (apt-get install {})", self.name, self.package)
+        format!("skipped: {}", self.missing())
     }
 }
 

@@ -58,12 +58,7 @@ fn every_line_of_every_generated_c_file_fits_in_100_columns() {
             assert!(line.chars().count() <= 100, "{what}:{}: {} columns:\n{line}", i + 1, line.chars().count());
         }
     };
-    for entry in std::fs::read_dir(common::root().join("examples")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "toml") {
-            continue;
-        }
-        let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+    for stem in common::examples() {
         for chip in ["f2812", "cortex-m4", "stm32f4", "atmega328p"] {
             let Ok(g) = common::generate(&stem, chip) else { continue };
             for f in g.files.iter().filter(|f| f.path.ends_with(".c") || f.path.ends_with(".h")) {

@@ -19,24 +19,8 @@ fn tools_present(chip: Chip) -> bool {
     chip.tools().iter().all(|&t| tools::require_or_skip(t).is_some())
 }
 
-fn examples() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(common::root().join("examples"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 fn work_dir(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir_in(
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
-        &format!("rip-pil-test-{tag}-"),
-    )
-    .expect("a private folder")
-    .keep()
+    common::work_dir(&format!("rip-pil-test-{tag}-"))
 }
 
 fn run(example: &str, chip: Chip, tag: &str) -> PilRun {
@@ -56,7 +40,7 @@ fn pil_passes_for_every_example_on_every_chip() {
         if !tools_present(chip) {
             continue;
         }
-        for example in examples() {
+        for example in common::examples() {
             let r = run(&example, chip, "all");
             let d = &r.deviation;
             let period = common::load(&example).0.period;

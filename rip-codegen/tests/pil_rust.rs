@@ -18,12 +18,7 @@ fn tools_present(chip: Chip) -> bool {
 }
 
 fn work_dir(tag: &str) -> PathBuf {
-    rip_codegen::private::temp_dir_in(
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")),
-        &format!("rip-pil-rust-test-{tag}-"),
-    )
-    .expect("a private folder")
-    .keep()
+    common::work_dir(&format!("rip-pil-rust-test-{tag}-"))
 }
 
 fn short_scenario(model: &rip_model::ir::Model) -> rip_model::ir::Scenario {
@@ -32,24 +27,13 @@ fn short_scenario(model: &rip_model::ir::Model) -> rip_model::ir::Scenario {
     scenario
 }
 
-fn examples() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(common::root().join("examples"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 #[test]
 fn every_example_runs_bit_identical_to_pil_c_on_every_chip() {
     for chip in Chip::ALL {
         if !tools_present(chip) {
             continue;
         }
-        for example in examples() {
+        for example in common::examples() {
             let (model, text) = common::load(&example);
             let dir = work_dir(&format!("{example}-{chip}"));
             let r = pil::run_rust(&model, text.as_bytes(), chip, &short_scenario(&model), &dir)

@@ -329,8 +329,8 @@ pub fn run_fitting(
             continue;
         }
         if let Some(t) = chip.missing_tool() {
-            say(format!("  {chip:<10} skipped: {} missing (apt-get install {})", t.name, t.package));
-            found.skipped.push((label, format!("{} missing (apt-get install {})", t.name, t.package)));
+            say(format!("  {chip:<10} skipped: {}", t.missing()));
+            found.skipped.push((label, t.missing()));
             continue;
         }
         progress.stage(format!("PIL on {chip}: building and running {}", scenario.name));
@@ -359,7 +359,7 @@ pub fn run_fitting(
         let label = format!("{} {chip}", Lang::Rust.label());
         let rust_tool = chip.rust_tool();
         if rust_tool.find().is_none() {
-            let why = format!("{} missing (apt-get install {})", rust_tool.name, rust_tool.package);
+            let why = rust_tool.missing();
             say(format!("  {:<10} skipped: {why}", format!("{chip} Rust")));
             found.skipped.push((label, why));
             continue;

@@ -193,8 +193,10 @@ impl Chip {
     }
 }
 
-/// The language of the controller core in a PIL image (its main is always C).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// The language of the controller core in a PIL image (its main is always C). In JSON, `c` or
+/// `rust`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Lang {
     /// The generated C core (`NAME.c`).
     #[default]
@@ -245,7 +247,7 @@ pub enum PilError {
 impl fmt::Display for PilError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PilError::ToolMissing(t) => write!(f, "{} missing (apt-get install {})", t.name, t.package),
+            PilError::ToolMissing(t) => f.write_str(&t.missing()),
             PilError::Codegen(e) => e.fmt(f),
             PilError::Build(m) => write!(f, "the PIL firmware does not build: {m}"),
             PilError::Link(m) => write!(f, "PIL link: {m}"),
@@ -1090,7 +1092,7 @@ pub struct PilRow {
     /// Chip name.
     pub chip: String,
     /// The language of the core: `c`, or `rust` (its equivalence is against PIL-C).
-    pub lang: &'static str,
+    pub lang: Lang,
     /// Scenario name.
     pub scenario: String,
     /// Steps run.
@@ -1122,13 +1124,15 @@ pub struct PilRow {
 impl PilRow {
     /// `PIL cortex-m4`, `PIL-Rust cortex-m4`: how verdicts and reports name the run.
     pub fn label(&self) -> String {
-        let lang = if self.lang == Lang::Rust.name() { Lang::Rust } else { Lang::C };
-        format!("{} {}", lang.label(), self.chip)
+        format!("{} {}", self.lang.label(), self.chip)
     }
 
     /// What its equivalence verdict compares against.
     pub fn reference(&self) -> &'static str {
-        if self.lang == Lang::Rust.name() { "PIL-C" } else { "SIL/MIL" }
+        match self.lang {
+            Lang::C => "SIL/MIL",
+            Lang::Rust => "PIL-C",
+        }
     }
 }
 
@@ -1139,7 +1143,7 @@ impl PilRun {
         let budget = clock_hz as f64 * period;
         PilRow {
             chip: self.chip.name().to_string(),
-            lang: self.lang.name(),
+            lang: self.lang,
             scenario: self.scenario.clone(),
             steps: self.steps,
             cycles_unit: if self.chip.counts_instructions() { "instructions" } else { "cycles" },

@@ -12,6 +12,24 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the crate sits in the workspace").to_path_buf()
 }
 
+/// Every example model in `examples/`, by file stem, sorted.
+pub fn examples() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// A new private folder under the test target folder, named `prefix` and a random tail, kept
+/// after the test (the test removes it when it passes).
+pub fn work_dir(prefix: &str) -> PathBuf {
+    rip_codegen::private::temp_dir_in(Path::new(env!("CARGO_TARGET_TMPDIR")), prefix).expect("a private folder").keep()
+}
+
 /// The example models, by file stem.
 pub const EXAMPLES: &[&str] = &["paper-rip", "encoder-cascade", "state-feedback"];
 
